@@ -1,0 +1,7 @@
+//! navinterp-core: the pure-Rust core of navinterp.
+//!
+//! Data flows one way through the modules: [`readers`] turn files into raw arrays,
+//! [`corrections`] turn raw counts into corrected SI values. Nothing here knows about Python.
+
+pub mod corrections;
+pub mod readers;

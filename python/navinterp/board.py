@@ -1,0 +1,172 @@
+"""Board descriptions: the constants that turn a board's raw ADC counts into SI values.
+
+A board description is a TOML file (see `boards/thesis.toml`, the default). Every constant of the
+thesis lives there under a name, so that a user with another board replaces the file, not code.
+"""
+
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+from .errors import FormatError
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+AXES = ("x", "y", "z")
+
+
+@dataclass(frozen=True)
+class VectorSensor:
+    """A three-axis sensor: per-axis 1-based log columns, signs, zero levels (counts) and scale."""
+
+    columns: tuple[int, int, int]
+    signs: tuple[float, float, float]
+    zero_counts: tuple[float, float, float]
+    scale_si_per_count: float
+    unit: str
+    temperature_coefficient: float = 0.0
+    sensor: str = ""
+
+
+@dataclass(frozen=True)
+class TemperatureSensor:
+    column: int
+    ground_offset_v: float
+    supply_v: float
+    calibration_counts: float
+    sensor: str = "AD22103"
+
+
+@dataclass(frozen=True)
+class BoardDescription:
+    name: str
+    source: str
+    n_columns: int
+    volts_per_count: float
+    adc_max: int
+    temperature: TemperatureSensor | None
+    sensors: dict[str, VectorSensor]
+    extra_columns: dict[str, tuple[int, ...]] = field(default_factory=dict)
+    rate_hz: float | None = None
+    description: str = ""
+    frame: str = ""
+
+    @classmethod
+    def thesis(cls) -> BoardDescription:
+        """The default: the thesis board."""
+        ref = resources.files("navinterp") / "boards" / "thesis.toml"
+        return cls.from_toml_text(ref.read_text(encoding="utf-8"), "navinterp/boards/thesis.toml")
+
+    @classmethod
+    def load(cls, path: str | Path | None) -> BoardDescription:
+        if path is None:
+            return cls.thesis()
+        p = Path(path)
+        try:
+            text = p.read_text(encoding="utf-8")
+        except OSError as e:
+            raise FormatError(p, f"cannot read board description: {e.strerror}") from e
+        return cls.from_toml_text(text, str(p))
+
+    @classmethod
+    def from_toml_text(cls, text: str, source: str) -> BoardDescription:
+        try:
+            doc = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as e:
+            raise FormatError(source, f"not valid TOML: {e}") from e
+        r = _Reader(doc, source)
+        adc = r.table("adc")
+        bits = int(r.number(adc, "adc.bits"))
+        sensors = {}
+        for name in ("accelerometer", "gyroscope", "magnetometer"):
+            if name in doc:
+                sensors[name] = r.vector_sensor(name)
+        temperature = None
+        if "temperature" in doc:
+            t = r.table("temperature")
+            temperature = TemperatureSensor(
+                column=int(r.number(t, "temperature.column")),
+                ground_offset_v=r.number(t, "temperature.ground_offset_v"),
+                supply_v=r.number(t, "temperature.supply_v"),
+                calibration_counts=r.number(t, "temperature.calibration_counts"),
+                sensor=str(t.get("sensor", "AD22103")),
+            )
+        extra = {}
+        for name, t in doc.items():
+            if isinstance(t, dict) and name not in sensors and name not in ("adc", "temperature"):
+                cols = t.get("columns")
+                if not isinstance(cols, list) or not all(isinstance(c, int) for c in cols):
+                    raise FormatError(source, f"[{name}] needs columns = [1-based integers]", field=f"{name}.columns")
+                extra[name] = tuple(cols)
+        used = [c for s in sensors.values() for c in s.columns] + [c for cs in extra.values() for c in cs]
+        if temperature:
+            used.append(temperature.column)
+        n_columns = int(doc.get("columns", max(used)))
+        dup = sorted({c for c in used if used.count(c) > 1})
+        if dup:
+            raise FormatError(source, f"columns {dup} are assigned to more than one channel")
+        bad = [c for c in used if not 1 <= c <= n_columns]
+        if bad:
+            raise FormatError(source, f"columns {bad} are outside 1..{n_columns}")
+        rate = doc.get("rate_hz")
+        return cls(
+            name=str(doc.get("name", Path(source).stem)),
+            source=source,
+            n_columns=n_columns,
+            volts_per_count=r.number(adc, "adc.volts_per_count"),
+            adc_max=2**bits - 1,
+            temperature=temperature,
+            sensors=sensors,
+            extra_columns=extra,
+            rate_hz=None if rate is None else float(rate),
+            description=str(doc.get("description", "")),
+            frame=str(doc.get("frame", "")),
+        )
+
+
+class _Reader:
+    """Typed access to a parsed TOML document with errors naming the file and key."""
+
+    def __init__(self, doc: dict[str, Any], source: str):
+        self.doc, self.source = doc, source
+
+    def table(self, name: str) -> dict[str, Any]:
+        t = self.doc.get(name)
+        if not isinstance(t, dict):
+            raise FormatError(self.source, f"missing table [{name}]", field=name)
+        return t
+
+    def number(self, t: dict[str, Any], key: str) -> float:
+        v = t.get(key.split(".")[-1])
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise FormatError(self.source, f"{key} must be a number, got {v!r}", field=key)
+        return float(v)
+
+    def per_axis(self, t: dict[str, Any], name: str, key: str, default: float | None = None) -> tuple:
+        v = t.get(key)
+        if v is None and default is not None:
+            return (default,) * 3
+        if not isinstance(v, dict) or set(v) != set(AXES):
+            raise FormatError(self.source, f"{name}.{key} must be a table {{ x = …, y = …, z = … }}",
+                              field=f"{name}.{key}")
+        return tuple(float(v[a]) for a in AXES)
+
+    def vector_sensor(self, name: str) -> VectorSensor:
+        t = self.table(name)
+        cols = self.per_axis(t, name, "columns")
+        return VectorSensor(
+            columns=tuple(int(c) for c in cols),
+            signs=self.per_axis(t, name, "signs", 1.0),
+            zero_counts=self.per_axis(t, name, "zero_counts", 0.0),
+            scale_si_per_count=self.number(t, f"{name}.scale_si_per_count"),
+            unit=str(t.get("unit", "")),
+            temperature_coefficient=float(t.get("temperature_coefficient", 0.0)),
+            sensor=str(t.get("sensor", "")),
+        )
