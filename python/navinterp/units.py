@@ -46,7 +46,7 @@ def si_unit(quantity: str) -> str:
 
 def to_si(values: np.ndarray, unit: str, quantity: str) -> np.ndarray:
     """Convert `values` given in `unit` to the internal unit of `quantity`."""
-    internal, table = UNITS[quantity]
+    _, table = UNITS[quantity]
     if unit in RAW_UNITS:
         return np.asarray(values, dtype=float)
     try:

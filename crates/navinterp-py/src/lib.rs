@@ -109,7 +109,7 @@ fn compensate_linear<'py>(
     let mut v: Vec<f64> = values.as_array().iter().copied().collect();
     let t = temperature.as_array().to_vec();
     py.detach(|| temperature::compensate_linear(&mut v, k, &t, coefficient, reference));
-    Ok(PyArray1::from_vec(py, v).reshape([n, k])?)
+    PyArray1::from_vec(py, v).reshape([n, k])
 }
 
 /// Mean of each block of `block` rows; a final partial block is the mean of its rows.
@@ -128,7 +128,7 @@ fn block_average<'py>(
     }
     let v: Vec<f64> = values.as_array().iter().copied().collect();
     let m = py.detach(|| blocks::block_average(&v, k, block));
-    Ok(PyArray1::from_vec(py, m).reshape([n.div_ceil(block), k])?)
+    PyArray1::from_vec(py, m).reshape([n.div_ceil(block), k])
 }
 
 #[pymodule]

@@ -37,27 +37,31 @@ def _bad_line(t: tuple) -> BadLine:
     return BadLine(line=int(line), reason=str(reason), truncated=truncated)
 
 
-def sample_period(
-    path: Path, line_numbers: np.ndarray, rate: float | None, duration: float | None, board: BoardDescription
-) -> tuple[float, str]:
-    """Seconds per line, and a sentence saying where it came from."""
+def check_time_base(path: Path, rate: float | None, duration: float | None, board: BoardDescription) -> None:
+    """Refuse a missing or contradictory time base before reading a possibly huge file."""
     if rate is not None and duration is not None:
         raise MissingTimeBaseError(f"{path}: give either a sample rate or a duration, not both")
+    if rate is not None and (not np.isfinite(rate) or rate <= 0):
+        raise MissingTimeBaseError(f"{path}: sample rate must be a positive number of Hz, got {rate}")
+    if duration is not None and (not np.isfinite(duration) or duration <= 0):
+        raise MissingTimeBaseError(f"{path}: duration must be a positive number of seconds, got {duration}")
+    if rate is None and duration is None and not board.rate_hz:
+        raise MissingTimeBaseError(
+            f"{path}: a board log has no time stamps: give its sample rate (--rate HZ) or its duration "
+            f"(--duration S), or set rate_hz in the board description ({board.source})"
+        )
+
+
+def sample_period(
+    line_numbers: np.ndarray, rate: float | None, duration: float | None, board: BoardDescription
+) -> tuple[float, str]:
+    """Seconds per line (checked by `check_time_base`), and a sentence saying where it came from."""
     if rate is not None:
-        if not np.isfinite(rate) or rate <= 0:
-            raise MissingTimeBaseError(f"{path}: sample rate must be a positive number of Hz, got {rate}")
         return 1.0 / rate, f"sample rate {rate:g} Hz given"
     if duration is not None:
-        if not np.isfinite(duration) or duration <= 0:
-            raise MissingTimeBaseError(f"{path}: duration must be a positive number of seconds, got {duration}")
         n_periods = int(line_numbers[-1] - line_numbers[0] + 1)
         return duration / n_periods, f"duration {duration:g} s over {n_periods} sample lines"
-    if board.rate_hz:
-        return 1.0 / board.rate_hz, f"sample rate {board.rate_hz:g} Hz from board description {board.source}"
-    raise MissingTimeBaseError(
-        f"{path}: a board log has no time stamps: give its sample rate (--rate HZ) or its duration "
-        f"(--duration S), or set rate_hz in the board description ({board.source})"
-    )
+    return 1.0 / board.rate_hz, f"sample rate {board.rate_hz:g} Hz from board description {board.source}"
 
 
 @register("board-log", "thesis sensor-board log: 12 hexadecimal ADC counts per line, no time stamps", _sniff)
@@ -82,6 +86,7 @@ def read_board_log(
                                         f"this board description has {board.n_columns}")
     if on_bad_line not in ("strict", "skip"):
         raise ValueError(f"on_bad_line must be 'strict' or 'skip', got {on_bad_line!r}")
+    check_time_base(path, rate, duration, board)
     try:
         parsed = _core.parse_board_log(str(path), on_bad_line == "skip", progress)
     except _core.BoardLogError as e:
@@ -90,7 +95,7 @@ def read_board_log(
                                   "to drop and report them" if "strict" in message else "") from None
     counts: np.ndarray = parsed["counts"]
     line_numbers: np.ndarray = parsed["line_numbers"]
-    dt, time_base = sample_period(path, line_numbers, rate, duration, board)
+    dt, time_base = sample_period(line_numbers, rate, duration, board)
     t = (line_numbers - line_numbers[0]).astype(np.float64) * dt
 
     channels: dict[str, Channel] = {}
@@ -110,7 +115,8 @@ def read_board_log(
             values = compensate_temperature(values, temp_counts, s.temperature_coefficient,
                                             board.temperature.calibration_counts)
             corrections.append(f"{name}: linear temperature compensation, coefficient "
-                               f"{s.temperature_coefficient:g} per count about {board.temperature.calibration_counts:g}")
+                               f"{s.temperature_coefficient:g} per count about "
+                               f"{board.temperature.calibration_counts:g} counts")
         si = (values - np.asarray(s.zero_counts)) * (np.asarray(s.signs) * s.scale_si_per_count)
         channels[name] = Channel(name, si, s.unit, _AXES, raw=raw, raw_unit="count",
                                  saturated=(raw == 0) | (raw == board.adc_max))

@@ -283,12 +283,26 @@ impl State {
         }
     }
 
+    /// Parse complete lines (`data` ends with '\n'). Well-formed lines take a single-pass fast
+    /// path; anything unusual goes through [`parse_line`], which also says what is wrong.
     fn parse_lines(&mut self, data: &[u8]) {
         let mut vals = [0u16; COLUMNS];
-        for line in data.split_inclusive(|&b| b == b'\n') {
+        let mut pos = 0;
+        while pos < data.len() {
             self.begin_line();
-            let body = &line[..line.len() - 1]; // strip '\n'
-            match parse_line(body, &mut vals) {
+            let rest = &data[pos..];
+            let parsed = match fast_line(rest, &mut vals) {
+                Some(len) => {
+                    pos += len;
+                    Ok(())
+                }
+                None => {
+                    let end = rest.iter().position(|&b| b == b'\n').unwrap_or(rest.len());
+                    pos += end + 1;
+                    parse_line(&rest[..end], &mut vals)
+                }
+            };
+            match parsed {
                 Ok(()) => {
                     for (sat, &v) in self.log.saturated.iter_mut().zip(vals.iter()) {
                         *sat += u64::from(v == 0 || v == ADC_MAX);
@@ -388,6 +402,45 @@ const HEX: [u8; 256] = {
     }
     t
 };
+
+/// The common case in one pass: twelve fields of one to three hex digits, comma-separated,
+/// ending in "\r\n" or "\n". Returns the bytes consumed, or `None` to defer to [`parse_line`].
+#[inline(always)]
+fn fast_line(d: &[u8], out: &mut [u16; COLUMNS]) -> Option<usize> {
+    let mut i = 0;
+    for (f, slot) in out.iter_mut().enumerate() {
+        let start = i;
+        let mut acc = 0u16;
+        while i < d.len() && i - start < 4 {
+            let v = HEX[d[i] as usize];
+            if v == 0xFF {
+                break;
+            }
+            acc = (acc << 4) | u16::from(v);
+            i += 1;
+        }
+        let digits = i - start;
+        if digits == 0 || digits > 3 {
+            return None;
+        }
+        *slot = acc;
+        let sep = *d.get(i)?;
+        i += 1;
+        if f < COLUMNS - 1 {
+            if sep != b',' {
+                return None;
+            }
+        } else if sep == b'\r' {
+            if *d.get(i)? != b'\n' {
+                return None;
+            }
+            i += 1;
+        } else if sep != b'\n' {
+            return None;
+        }
+    }
+    Some(i)
+}
 
 /// Parse one line (without '\n'; a trailing '\r' is allowed) into `out`.
 #[inline]

@@ -1,0 +1,181 @@
+"""The `navinterp` command line. Units are stated in every option's help."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import click
+import numpy as np
+
+from . import __version__
+from .errors import NavinterpError
+from .readers import FORMATS
+
+
+class _Progress:
+    """A tqdm bar over bytes that appears only when reading takes more than a second."""
+
+    def __init__(self, label: str):
+        from tqdm import tqdm
+
+        self.bar = tqdm(total=0, unit="B", unit_scale=True, desc=label, delay=1.0, leave=False,
+                        disable=None, file=sys.stderr)
+
+    def __call__(self, done: int, total: int) -> None:
+        if total and self.bar.total != total:
+            self.bar.total = total
+        self.bar.update(done - self.bar.n)
+
+    def close(self) -> None:
+        self.bar.close()
+
+
+def reader_options(fn):
+    """Options shared by every command that reads a recording."""
+    opts = [
+        click.option("--format", "fmt", type=click.Choice(sorted(FORMATS)), default=None,
+                     help="Input format (default: detected from the file's content)."),
+        click.option("--rate", type=float, default=None,
+                     help="Sample rate in Hz, for logs without time stamps (board log)."),
+        click.option("--duration", type=float, default=None,
+                     help="Recording duration in s, for logs without time stamps: dt = duration / samples."),
+        click.option("--board", type=click.Path(dir_okay=False, path_type=Path), default=None,
+                     help="Board description TOML (default: the thesis board)."),
+        click.option("--skip-bad-lines", is_flag=True,
+                     help="Drop malformed lines and report them, instead of stopping at the first ones."),
+    ]
+    for o in reversed(opts):
+        fn = o(fn)
+    return fn
+
+
+def load(path: Path, fmt, rate, duration, board, skip_bad_lines):
+    """Read a recording with the options the user gave; only pass what the reader accepts."""
+    from . import readers
+
+    name = fmt or readers.detect_format(path)
+    options = {"on_bad_line": "skip" if skip_bad_lines else "strict"}
+    if name == "board-log":
+        progress = _Progress(path.name)
+        options.update(rate=rate, duration=duration, board=board, progress=progress)
+        try:
+            return readers.read(path, format=name, **options)
+        finally:
+            progress.close()
+    if rate is not None or duration is not None:
+        raise click.UsageError(f"--rate/--duration apply to logs without time stamps; {path} is {name}, "
+                               "which has its own")
+    if board is not None:
+        options["board"] = board
+    return readers.read(path, format=name, **options)
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
+@click.version_option(__version__, prog_name="navinterp")
+def main():
+    """navinterp: the path travelled, from inertial and magnetic sensor logs and a few known positions.
+
+    Units: time s, acceleration m/s^2, angular rate rad/s, magnetic field uT (or raw counts),
+    temperature degC, positions m in a local ENU frame (x east, y north, z up).
+    """
+
+
+@main.command()
+@click.argument("file", type=click.Path(exists=True, dir_okay=False, path_type=Path))
+@reader_options
+def info(file, fmt, rate, duration, board, skip_bad_lines):
+    """Describe a recording: format, duration (s), sample rate (Hz) and jitter, channels with their
+    ranges, saturated samples, malformed lines, fixes and reference found."""
+    ds = load(file, fmt, rate, duration, board, skip_bad_lines)
+    rec = ds.recording
+    st = rec.rate_stats()
+    m = rec.metadata
+    click.echo(f"file:        {file}")
+    click.echo(f"format:      {m.get('format', '?')}" + (f" (board {m['board']})" if "board" in m else ""))
+    if "time_base" in m:
+        click.echo(f"time base:   {m['time_base']}")
+    click.echo(f"samples:     {st.n_samples}")
+    click.echo(f"duration:    {st.duration_s:.3f} s")
+    click.echo(f"sample rate: {st.rate_hz:.3f} Hz (median dt {st.median_dt_s * 1e3:.3f} ms, jitter (std dt) "
+               f"{st.jitter_s * 1e3:.3f} ms, dt {st.min_dt_s * 1e3:.3f}..{st.max_dt_s * 1e3:.3f} ms)")
+    click.echo("channels:")
+    for name, ch in rec.channels.items():
+        axes = ch.axes or ("",)
+        data = ch.data.reshape(len(ch.data), -1)
+        for j, ax in enumerate(axes):
+            col = data[:, j]
+            finite = col[np.isfinite(col)]
+            label = f"{name}" + (f".{ax}" if ax else "")
+            if finite.size:
+                rng = f"{finite.min():12.5g} .. {finite.max():<12.5g} {ch.unit}"
+            else:
+                rng = "no finite values"
+            nan = col.size - finite.size
+            extra = f"  ({nan} NaN)" if nan else ""
+            if ch.saturated is not None:
+                sat = ch.saturated.reshape(len(ch.saturated), -1)[:, j].sum()
+                if sat:
+                    extra += f"  SATURATED: {sat} samples at the ADC rails"
+            click.echo(f"  {label:24s} {rng}{extra}")
+    n_bad = m.get("n_bad_lines", 0)
+    click.echo(f"bad lines:   {n_bad}")
+    for b in m.get("bad_lines", [])[:20]:
+        click.echo(f"  {b}")
+    if n_bad > 20:
+        click.echo(f"  ... and {n_bad - 20} more")
+    if ds.fixes is not None:
+        f = ds.fixes
+        click.echo(f"fixes:       {len(f)} ({f.frame_name}), t = {f.t[0]:.3f} .. {f.t[-1]:.3f} s")
+    else:
+        click.echo("fixes:       none in this file")
+    if ds.reference is not None:
+        r = ds.reference
+        kinds = [k for k, v in (("position", r.position), ("attitude", r.quaternion)) if v is not None]
+        click.echo(f"reference:   {len(r)} samples of {' and '.join(kinds)}, t = {r.t[0]:.3f} .. {r.t[-1]:.3f} s")
+    for note in ds.notes:
+        click.echo(f"note:        {note}")
+
+
+@main.command()
+@click.argument("file", type=click.Path(exists=True, dir_okay=False, path_type=Path))
+@click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=Path), required=True,
+              help="Output file: .csv or .parquet (the generic format; units in the header).")
+@click.option("--fixes-output", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="Also write the file's fixes (generic fixes CSV, m in ENU).")
+@reader_options
+def convert(file, output, fixes_output, fmt, rate, duration, board, skip_bad_lines):
+    """Convert a recording to the generic CSV or Parquet format (SI units, raw counts beside)."""
+    from .export import write_fixes, write_recording
+
+    ds = load(file, fmt, rate, duration, board, skip_bad_lines)
+    write_recording(ds.recording, output)
+    click.echo(f"wrote {output}: {len(ds.recording)} samples, {len(ds.recording.channels)} channels")
+    if fixes_output is not None:
+        if ds.fixes is None:
+            raise click.UsageError(f"{file} holds no fixes to write")
+        write_fixes(ds.fixes, fixes_output)
+        click.echo(f"wrote {fixes_output}: {len(ds.fixes)} fixes")
+
+
+# Commands of later stages register here.
+
+
+def run(argv: list[str] | None = None) -> int:
+    """Entry point that turns navinterp's input errors into a one-line message and exit code 2."""
+    try:
+        main(args=argv, standalone_mode=False)
+    except NavinterpError as e:
+        click.echo(f"navinterp: error: {e}", err=True)
+        return 2
+    except click.exceptions.Abort:
+        click.echo("aborted", err=True)
+        return 1
+    except click.ClickException as e:
+        e.show()
+        return e.exit_code
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(run())
