@@ -4,4 +4,5 @@
 //! [`corrections`] turn raw counts into corrected SI values. Nothing here knows about Python.
 
 pub mod corrections;
+pub mod nav;
 pub mod readers;

@@ -5,8 +5,10 @@
 use std::path::PathBuf;
 
 use navinterp_core::corrections::{block_average as blocks, temperature};
+use navinterp_core::nav::quaternion::Quaternion;
+use navinterp_core::nav::strapdown::{NavState, Strapdown};
 use navinterp_core::readers::board_log::{self, BadLine, Edge, Mode, ParseError, ParseOptions};
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyReadwriteArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyOSError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -87,15 +89,16 @@ fn ad22103_celsius<'py>(
     Ok(py.detach(|| sensor.celsius_series(&counts)).into_pyarray(py))
 }
 
-/// a_corr = coefficient·(T − reference)·a + a for an N×K array and N temperatures.
+/// a_corr = coefficient·(T − reference)·a + a, in place, for a C-contiguous N×K float64 array
+/// and N temperatures.
 #[pyfunction]
 fn compensate_linear<'py>(
     py: Python<'py>,
-    values: PyReadonlyArray2<'py, f64>,
+    mut values: PyReadwriteArray2<'py, f64>,
     temperature: PyReadonlyArray1<'py, f64>,
     coefficient: f64,
     reference: f64,
-) -> PyResult<Bound<'py, PyArray2<f64>>> {
+) -> PyResult<()> {
     let [n, k] = [values.shape()[0], values.shape()[1]];
     if temperature.len() != n {
         return Err(PyValueError::new_err(format!(
@@ -106,10 +109,10 @@ fn compensate_linear<'py>(
     if k == 0 {
         return Err(PyValueError::new_err("values have no columns"));
     }
-    let mut v: Vec<f64> = values.as_array().iter().copied().collect();
-    let t = temperature.as_array().to_vec();
-    py.detach(|| temperature::compensate_linear(&mut v, k, &t, coefficient, reference));
-    PyArray1::from_vec(py, v).reshape([n, k])
+    let v = values.as_slice_mut().map_err(|_| PyValueError::new_err("values must be C-contiguous"))?;
+    let t = temperature.as_slice().map_err(|_| PyValueError::new_err("temperature must be contiguous"))?;
+    py.detach(|| temperature::compensate_linear(v, k, t, coefficient, reference));
+    Ok(())
 }
 
 /// Mean of each block of `block` rows; a final partial block is the mean of its rows.
@@ -131,6 +134,71 @@ fn block_average<'py>(
     PyArray1::from_vec(py, m).reshape([n.div_ceil(block), k])
 }
 
+fn rows3(a: &PyReadonlyArray2<'_, f64>, what: &str) -> PyResult<Vec<[f64; 3]>> {
+    if a.shape()[1] != 3 {
+        return Err(PyValueError::new_err(format!("{what} must have shape (N, 3), got {:?}", a.shape())));
+    }
+    Ok(a.as_array().rows().into_iter().map(|r| [r[0], r[1], r[2]]).collect())
+}
+
+fn vec_n<const K: usize>(a: &[f64], what: &str) -> PyResult<[f64; K]> {
+    a.try_into()
+        .map_err(|_| PyValueError::new_err(format!("{what} must have {K} elements, got {}", a.len())))
+}
+
+/// Attitude (N×4), velocity (N×3) and position (N×3) arrays.
+type Trajectory<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>);
+
+/// Strapdown integration (RK4, quintic midpoint interpolation) of body-frame angular rate
+/// `gyro` (N×3, rad/s) and specific force `accel` (N×3, m/s²) sampled at `t` (N, s), from the
+/// initial attitude `q0` (w, x, y, z; body → ENU), velocity `v0` (m/s) and position `p0` (m).
+/// Returns (q N×4, v N×3, p N×3) in ENU.
+#[pyfunction]
+#[pyo3(signature = (t, gyro, accel, q0, v0, p0, gravity=vec![0.0, 0.0, -9.80665], window=6))]
+#[allow(clippy::too_many_arguments)]
+fn strapdown<'py>(
+    py: Python<'py>,
+    t: PyReadonlyArray1<'py, f64>,
+    gyro: PyReadonlyArray2<'py, f64>,
+    accel: PyReadonlyArray2<'py, f64>,
+    q0: Vec<f64>,
+    v0: Vec<f64>,
+    p0: Vec<f64>,
+    gravity: Vec<f64>,
+    window: usize,
+) -> PyResult<Trajectory<'py>> {
+    let tv = t.as_array().to_vec();
+    let g = rows3(&gyro, "gyro")?;
+    let a = rows3(&accel, "accel")?;
+    let q = vec_n::<4>(&q0, "q0")?;
+    let initial = NavState {
+        q: Quaternion::new(q[0], q[1], q[2], q[3]),
+        v: vec_n::<3>(&v0, "v0")?,
+        p: vec_n::<3>(&p0, "p0")?,
+    };
+    if initial.v.iter().chain(initial.p.iter()).any(|x| !x.is_finite()) {
+        return Err(PyValueError::new_err("v0 and p0 must be finite"));
+    }
+    let integrator = Strapdown { gravity: vec_n::<3>(&gravity, "gravity")?, window };
+    let states = py
+        .detach(|| integrator.integrate(&tv, &g, &a, initial))
+        .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let n = states.len();
+    let mut qs = Vec::with_capacity(4 * n);
+    let mut vs = Vec::with_capacity(3 * n);
+    let mut ps = Vec::with_capacity(3 * n);
+    for s in &states {
+        qs.extend_from_slice(&[s.q.w, s.q.x, s.q.y, s.q.z]);
+        vs.extend_from_slice(&s.v);
+        ps.extend_from_slice(&s.p);
+    }
+    Ok((
+        PyArray1::from_vec(py, qs).reshape([n, 4])?,
+        PyArray1::from_vec(py, vs).reshape([n, 3])?,
+        PyArray1::from_vec(py, ps).reshape([n, 3])?,
+    ))
+}
+
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("BoardLogError", m.py().get_type::<BoardLogError>())?;
@@ -140,5 +208,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(ad22103_celsius, m)?)?;
     m.add_function(wrap_pyfunction!(compensate_linear, m)?)?;
     m.add_function(wrap_pyfunction!(block_average, m)?)?;
+    m.add_function(wrap_pyfunction!(strapdown, m)?)?;
     Ok(())
 }

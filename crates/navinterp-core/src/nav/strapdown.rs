@@ -1,0 +1,265 @@
+//! Strapdown integration: body-frame angular rate (rad/s, from **rate** gyros: integrated once) and
+//! specific force (m/s²) to attitude (body → ENU), velocity (m/s, ENU) and position (m, ENU).
+//!
+//! The kinematics, in the flat non-rotating ENU frame of [`crate::nav`]:
+//! q̇ = ½ q ⊗ (0, ω_b), v̇ = R(q)·f_b + g_n, ṗ = v, with g_n = (0, 0, −9.80665) for a level Earth,
+//! so that a level board at rest reads f_b = (0, 0, +9.80665).
+//!
+//! Scheme: classical Runge–Kutta (RK4) per sample interval. RK4 needs the inputs at the interval's
+//! midpoint, which the sensor does not sample; they are interpolated by a Lagrange polynomial through
+//! the `window` nearest samples (6 by default: a quintic, whose midpoint error ~ h⁶·f⁽⁶⁾ keeps the
+//! interpolation below RK4's own O(h⁴) error for walking motion at 100 Hz). Rotating the specific
+//! force into ENU *before* removing gravity is what the thesis's free/double scenario got wrong
+//! (DIGEST error 4).
+
+use std::fmt;
+
+use super::quaternion::Quaternion;
+
+/// Standard gravity (m/s², CGPM 1901), the default magnitude of g_n.
+pub const STANDARD_GRAVITY: f64 = 9.80665;
+
+/// Attitude (body → ENU), velocity (m/s, ENU) and position (m, ENU) at one instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NavState {
+    pub q: Quaternion,
+    pub v: [f64; 3],
+    pub p: [f64; 3],
+}
+
+/// Why inputs cannot be integrated (indices are 0-based sample numbers).
+#[derive(Debug, Clone, PartialEq)]
+pub enum StrapdownError {
+    TooFewSamples { n: usize },
+    LengthMismatch { time: usize, gyro: usize, accel: usize },
+    TimeNotIncreasing { index: usize },
+    NotFinite { what: &'static str, index: usize },
+    ZeroQuaternion,
+    BadWindow { window: usize },
+}
+
+impl fmt::Display for StrapdownError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            StrapdownError::TooFewSamples { n } => write!(f, "need at least 2 samples, got {n}"),
+            StrapdownError::LengthMismatch { time, gyro, accel } => {
+                write!(f, "time has {time} samples, gyro {gyro}, accelerometer {accel}")
+            }
+            StrapdownError::TimeNotIncreasing { index } => {
+                write!(f, "time is not strictly increasing at sample {index}")
+            }
+            StrapdownError::NotFinite { what, index } => write!(f, "{what} is not finite at sample {index}"),
+            StrapdownError::ZeroQuaternion => write!(f, "initial quaternion has zero (or non-finite) norm"),
+            StrapdownError::BadWindow { window } => {
+                write!(f, "interpolation window must be 2..=8 samples, got {window}")
+            }
+        }
+    }
+}
+
+impl std::error::Error for StrapdownError {}
+
+/// Settings of the integrator.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Strapdown {
+    /// Gravity in ENU (m/s²); default (0, 0, −9.80665).
+    pub gravity: [f64; 3],
+    /// Samples in the midpoint interpolation (2 = linear … 8); default 6 (see the module text).
+    pub window: usize,
+}
+
+impl Default for Strapdown {
+    fn default() -> Self {
+        Strapdown { gravity: [0.0, 0.0, -STANDARD_GRAVITY], window: 6 }
+    }
+}
+
+fn add_scaled(a: &[f64; 10], k: &[f64; 10], h: f64) -> [f64; 10] {
+    let mut out = [0.0; 10];
+    for i in 0..10 {
+        out[i] = a[i] + h * k[i];
+    }
+    out
+}
+
+impl Strapdown {
+    /// State derivative of y = (q, v, p) for inputs ω_b, f_b.
+    fn derivative(&self, y: &[f64; 10], w: [f64; 3], f: [f64; 3]) -> [f64; 10] {
+        let q = Quaternion::new(y[0], y[1], y[2], y[3]);
+        let dq = q * Quaternion::new(0.0, w[0], w[1], w[2]);
+        let a = q.rotate(f);
+        let g = self.gravity;
+        [
+            0.5 * dq.w,
+            0.5 * dq.x,
+            0.5 * dq.y,
+            0.5 * dq.z,
+            a[0] + g[0],
+            a[1] + g[1],
+            a[2] + g[2],
+            y[4],
+            y[5],
+            y[6],
+        ]
+    }
+
+    /// Integrate from `initial` at t[0]; returns one state per sample (the first is `initial`
+    /// with its quaternion normalized).
+    pub fn integrate(
+        &self,
+        t: &[f64],
+        gyro: &[[f64; 3]],
+        accel: &[[f64; 3]],
+        initial: NavState,
+    ) -> Result<Vec<NavState>, StrapdownError> {
+        let n = t.len();
+        if gyro.len() != n || accel.len() != n {
+            return Err(StrapdownError::LengthMismatch { time: n, gyro: gyro.len(), accel: accel.len() });
+        }
+        if n < 2 {
+            return Err(StrapdownError::TooFewSamples { n });
+        }
+        if !(2..=8).contains(&self.window) {
+            return Err(StrapdownError::BadWindow { window: self.window });
+        }
+        for i in 0..n {
+            if !t[i].is_finite() {
+                return Err(StrapdownError::NotFinite { what: "time", index: i });
+            }
+            if i > 0 && t[i] <= t[i - 1] {
+                return Err(StrapdownError::TimeNotIncreasing { index: i });
+            }
+            if gyro[i].iter().any(|x| !x.is_finite()) {
+                return Err(StrapdownError::NotFinite { what: "angular rate", index: i });
+            }
+            if accel[i].iter().any(|x| !x.is_finite()) {
+                return Err(StrapdownError::NotFinite { what: "specific force", index: i });
+            }
+        }
+        let qn = initial.q.norm();
+        if !qn.is_finite() || qn == 0.0 {
+            return Err(StrapdownError::ZeroQuaternion);
+        }
+        let m = self.window.min(n);
+        let q0 = initial.q.normalized();
+        let mut y = [q0.w, q0.x, q0.y, q0.z, initial.v[0], initial.v[1], initial.v[2], initial.p[0], initial.p[1],
+            initial.p[2]];
+        let mut out = Vec::with_capacity(n);
+        out.push(NavState { q: q0, ..initial });
+        for k in 0..n - 1 {
+            let h = t[k + 1] - t[k];
+            let tm = t[k] + 0.5 * h;
+            // window of m samples around the interval, shifted inside the record at its ends
+            let start = (k + 1).saturating_sub(m / 2).min(n - m);
+            let nodes = &t[start..start + m];
+            let mut wm = [0.0; 3];
+            let mut fm = [0.0; 3];
+            for (j, &tj) in nodes.iter().enumerate() {
+                let mut l = 1.0;
+                for (i, &ti) in nodes.iter().enumerate() {
+                    if i != j {
+                        l *= (tm - ti) / (tj - ti);
+                    }
+                }
+                for c in 0..3 {
+                    wm[c] += l * gyro[start + j][c];
+                    fm[c] += l * accel[start + j][c];
+                }
+            }
+            let k1 = self.derivative(&y, gyro[k], accel[k]);
+            let k2 = self.derivative(&add_scaled(&y, &k1, 0.5 * h), wm, fm);
+            let k3 = self.derivative(&add_scaled(&y, &k2, 0.5 * h), wm, fm);
+            let k4 = self.derivative(&add_scaled(&y, &k3, h), gyro[k + 1], accel[k + 1]);
+            for i in 0..10 {
+                y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+            }
+            let q = Quaternion::new(y[0], y[1], y[2], y[3]).normalized();
+            y[..4].copy_from_slice(&[q.w, q.x, q.y, q.z]);
+            out.push(NavState { q, v: [y[4], y[5], y[6]], p: [y[7], y[8], y[9]] });
+        }
+        Ok(out)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::f64::consts::FRAC_PI_2;
+
+    #[test]
+    fn level_board_at_rest_stays_at_rest() {
+        let n = 1000;
+        let t: Vec<f64> = (0..n).map(|i| i as f64 * 0.01).collect();
+        let out = Strapdown::default()
+            .integrate(&t, &vec![[0.0; 3]; n], &vec![[0.0, 0.0, STANDARD_GRAVITY]; n],
+                NavState { q: Quaternion::IDENTITY, v: [0.0; 3], p: [1.0, 2.0, 3.0] })
+            .unwrap();
+        let last = out[n - 1];
+        // the interpolation weights sum to 1 only to rounding: far below a nanometre
+        for (got, want) in last.p.iter().zip([1.0, 2.0, 3.0]) {
+            assert!((got - want).abs() < 1e-12, "{:?}", last.p);
+        }
+        assert!(last.v.iter().all(|v| v.abs() < 1e-13), "{:?}", last.v);
+    }
+
+    /// Body x along the velocity of a circle of radius r at angular speed ω, y left (to the centre),
+    /// z up: gyro (0, 0, ω), specific force (0, ω²r, g).
+    #[test]
+    fn circle_is_reproduced_to_micrometres() {
+        let (r, w, rate, secs) = (5.0, 0.4, 100.0, 60.0);
+        let n = (secs * rate) as usize + 1;
+        let t: Vec<f64> = (0..n).map(|i| i as f64 / rate).collect();
+        let gyro = vec![[0.0, 0.0, w]; n];
+        let acc = vec![[0.0, w * w * r, STANDARD_GRAVITY]; n];
+        let q0 = Quaternion::from_rotation_vector([0.0, 0.0, FRAC_PI_2]);
+        let out = Strapdown::default()
+            .integrate(&t, &gyro, &acc, NavState { q: q0, v: [0.0, r * w, 0.0], p: [r, 0.0, 0.0] })
+            .unwrap();
+        let mut worst: f64 = 0.0;
+        for (i, s) in out.iter().enumerate() {
+            let th = w * t[i];
+            let e = [s.p[0] - r * th.cos(), s.p[1] - r * th.sin(), s.p[2]];
+            worst = worst.max((e[0] * e[0] + e[1] * e[1] + e[2] * e[2]).sqrt());
+        }
+        assert!(worst < 1e-6, "worst position error {worst} m");
+        let yaw = Quaternion::from_rotation_vector([0.0, 0.0, FRAC_PI_2 + w * secs]);
+        let e = out[n - 1].q.angle_to(yaw);
+        assert!(e < 1e-9, "attitude error {e} rad");
+    }
+
+    /// A rate gyro is integrated once: 90 °/s for 1 s is a quarter turn, not more.
+    #[test]
+    fn constant_rate_gives_linear_angle() {
+        let n = 101;
+        let t: Vec<f64> = (0..n).map(|i| i as f64 * 0.01).collect();
+        let out = Strapdown::default()
+            .integrate(&t, &vec![[FRAC_PI_2, 0.0, 0.0]; n], &vec![[0.0; 3]; n],
+                NavState { q: Quaternion::IDENTITY, v: [0.0; 3], p: [0.0; 3] })
+            .unwrap();
+        let want = Quaternion::from_rotation_vector([FRAC_PI_2, 0.0, 0.0]);
+        let e = out[n - 1].q.angle_to(want);
+        assert!(e < 1e-9, "attitude error {e} rad");
+        // free fall with zero specific force: p_z = -g t²/2
+        assert!((out[n - 1].p[2] + 0.5 * STANDARD_GRAVITY).abs() < 1e-12);
+    }
+
+    #[test]
+    fn bad_inputs_are_errors_not_panics() {
+        let s = Strapdown::default();
+        let init = NavState { q: Quaternion::IDENTITY, v: [0.0; 3], p: [0.0; 3] };
+        let z = vec![[0.0; 3]; 3];
+        assert_eq!(s.integrate(&[0.0], &z[..1], &z[..1], init), Err(StrapdownError::TooFewSamples { n: 1 }));
+        assert_eq!(s.integrate(&[0.0, 1.0, 1.0], &z, &z, init), Err(StrapdownError::TimeNotIncreasing { index: 2 }));
+        assert_eq!(
+            s.integrate(&[0.0, 1.0], &z, &z[..2], init),
+            Err(StrapdownError::LengthMismatch { time: 2, gyro: 3, accel: 2 })
+        );
+        let mut g = z.clone();
+        g[1][2] = f64::NAN;
+        assert_eq!(s.integrate(&[0.0, 1.0, 2.0], &g, &z, init), Err(StrapdownError::NotFinite { what: "angular rate", index: 1 }));
+        let zero = NavState { q: Quaternion::new(0.0, 0.0, 0.0, 0.0), ..init };
+        assert_eq!(s.integrate(&[0.0, 1.0, 2.0], &z, &z, zero), Err(StrapdownError::ZeroQuaternion));
+        // fewer samples than the window: a lower-degree interpolation, not an out-of-bounds index
+        assert!(s.integrate(&[0.0, 1.0], &z[..2], &z[..2], init).is_ok());
+    }
+}
