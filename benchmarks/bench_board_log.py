@@ -84,6 +84,14 @@ arrays = out["counts"].nbytes + out["line_numbers"].nbytes
 print(json.dumps({"base": base, "peak": peak, "arrays": arrays, "seconds": dt, "n": int(out["counts"].shape[0])}))
 """
 
+E2E_CHILD = r"""
+import sys, time
+import navinterp
+t0 = time.perf_counter()
+ds = navinterp.read(sys.argv[1], rate=74.45)
+print(time.perf_counter() - t0, len(ds.recording))
+"""
+
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -126,6 +134,11 @@ def main() -> None:
                   f"{r['arrays'] / 2**20:.0f} MiB, peak RSS above baseline {grown / 2**20:.0f} MiB = "
                   f"{grown / r['arrays']:.2f}x the output (limit 2x); parse {r['seconds']:.2f} s = "
                   f"{huge.stat().st_size / 1e6 / r['seconds']:.0f} MB/s")
+            res = subprocess.run([sys.executable, "-c", E2E_CHILD, str(huge)], capture_output=True, text=True,
+                                 env=env, check=True)
+            seconds, n = res.stdout.split()
+            print(f"end to end, navinterp.read(rate=74.45) of the same log to SI channels (temperature "
+                  f"compensated): {float(seconds):.2f} s for {n} samples")
 
 
 if __name__ == "__main__":

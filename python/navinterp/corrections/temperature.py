@@ -22,8 +22,7 @@ def compensate_temperature(
 
     `temperature` and `reference` in the unit the coefficient was fitted in (the thesis: raw counts).
     """
-    v = np.asarray(values, dtype=np.float64)
-    flat = v.reshape(len(v), -1)
-    out = _core.compensate_linear(np.ascontiguousarray(flat), np.ascontiguousarray(temperature, dtype=np.float64),
-                                  float(coefficient), float(reference))
-    return out.reshape(v.shape)
+    v = np.array(values, dtype=np.float64, order="C")  # a fresh copy, compensated in place
+    _core.compensate_linear(v.reshape(len(v), -1), np.ascontiguousarray(temperature, dtype=np.float64),
+                            float(coefficient), float(reference))
+    return v
