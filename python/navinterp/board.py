@@ -84,6 +84,7 @@ class BoardDescription:
         r = _Reader(doc, source)
         adc = r.table("adc")
         bits = int(r.number(adc, "adc.bits"))
+        volts_per_count = r.number(adc, "adc.volts_per_count")
         sensors = {}
         for name in ("accelerometer", "gyroscope", "magnetometer"):
             if name in doc:
@@ -108,6 +109,9 @@ class BoardDescription:
         used = [c for s in sensors.values() for c in s.columns] + [c for cs in extra.values() for c in cs]
         if temperature:
             used.append(temperature.column)
+        if not used:
+            raise FormatError(source, "describes no channels (tables [accelerometer], [gyroscope], "
+                                      "[magnetometer], [temperature] or others with columns)")
         n_columns = int(doc.get("columns", max(used)))
         dup = sorted({c for c in used if used.count(c) > 1})
         if dup:
@@ -120,7 +124,7 @@ class BoardDescription:
             name=str(doc.get("name", Path(source).stem)),
             source=source,
             n_columns=n_columns,
-            volts_per_count=r.number(adc, "adc.volts_per_count"),
+            volts_per_count=volts_per_count,
             adc_max=2**bits - 1,
             temperature=temperature,
             sensors=sensors,

@@ -43,8 +43,8 @@ def check_time(t: np.ndarray, what: str = "time") -> np.ndarray:
         if back.size:
             i = back[0]
             raise NavinterpError(
-                f"{what} is not strictly increasing: sample {i + 1} ({t[i + 1]!r} s) follows sample {i} "
-                f"({t[i]!r} s); {back.size} such steps in all"
+                f"{what} is not strictly increasing: sample {i + 1} ({float(t[i + 1])!r} s) follows sample {i} "
+                f"({float(t[i])!r} s); {back.size} such steps in all"
             )
     return t
 
