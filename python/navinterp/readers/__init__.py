@@ -78,9 +78,12 @@ def read(path: str | Path, format: str | None = None, **options) -> Dataset:
 # One module per format; importing a module registers its reader. Order = detection priority.
 _MODULES = (
     "board_log",
+    "generic_csv",
     "rtklib",
     "ms_indoor",
     "furseal",
+    "broad",
+    "gaitmap",
 )
 for _m in _MODULES:
     importlib.import_module(f"{__name__}.{_m}")
