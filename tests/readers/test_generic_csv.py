@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import math
+import re
+from pathlib import Path
 
 import numpy as np
 import pyarrow as pa
@@ -155,3 +157,19 @@ def test_parquet_units_from_names_and_field_metadata(tmp_path):
     np.testing.assert_array_equal(rec["depth"].data, [1.5, np.nan, 0.3])  # cm -> m; null optional -> NaN
     assert rec.metadata["site"] == "pool"
     np.testing.assert_array_equal(rec.metadata["row_numbers"], [1, 2, 4])
+
+
+def test_the_documented_examples_read(tmp_path):
+    """docs/formats.md's examples are what the readers accept (kept in step with the code)."""
+    from navinterp.readers.fixes_csv import read_fixes
+
+    doc = (Path(__file__).resolve().parents[2] / "docs" / "formats.md").read_text()
+    blocks = [body for lang, body in re.findall(r"```(\w*)\n(.*?)```", doc, re.S) if not lang]
+    rec = navinterp.read(write(tmp_path, blocks[0])).recording
+    assert len(rec) == 3 and rec.metadata["board"] == "bench rig 2"
+    np.testing.assert_array_equal(rec["accelerometer"].raw[1], [2050, 2044, 3420])
+    assert np.isnan(rec["temperature"].data[2])
+    local = read_fixes(write(tmp_path, blocks[1], "local.csv"))
+    assert local.extra["label"].tolist() == ["start", "door", "end"] and np.isnan(local.position[1, 2])
+    geo = read_fixes(write(tmp_path, blocks[2], "geo.csv"))
+    assert geo.metadata["origin_source"] == "file" and geo.velocity_sigma[0, 0] == 0.05
