@@ -15,7 +15,7 @@ def acc(n):
 def test_time_must_increase_strictly_and_the_error_names_the_sample():
     with pytest.raises(NavinterpError, match=r"sample 3 \(0\.2 s\) follows sample 2 \(0\.3 s\); 1 such steps"):
         Recording(np.array([0.0, 0.1, 0.3, 0.2, 0.4]), {"accelerometer": acc(5)})
-    with pytest.raises(NavinterpError, match="sample 2 .* follows sample 1 .*2 such steps"):
+    with pytest.raises(NavinterpError, match=r"sample 2 .* follows sample 1 .*2 such steps"):
         Recording(np.array([0.0, 0.1, 0.1, 0.1]), {"accelerometer": acc(4)})
     with pytest.raises(NavinterpError, match="not finite at sample 1"):
         Recording(np.array([0.0, np.nan, 0.2]), {"accelerometer": acc(3)})
@@ -46,7 +46,7 @@ def test_fixes_planar_positions_get_unknown_height_and_sigma_is_checked():
     assert np.isnan(f.position[:, 2]).all()
     assert f.sigma.shape == (3, 3) and np.isnan(f.sigma).all()
     np.testing.assert_array_equal(f.outside(0.0, 20.0), [2])
-    with pytest.raises(NavinterpError, match="fix 1 at t=16.0 s has a standard deviation <= 0"):
+    with pytest.raises(NavinterpError, match=r"fix 1 at t=16\.0 s has a standard deviation <= 0"):
         Fixes(t=[0.0, 16.0], position=np.zeros((2, 3)), sigma=[[1, 1, 1], [0, 1, 1]])
     with pytest.raises(NavinterpError, match="fix time is not strictly increasing"):
         Fixes(t=[0.0, 16.0, 16.0], position=np.zeros((3, 3)))

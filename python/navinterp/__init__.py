@@ -9,7 +9,7 @@ from . import readers
 from .board import BoardDescription
 from .errors import BadLine, FormatError, MalformedLinesError, MissingTimeBaseError, NavinterpError
 from .model import Channel, Dataset, Fixes, LocalFrame, RateStats, Recording, Reference
-from .readers import FORMATS, detect_format, read
+from .readers import FORMATS, detect_format, read, read_fixes
 
 __version__ = "0.1.0"
 
@@ -31,5 +31,6 @@ __all__ = [
     "__version__",
     "detect_format",
     "read",
+    "read_fixes",
     "readers",
 ]

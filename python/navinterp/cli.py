@@ -31,6 +31,16 @@ class _Progress:
         self.bar.close()
 
 
+def _unit_pairs(ctx, param, values):
+    out = {}
+    for v in values:
+        key, sep, unit = v.partition("=")
+        if not sep or not key or not unit:
+            raise click.BadParameter(f"{v!r} is not NAME=UNIT (e.g. acc=g)", ctx=ctx, param=param)
+        out[key.strip()] = unit.strip()
+    return out or None
+
+
 def reader_options(fn):
     """Options shared by every command that reads a recording."""
     opts = [
@@ -42,6 +52,11 @@ def reader_options(fn):
                      help="Recording duration in s, for logs without time stamps: dt = duration / samples."),
         click.option("--board", type=click.Path(dir_okay=False, path_type=Path), default=None,
                      help="Board description TOML (default: the thesis board)."),
+        click.option("--unit", "units", multiple=True, callback=_unit_pairs,
+                     help="Unit of a generic-CSV column or channel prefix the header lacks, NAME=UNIT "
+                          "(e.g. acc=g, gyr=deg/s, t=ms); repeatable."),
+        click.option("--sensor", default=None, help="Which sensor of a multi-sensor file (gaitmap: "
+                     "left_sensor or right_sensor)."),
         click.option("--skip-bad-lines", is_flag=True,
                      help="Drop malformed lines and report them, instead of stopping at the first ones."),
     ]
@@ -50,25 +65,35 @@ def reader_options(fn):
     return fn
 
 
-def load(path: Path, fmt, rate, duration, board, skip_bad_lines):
-    """Read a recording with the options the user gave; only pass what the reader accepts."""
+# CLI option name of each reader keyword, for messages.
+_OPTION_NAMES = {"rate": "--rate", "duration": "--duration", "board": "--board", "units": "--unit",
+                 "sensor": "--sensor", "on_bad_line": "--skip-bad-lines"}
+
+
+def load(path: Path, fmt, skip_bad_lines=False, **given):
+    """Read a recording with the options the user gave. An option the format's reader does not take
+    is a usage error, not silently ignored."""
+    import inspect
+
     from . import readers
 
     name = fmt or readers.detect_format(path)
-    options = {"on_bad_line": "skip" if skip_bad_lines else "strict"}
-    if name == "board-log":
-        progress = _Progress(path.name)
-        options.update(rate=rate, duration=duration, board=board, progress=progress)
-        try:
-            return readers.read(path, format=name, **options)
-        finally:
+    reader = FORMATS[name].read
+    params = inspect.signature(reader).parameters
+    options = {k: v for k, v in given.items() if v is not None}
+    if skip_bad_lines:
+        options["on_bad_line"] = "skip"
+    unsupported = [_OPTION_NAMES.get(k, k) for k in options if k not in params]
+    if unsupported:
+        raise click.UsageError(f"{path} is {name}; {', '.join(unsupported)} does not apply to that format")
+    progress = None
+    if "progress" in params:
+        progress = options["progress"] = _Progress(path.name)
+    try:
+        return readers.read(path, format=name, **options)
+    finally:
+        if progress is not None:
             progress.close()
-    if rate is not None or duration is not None:
-        raise click.UsageError(f"--rate/--duration apply to logs without time stamps; {path} is {name}, "
-                               "which has its own")
-    if board is not None:
-        options["board"] = board
-    return readers.read(path, format=name, **options)
 
 
 @click.group(context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
@@ -84,10 +109,10 @@ def main():
 @main.command()
 @click.argument("file", type=click.Path(exists=True, dir_okay=False, path_type=Path))
 @reader_options
-def info(file, fmt, rate, duration, board, skip_bad_lines):
+def info(file, fmt, **reader_opts):
     """Describe a recording: format, duration (s), sample rate (Hz) and jitter, channels with their
     ranges, saturated samples, malformed lines, fixes and reference found."""
-    ds = load(file, fmt, rate, duration, board, skip_bad_lines)
+    ds = load(file, fmt, **reader_opts)
     rec = ds.recording
     st = rec.rate_stats()
     m = rec.metadata
@@ -144,11 +169,11 @@ def info(file, fmt, rate, duration, board, skip_bad_lines):
 @click.option("--fixes-output", type=click.Path(dir_okay=False, path_type=Path), default=None,
               help="Also write the file's fixes (generic fixes CSV, m in ENU).")
 @reader_options
-def convert(file, output, fixes_output, fmt, rate, duration, board, skip_bad_lines):
+def convert(file, output, fixes_output, fmt, **reader_opts):
     """Convert a recording to the generic CSV or Parquet format (SI units, raw counts beside)."""
     from .export import write_fixes, write_recording
 
-    ds = load(file, fmt, rate, duration, board, skip_bad_lines)
+    ds = load(file, fmt, **reader_opts)
     write_recording(ds.recording, output)
     click.echo(f"wrote {output}: {len(ds.recording)} samples, {len(ds.recording.channels)} channels")
     if fixes_output is not None:

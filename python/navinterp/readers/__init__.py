@@ -37,6 +37,12 @@ def register(name: str, description: str, sniff: Callable[[Path], bool]):
     return deco
 
 
+def check_on_bad_line(on_bad_line: str) -> None:
+    """The one check of every reader's `on_bad_line` option."""
+    if on_bad_line not in ("strict", "skip"):
+        raise ValueError(f"on_bad_line must be 'strict' or 'skip', got {on_bad_line!r}")
+
+
 def head_text(path: Path, n_bytes: int = 4096) -> str:
     """The first bytes of a file as text (for sniffing); empty if unreadable or binary."""
     try:
@@ -75,15 +81,38 @@ def read(path: str | Path, format: str | None = None, **options) -> Dataset:
     return info.read(p, **options)
 
 
-# One module per format; importing a module registers its reader. Order = detection priority.
+def read_fixes(path: str | Path, *, recording=None, origin=None, on_bad_line: str = "strict"):
+    """Fixes from a file: an RTKLIB solution (`.pos`, `%` header) or the generic fixes CSV
+    (docs/formats.md). RTKLIB times are put on `recording`'s time base when it carries
+    `metadata["epoch_gpst"]` (the rtklib IMU reader sets it); generic CSV times are seconds on the
+    recording's time base already. `origin` (lat, lon[, h]) fixes the ENU origin of geodetic fixes."""
+    from ..model import LocalFrame
+
+    p = Path(path)
+    if not p.is_file():
+        raise FormatError(p, "no such file")
+    first = next((ln for ln in head_text(p).splitlines() if ln.strip()), "")
+    if first.startswith("%"):
+        from .rtklib import read_rtklib_pos
+
+        frame = origin if origin is None or isinstance(origin, LocalFrame) else LocalFrame(*origin)
+        epoch = None if recording is None else recording.metadata.get("epoch_gpst")
+        return read_rtklib_pos(p, frame, epoch_gpst=epoch, on_bad_line=on_bad_line)
+    from .fixes_csv import read_fixes as read_fixes_csv
+
+    return read_fixes_csv(p, origin, on_bad_line=on_bad_line)
+
+
+# One module per format; importing a module registers its reader. Order = detection priority:
+# the specific dataset formats first, the generic CSV (which any CSV with a time column resembles) last.
 _MODULES = (
     "board_log",
-    "generic_csv",
     "rtklib",
     "ms_indoor",
     "furseal",
     "broad",
     "gaitmap",
+    "generic_csv",
 )
 for _m in _MODULES:
     importlib.import_module(f"{__name__}.{_m}")

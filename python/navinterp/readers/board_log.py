@@ -18,7 +18,7 @@ from ..board import BoardDescription
 from ..corrections.temperature import ad22103_celsius, compensate_temperature
 from ..errors import BadLine, FormatError, MalformedLinesError, MissingTimeBaseError
 from ..model import Channel, Dataset, Recording
-from . import head_text, register
+from . import check_on_bad_line, head_text, register
 
 _LINE = re.compile(r"^\s*[0-9A-Fa-f]{1,4}(,[0-9A-Fa-f]{1,4}){11}\r?$")
 _AXES = ("x", "y", "z")
@@ -84,8 +84,7 @@ def read_board_log(
     if board.n_columns != _core.BOARD_LOG_COLUMNS:
         raise FormatError(board.source, f"the board-log reader reads {_core.BOARD_LOG_COLUMNS} columns; "
                                         f"this board description has {board.n_columns}")
-    if on_bad_line not in ("strict", "skip"):
-        raise ValueError(f"on_bad_line must be 'strict' or 'skip', got {on_bad_line!r}")
+    check_on_bad_line(on_bad_line)
     check_time_base(path, rate, duration, board)
     try:
         parsed = _core.parse_board_log(str(path), on_bad_line == "skip", progress)

@@ -15,8 +15,7 @@ import numpy as np
 
 from ..errors import FormatError
 from ..model import Channel, Dataset, Recording, Reference
-from . import register
-from .generic_csv import check_on_bad_line
+from . import check_on_bad_line, register
 
 _HDF5_MAGIC = b"\x89HDF\r\n\x1a\n"
 _SHAPES = {"imu_acc": 3, "imu_gyr": 3, "imu_mag": 3, "opt_quat": 4, "opt_pos": 3, "movement": None}
@@ -48,7 +47,7 @@ def _trial_description(path: Path) -> dict | None:
 
 
 @register("broad", "BROAD benchmark trial (HDF5): IMU acc/gyr/mag with optical position and attitude", _sniff)
-def read_broad(path: str | Path, *, on_bad_line: str = "strict", **_ignored) -> Dataset:
+def read_broad(path: str | Path, *, on_bad_line: str = "strict") -> Dataset:
     """Read a BROAD trial: Recording (accelerometer, gyroscope, magnetometer, movement) and Reference
     (optical position and quaternion, NaN where occluded; NaN counts in the reference metadata).
     `on_bad_line` is accepted for a uniform interface; HDF5 arrays have no lines to skip."""

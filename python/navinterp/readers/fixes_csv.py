@@ -17,10 +17,10 @@ import numpy as np
 from ..errors import BadLine, FormatError, MalformedLinesError
 from ..model import Fixes, LocalFrame
 from ..units import UNITS, to_si
+from . import check_on_bad_line
 from .generic_csv import (
     TIME_NAMES,
     _csv_header,
-    check_on_bad_line,
     increasing_time_bad_lines,
     split_preamble,
 )

@@ -25,7 +25,7 @@ import numpy as np
 
 from ..errors import BadLine, FormatError, MalformedLinesError
 from ..model import Channel, Dataset, Fixes, LocalFrame, Recording
-from . import head_text, register
+from . import check_on_bad_line, head_text, register
 
 HEADER = "Date,Time,Depth,MagSurge,MagSway,MagHeave,AccSurge,AccSway,AccHeave"
 RATE_HZ = 16
@@ -55,11 +55,6 @@ def _unix(date: str, clock: str) -> int | None:
 
 def _iso(sec: float) -> str:
     return time.strftime("%Y-%m-%d %H:%M:%S", time.gmtime(math.floor(sec))) + " UTC"
-
-
-def _check_mode(on_bad_line: str) -> None:
-    if on_bad_line not in ("strict", "skip"):
-        raise ValueError(f"on_bad_line must be 'strict' or 'skip', got {on_bad_line!r}")
 
 
 def read_furseal_raw(path: Path, on_bad_line: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, list, list]:
@@ -185,7 +180,7 @@ def read_furseal(path: str | Path, *, gps: str | Path | None = None, on_bad_line
     """Read rawdata.csv and the GPS fixes of `gps` (default: gpsdata02.csv beside it; `gps=False`
     for none). `on_bad_line`: "strict" or "skip"."""
     path = Path(path)
-    _check_mode(on_bad_line)
+    check_on_bad_line(on_bad_line)
     sec, sub, v, lines, bad, partial = read_furseal_raw(path, on_bad_line)
     if len(sec) < 2:
         raise FormatError(path, f"{len(sec)} usable rows; a recording needs at least 2")

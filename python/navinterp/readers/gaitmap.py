@@ -18,8 +18,8 @@ import numpy as np
 from ..errors import FormatError, MalformedLinesError
 from ..model import Channel, Dataset, Recording, Reference
 from ..units import to_si
-from . import head_text, register
-from .generic_csv import check_on_bad_line, increasing_time_bad_lines, parse_numeric_lines
+from . import check_on_bad_line, head_text, register
+from .generic_csv import increasing_time_bad_lines, parse_numeric_lines
 
 IMU_RATE_HZ = 204.8
 MOCAP_RATE_HZ = 100.0
@@ -83,7 +83,7 @@ def _strides(path: Path, foot: str) -> dict[str, np.ndarray] | None:
 
 @register("gaitmap-example", "gaitmap example foot IMU CSV (two-row header, both feet; 204.8 Hz)", _sniff)
 def read_gaitmap(path: str | Path, *, sensor: str = "left_sensor", on_bad_line: str = "strict",
-                 rate: float | None = None, **_ignored) -> Dataset:
+                 rate: float | None = None) -> Dataset:
     """Read one foot's IMU (`sensor` "left_sensor" or "right_sensor") with gyro converted to rad/s.
     The Reference is that foot's heel marker (FCC, m, lab frame) from `mocap_sample.csv` beside the
     file; all markers are in `reference.metadata["markers"]`, stride borders/events in the metadata."""

@@ -21,7 +21,7 @@ import numpy as np
 from ..errors import BadLine, FormatError, MalformedLinesError
 from ..model import Channel, Dataset, Recording
 from ..units import RAW_UNITS, UNITS, to_si
-from . import head_text, register
+from . import check_on_bad_line, head_text, register
 
 TIME_NAMES = ("t", "time")
 VECTOR_PREFIXES = {"acc": "accelerometer", "gyr": "gyroscope", "gyro": "gyroscope", "mag": "magnetometer"}
@@ -63,11 +63,6 @@ def parse_metadata_value(text: str) -> Any:
         return json.loads(text)
     except ValueError:
         return text
-
-
-def check_on_bad_line(on_bad_line: str) -> None:
-    if on_bad_line not in ("strict", "skip"):
-        raise ValueError(f"on_bad_line must be 'strict' or 'skip', got {on_bad_line!r}")
 
 
 @dataclass
@@ -414,8 +409,8 @@ def _sniff_csv(path: Path) -> bool:
 
 @register("generic-csv", "generic recording CSV: header `t[s],acc_x[m/s^2],...` with units in brackets",
           _sniff_csv)
-def read_generic_csv(path: str | Path, *, units: Mapping[str, str] | None = None, on_bad_line: str = "strict",
-                     **_ignored) -> Dataset:
+def read_generic_csv(path: str | Path, *, units: Mapping[str, str] | None = None,
+                     on_bad_line: str = "strict") -> Dataset:
     """Read a generic recording CSV (docs/formats.md). `units` declares units the header lacks, by
     prefix (`{"acc": "g"}`), channel name or column name. `on_bad_line`: "strict" (error naming the
     first bad lines) or "skip" (drop them, reported in `metadata["bad_lines"]`)."""
@@ -451,8 +446,8 @@ def _sniff_parquet(path: Path) -> bool:
 
 @register("generic-parquet", "generic recording Parquet: the generic CSV's columns, units in the names "
           "or in the field metadata", _sniff_parquet)
-def read_generic_parquet(path: str | Path, *, units: Mapping[str, str] | None = None, on_bad_line: str = "strict",
-                         **_ignored) -> Dataset:
+def read_generic_parquet(path: str | Path, *, units: Mapping[str, str] | None = None,
+                         on_bad_line: str = "strict") -> Dataset:
     """Read the generic columns from Parquet. A column's unit comes from `name[unit]` or its Arrow field
     metadata `unit`; schema metadata becomes recording metadata. Bad rows are numbered from 1."""
     import pyarrow as pa

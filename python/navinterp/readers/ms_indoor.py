@@ -19,7 +19,7 @@ import numpy as np
 
 from ..errors import BadLine, FormatError, MalformedLinesError
 from ..model import Channel, Dataset, Fixes, Recording
-from . import head_text, register
+from . import check_on_bad_line, head_text, register
 
 # type -> (channel name, number of values used, unit, axes)
 _SENSORS = {
@@ -58,8 +58,7 @@ def read_ms_indoor(path: str | Path, *, on_bad_line: str = "strict") -> Dataset:
     """Read one path file. `on_bad_line`: "strict" (error listing the bad lines) or "skip" (drop them,
     listed in `metadata["bad_lines"]`)."""
     path = Path(path)
-    if on_bad_line not in ("strict", "skip"):
-        raise ValueError(f"on_bad_line must be 'strict' or 'skip', got {on_bad_line!r}")
+    check_on_bad_line(on_bad_line)
     meta: dict = {"source": str(path), "format": "ms-indoor", "sensors": {}, "header": {}}
     bad: list[BadLine] = []
     data: dict[str, tuple[list, list, list]] = {k: ([], [], []) for k in [*_SENSORS, _WAYPOINT]}

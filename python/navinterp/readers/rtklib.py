@@ -32,7 +32,7 @@ import numpy as np
 from ..errors import BadLine, FormatError, MalformedLinesError
 from ..model import Channel, Dataset, Fixes, LocalFrame, Recording
 from ..units import to_si
-from . import head_text, register
+from . import check_on_bad_line, head_text, register
 
 _FIELDS = ("acc_x", "acc_y", "acc_z", "gyr_x", "gyr_y", "gyr_z", "counter")
 _NUM = re.compile(r"^\s*-?\d+(\.\d*)?\s*$")
@@ -59,11 +59,6 @@ def _sniff(path: Path) -> bool:
     return ok >= 0.6 * len(body)
 
 
-def _check_mode(on_bad_line: str) -> None:
-    if on_bad_line not in ("strict", "skip"):
-        raise ValueError(f"on_bad_line must be 'strict' or 'skip', got {on_bad_line!r}")
-
-
 def _number(text: str, i: int, name: str, line: int, bad: list[BadLine]) -> float | None:
     try:
         v = float(text)
@@ -81,7 +76,7 @@ def read_tag(path: str | Path, on_bad_line: str = "strict") -> dict:
     (ms since start, byte offset) records. A cut-off last record is an error, or dropped and
     reported in skip mode."""
     path = Path(path)
-    _check_mode(on_bad_line)
+    check_on_bad_line(on_bad_line)
     data = path.read_bytes()
     if len(data) < TAG_RECORDS_START:
         raise FormatError(path, f"truncated time-tag file: {len(data)} bytes, the header needs {TAG_RECORDS_START}")
@@ -223,7 +218,7 @@ def read_rtklib_imu(
     given paths; `pos=False` reads no fixes). `on_bad_line`: "strict" or "skip".
     `repeated_values`: "drop" stale re-reads (default) or "keep" them."""
     path = Path(path)
-    _check_mode(on_bad_line)
+    check_on_bad_line(on_bad_line)
     if repeated_values not in ("drop", "keep"):
         raise ValueError(f"repeated_values must be 'drop' or 'keep', got {repeated_values!r}")
     tag_path = Path(tag) if tag is not None else _tag_path(path)
@@ -350,7 +345,7 @@ def read_rtklib_pos(path: str | Path, origin: LocalFrame | None = None, *, epoch
     `metadata["epoch_gpst"]`). σ per axis from sde, sdn, sdu; velocity (ve, vn, vu) and its σ where the
     file has them; Q (1 fixed, 2 float, ...), ns and the other columns in `extra`."""
     path = Path(path)
-    _check_mode(on_bad_line)
+    check_on_bad_line(on_bad_line)
     names: list[str] | None = None
     bad: list[BadLine] = []
     rows, tsec, tfrac, numbers = [], [], [], []
