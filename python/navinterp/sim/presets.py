@@ -1,0 +1,320 @@
+"""Named simulation scenarios with stable names (accuracy benchmarks refer to them), and running
+one: truth → sensor models → board log / IMU CSV, fixes, truth CSV and a JSON of every parameter.
+
+Random streams: one `numpy.random.SeedSequence(seed)` is spawned into independent streams per
+component (accelerometer, gyro, magnetometer, board ADC extras, fixes), so the same seed gives
+bit-identical files and changing one component's parameters leaves the others' noise unchanged.
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path as FsPath
+
+import numpy as np
+
+from ..board import BoardDescription
+from . import imu as imu_models
+from .board_log_writer import thesis_counts, write_board_log, write_imu_csv
+from .fixes import gnss_fixes, reference_fixes, write_fixes_csv, write_positions_csv
+from .magnetic import AttachedMagnet, DipolePatch, MagnetometerModel
+from .temperature import Constant
+from .temperature import Ramp as TempRamp
+from .trajectories import Leg, Motion, Path, Ramp, Trajectory, TruthState, running, strides, trapezoid, walking
+
+THESIS_RATE_HZ = 2829 / 38.0  # the thesis test recording: 2829 samples in 38 s (74.45 Hz)
+MEMS_RATE_HZ = 100.0
+
+
+@dataclass
+class Scenario:
+    name: str
+    description: str
+    trajectory: Trajectory
+    board: str  # "thesis" (board log, ADC counts) or "mems" (generic IMU CSV)
+    rate_hz: float
+    temperature: object = field(default_factory=Constant)
+    magnetometer: MagnetometerModel = field(default_factory=MagnetometerModel)
+    reference_times: tuple[float, ...] = ()  # s; "end" is appended as the last sample's time
+    gnss: dict | None = None  # gnss_fixes() keyword arguments
+    accelerometer: imu_models.TriadModel | None = None
+    gyroscope: imu_models.TriadModel | None = None
+
+    def __post_init__(self):
+        if self.accelerometer is None:
+            self.accelerometer = (imu_models.thesis_accelerometer() if self.board == "thesis"
+                                  else imu_models.mems_accelerometer())
+        if self.gyroscope is None:
+            self.gyroscope = imu_models.thesis_gyroscope() if self.board == "thesis" else imu_models.mems_gyroscope()
+
+    def times(self) -> np.ndarray:
+        """Sample k at k/rate, as the board-log reader's time base gives it (t = 0 … < duration)."""
+        return np.arange(round(self.trajectory.duration * self.rate_hz)) / self.rate_hz
+
+
+@dataclass
+class SimResult:
+    scenario: Scenario
+    seed: int
+    t: np.ndarray
+    truth: TruthState
+    temperature_c: np.ndarray
+    accel: np.ndarray  # m/s², measured, body frame
+    gyro: np.ndarray  # rad/s
+    mag: np.ndarray  # µT
+    counts: np.ndarray | None  # (N, 12) thesis board counts
+    fixes: list  # [(name, Fixes, truth positions)]
+    bias_parts: dict
+
+
+def run(sc: Scenario, seed: int = 0) -> SimResult:
+    streams = [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(5)]
+    t = sc.times()
+    truth = sc.trajectory.state(t)
+    temp = sc.temperature(t)
+    acc, acc_parts = sc.accelerometer.measure(truth.f_b, t, temp, streams[0])
+    gyr, gyr_parts = sc.gyroscope.measure(truth.w_b, t, temp, streams[1])
+    mag = sc.magnetometer.measure(t, truth.rotation, truth.p, streams[2])
+    counts = None
+    if sc.board == "thesis":
+        counts, _ = thesis_counts(acc, gyr, mag, temp, streams[3], sc.rate_hz)
+    fixes = []
+    if sc.reference_times or sc.board:
+        times = [*sc.reference_times, float(t[-1])] if sc.reference_times else [0.0, float(t[-1])]
+        f, p = reference_fixes(sc.trajectory, times)
+        fixes.append(("fixes", f, p))
+    if sc.gnss:
+        f, p = gnss_fixes(sc.trajectory, streams[4], t1=float(t[-1]), **sc.gnss)
+        fixes.append(("gnss", f, p))
+    parts = {"accelerometer": acc_parts, "gyroscope": gyr_parts}
+    return SimResult(sc, seed, t, truth, temp, acc, gyr, mag, counts, fixes, parts)
+
+
+TRUTH_HEADER = ("t[s],x[m],y[m],z[m],vx[m/s],vy[m/s],vz[m/s],qw,qx,qy,qz,wx[rad/s],wy[rad/s],wz[rad/s],"
+                "fx[m/s^2],fy[m/s^2],fz[m/s^2]")
+
+
+def write(res: SimResult, out: str | FsPath) -> list[FsPath]:
+    """Write the recording (board.log or imu.csv), fixes (+ their truth), truth.csv, params.json."""
+    out = FsPath(out)
+    out.mkdir(parents=True, exist_ok=True)
+    sc, tr = res.scenario, res.truth
+    written = []
+    if res.counts is not None:
+        write_board_log(out / "board.log", res.counts)
+        written.append(out / "board.log")
+    else:
+        write_imu_csv(out / "imu.csv", res.t, res.accel, res.gyro, res.mag, res.temperature_c)
+        written.append(out / "imu.csv")
+    for name, f, p in res.fixes:
+        write_fixes_csv(out / f"{name}.csv", f)
+        write_positions_csv(out / f"{name}_truth.csv", f.t, p)
+        written += [out / f"{name}.csv", out / f"{name}_truth.csv"]
+    data = np.column_stack([res.t, tr.p, tr.v, tr.q, tr.w_b, tr.f_b])
+    np.savetxt(out / "truth.csv", data, fmt="%.17g", delimiter=",", header=TRUTH_HEADER, comments="")
+    written.append(out / "truth.csv")
+    params = {
+        "preset": sc.name, "description": sc.description, "seed": res.seed, "board": sc.board,
+        "rate_hz": sc.rate_hz, "n_samples": int(res.t.size), "duration_s": sc.trajectory.duration,
+        "read_back": ({"format": "board-log", "rate": sc.rate_hz} if sc.board == "thesis" else {"format": "imu-csv"}),
+        "frames": "body x forward, y left, z up; navigation ENU; q body->ENU (w, x, y, z); flat non-rotating Earth",
+        "gravity_enu_m_s2": [0.0, 0.0, -9.80665],
+        "motion": _plain(sc.trajectory.motion.__dict__),
+        "temperature": sc.temperature.describe(),
+        "accelerometer": sc.accelerometer.describe(),
+        "gyroscope": sc.gyroscope.describe(),
+        "magnetometer": sc.magnetometer.describe(),
+        "gnss": sc.gnss,
+    }
+    if sc.board == "thesis":
+        from . import board_log_writer as w
+
+        params["thesis_board"] = {"mag_ut_per_count": w.MAG_UT_PER_COUNT, "gas_levels": list(w.GAS_LEVELS),
+                                  "temperature_noise_counts": w.TEMPERATURE_NOISE_COUNTS,
+                                  "board_description": BoardDescription.thesis().source}
+    (out / "params.json").write_text(json.dumps(_plain(params), indent=2, sort_keys=True) + "\n")
+    written.append(out / "params.json")
+    return written
+
+
+def _plain(x):
+    if isinstance(x, dict):
+        return {str(k): _plain(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_plain(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return x.tolist()
+    if isinstance(x, (np.floating, np.integer, np.bool_)):
+        return x.item()
+    if hasattr(x, "__dataclass_fields__"):
+        return _plain(x.__dict__)
+    return x
+
+
+# --- presets ----------------------------------------------------------------------------------
+
+
+def _loop(length_per_lap: float, speed: float, duration: float | None, default_laps: float, still: float = 2.0):
+    """(laps, duration): either the default number of laps, or as many as fit `duration` at `speed`."""
+    if duration is None:
+        return default_laps, 2 * still + default_laps * length_per_lap / speed + 1.0
+    return max(0.1, (duration - 2 * still - 1.0) * speed / length_per_lap), duration
+
+
+def _single_leg(name, path, duration, motion, ramp=1.5, still=2.0) -> Trajectory:
+    return Trajectory(name, [Leg(path, still, duration - still, trapezoid(path.length, still, duration - still, ramp))],
+                      duration, motion)
+
+
+def thesis_walk_trajectory(duration: float = 38.0, motion: Motion | None = None) -> Trajectory:
+    """The thesis test: stand, walk 10 m along x (east), turn round at x = 10 m (there at 16 s of
+    38), walk back to the origin, stand. Times scale with `duration`."""
+    k = duration / 38.0
+    out = Path.line(10.0)
+    back = Path.line(10.0, start=(10.0, 0.0, 0.0), heading=np.pi)
+    legs = [Leg(out, 3 * k, 15 * k, trapezoid(10.0, 3 * k, 15 * k, 1.5)),
+            Leg(back, 17 * k, 35 * k, trapezoid(10.0, 17 * k, 35 * k, 1.5))]
+    return Trajectory("thesis-walk", legs, duration, motion or walking())
+
+
+def circle_trajectory(radius=5.0, laps=2.0, speed=1.2, duration=None, motion=None) -> Trajectory:
+    laps, duration = _loop(2 * np.pi * radius, speed, duration, laps)
+    length = laps * 2 * np.pi * radius
+    path = Path(length, start=(radius, 0.0, 0.0), heading=np.pi / 2,
+                bends=[Ramp(0.0, length, length / radius, 1e-3)])
+    return _single_leg("circle", path, duration, motion or walking())
+
+
+def _corner_path(sides, radius, smooth, laps=1.0):
+    """A closed polygon with rounded 90° left corners: straights `sides` (m), corner `radius` (m)."""
+    bends, s = [], 0.0
+    arc = 0.5 * np.pi * radius
+    seq = list(sides) * int(np.ceil(laps))
+    for side in seq:
+        s += side
+        bends.append(Ramp(s, arc, 0.5 * np.pi, smooth))
+        s += arc
+    lap = sum(sides) + len(sides) * arc
+    return Path(lap * laps, bends=bends)
+
+
+def _track_path(laps=1.0, straight=84.39, radius=36.5, smooth=5.0):
+    """A 400 m sports track (IAAF standard: 84.39 m straights, 36.5 m bend radius), anticlockwise."""
+    bends, s = [], 0.0
+    arc = np.pi * radius
+    for _ in range(int(np.ceil(laps))):
+        s += straight
+        bends.append(Ramp(s, arc, np.pi, smooth))
+        s += arc + straight
+        bends.append(Ramp(s, arc, np.pi, smooth))
+        s += arc
+    return Path(laps * (2 * straight + 2 * arc), bends=bends)
+
+
+def _stairs_trajectory(floors=3, floor_height=3.0, flight_length=4.0, duration=None) -> Trajectory:
+    """Up `floors` floors, two flights each (half a floor each, 4 m horizontal), a 180° turn on
+    every landing (2 s); walking at 1.6 steps/s with a softer bounce."""
+    flight_t, turn_t, still = 5.0, 2.0, 2.0
+    n = 2 * floors
+    natural = 2 * still + n * flight_t + (n - 1) * turn_t
+    k = 1.0 if duration is None else duration / natural
+    legs, start, heading, t = [], np.zeros(3), 0.0, still * k
+    for _ in range(n):
+        p = Path.line(flight_length, start=start, heading=heading, rise=0.5 * floor_height)
+        legs.append(Leg(p, t, t + flight_t * k, trapezoid(flight_length, t, t + flight_t * k, 1.0)))
+        start, heading, t = p.end(), heading + np.pi, t + (flight_t + turn_t) * k
+    return Trajectory("stairs", legs, natural * k, walking(step_frequency=1.6, vertical_acc=1.5, forward_acc=0.8))
+
+
+def _car_trajectory(duration=None) -> Trajectory:
+    straights, radii, turns = (300.0, 400.0, 300.0), (40.0, 60.0), (-0.5 * np.pi, 0.5 * np.pi)
+    bends, s = [], straights[0]
+    for r, turn, nxt in zip(radii, turns, straights[1:], strict=True):
+        bends.append(Ramp(s, abs(turn) * r, turn, 10.0))
+        s += abs(turn) * r + nxt
+    climbs = [Ramp(100.0, 150.0, 8.0, 30.0), Ramp(250.0, 150.0, -8.0, 30.0), Ramp(700.0, 200.0, 6.0, 40.0)]
+    path = Path(s, bends=bends, climbs=climbs)
+    speed = 14.0  # m/s, 50 km/h in town
+    duration = duration or 4.0 + s / speed + 5.0
+    return _single_leg("car", path, duration, Motion(kind="car", follow_grade=True), ramp=5.0)
+
+
+def _foot_trajectory(duration=None) -> Trajectory:
+    """Foot-mounted IMU, two laps of a 10 × 5 m rectangle (rounded 1 m corners): strides of
+    1.1 s, 40 % swing, 10 cm foot lift and a 25° toe-off/heel-strike pitch (typical gait, assumed)."""
+    path = _corner_path((10.0, 5.0, 10.0, 5.0), 1.0, 1.0, laps=2)
+    stride_t = 1.1
+    n = int(np.ceil(path.length / 1.4))
+    natural = 2.0 + n * stride_t + 2.0
+    duration = duration or natural
+    prof = strides(path.length, 2.0, duration - 2.0, stride_t, 0.4)
+    mo = Motion(kind="foot", foot_lift=0.10, foot_pitch=np.radians(25.0))
+    return Trajectory("foot", [Leg(path, 2.0, duration - 2.0, prof)], duration, mo)
+
+
+def _free_path_trajectory(duration=None) -> Trajectory:
+    wp = np.array([[0, 0, 0], [8, 2, 0], [12, 10, 0], [5, 15, 0], [-4, 9, 0], [-2, 2, 0]], dtype=float)
+    path = Path.through(wp)
+    duration = duration or 4.0 + path.length / 1.2 + 1.5
+    return _single_leg("free-path", path, duration, walking())
+
+
+def _steel_door() -> DipolePatch:
+    return DipolePatch("steel door", position=(5.0, 1.0, 1.0), moment=(0.0, 15.0, -10.0))
+
+
+@dataclass(frozen=True)
+class Preset:
+    name: str
+    description: str
+    build: Callable[[float | None, str | None], Scenario]
+
+
+def _mk(name, desc, board, traj_fn, **kw):
+    def build(duration=None, board_override=None):
+        b = board_override or board
+        rate = THESIS_RATE_HZ if b == "thesis" else kw.get("rate", MEMS_RATE_HZ)
+        return Scenario(name, desc, traj_fn(duration), b, rate, **{k: v for k, v in kw.items() if k != "rate"})
+    return Preset(name, desc, build)
+
+
+PRESETS: dict[str, Preset] = {p.name: p for p in [
+    _mk("thesis-walk", "thesis board in the hand, 10 m along x and back in 38 s; fixes at 0 s, 16 s (x = 10 m) "
+        "and the end", "thesis", lambda d: thesis_walk_trajectory(d or 38.0),
+        temperature=Constant(26.48), reference_times=(0.0, 16.0)),
+    _mk("thesis-walk-mems", "the thesis walk with a modern MEMS IMU at 100 Hz", "mems",
+        lambda d: thesis_walk_trajectory(d or 38.0), temperature=Constant(26.48), reference_times=(0.0, 16.0)),
+    _mk("trolley", "trolley (level, smooth) once round a 20 x 8 m corridor loop at ~1 m/s, thesis board",
+        "thesis", lambda d: _single_leg("trolley", _corner_path((18.0, 6.0, 18.0, 6.0), 1.0, 0.5), d or 60.0, Motion()),
+        reference_times=(0.0,)),
+    _mk("circle", "walking two laps of a 5 m radius circle at 1.2 m/s, board in the hand, thesis board",
+        "thesis", lambda d: circle_trajectory(duration=d), reference_times=(0.0,)),
+    _mk("rectangle", "running one lap of a 400 m sports track, thesis board; 1 Hz GNSS (2.5 m) with an outage "
+        "40-70 s", "thesis", lambda d: _single_leg("rectangle", _track_path(), d or 106.0, running(), ramp=3.0),
+        reference_times=(0.0,), gnss={"period": 1.0, "sigma": 2.5, "outages": [(40.0, 70.0)]}),
+    _mk("figure-eight", "walking a figure-eight of two 4 m circles past a steel door, modern MEMS 100 Hz",
+        "mems", lambda d: _single_leg("figure-eight", Path(16 * np.pi, start=(0, 0, 0), bends=[
+            Ramp(0.0, 8 * np.pi, 2 * np.pi, 0.5), Ramp(8 * np.pi, 8 * np.pi, -2 * np.pi, 0.5)]), d or 50.0, walking()),
+        reference_times=(0.0,), magnetometer=MagnetometerModel(patches=(_steel_door(),))),
+    _mk("stairs", "walking up three floors (six flights, 180-degree landing turns), thesis board; a fix on "
+        "every floor", "thesis", lambda d: _stairs_trajectory(duration=d),
+        reference_times=(0.0, 16.0, 30.0), temperature=TempRamp(25.88, 24.0, 0.0, 60.0)),
+    _mk("car", "car, 50 km/h, 1.2 km with two turns and hills, modern MEMS 100 Hz; 1 Hz GNSS with a tunnel "
+        "outage 30-60 s", "mems", _car_trajectory, reference_times=(0.0,),
+        gnss={"period": 1.0, "sigma": 2.5, "outages": [(30.0, 60.0)]},
+        magnetometer=MagnetometerModel(hard_iron_ut=(12.0, -8.0, 20.0),
+                                       soft_iron=((1.05, 0.02, 0.0), (0.02, 0.97, 0.01), (0.0, 0.01, 1.0)))),
+    _mk("foot", "foot-mounted IMU, two laps of a 10 x 5 m rectangle; stance phases with zero velocity; "
+        "modern MEMS 200 Hz", "mems", _foot_trajectory, rate=200.0, reference_times=(0.0,)),
+    _mk("free-path", "walking a free path through six waypoints, phone magnet attached 20-25 s, MEMS 100 Hz",
+        "mems", _free_path_trajectory, reference_times=(0.0,),
+        magnetometer=MagnetometerModel(magnets=(AttachedMagnet(20.0, 25.0, (30.0, -10.0, 5.0)),))),
+]}
+
+
+def scenario(name: str, duration: float | None = None, board: str | None = None) -> Scenario:
+    if name not in PRESETS:
+        raise KeyError(f"no preset {name!r}; presets are {', '.join(PRESETS)}")
+    return PRESETS[name].build(duration, board)
