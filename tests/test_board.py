@@ -15,11 +15,13 @@ def test_thesis_board_constants():
     assert b.sensors["accelerometer"].columns == (3, 2, 4)
     assert b.sensors["gyroscope"].columns == (6, 5, 7)
     assert b.sensors["magnetometer"].columns == (10, 12, 11)
-    assert dict(zip(AXES, b.sensors["gyroscope"].zero_counts)) == {"x": 2039.0574, "y": 2178.4546, "z": 2048.2855}
+    zero = dict(zip(AXES, b.sensors["gyroscope"].zero_counts, strict=True))
+    assert zero == {"x": 2039.0574, "y": 2178.4546, "z": 2048.2855}
     # ~140 counts per g
     assert 9.80665 / b.sensors["accelerometer"].scale_si_per_count == pytest.approx(140.0, rel=1e-4)
     # 0.66 mV/(deg/s) over 0.6103515625 mV/count
-    assert b.sensors["gyroscope"].scale_si_per_count == pytest.approx(0.6103515625 / 0.66 * 3.141592653589793 / 180, rel=1e-12)
+    deg = 3.141592653589793 / 180
+    assert b.sensors["gyroscope"].scale_si_per_count == pytest.approx(0.6103515625 / 0.66 * deg, rel=1e-12)
     assert b.extra_columns == {"gas": (8, 9)}
     assert b.rate_hz is None
 
