@@ -4,5 +4,6 @@
 //! [`corrections`] turn raw counts into corrected SI values. Nothing here knows about Python.
 
 pub mod corrections;
+pub mod estimate;
 pub mod nav;
 pub mod readers;

@@ -5,10 +5,11 @@
 use std::path::PathBuf;
 
 use navinterp_core::corrections::{block_average as blocks, temperature};
+use navinterp_core::estimate::double_integration;
 use navinterp_core::nav::quaternion::Quaternion;
 use navinterp_core::nav::strapdown::{NavState, Strapdown};
 use navinterp_core::readers::board_log::{self, BadLine, Edge, Mode, ParseError, ParseOptions};
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyReadwriteArray2, PyUntypedArrayMethods};
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyReadwriteArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyOSError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -199,6 +200,100 @@ fn strapdown<'py>(
     ))
 }
 
+fn contiguous<'a, T: numpy::Element, D: numpy::ndarray::Dimension>(
+    a: &'a numpy::PyReadonlyArray<'_, T, D>,
+    what: &str,
+) -> PyResult<&'a [T]> {
+    a.as_slice().map_err(|_| PyValueError::new_err(format!("{what} must be a C-contiguous array")))
+}
+
+fn model_inputs<'a>(
+    t: &'a PyReadonlyArray1<'_, f64>,
+    accel: &'a PyReadonlyArray2<'_, f64>,
+    attitude: &'a Option<PyReadonlyArray2<'_, f64>>,
+) -> PyResult<double_integration::Inputs<'a>> {
+    if accel.shape()[1] != 3 {
+        return Err(PyValueError::new_err(format!("accel must have shape (N, 3), got {:?}", accel.shape())));
+    }
+    let attitude = match attitude {
+        Some(q) if q.shape()[1] != 4 => {
+            return Err(PyValueError::new_err(format!("attitude must have shape (N, 4), got {:?}", q.shape())))
+        }
+        Some(q) => Some(contiguous(q, "attitude")?),
+        None => None,
+    };
+    Ok(double_integration::Inputs { t: contiguous(t, "t")?, accel: contiguous(accel, "accel")?, attitude })
+}
+
+/// Design rows of the linear double-integration model at sorted times `eval` (s): returns
+/// (P, V, tau) with P, V of shape (M, 3, 12) — position (m) and velocity (m/s) per unknown
+/// [σ (3), c (3), s0 (3), v0 (3)] — and tau = eval − t[0]. `accel` is the centered specific force
+/// (N×3, m/s², body); `attitude` (N×4, w x y z, body → ENU) or None for a parallel board.
+#[pyfunction]
+#[pyo3(signature = (t, accel, attitude, eval))]
+fn double_integration_rows<'py>(
+    py: Python<'py>,
+    t: PyReadonlyArray1<'py, f64>,
+    accel: PyReadonlyArray2<'py, f64>,
+    attitude: Option<PyReadonlyArray2<'py, f64>>,
+    eval: PyReadonlyArray1<'py, f64>,
+) -> PyResult<(Bound<'py, PyArray3<f64>>, Bound<'py, PyArray3<f64>>, Bound<'py, PyArray1<f64>>)> {
+    let inputs = model_inputs(&t, &accel, &attitude)?;
+    let e = contiguous(&eval, "eval")?;
+    let rows = py
+        .detach(|| double_integration::rows_at(&inputs, e))
+        .map_err(|err| PyValueError::new_err(err.to_string()))?;
+    let m = rows.len();
+    let np = double_integration::N_PARAMS;
+    let mut p = Vec::with_capacity(m * 3 * np);
+    let mut v = Vec::with_capacity(m * 3 * np);
+    let mut tau = Vec::with_capacity(m);
+    for r in &rows {
+        r.position.iter().for_each(|row| p.extend_from_slice(row));
+        r.velocity.iter().for_each(|row| v.extend_from_slice(row));
+        tau.push(r.tau);
+    }
+    Ok((
+        PyArray1::from_vec(py, p).reshape([m, 3, np])?,
+        PyArray1::from_vec(py, v).reshape([m, 3, np])?,
+        PyArray1::from_vec(py, tau),
+    ))
+}
+
+/// The path of the linear double-integration model for unknowns `x` (12) at every sample:
+/// (position N×3 m, velocity N×3 m/s, position σ N×3 m from `covariance` (12×12), NaN without it).
+#[pyfunction]
+#[pyo3(signature = (t, accel, attitude, x, covariance=None, gravity=vec![0.0, 0.0, -9.80665]))]
+fn double_integration_path<'py>(
+    py: Python<'py>,
+    t: PyReadonlyArray1<'py, f64>,
+    accel: PyReadonlyArray2<'py, f64>,
+    attitude: Option<PyReadonlyArray2<'py, f64>>,
+    x: Vec<f64>,
+    covariance: Option<PyReadonlyArray2<'py, f64>>,
+    gravity: Vec<f64>,
+) -> PyResult<Trajectory3<'py>> {
+    let inputs = model_inputs(&t, &accel, &attitude)?;
+    let x = vec_n::<{ double_integration::N_PARAMS }>(&x, "x")?;
+    let g = vec_n::<3>(&gravity, "gravity")?;
+    let cov = match &covariance {
+        Some(c) => Some(contiguous(c, "covariance")?),
+        None => None,
+    };
+    let path = py
+        .detach(|| double_integration::path(&inputs, &x, cov, g))
+        .map_err(|err| PyValueError::new_err(err.to_string()))?;
+    let n = inputs.t.len();
+    Ok((
+        PyArray1::from_vec(py, path.position).reshape([n, 3])?,
+        PyArray1::from_vec(py, path.velocity).reshape([n, 3])?,
+        PyArray1::from_vec(py, path.position_sigma).reshape([n, 3])?,
+    ))
+}
+
+/// Three N×3 arrays.
+type Trajectory3<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>);
+
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("BoardLogError", m.py().get_type::<BoardLogError>())?;
@@ -209,5 +304,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(compensate_linear, m)?)?;
     m.add_function(wrap_pyfunction!(block_average, m)?)?;
     m.add_function(wrap_pyfunction!(strapdown, m)?)?;
+    m.add_function(wrap_pyfunction!(double_integration_rows, m)?)?;
+    m.add_function(wrap_pyfunction!(double_integration_path, m)?)?;
     Ok(())
 }

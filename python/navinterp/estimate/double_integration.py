@@ -1,0 +1,271 @@
+"""Double integration with the calibration solved from the fixes: the thesis's parallel/double and
+free/double scenarios, done as one linear least-squares problem.
+
+Model (navigation frame ENU or the fixes' frame; body frame of the board): with R(t) the attitude
+(identity for a parallel board: its axes stay those of the fixes' frame), a(t) the measured specific
+force, ō a first offset estimate subtracted before anything is summed (DIGEST error 3), scale σ_j
+and residual offset δo_j per body axis,
+
+    p(t) = s0 + v0·τ + ∬ R(σ⊙(a − ō) − σ⊙δo) + g_n·τ²/2,   τ = t − t_0,
+
+rotated into the navigation frame *before* gravity g_n = (0, 0, −9.80665) is removed (DIGEST
+error 4). It is linear in (σ, c = σ⊙δo, s0, v0); the Rust core computes the design rows at the fix
+times and the path at every sample in one pass each.
+
+Unknowns and priors: σ has a prior N(1, `scale_sigma`) — a level walk cannot determine the vertical
+scale, and the report says which scales came from the prior. c, s0 have no prior: the fixes must
+determine them. v0 is 0 (± `rest_velocity_sigma`) when the recording starts at rest, otherwise
+unknown. Hence the minimum: fixes at 3 distinct times on every estimated axis (start position,
+scale and offset), 4 when the start velocity is unknown.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import _core
+from ..errors import NavinterpError
+from ..model import Fixes, Recording
+from .least_squares import LinearFit, Prior, RecursiveLinear, UndeterminedError, solve
+from .solution import Parameter, Solution
+
+GRAVITY = np.array([0.0, 0.0, -9.80665])  # m/s², ENU (z up)
+AXES = ("x", "y", "z")
+NAMES = tuple([f"scale_{a}" for a in AXES] + [f"c_{a}" for a in AXES] + [f"s0_{a}" for a in AXES]
+              + [f"v0_{a}" for a in AXES])
+
+
+class TooFewFixesError(NavinterpError):
+    """A method needs more fixes than it was given; the message says which are missing."""
+
+
+@dataclass
+class Options:
+    """Settings of the double-integration methods (units in the names)."""
+
+    scale_sigma: float = 0.05  # prior std of each scale factor (1), ADXL320-class sensitivity spread
+    fix_sigma_m: float = 0.05  # std of a fix that gives none (m)
+    start_at_rest: bool | None = None  # None: detected from the first second of data
+    rest_velocity_sigma_m_s: float = 0.01  # std of v0 when at rest (m/s)
+    accel_noise_density: float = 2.5e-3  # (m/s²)/√Hz, white noise for the path's σ between fixes (ADXL320: 250 µg/√Hz)
+
+
+def detect_rest(recording: Recording, seconds: float = 1.0) -> bool:
+    """True when the first `seconds` look static: the accelerometer norm varies by less than
+    0.6 m/s² and (if there is a gyro) the angular rate varies by less than 0.02 rad/s (std per axis;
+    the rate itself may carry an uncalibrated offset)."""
+    n = max(2, int(np.searchsorted(recording.t, recording.t[0] + seconds)))
+    a = recording["accelerometer"].data[:n]
+    still = np.ptp(np.linalg.norm(a, axis=1)) < 0.6
+    if "gyroscope" in recording:
+        still &= bool(np.all(recording["gyroscope"].data[:n].std(axis=0) < 0.02))
+    return bool(still)
+
+
+def first_offset(accel: np.ndarray, attitude: np.ndarray | None) -> np.ndarray:
+    """A first estimate of the accelerometer offset (body, m/s²): the mean measured specific force
+    minus the mean of gravity seen in the body frame, i.e. assuming the mean acceleration over the
+    recording is small. Only centers the sums; the fit finds the rest."""
+    up = -GRAVITY
+    if attitude is None:
+        g_body = np.broadcast_to(up, accel.shape)
+    else:
+        from scipy.spatial.transform import Rotation
+
+        g_body = Rotation.from_quat(attitude[:, [1, 2, 3, 0]]).inv().apply(up)
+    return (accel - g_body).mean(axis=0)
+
+
+def check_fixes(fixes: Fixes, recording: Recording, needed: int, method: str, why: str) -> list[int]:
+    """The navigation axes the fixes constrain; errors naming what is missing."""
+    t0, t1 = recording.t[0], recording.t[-1]
+    out = fixes.outside(t0, t1)
+    if out.size:
+        times = ", ".join(f"{fixes.t[i]:.3f} s" for i in out[:5])
+        raise NavinterpError(f"{method}: {out.size} fixes lie outside the recording ({t0:.3f} .. {t1:.3f} s): "
+                             f"{times}{' …' if out.size > 5 else ''}; drop them or choose fixes inside it")
+    axes = []
+    for a, name in enumerate(AXES):
+        known = np.isfinite(fixes.position[:, a])
+        if not known.any():
+            continue
+        times = np.unique(fixes.t[known])
+        if len(times) < needed:
+            have = ", ".join(f"{v:g} s" for v in times)
+            raise TooFewFixesError(
+                f"{method} needs fixes at {needed} or more distinct times on every axis it estimates ({why}); "
+                f"axis {name} has {len(times)} ({have}): add {needed - len(times)} more, e.g. a point passed "
+                f"at a known time between them")
+        axes.append(a)
+    if not axes:
+        raise TooFewFixesError(f"{method}: no fix gives any coordinate")
+    return axes
+
+
+def _equations(fixes: Fixes, rows_p: np.ndarray, tau: np.ndarray, axes: list[int], fix_sigma: float):
+    """Stack the fix equations: per fix and known axis, P·x = fix − g·τ²/2."""
+    H, y, s, where = [], [], [], []
+    for k in range(len(fixes)):
+        for a in axes:
+            v = fixes.position[k, a]
+            if np.isfinite(v):
+                H.append(rows_p[k, a])
+                y.append(v - GRAVITY[a] * tau[k] ** 2 / 2)
+                sig = fixes.sigma[k, a]
+                s.append(sig if np.isfinite(sig) else fix_sigma)
+                where.append((k, a))
+    return np.array(H), np.array(y), np.array(s), where
+
+
+class DoubleIntegration:
+    """Parallel board (`attitude=None`) or free-moving board (attitude per sample) double
+    integration with the calibration solved from the fixes."""
+
+    def __init__(self, name: str, options: Options | None = None):
+        self.name = name
+        self.options = options or Options()
+
+    def _setup(self, recording: Recording, fixes: Fixes, attitude: np.ndarray | None):
+        if "accelerometer" not in recording:
+            raise NavinterpError(f"{self.name} needs an accelerometer channel; the recording has "
+                                 f"{sorted(recording.channels)}")
+        acc = recording["accelerometer"]
+        if acc.unit != "m/s^2":
+            raise NavinterpError(f"{self.name} needs the accelerometer in m/s^2, got {acc.unit}")
+        at_rest = self.options.start_at_rest
+        if at_rest is None:
+            at_rest = detect_rest(recording)
+        needed = 3 if at_rest else 4
+        why = ("unknowns per axis: start position, scale, offset; start velocity 0 as the recording starts at rest"
+               if at_rest else "unknowns per axis: start position, start velocity, scale, offset")
+        axes = check_fixes(fixes, recording, needed, self.name, why)
+        a = np.asarray(acc.data, dtype=float)
+        if attitude is not None:
+            attitude = np.ascontiguousarray(attitude, dtype=float)
+            if attitude.shape != (len(recording), 4):
+                raise NavinterpError(f"attitude must have shape ({len(recording)}, 4), got {attitude.shape}")
+        center = first_offset(a, attitude)
+        centered = np.ascontiguousarray(a - center)
+        t = np.ascontiguousarray(recording.t)
+        o = self.options
+        mean = np.zeros(12)
+        mean[:3] = 1.0
+        sigma = np.full(12, np.inf)
+        sigma[:3] = o.scale_sigma
+        if at_rest:
+            sigma[9:] = o.rest_velocity_sigma_m_s
+        # navigation axes no fix constrains are not estimated (their s0, v0 columns are zero)
+        unused = [6 + a for a in range(3) if a not in axes] + [9 + a for a in range(3) if a not in axes]
+        return t, centered, attitude, center, axes, Prior(mean, sigma), unused, at_rest
+
+    def fit(self, recording: Recording, fixes: Fixes, attitude: np.ndarray | None = None) -> Solution:
+        t, centered, attitude, center, axes, prior, unused, at_rest = self._setup(recording, fixes, attitude)
+        rows_p, _, tau = _core.double_integration_rows(t, centered, attitude, np.ascontiguousarray(fixes.t))
+        H, y, s, where = _equations(fixes, rows_p, tau, axes, self.options.fix_sigma_m)
+        keep = np.array([i not in unused for i in range(12)])
+        names = [n for n, k in zip(NAMES, keep, strict=True) if k]
+        try:
+            fit = solve(H[:, keep], y, s, Prior(prior.mean[keep], prior.sigma[keep]), names)
+        except UndeterminedError as e:
+            raise TooFewFixesError(f"{self.name}: {e}") from None
+        x = np.zeros(12)
+        x[keep] = fit.x
+        cov = np.zeros((12, 12))
+        cov[np.ix_(keep, keep)] = fit.covariance
+        return self._solution(recording, fixes, t, centered, attitude, center, axes, x, cov, fit, keep, prior,
+                              at_rest, where)
+
+    def _solution(self, recording, fixes, t, centered, attitude, center, axes, x, cov, fit: LinearFit, keep,
+                  prior, at_rest, where) -> Solution:
+        pos, vel, sig = _core.double_integration_path(t, centered, attitude, x.tolist(),
+                                                      np.ascontiguousarray(cov), GRAVITY.tolist())
+        sig = np.sqrt(sig**2 + noise_variance(t, fixes.t, self.options.accel_noise_density)[:, None])
+        for a in range(3):
+            if a not in axes:
+                pos[:, a] = vel[:, a] = sig[:, a] = np.nan
+        residuals = np.full((len(fixes), 3), np.nan)
+        for (k, a), r in zip(where, fit.residuals, strict=True):
+            residuals[k, a] = r
+        params = _parameters(x, cov, center, keep, prior, fit)
+        notes = []
+        from_prior = [p.name for p in params.values() if p.source == "prior"]
+        if from_prior:
+            notes.append("not determined by the fixes, taken from the prior (nominal value): " + ", ".join(from_prior))
+        notes.append("start at rest: v0 = 0" if at_rest else "start velocity estimated")
+        missing = [AXES[a] for a in range(3) if a not in axes]
+        if missing:
+            notes.append(f"axes without any fix coordinate are not estimated (NaN): {', '.join(missing)}")
+        return Solution(method=self.name, t=recording.t, position=pos, velocity=vel, position_sigma=sig,
+                        fixes=fixes, residuals=residuals, parameters=params, covariance=cov,
+                        parameter_names=NAMES, attitude=attitude, frame_name=fixes.frame_name, notes=notes,
+                        metadata={"chi2": fit.chi2, "dof": fit.dof, "center_m_s2": center.tolist()})
+
+    def ongoing(self, recording: Recording, fixes: Fixes, attitude: np.ndarray | None = None,
+                forgetting: float = 1.0) -> list[dict]:
+        """The calibration refreshed at every fix (the thesis's "ongoing calibration", 7.3): for each
+        fix in time order, the estimate from the fixes up to it (None until they determine it), with
+        a forgetting factor for old fixes."""
+        t, centered, attitude, center, axes, prior, unused, _ = self._setup(recording, fixes, attitude)
+        rows_p, _, tau = _core.double_integration_rows(t, centered, attitude, np.ascontiguousarray(fixes.t))
+        keep = np.array([i not in unused for i in range(12)])
+        names = [n for n, k in zip(NAMES, keep, strict=True) if k]
+        rls = RecursiveLinear(Prior(prior.mean[keep], prior.sigma[keep]), names, forgetting)
+        history = []
+        for k in range(len(fixes)):
+            H, y, s, _ = _equations(fixes.select(slice(k, k + 1)), rows_p[k:k + 1], tau[k:k + 1], axes,
+                                    self.options.fix_sigma_m)
+            if len(y):
+                rls.update(H[:, keep], y, s)
+            est = rls.estimate()
+            entry = {"t": float(fixes.t[k]), "x": None, "covariance": None, "names": names}
+            if est is not None:
+                entry["x"], entry["covariance"] = est
+            history.append(entry)
+        return history
+
+
+def noise_variance(t: np.ndarray, fix_t: np.ndarray, density: float) -> np.ndarray:
+    """Position variance (m²) from white accelerometer noise of `density` (m/s²)/√Hz: q·τ³/3 with τ
+    the time to the nearest fix (after the last fix: the time since it)."""
+    idx = np.searchsorted(fix_t, t)
+    before = np.where(idx > 0, t - fix_t[np.maximum(idx - 1, 0)], np.inf)
+    after = np.where(idx < len(fix_t), fix_t[np.minimum(idx, len(fix_t) - 1)] - t, np.inf)
+    tau = np.minimum(before, after)
+    return density**2 * tau**3 / 3.0
+
+
+def _parameters(x, cov, center, keep, prior, fit) -> dict[str, Parameter]:
+    info = np.ones(12)
+    info[keep] = fit.information_from_fixes
+    out = {}
+    for j, a in enumerate(AXES):
+        src = _source(info[j])
+        out[f"scale_{a}"] = Parameter(f"scale_{a}", x[j], float(np.sqrt(cov[j, j])), "1", src, 1.0,
+                                      float(prior.sigma[j]), float(info[j]), f"accelerometer scale factor, body {a}")
+        if keep[3 + j]:
+            # offset o = ō + c/σ; its variance by the delta method
+            s, c = x[j], x[3 + j]
+            g = np.array([-c / s**2, 1.0 / s])
+            sub = cov[np.ix_([j, 3 + j], [j, 3 + j])]
+            out[f"offset_{a}"] = Parameter(f"offset_{a}", float(center[j] + c / s), float(np.sqrt(g @ sub @ g)),
+                                           "m/s^2", "fixes", description=f"accelerometer offset, body {a}")
+        if keep[6 + j]:
+            out[f"s0_{a}"] = Parameter(f"s0_{a}", x[6 + j], float(np.sqrt(cov[6 + j, 6 + j])), "m", "fixes",
+                                       description=f"start position, {a}")
+        if keep[9 + j]:
+            src = "fixes" if not np.isfinite(prior.sigma[9 + j]) else _source(info[9 + j])
+            out[f"v0_{a}"] = Parameter(f"v0_{a}", x[9 + j], float(np.sqrt(cov[9 + j, 9 + j])), "m/s", src,
+                                       0.0 if np.isfinite(prior.sigma[9 + j]) else None,
+                                       float(prior.sigma[9 + j]) if np.isfinite(prior.sigma[9 + j]) else None,
+                                       float(info[9 + j]), f"start velocity, {a}")
+    return out
+
+
+def _source(info: float) -> str:
+    if info >= 0.9:
+        return "fixes"
+    if info <= 0.5:
+        return "prior"
+    return "fixes+prior"

@@ -1,0 +1,128 @@
+"""Small weighted linear least squares with priors, as every linear interpolation method needs it.
+
+The unknowns x are found from fix equations H·x = y (each with its standard deviation) and, for
+the parameters that have one, a Gaussian prior (the board description's nominal value and its
+uncertainty). A parameter without a prior must be determined by the fixes: if the fixes leave a
+combination of those undetermined (all fixes at one instant, say) that is an error naming the
+parameters, never a solution made up by round-off. A parameter with a prior is reported with the
+share of its information that came from the fixes, so that a user sees which values the fixes
+could not determine.
+
+`RecursiveLinear` is the same estimate, updated fix by fix ("ongoing calibration") in information
+form, with a forgetting factor for old fixes; with no forgetting its last estimate is the batch one.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import NavinterpError
+
+# Singular values of the column-scaled system below this fraction of the largest mean "not determined".
+RANK_TOLERANCE = 1e-10
+
+
+class UndeterminedError(NavinterpError):
+    """The fixes do not determine some unknowns; `parameters` names them."""
+
+    def __init__(self, message: str, parameters: Sequence[str]):
+        super().__init__(message)
+        self.parameters = list(parameters)
+
+
+@dataclass
+class Prior:
+    """Gaussian prior per parameter: `mean`, `sigma` (inf = no prior: the fixes must determine it)."""
+
+    mean: np.ndarray
+    sigma: np.ndarray
+
+    def __post_init__(self) -> None:
+        self.mean = np.asarray(self.mean, dtype=float)
+        self.sigma = np.asarray(self.sigma, dtype=float)
+        if self.mean.shape != self.sigma.shape or np.any(self.sigma <= 0):
+            raise ValueError("prior mean and sigma must have the same shape and sigma > 0")
+
+    @property
+    def has(self) -> np.ndarray:
+        return np.isfinite(self.sigma)
+
+
+@dataclass
+class LinearFit:
+    x: np.ndarray
+    covariance: np.ndarray
+    residuals: np.ndarray  # y − H·x, per equation
+    information_from_fixes: np.ndarray  # 1 − posterior var / prior var (1 where no prior)
+    chi2: float
+    dof: int
+
+
+def solve(H: np.ndarray, y: np.ndarray, sigma: np.ndarray, prior: Prior, names: Sequence[str]) -> LinearFit:
+    """Minimise Σ((H·x − y)/σ)² + Σ_prior((x − μ)/σ_p)². Columns are scaled to unit norm before the
+    SVD so that parameters of different units (m, m/s, 1, m/s²) are judged alike."""
+    H = np.asarray(H, dtype=float)
+    y = np.asarray(y, dtype=float)
+    w = 1.0 / np.asarray(sigma, dtype=float)
+    p = H.shape[1]
+    has = prior.has
+    A = np.vstack([H * w[:, None], np.eye(p)[has] / prior.sigma[has, None]])
+    b = np.concatenate([y * w, prior.mean[has] / prior.sigma[has]])
+    norms = np.linalg.norm(A, axis=0)
+    if np.any(norms == 0):
+        missing = [names[i] for i in np.flatnonzero(norms == 0)]
+        raise UndeterminedError(f"no fix constrains {', '.join(missing)}", missing)
+    As = A / norms
+    u, s, vt = np.linalg.svd(As, full_matrices=False)
+    if s[-1] < RANK_TOLERANCE * s[0]:
+        null = vt[-1]
+        involved = [names[i] for i in np.argsort(-np.abs(null)) if abs(null[i]) > 0.1]
+        raise UndeterminedError(
+            "the fixes do not determine " + ", ".join(involved) + " (the fix geometry leaves a combination of "
+            "them free: fixes at too few distinct times or on too few axes)", involved)
+    z = vt.T @ ((u.T @ b) / s)
+    x = z / norms
+    cov = (vt.T / s**2) @ vt / np.outer(norms, norms)
+    residuals = y - H @ x
+    info = np.ones(p)
+    info[has] = 1.0 - np.diag(cov)[has] / prior.sigma[has] ** 2
+    chi2 = float(np.sum((residuals * w) ** 2) + np.sum(((x - prior.mean)[has] / prior.sigma[has]) ** 2))
+    return LinearFit(x, cov, residuals, np.clip(info, 0.0, 1.0), chi2, int(len(y) + has.sum() - p))
+
+
+class RecursiveLinear:
+    """The same estimate fix by fix, in information form: Λ ← λ·(Λ − Λ_prior) + Λ_prior + HᵀWH.
+
+    The forgetting factor λ (0 < λ ≤ 1) discounts old fixes so that a calibration that drifts is
+    followed; the prior is never forgotten. `estimate()` is None until the fixes so far determine
+    every parameter without a prior."""
+
+    def __init__(self, prior: Prior, names: Sequence[str], forgetting: float = 1.0):
+        if not 0.0 < forgetting <= 1.0:
+            raise ValueError(f"forgetting factor must be in (0, 1], got {forgetting}")
+        self.names = list(names)
+        self.forgetting = float(forgetting)
+        has = prior.has
+        self.prior_info = np.diag(np.where(has, 1.0 / np.where(has, prior.sigma, 1.0) ** 2, 0.0))
+        self.prior_eta = np.where(has, prior.mean / np.where(has, prior.sigma, 1.0) ** 2, 0.0)
+        self.data_info = np.zeros_like(self.prior_info)
+        self.data_eta = np.zeros_like(self.prior_eta)
+
+    def update(self, H: np.ndarray, y: np.ndarray, sigma: np.ndarray) -> None:
+        w2 = 1.0 / np.asarray(sigma, dtype=float) ** 2
+        H = np.atleast_2d(np.asarray(H, dtype=float))
+        self.data_info = self.forgetting * self.data_info + (H.T * w2) @ H
+        self.data_eta = self.forgetting * self.data_eta + (H.T * w2) @ np.atleast_1d(y)
+
+    def estimate(self) -> tuple[np.ndarray, np.ndarray] | None:
+        info = self.data_info + self.prior_info
+        scale = np.sqrt(np.maximum(np.diag(info), 1e-300))
+        scaled = info / np.outer(scale, scale)
+        s = np.linalg.svd(scaled, compute_uv=False)
+        if s[-1] < 1e-13 * s[0]:  # normal equations square the condition number
+            return None
+        cov = np.linalg.inv(scaled) / np.outer(scale, scale)
+        return cov @ (self.data_eta + self.prior_eta), cov
