@@ -207,7 +207,7 @@ class DoubleIntegration:
         """The calibration refreshed at every fix (the thesis's "ongoing calibration", 7.3): for each
         fix in time order, the estimate from the fixes up to it (None until they determine it), with
         a forgetting factor for old fixes."""
-        t, centered, attitude, center, axes, prior, unused, _ = self._setup(recording, fixes, attitude)
+        t, centered, attitude, _, axes, prior, unused, _ = self._setup(recording, fixes, attitude)
         rows_p, _, tau = _core.double_integration_rows(t, centered, attitude, np.ascontiguousarray(fixes.t))
         keep = np.array([i not in unused for i in range(12)])
         names = [n for n, k in zip(NAMES, keep, strict=True) if k]

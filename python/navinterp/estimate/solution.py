@@ -76,8 +76,9 @@ class Solution:
     def summary(self) -> str:
         """A few lines for a person: method, fit at the fixes, parameters and where they came from."""
         lines = [f"method: {self.method}"]
-        lines.append(f"fixes: {len(self.fixes)}, residual rms {self.residual_rms():.4g} m, max "
-                     f"{np.nanmax(np.abs(self.residuals)) if np.isfinite(self.residuals).any() else float('nan'):.4g} m")
+        finite = self.residuals[np.isfinite(self.residuals)]
+        worst = float(np.abs(finite).max()) if finite.size else float("nan")
+        lines.append(f"fixes: {len(self.fixes)}, residual rms {self.residual_rms():.4g} m, max {worst:.4g} m")
         for p in self.parameters.values():
             src = p.source if p.source != "fixes+prior" else f"fixes+prior ({p.information:.0%} from fixes)"
             lines.append(f"  {p.name:10s} = {p.value:+.6g} ± {p.sigma:.3g} {p.unit}  [{src}]")

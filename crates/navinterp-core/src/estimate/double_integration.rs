@@ -290,11 +290,11 @@ pub fn path(
         }
         let tau = inputs.t[i] - t0;
         let r = rows(tau, &first, &second);
-        for a in 0..3 {
+        for (a, g_a) in gravity.iter().enumerate() {
             let p: f64 = r.position[a].iter().zip(x).map(|(g, v)| g * v).sum();
             let v: f64 = r.velocity[a].iter().zip(x).map(|(g, v)| g * v).sum();
-            out.position[3 * i + a] = p + gravity[a] * tau * tau / 2.0;
-            out.velocity[3 * i + a] = v + gravity[a] * tau;
+            out.position[3 * i + a] = p + g_a * tau * tau / 2.0;
+            out.velocity[3 * i + a] = v + g_a * tau;
             if let Some(c) = covariance {
                 // σ² = g·C·gᵀ for the axis's design row g
                 let g = &r.position[a];
