@@ -147,7 +147,8 @@ fn vec_n<const K: usize>(a: &[f64], what: &str) -> PyResult<[f64; K]> {
         .map_err(|_| PyValueError::new_err(format!("{what} must have {K} elements, got {}", a.len())))
 }
 
-/// Attitude (N×4), velocity (N×3) and position (N×3) arrays.
+/// Three 2-D arrays: the strapdown's attitude (N×4), velocity and position (N×3); the model
+/// path's position, velocity and position σ (N×3).
 type Trajectory<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>);
 
 /// Strapdown integration (RK4, quintic midpoint interpolation) of body-frame angular rate
@@ -237,7 +238,7 @@ fn double_integration_rows<'py>(
     accel: PyReadonlyArray2<'py, f64>,
     attitude: Option<PyReadonlyArray2<'py, f64>>,
     eval: PyReadonlyArray1<'py, f64>,
-) -> PyResult<(Bound<'py, PyArray3<f64>>, Bound<'py, PyArray3<f64>>, Bound<'py, PyArray1<f64>>)> {
+) -> PyResult<DesignRows<'py>> {
     let inputs = model_inputs(&t, &accel, &attitude)?;
     let e = contiguous(&eval, "eval")?;
     let rows = py
@@ -272,7 +273,7 @@ fn double_integration_path<'py>(
     x: Vec<f64>,
     covariance: Option<PyReadonlyArray2<'py, f64>>,
     gravity: Vec<f64>,
-) -> PyResult<Trajectory3<'py>> {
+) -> PyResult<Trajectory<'py>> {
     let inputs = model_inputs(&t, &accel, &attitude)?;
     let x = vec_n::<{ double_integration::N_PARAMS }>(&x, "x")?;
     let g = vec_n::<3>(&gravity, "gravity")?;
@@ -291,8 +292,8 @@ fn double_integration_path<'py>(
     ))
 }
 
-/// Three N×3 arrays.
-type Trajectory3<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>);
+/// Design rows (M×3×12 position, M×3×12 velocity) and τ (M).
+type DesignRows<'py> = (Bound<'py, PyArray3<f64>>, Bound<'py, PyArray3<f64>>, Bound<'py, PyArray1<f64>>);
 
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
