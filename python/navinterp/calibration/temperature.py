@@ -61,13 +61,14 @@ def fit_temperature_coefficient(
     if bad.any():
         raise NavinterpError(f"{source}: {bad.sum()} samples have non-finite temperature or values "
                              f"(first at {np.argmax(bad)})")
-    span = float(np.ptp(T)) if len(T) else 0.0
+    spread = float(np.std(T)) if len(T) else 0.0
     noise = float(np.std(np.diff(T)) / np.sqrt(2)) if len(T) > 10 else 0.0
-    if span == 0 or span < 5 * noise:
+    if spread == 0 or spread < 3 * noise:
         raise NavinterpError(
-            f"{source}: the temperature varies by {span:.4g} only (noise {noise:.3g}); a temperature "
-            "coefficient needs static recordings at clearly different temperatures (span at least "
-            f"{max(5 * noise, 0):.3g}), e.g. one indoors and one outdoors, or a temperature ramp")
+            f"{source}: the temperature varies by only {spread:.4g} (standard deviation; range "
+            f"{np.ptp(T) if len(T) else 0:.4g}, sample noise {noise:.3g}); a temperature coefficient needs "
+            f"static recordings at clearly different temperatures (a spread of at least {3 * noise:.3g}), "
+            "e.g. one indoors and one outdoors, or a temperature ramp")
     t_cal = float(np.mean(T)) if t_cal is None else float(t_cal)
     n, k = a2.shape
     dT = T - t_cal
