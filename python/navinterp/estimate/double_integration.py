@@ -164,7 +164,7 @@ class DoubleIntegration:
         t, centered, attitude, center, axes, prior, unused, at_rest = self._setup(recording, fixes, attitude)
         rows_p, _, tau = _core.double_integration_rows(t, centered, attitude, np.ascontiguousarray(fixes.t))
         H, y, s, where = _equations(fixes, rows_p, tau, axes, self.options.fix_sigma_m)
-        keep = np.array([i not in unused for i in range(12)])
+        keep = _estimated(H, prior, unused)
         names = [n for n, k in zip(NAMES, keep, strict=True) if k]
         try:
             fit = solve(H[:, keep], y, s, Prior(prior.mean[keep], prior.sigma[keep]), names)
@@ -200,7 +200,8 @@ class DoubleIntegration:
         return Solution(method=self.name, t=recording.t, position=pos, velocity=vel, position_sigma=sig,
                         fixes=fixes, residuals=residuals, parameters=params, covariance=cov,
                         parameter_names=NAMES, attitude=attitude, frame_name=fixes.frame_name, notes=notes,
-                        metadata={"chi2": fit.chi2, "dof": fit.dof, "center_m_s2": center.tolist()})
+                        metadata={"chi2": fit.chi2, "dof": fit.dof, "center_m_s2": center.tolist(),
+                                  "x": x.tolist(), "start_at_rest": at_rest})
 
     def ongoing(self, recording: Recording, fixes: Fixes, attitude: np.ndarray | None = None,
                 forgetting: float = 1.0) -> list[dict]:
@@ -209,7 +210,7 @@ class DoubleIntegration:
         a forgetting factor for old fixes."""
         t, centered, attitude, _, axes, prior, unused, _ = self._setup(recording, fixes, attitude)
         rows_p, _, tau = _core.double_integration_rows(t, centered, attitude, np.ascontiguousarray(fixes.t))
-        keep = np.array([i not in unused for i in range(12)])
+        keep = _estimated(_equations(fixes, rows_p, tau, axes, self.options.fix_sigma_m)[0], prior, unused)
         names = [n for n, k in zip(NAMES, keep, strict=True) if k]
         rls = RecursiveLinear(Prior(prior.mean[keep], prior.sigma[keep]), names, forgetting)
         history = []
@@ -224,6 +225,13 @@ class DoubleIntegration:
                 entry["x"], entry["covariance"] = est
             history.append(entry)
         return history
+
+
+def _estimated(H: np.ndarray, prior: Prior, unused: list[int]) -> np.ndarray:
+    """Which unknowns are estimated: not on an axis without fixes, and either seen by some fix
+    equation or held by a prior (a parallel board's c_y does not enter x-only fixes at all)."""
+    seen = np.any(H != 0, axis=0) | prior.has
+    return np.array([seen[i] and i not in unused for i in range(12)])
 
 
 def noise_variance(t: np.ndarray, fix_t: np.ndarray, density: float) -> np.ndarray:

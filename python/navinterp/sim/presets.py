@@ -179,6 +179,17 @@ def thesis_walk_trajectory(duration: float = 38.0, motion: Motion | None = None)
     return Trajectory("thesis-walk", legs, duration, motion or walking())
 
 
+def trolley_line_trajectory(duration: float = 40.0) -> Trajectory:
+    """A level trolley pushed 20 m east along a corridor, stopped at the far end, and pulled back to
+    the start without turning: the board keeps one orientation throughout (the parallel board)."""
+    k = duration / 40.0
+    out = Path.line(20.0)
+    back = Path.line(20.0, start=(20.0, 0.0, 0.0), heading=np.pi)
+    legs = [Leg(out, 2 * k, 18 * k, trapezoid(20.0, 2 * k, 18 * k, 2.0)),
+            Leg(back, 22 * k, 38 * k, trapezoid(20.0, 22 * k, 38 * k, 2.0), yaw_offset=-np.pi)]
+    return Trajectory("trolley-line", legs, duration, Motion())
+
+
 def circle_trajectory(radius=5.0, laps=2.0, speed=1.2, duration=None, motion=None) -> Trajectory:
     laps, duration = _loop(2 * np.pi * radius, speed, duration, laps)
     length = laps * 2 * np.pi * radius
@@ -289,6 +300,9 @@ PRESETS: dict[str, Preset] = {p.name: p for p in [
     _mk("trolley", "trolley (level, smooth) once round a 20 x 8 m corridor loop at ~1 m/s, thesis board",
         "thesis", lambda d: _single_leg("trolley", _corner_path((18.0, 6.0, 18.0, 6.0), 1.0, 0.5), d or 60.0, Motion()),
         reference_times=(0.0,)),
+    _mk("trolley-line", "level trolley pushed 20 m east and pulled back without turning (constant orientation: "
+        "the parallel board), thesis board; fixes at 0 s, 20 s (far end) and the end", "thesis",
+        lambda d: trolley_line_trajectory(d or 40.0), reference_times=(0.0, 20.0)),
     _mk("circle", "walking two laps of a 5 m radius circle at 1.2 m/s, board in the hand, thesis board",
         "thesis", lambda d: circle_trajectory(duration=d), reference_times=(0.0,)),
     _mk("rectangle", "running one lap of a 400 m sports track, thesis board; 1 Hz GNSS (2.5 m) with an outage "

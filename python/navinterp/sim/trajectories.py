@@ -180,12 +180,14 @@ def strides(length: float, t0: float, t1: float, stride_time: float, swing_fract
 
 @dataclass
 class Leg:
-    """Motion along `path` within [t0, t1] by `profile` (which must cover path.length)."""
+    """Motion along `path` within [t0, t1] by `profile` (which must cover path.length). The body's
+    yaw is the path heading plus `yaw_offset` (rad): π for a trolley pulled backwards."""
 
     path: Path
     t0: float
     t1: float
     profile: Profile
+    yaw_offset: float = 0.0
 
 
 # --- carrier motion ---------------------------------------------------------------------------
@@ -283,12 +285,13 @@ class Trajectory:
         swing = np.zeros((2, n))  # swing phase τ (0..1) and dτ/dt of the foot-mounted motion
         legs = self.legs
         # standing before the first, after the last and between legs (turning in place)
-        h_first = legs[0].path.start_heading()
+        h_first = legs[0].path.start_heading() + legs[0].yaw_offset
         edges = [(-np.inf, legs[0].t0, legs[0].path.start, h_first, h_first)]
         for a, b in pairwise(legs):
-            edges.append((a.t1, b.t0, a.path.end(), a.path.end_heading(), b.path.start_heading()))
-        edges.append((legs[-1].t1, np.inf, legs[-1].path.end(), legs[-1].path.end_heading(),
-                      legs[-1].path.end_heading()))
+            edges.append((a.t1, b.t0, a.path.end(), a.path.end_heading() + a.yaw_offset,
+                          b.path.start_heading() + b.yaw_offset))
+        h_last = legs[-1].path.end_heading() + legs[-1].yaw_offset
+        edges.append((legs[-1].t1, np.inf, legs[-1].path.end(), h_last, h_last))
         for t0, t1, p_end, h0, h1 in edges:
             m = (t > t0) & (t < t1) if np.isfinite(t0) else t < t1
             if not m.any():
@@ -306,7 +309,7 @@ class Trajectory:
             s0, s1, s2, s3 = leg.profile(t[m])
             s = Jet(np.clip(s0, 0.0, leg.path.length), s1, s2)
             p = leg.path.position(s)
-            h = J.compose(leg.path.heading(s.v), s)
+            h = J.compose(leg.path.heading(s.v), s) + leg.yaw_offset
             z = leg.path.height(s.v)
             gr = J.compose((z[1], z[2], np.zeros_like(z[2])), s)  # dz/ds (its d2 is not needed)
             for dst, src in ((pos, p), (yaw, h), (grade, gr)):

@@ -1,0 +1,107 @@
+"""Double integration with the calibration solved from the fixes, against simulated truth with
+known sensor errors, and its refusals (too few fixes, degenerate geometry)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import navinterp
+from navinterp import Channel, Fixes, Recording
+from navinterp.estimate import DoubleIntegration, Options, TooFewFixesError
+from navinterp.sim import presets
+
+
+@pytest.fixture(scope="module")
+def thesis_walk(tmp_path_factory):
+    """The thesis test walk simulated with the thesis board, read back from its board log."""
+    sc = presets.scenario("thesis-walk")
+    res = presets.run(sc, seed=3)
+    d = tmp_path_factory.mktemp("walk")
+    presets.write(res, d)
+    rec = navinterp.read(d / "board.log", rate=sc.rate_hz).recording
+    fixes = navinterp.read_fixes(d / "fixes.csv")
+    return res, rec, fixes
+
+
+def test_free_double_with_true_attitude_meets_the_thesis_target(thesis_walk):
+    res, rec, fixes = thesis_walk
+    sol = DoubleIntegration("free-double").fit(rec, fixes, attitude=res.truth.q)
+    err = np.linalg.norm(sol.position - res.truth.p, axis=1)
+    # the thesis's own result peaked at 30 m for this 10 m walk; the issue asks for <= 1 m
+    assert err.max() < 1.0
+    # through the tilt, body z's prior-held scale reaches the horizontal axes: the fit is not exact
+    # there, but well inside the fixes' 5 cm
+    assert np.abs(sol.residuals[:, :2]).max() < 0.02
+    # the scale factors the fixes determine are near the simulated 1/(1 + scale error)
+    assert sol.parameters["scale_x"].source == "fixes"
+    assert sol.parameters["scale_z"].source == "prior"
+    assert any("scale_z" in n for n in sol.notes)
+    # the uncertainty is reported per sample, smallest at the fixes
+    k = np.searchsorted(rec.t, 16.0)
+    assert sol.position_sigma[k, 0] < sol.position_sigma[k // 2, 0]
+    assert np.all(np.isfinite(sol.position_sigma)) and np.all(sol.position_sigma > 0)
+
+
+def test_parallel_board_rows_and_ongoing_equal_batch(thesis_walk):
+    _, rec, fixes = thesis_walk
+    di = DoubleIntegration("parallel-double")
+    sol = di.fit(rec, fixes)
+    # horizontal axes are exactly determined (start position, scale, offset from 3 fixes): the path
+    # passes through the fixes
+    assert np.abs(sol.residuals[:, :2]).max() < 1e-6
+    hist = di.ongoing(rec, fixes, forgetting=1.0)
+    # one fix cannot determine an offset; two can, with the scale and start velocity held by priors
+    assert hist[0]["x"] is None and hist[1]["x"] is not None
+    keep = [i for i, n in enumerate(sol.parameter_names) if n in hist[-1]["names"]]
+    x_batch = np.array(sol.metadata["x"])[keep]
+    np.testing.assert_allclose(hist[-1]["x"], x_batch, rtol=1e-7, atol=1e-9)
+    np.testing.assert_allclose(hist[-1]["covariance"], sol.covariance[np.ix_(keep, keep)], rtol=1e-6, atol=1e-12)
+    # forgetting old fixes changes the estimate
+    hist_f = di.ongoing(rec, fixes, forgetting=0.5)
+    assert not np.allclose(hist_f[-1]["x"], hist[-1]["x"])
+
+
+def test_too_few_fixes_say_what_is_missing(thesis_walk):
+    _, rec, fixes = thesis_walk
+    two = fixes.select([0, 2])
+    with pytest.raises(TooFewFixesError, match=r"axis x has 2 \(0 s, 37\.98\d* s\): add 1 more"):
+        DoubleIntegration("parallel-double").fit(rec, two)
+    # not starting at rest: a fourth time is needed
+    with pytest.raises(TooFewFixesError, match="4 or more distinct times.*start velocity"):
+        DoubleIntegration("parallel-double", Options(start_at_rest=False)).fit(rec, fixes)
+
+
+def test_fixes_at_one_instant_are_refused(thesis_walk):
+    _, rec, fixes = thesis_walk
+    same = Fixes(t=[10.0, 10.0 + 1e-9, 10.0 + 2e-9], position=np.zeros((3, 3)))
+    with pytest.raises(TooFewFixesError, match="do not determine"):
+        DoubleIntegration("parallel-double").fit(rec, same)
+    outside = Fixes(t=[0.0, 16.0, 50.0], position=np.zeros((3, 3)))
+    with pytest.raises(navinterp.NavinterpError, match=r"1 fixes lie outside the recording .*50\.000 s"):
+        DoubleIntegration("parallel-double").fit(rec, outside)
+
+
+def test_raw_count_sized_offsets_over_37_hours_lose_no_precision():
+    """DIGEST error 3: an offset of raw-count size (2000 × 0.07 m/s²) summed over 37 hours. The
+    estimator centers the data, so the path through 5 fixes is recovered to the millimetre."""
+    dt = 0.5
+    t = np.arange(0.0, 37 * 3600.0, dt)
+    w = 2 * np.pi / 3600.0  # one slow oscillation an hour, 100 m amplitude on x
+    truth_x = 100.0 * np.sin(w * t)
+    acc_true = -100.0 * w**2 * np.sin(w * t)
+    scale, offset = 1.02, 140.0
+    a = np.zeros((len(t), 3))
+    a[:, 0] = acc_true / scale + offset
+    a[:, 1] = 0.3
+    a[:, 2] = 9.80665
+    rec = Recording(t, {"accelerometer": Channel("accelerometer", a, "m/s^2", ("x", "y", "z"))})
+    ft = np.array([0.0, 9.3 * 3600, 17.1 * 3600, 26.0 * 3600, t[-1]])
+    pos = np.column_stack([100.0 * np.sin(w * ft), np.full(5, np.nan), np.full(5, np.nan)])
+    fixes = Fixes(t=ft, position=pos, sigma=np.full((5, 3), 1e-3))
+    sol = DoubleIntegration("parallel-double", Options(start_at_rest=False)).fit(rec, fixes)
+    assert sol.parameters["offset_x"].value == pytest.approx(offset, abs=1e-9)
+    assert sol.parameters["scale_x"].value == pytest.approx(scale, rel=1e-6)
+    err = np.abs(sol.position[:, 0] - truth_x)
+    assert err.max() < 1e-3
+    assert np.isnan(sol.position[:, 1]).all()  # no fix gives y: not estimated
