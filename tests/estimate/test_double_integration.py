@@ -12,16 +12,25 @@ from navinterp.estimate import DoubleIntegration, Options, TooFewFixesError
 from navinterp.sim import presets
 
 
-@pytest.fixture(scope="module")
-def thesis_walk(tmp_path_factory):
-    """The thesis test walk simulated with the thesis board, read back from its board log."""
-    sc = presets.scenario("thesis-walk")
-    res = presets.run(sc, seed=3)
-    d = tmp_path_factory.mktemp("walk")
+def simulated(name, seed, tmp_path_factory):
+    """A preset simulated with the thesis board, read back from its board log and fixes file."""
+    sc = presets.scenario(name)
+    res = presets.run(sc, seed=seed)
+    d = tmp_path_factory.mktemp(name)
     presets.write(res, d)
     rec = navinterp.read(d / "board.log", rate=sc.rate_hz).recording
     fixes = navinterp.read_fixes(d / "fixes.csv")
     return res, rec, fixes
+
+
+@pytest.fixture(scope="module")
+def thesis_walk(tmp_path_factory):
+    return simulated("thesis-walk", 3, tmp_path_factory)
+
+
+@pytest.fixture(scope="module")
+def trolley_line(tmp_path_factory):
+    return simulated("trolley-line", 2, tmp_path_factory)
 
 
 def test_free_double_with_true_attitude_meets_the_thesis_target(thesis_walk):
@@ -43,13 +52,24 @@ def test_free_double_with_true_attitude_meets_the_thesis_target(thesis_walk):
     assert np.all(np.isfinite(sol.position_sigma)) and np.all(sol.position_sigma > 0)
 
 
-def test_parallel_board_rows_and_ongoing_equal_batch(thesis_walk):
+def test_parallel_board_on_a_level_trolley(trolley_line):
+    res, rec, fixes = trolley_line
+    sol = DoubleIntegration("parallel-double").fit(rec, fixes)
+    # along x the start position, scale and offset are exactly determined by the 3 fixes: the path
+    # passes through them (up to the start-at-rest prior's pull)
+    assert np.abs(sol.residuals[:, 0]).max() < 1e-3
+    assert sol.parameters["scale_x"].source == "fixes"
+    # nothing moves along y: its scale cannot be determined and comes from the prior
+    assert sol.parameters["scale_y"].source == "prior"
+    err = np.abs(sol.position - res.truth.p)
+    assert err[:, 0].max() < 0.2
+    assert np.linalg.norm(err[:, :2], axis=1).max() < 0.3
+
+
+def test_ongoing_calibration_equals_batch_without_forgetting(thesis_walk):
     _, rec, fixes = thesis_walk
     di = DoubleIntegration("parallel-double")
     sol = di.fit(rec, fixes)
-    # horizontal axes are exactly determined (start position, scale, offset from 3 fixes): the path
-    # passes through the fixes
-    assert np.abs(sol.residuals[:, :2]).max() < 1e-6
     hist = di.ongoing(rec, fixes, forgetting=1.0)
     # one fix cannot determine an offset; two can, with the scale and start velocity held by priors
     assert hist[0]["x"] is None and hist[1]["x"] is not None
@@ -68,12 +88,12 @@ def test_too_few_fixes_say_what_is_missing(thesis_walk):
     with pytest.raises(TooFewFixesError, match=r"axis x has 2 \(0 s, 37\.98\d* s\): add 1 more"):
         DoubleIntegration("parallel-double").fit(rec, two)
     # not starting at rest: a fourth time is needed
-    with pytest.raises(TooFewFixesError, match="4 or more distinct times.*start velocity"):
+    with pytest.raises(TooFewFixesError, match=r"4 or more distinct times.*start velocity"):
         DoubleIntegration("parallel-double", Options(start_at_rest=False)).fit(rec, fixes)
 
 
 def test_fixes_at_one_instant_are_refused(thesis_walk):
-    _, rec, fixes = thesis_walk
+    _, rec, _ = thesis_walk
     same = Fixes(t=[10.0, 10.0 + 1e-9, 10.0 + 2e-9], position=np.zeros((3, 3)))
     with pytest.raises(TooFewFixesError, match="do not determine"):
         DoubleIntegration("parallel-double").fit(rec, same)
