@@ -174,3 +174,13 @@ def write_fixes(fixes: Fixes, path: str | Path) -> Path:
             raise NavinterpError("fix labels with commas or line breaks cannot be written to CSV")
     _write_csv(path, lines, headers, columns)
     return path
+
+
+# Exports of a Solution (path with uncertainty, residuals, calibration, geodetic files).
+from .calibration import read_calibration, write_calibration  # noqa: E402
+from .geo import write_geojson, write_gpx  # noqa: E402
+from .path import read_path, read_residuals, write_path, write_residuals  # noqa: E402
+from .results import read_solution, write_solution  # noqa: E402
+
+__all__ += ["read_calibration", "read_path", "read_residuals", "read_solution", "write_calibration",
+            "write_geojson", "write_gpx", "write_path", "write_residuals", "write_solution"]
