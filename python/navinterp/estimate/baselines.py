@@ -1,0 +1,355 @@
+"""Biologging yardsticks: what any calibrated method must beat.
+
+- `StraightLine`: per axis, linear in time between consecutive fixes.
+- `DeadReckoningLinear` (tagtools `fit_tracks`): a dead-reckoned track (speed × heading), corrected
+  on every segment between consecutive fixes by its misfit at the segment's end, spread linearly in
+  time.
+- `RotateScale` (Gundog.Tracks): every dead-reckoned segment rotated and scaled (a similarity in
+  the horizontal plane) so that it starts and ends on the fixes.
+
+Frames and conventions: positions in the fixes' frame (ENU unless the fixes say otherwise), metres;
+`heading` ψ (N,) rad is the ENU yaw of the direction of travel: angle from the frame's x axis
+(east), counter-clockwise, unwrapped. Navigation-stage helpers shared with the heading methods
+(`resolve_heading`, `dead_reckon`, `linear_z`) live here.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import NavinterpError
+from ..model import Fixes, Recording
+from .double_integration import AXES, TooFewFixesError, check_fixes
+from .solution import Solution
+
+FORWARD_AXIS_ANGLE = {0: 0.0, 1: np.pi / 2}  # body axis of travel → its angle from body x in the body xy plane
+
+
+@dataclass
+class BaselineOptions:
+    """Settings of the baselines (units in the names)."""
+
+    assumed_speed_m_s: float = 1.4  # StraightLine: the fastest plausible speed, bounds the excursion off the chord
+    fix_sigma_m: float = 0.5  # std of a fix that gives none (m)
+    speed_m_s: float | None = None  # dead reckoning: constant speed when no speed channel is given
+    speed_channel: str = "speed"  # dead reckoning: channel name of a measured speed (m/s), used if present
+    forward_axis: int = 0  # body axis along which the board travels (0 = x, 1 = y; phone held flat: 1)
+    declination_rad: float = 0.0  # added to a magnetic heading computed from the recording
+    tilt_window_s: float = 1.0  # moving-average window of the accelerometer for the compass tilt
+
+
+# ---------------------------------------------------------------------------------------------- helpers
+def moving_average(x: np.ndarray, t: np.ndarray, window_s: float) -> np.ndarray:
+    """Centered moving average over `window_s` seconds (cumulative sums; per column)."""
+    x = np.asarray(x, dtype=float)
+    if window_s <= 0 or len(t) < 3:
+        return x
+    dt = float(np.median(np.diff(t)))
+    half = max(0, round(window_s / dt / 2))
+    if half == 0:
+        return x
+    c = np.concatenate([np.zeros((1, *x.shape[1:])), np.cumsum(x, axis=0)])
+    n = len(x)
+    lo = np.clip(np.arange(n) - half, 0, n)
+    hi = np.clip(np.arange(n) + half + 1, 0, n)
+    return (c[hi] - c[lo]) / (hi - lo).reshape((-1, *(1,) * (x.ndim - 1)))
+
+
+def compass_heading(recording: Recording, forward_axis: int = 0, declination: float = 0.0,
+                    tilt_window_s: float = 1.0) -> np.ndarray:
+    """ENU yaw (rad, from east, counter-clockwise, unwrapped) of the body's travel axis from the
+    tilt-compensated compass `navinterp.attitude.heading` (the accelerometer averaged over
+    `tilt_window_s` so that walking accelerations do not tilt it). The magnetometer must be
+    calibrated (hard iron removed)."""
+    from ..attitude import heading as attitude_heading
+
+    for ch in ("magnetometer", "accelerometer"):
+        if ch not in recording:
+            raise NavinterpError(f"no heading given and the recording has no {ch} channel to compute one "
+                                 f"(channels: {sorted(recording.channels)})")
+    acc = moving_average(recording["accelerometer"].data, recording.t, tilt_window_s)
+    az = attitude_heading(recording["magnetometer"].data[:, :3], acc, declination)  # clockwise from north, body x
+    return np.unwrap(np.pi / 2 - az + FORWARD_AXIS_ANGLE[forward_axis])
+
+
+def heading_from_attitude(attitude: np.ndarray, forward_axis: int = 0) -> np.ndarray:
+    """ENU yaw of the travel axis from quaternions (N, 4; w x y z, body → ENU): the azimuth of the
+    body axis projected on the horizontal plane (tilt-compensated), unwrapped."""
+    q = np.asarray(attitude, dtype=float)
+    if q.ndim != 2 or q.shape[1] != 4:
+        raise NavinterpError(f"attitude must have shape (N, 4) (w, x, y, z), got {q.shape}")
+    q = q / np.linalg.norm(q, axis=1)[:, None]
+    w, x, y, z = q.T
+    if forward_axis == 0:  # first column of R
+        ex, ey = 1 - 2 * (y * y + z * z), 2 * (x * y + w * z)
+    elif forward_axis == 1:  # second column of R
+        ex, ey = 2 * (x * y - w * z), 1 - 2 * (x * x + z * z)
+    else:
+        raise NavinterpError(f"forward_axis must be 0 (x) or 1 (y), got {forward_axis}")
+    if np.any(np.hypot(ex, ey) < 1e-6):
+        raise NavinterpError("the travel axis is vertical at some samples: its heading is undefined")
+    return np.unwrap(np.arctan2(ey, ex))
+
+
+def resolve_heading(recording: Recording, heading: np.ndarray | None, forward_axis: int,
+                    declination: float, tilt_window_s: float, method: str) -> tuple[np.ndarray, str]:
+    """The heading per sample (given, or from the compass) and a note saying where it came from."""
+    if heading is None:
+        return (compass_heading(recording, forward_axis, declination, tilt_window_s),
+                "heading from the tilt-compensated compass (navinterp.attitude.heading)")
+    psi = np.asarray(heading, dtype=float)
+    if psi.shape != (len(recording),):
+        raise NavinterpError(f"{method}: heading must have shape ({len(recording)},), got {psi.shape}")
+    if not np.all(np.isfinite(psi)):
+        raise NavinterpError(f"{method}: heading is not finite at sample {int(np.flatnonzero(~np.isfinite(psi))[0])}")
+    return np.unwrap(psi), "heading given by the caller"
+
+
+def resolve_speed(recording: Recording, speed: float | None, channel: str, method: str) -> tuple[np.ndarray, str]:
+    """Speed per sample (m/s): the named channel if present, else the constant."""
+    if channel in recording:
+        ch = recording[channel]
+        if ch.unit != "m/s":
+            raise NavinterpError(f"{method}: speed channel {channel!r} must be in m/s, got {ch.unit}")
+        return np.asarray(ch.data, dtype=float).reshape(-1), f"speed from channel {channel!r}"
+    if speed is None:
+        raise NavinterpError(f"{method}: the recording has no {channel!r} channel and no constant speed was given "
+                             f"(options.speed_m_s)")
+    return np.full(len(recording), float(speed)), f"constant speed {speed:g} m/s"
+
+
+def dead_reckon(t: np.ndarray, speed: np.ndarray, psi: np.ndarray) -> np.ndarray:
+    """Horizontal dead-reckoned displacement (N, 2) from the first sample: Σ_{i<k} u_i·(cos ψ_i,
+    sin ψ_i)·Δt_i (rectangle rule, cumulative sums)."""
+    dt = np.diff(t)
+    step = (speed[:-1] * dt)[:, None] * np.column_stack([np.cos(psi[:-1]), np.sin(psi[:-1])])
+    return np.vstack([np.zeros((1, 2)), np.cumsum(step, axis=0)])
+
+
+def fix_sigma(fixes: Fixes, default: float) -> np.ndarray:
+    """Fix standard deviations (n, 3) with `default` where the fixes give none."""
+    s = fixes.sigma.copy()
+    s[~np.isfinite(s)] = default
+    return s
+
+
+def horizontal_fixes(fixes: Fixes, recording: Recording, needed: int, method: str, why: str) -> np.ndarray:
+    """Indices of the fixes with both x and y, checked: inside the recording and at least `needed`
+    distinct times with both coordinates (the error says how many and which times are there)."""
+    flat = fixes.select(slice(None))
+    flat.position = flat.position.copy()
+    flat.position[:, 2] = np.nan
+    check_fixes(flat, recording, 1, method, why)
+    both = np.flatnonzero(np.isfinite(fixes.position[:, 0]) & np.isfinite(fixes.position[:, 1]))
+    times = np.unique(fixes.t[both])
+    if len(times) < needed:
+        have = ", ".join(f"{v:g} s" for v in times) or "none"
+        only = [f"{fixes.t[k]:g} s ({AXES[a]} only)" for k in range(len(fixes)) for a in (0, 1)
+                if np.isfinite(fixes.position[k, a]) and not np.isfinite(fixes.position[k, 1 - a])]
+        raise TooFewFixesError(
+            f"{method} needs fixes with both x and y at {needed} or more distinct times ({why}); it has "
+            f"{len(times)} ({have}){'; fixes with one coordinate only: ' + ', '.join(only) if only else ''}: "
+            f"add {needed - len(times)} more")
+    if len(times) < len(both):
+        raise NavinterpError(f"{method}: several fixes with x and y share a time; merge them first")
+    return both
+
+
+def linear_z(recording: Recording, fixes: Fixes, default_sigma: float) -> tuple[np.ndarray, np.ndarray]:
+    """Height linear in time between the fixes that give one (constant outside them), with its σ;
+    NaN when no fix has a height."""
+    known = np.isfinite(fixes.position[:, 2])
+    if not known.any():
+        n = len(recording)
+        return np.full(n, np.nan), np.full(n, np.nan)
+    s = fix_sigma(fixes, default_sigma)
+    return _interp_with_sigma(recording.t, fixes.t[known], fixes.position[known, 2], s[known, 2])
+
+
+def _interp_with_sigma(t, ft, fv, fs):
+    """Linear interpolation of fix values and of their independent errors (σ at sample t)."""
+    v = np.interp(t, ft, fv)
+    if len(ft) == 1:
+        return v, np.full(len(t), fs[0])
+    j = np.clip(np.searchsorted(ft, t, side="right") - 1, 0, len(ft) - 2)
+    w = np.clip((t - ft[j]) / (ft[j + 1] - ft[j]), 0.0, 1.0)
+    return v, np.sqrt(((1 - w) * fs[j]) ** 2 + (w * fs[j + 1]) ** 2)
+
+
+def bridge_variance(t: np.ndarray, ft: np.ndarray, q: float) -> np.ndarray:
+    """Variance of a random walk of intensity q (m²/s per axis) pinned at the fix times: q·(t−a)(b−t)/(b−a)
+    between fixes a, b; q·(time to the nearest fix) before the first and after the last."""
+    out = np.empty(len(t))
+    j = np.searchsorted(ft, t, side="right") - 1
+    before, after = j < 0, j >= len(ft) - 1
+    out[before] = q * (ft[0] - t[before])
+    out[after] = q * (t[after] - ft[-1])
+    mid = ~(before | after)
+    a, b = ft[j[mid]], ft[j[mid] + 1]
+    out[mid] = q * (t[mid] - a) * (b - t[mid]) / (b - a)
+    return np.maximum(out, 0.0)
+
+
+def _residuals(fixes: Fixes, t: np.ndarray, pos: np.ndarray) -> np.ndarray:
+    r = np.full((len(fixes), 3), np.nan)
+    for a in range(3):
+        if np.all(np.isnan(pos[:, a])):
+            continue
+        r[:, a] = fixes.position[:, a] - np.interp(fixes.t, t, pos[:, a])
+    return r
+
+
+def _solution(name, recording, fixes, pos, sig, notes, metadata=None) -> Solution:
+    return Solution(method=name, t=recording.t, position=pos, position_sigma=sig, fixes=fixes,
+                    residuals=_residuals(fixes, recording.t, pos), frame_name=fixes.frame_name, notes=notes,
+                    metadata=metadata or {})
+
+
+# ---------------------------------------------------------------------------------------------- methods
+class StraightLine:
+    """Straight-line interpolation between fixes, per axis, linear in time; constant before the
+    first and after the last fix.
+
+    Unknowns: none. Minimum: one fix on every axis to be estimated (axes no fix gives are NaN);
+    two distinct times for anything but a constant.
+    σ per axis: the fixes' σ interpolated, plus the largest excursion off the chord that a mover
+    at `assumed_speed_m_s` V could make, e(t) = 2V·(t−a)(b−t)/(b−a) between fixes a, b (it vanishes at
+    the fixes and is V·(b−a)/2 midway) and V·|t − nearest fix| outside them, taken as 2σ.
+    """
+
+    name = "straight-line"
+
+    def __init__(self, options: BaselineOptions | None = None):
+        self.options = options or BaselineOptions()
+
+    def fit(self, recording: Recording, fixes: Fixes, heading: np.ndarray | None = None) -> Solution:
+        """`heading` is accepted for a uniform interface and not used."""
+        axes = check_fixes(fixes, recording, 1, self.name, "a position on that axis")
+        o = self.options
+        t = recording.t
+        s = fix_sigma(fixes, o.fix_sigma_m)
+        pos = np.full((len(t), 3), np.nan)
+        sig = np.full((len(t), 3), np.nan)
+        V = o.assumed_speed_m_s
+        for a in axes:
+            known = np.isfinite(fixes.position[:, a])
+            ft = fixes.t[known]
+            pos[:, a], sf = _interp_with_sigma(t, ft, fixes.position[known, a], s[known, a])
+            inside = (t >= ft[0]) & (t <= ft[-1])
+            e = np.where(inside, 2.0 * V, V) * bridge_variance(t, ft, 1.0)  # 2V(t−a)(b−t)/(b−a); V·|Δt| outside
+            sig[:, a] = np.sqrt(sf**2 + (e / 2.0) ** 2)
+        notes = [f"excursion bound from an assumed top speed of {V:g} m/s (taken as 2σ)"]
+        missing = [AXES[a] for a in range(3) if a not in axes]
+        if missing:
+            notes.append(f"axes without any fix coordinate are not estimated (NaN): {', '.join(missing)}")
+        return _solution(self.name, recording, fixes, pos, sig, notes)
+
+
+class _SegmentDR:
+    """Shared part of the two dead-reckoning baselines: the track and the segments."""
+
+    name = "dead-reckoning"
+
+    def __init__(self, options: BaselineOptions | None = None):
+        self.options = options or BaselineOptions()
+
+    def _track(self, recording, fixes, heading):
+        o = self.options
+        idx = horizontal_fixes(fixes, recording, 2, self.name, "a segment between two fixes")
+        psi, hnote = resolve_heading(recording, heading, o.forward_axis, o.declination_rad, o.tilt_window_s,
+                                     self.name)
+        u, snote = resolve_speed(recording, o.speed_m_s, o.speed_channel, self.name)
+        d = dead_reckon(recording.t, u, psi)
+        return idx, d, [hnote, snote]
+
+    def fit(self, recording: Recording, fixes: Fixes, heading: np.ndarray | None = None) -> Solution:
+        idx, d, notes = self._track(recording, fixes, heading)
+        t = recording.t
+        ft = fixes.t[idx]
+        F = fixes.position[idx, :2]
+        D = np.column_stack([np.interp(ft, t, d[:, 0]), np.interp(ft, t, d[:, 1])])
+        seg = np.clip(np.searchsorted(ft, t, side="right") - 1, 0, len(ft) - 2)
+        pos_h, misfit = self._segments(t, d, ft, F, D, seg)
+        # the dead-reckoning error as a random walk pinned at the fixes, intensity from the misfits
+        q = float(np.mean(np.sum(misfit**2, axis=1) / (2.0 * np.diff(ft))))
+        s = fix_sigma(fixes, self.options.fix_sigma_m)
+        pos = np.full((len(t), 3), np.nan)
+        sig = np.full((len(t), 3), np.nan)
+        pos[:, :2] = pos_h
+        for a in (0, 1):
+            _, sf = _interp_with_sigma(t, ft, F[:, a], s[idx, a])
+            sig[:, a] = np.sqrt(sf**2 + bridge_variance(t, ft, q))
+        pos[:, 2], sig[:, 2] = linear_z(recording, fixes, self.options.fix_sigma_m)
+        notes.append(f"dead-reckoning error as a random walk of {q:.3g} m²/s per axis (from the segment misfits)")
+        return _solution(self.name, recording, fixes, pos, sig, notes,
+                         {"segment_misfit_m": misfit.tolist(), "drift_m2_s": q})
+
+
+class DeadReckoningLinear(_SegmentDR):
+    """Dead reckoning (speed × heading) corrected on every segment between consecutive fixes by the
+    misfit at its end, spread linearly in time (tagtools `fit_tracks`).
+
+    Unknowns: none (speed and heading are taken as given; a heading offset or speed scale error
+    shows as a misfit and is removed only piecewise). Minimum: two fixes with x and y. Before the
+    first fix the track is dead-reckoned back from it, after the last one forward from it
+    (uncorrected). z: linear between the fixes that give one, else NaN.
+    """
+
+    name = "dead-reckoning-linear"
+
+    @staticmethod
+    def _segments(t, d, ft, F, D, seg):
+        misfit = (F[1:] - F[:-1]) - (D[1:] - D[:-1])
+        w = np.clip((t - ft[seg]) / (ft[seg + 1] - ft[seg]), 0.0, 1.0)
+        after = t > ft[-1]
+        w[after] = 1.0
+        pos = F[seg] + (d - D[seg]) + w[:, None] * misfit[seg]
+        # after the last fix: forward from it
+        pos[after] = F[-1] + (d[after] - D[-1])
+        return pos, misfit
+
+
+class RotateScale(_SegmentDR):
+    """Every dead-reckoned segment between consecutive fixes rotated and scaled (a similarity about
+    its start) so that it starts and ends on the fixes (Gundog.Tracks).
+
+    Unknowns per segment: a rotation and a scale (two numbers, exactly determined by its two
+    fixes). Minimum: two fixes with x and y. A segment whose dead-reckoned displacement is below
+    1 % of the distance travelled along it (the mover went round and came back) is corrected
+    linearly instead (its similarity would be ill-conditioned); that is noted. Before the first
+    fix and after the last the nearest segment's rotation and scale are applied. z: linear.
+    """
+
+    name = "rotate-scale"
+
+    def _segments(self, t, d, ft, F, D, seg):
+        dD = D[1:] - D[:-1]
+        dF = F[1:] - F[:-1]
+        zD = dD[:, 0] + 1j * dD[:, 1]
+        zF = dF[:, 0] + 1j * dF[:, 1]
+        # path length along each segment (to detect closed segments)
+        step = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(d, axis=0).T))])
+        length = np.interp(ft[1:], t, step) - np.interp(ft[:-1], t, step)
+        ok = np.abs(zD) > 0.01 * np.maximum(length, 1e-12)
+        z = np.where(ok, zF / np.where(ok, zD, 1.0), 1.0)
+        self._closed = int((~ok).sum())
+        rel = (d[:, 0] - D[seg, 0]) + 1j * (d[:, 1] - D[seg, 1])
+        w = np.clip((t - ft[seg]) / (ft[seg + 1] - ft[seg]), 0.0, 1.0)
+        lin = np.where(ok[seg], 0.0, w) * ((zF - zD)[seg])
+        after = t > ft[-1]
+        rel[after] = (d[after, 0] - D[-1, 0]) + 1j * (d[after, 1] - D[-1, 1])
+        lin[after] = 0.0
+        start = F[seg, 0] + 1j * F[seg, 1]
+        start[after] = F[-1, 0] + 1j * F[-1, 1]
+        p = start + z[seg] * rel + lin
+        misfit = dF - dD
+        return np.column_stack([p.real, p.imag]), misfit
+
+    def fit(self, recording: Recording, fixes: Fixes, heading: np.ndarray | None = None) -> Solution:
+        sol = super().fit(recording, fixes, heading)
+        if self._closed:
+            sol.notes.append(f"{self._closed} segments with (nearly) no net dead-reckoned displacement were "
+                             f"corrected linearly instead of rotated and scaled")
+        return sol
