@@ -128,15 +128,15 @@ def test_free_moving_from_attitude():
 
 
 def test_too_few_fixes_and_rank():
-    r, rec, fixes, psi = simulated("trolley")
+    _, rec, fixes, psi = simulated("trolley")
     one = fixes.select(slice(0, 1))
-    with pytest.raises(TooFewFixesError, match="2 or more distinct times.*0 s"):
+    with pytest.raises(TooFewFixesError, match=r"2 or more distinct times.*\(0 s\)"):
         HeadingIntegration().fit(rec, one, heading=psi)
     with pytest.raises(TooFewFixesError, match="3 or more"):
         HeadingIntegration(HeadingOptions(speed="accelerometer")).fit(rec, fixes.select(slice(0, 2)), heading=psi)
     # fixes only while standing still at the start: heading offset and speed are not determined
     still = Fixes(np.array([0.0, 0.5, 1.0]), np.zeros((3, 3)), np.full((3, 3), 0.05))
-    with pytest.raises(TooFewFixesError, match="do not determine|no fix constrains"):
+    with pytest.raises(TooFewFixesError, match=r"(no fix constrains|do not determine) heading_offset"):
         HeadingIntegration().fit(rec, still, heading=psi)
 
 

@@ -1,0 +1,134 @@
+"""The biologging baselines: straight line, dead reckoning with linear misfit correction
+(tagtools fit_tracks), per-segment rotate-and-scale (Gundog.Tracks)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import navinterp
+from navinterp.estimate.baselines import (
+    BaselineOptions,
+    DeadReckoningLinear,
+    RotateScale,
+    StraightLine,
+    dead_reckon,
+    heading_from_attitude,
+)
+from navinterp.estimate.double_integration import TooFewFixesError
+from navinterp.model import Channel, Fixes, Recording
+from navinterp.sim import presets
+
+
+@pytest.fixture(scope="module")
+def circle():
+    r = presets.run(presets.scenario("circle"), 0)
+    fix_t = np.arange(0.0, r.t[-1], 5.0)
+    p = r.scenario.trajectory.state(fix_t).p
+    fixes = Fixes(fix_t, p, np.full(p.shape, 0.05))
+    return r, fixes
+
+
+def _rec(r, speed):
+    return Recording(r.t, {"speed": Channel("speed", speed, "m/s")})
+
+
+def test_straight_line_through_fixes_and_sigma(circle):
+    r, fixes = circle
+    sol = StraightLine(BaselineOptions(assumed_speed_m_s=1.5)).fit(_rec(r, np.ones(len(r.t))), fixes)
+    # residuals are the sample path interpolated at the fix times (between samples at 74 Hz: mm)
+    assert np.nanmax(np.abs(sol.residuals)) < 5e-3
+    mid = 0.5 * (fixes.t[3] + fixes.t[4])
+    expect = 0.5 * (fixes.position[3] + fixes.position[4])
+    assert np.allclose(sol.position_at([mid])[0], expect, atol=0.02)
+    i = np.searchsorted(r.t, mid)
+    assert sol.position_sigma[i, 0] == pytest.approx(np.hypot(0.05 / np.sqrt(2), 1.5 * 5 / 4), rel=0.02)
+    assert sol.position_sigma[np.searchsorted(r.t, fixes.t[3]), 0] == pytest.approx(0.05, rel=0.05)
+    # constant after the last fix, σ growing
+    assert np.allclose(sol.position[-1], fixes.position[-1])
+    assert sol.position_sigma[-1, 0] > sol.position_sigma[np.searchsorted(r.t, fixes.t[-1]), 0]
+    # the chord cuts the circle: 5 s at 1.2 m/s on a 5 m radius leaves a sagitta ~ 0.9 m
+    err = np.hypot(*(sol.position[:, :2] - r.truth.p[:, :2]).T)
+    assert 0.5 < err.max() < 1.5
+
+
+def test_rotate_scale_undoes_a_constant_rotation_and_scale(circle):
+    """Dead reckoning with the truth heading off by 0.4 rad and the speed 20 % too high: every
+    segment's similarity undoes both, so the path is the truth up to the DR's own discretisation."""
+    r, fixes = circle
+    psi = np.unwrap(np.arctan2(r.truth.v[:, 1], r.truth.v[:, 0])) + 0.4
+    speed = 1.2 * np.hypot(r.truth.v[:, 0], r.truth.v[:, 1])
+    rec = _rec(r, speed)
+    sol = RotateScale().fit(rec, fixes, heading=psi)
+    inside = r.t <= fixes.t[-1]
+    err = np.hypot(*(sol.position[inside, :2] - r.truth.p[inside, :2]).T)
+    assert err.max() < 0.03
+    assert np.nanmax(np.abs(sol.residuals[:, :2])) < 5e-3
+    # linear correction passes through the fixes but keeps the rotated shape in between
+    lin = DeadReckoningLinear().fit(rec, fixes, heading=psi)
+    assert np.nanmax(np.abs(lin.residuals[:, :2])) < 5e-3
+    err_lin = np.hypot(*(lin.position[inside, :2] - r.truth.p[inside, :2]).T)
+    assert err_lin.max() > 10 * err.max()
+    assert err_lin.max() < 1.5
+    # z from the fixes (linear)
+    assert np.all(np.isfinite(sol.position[:, 2]))
+
+
+def test_dead_reckoning_linear_removes_a_constant_drift(circle):
+    """A constant velocity error (a current) is linear in time: the linear correction removes it."""
+    r, fixes = circle
+    psi = np.unwrap(np.arctan2(r.truth.v[:, 1], r.truth.v[:, 0]))
+    speed = np.hypot(r.truth.v[:, 0], r.truth.v[:, 1])
+    drift = np.array([0.3, -0.2])
+    moved = Fixes(fixes.t, fixes.position + np.column_stack([np.outer(fixes.t, drift), np.zeros(len(fixes))]),
+                  fixes.sigma)
+    sol = DeadReckoningLinear().fit(_rec(r, speed), moved, heading=psi)
+    truth = r.truth.p[:, :2] + np.outer(r.t, drift)
+    inside = r.t <= fixes.t[-1]
+    assert np.max(np.hypot(*(sol.position[inside, :2] - truth[inside]).T)) < 0.03
+    # after the last fix: dead reckoning forward without the drift, σ growing
+    assert sol.position_sigma[-1, 0] > sol.position_sigma[np.searchsorted(r.t, fixes.t[-2]), 0]
+
+
+def test_dead_reckon_and_attitude_heading():
+    t = np.linspace(0, 10, 1001)
+    d = dead_reckon(t, np.full(len(t), 2.0), np.full(len(t), np.pi / 2))
+    assert np.allclose(d[-1], [0.0, 20.0], atol=1e-9)
+    yaw = np.linspace(0, 4 * np.pi, 50)
+    q = np.column_stack([np.cos(yaw / 2), np.zeros(50), np.zeros(50), np.sin(yaw / 2)])
+    assert np.allclose(heading_from_attitude(q, 0), yaw)
+    assert np.allclose(heading_from_attitude(q, 1), yaw + np.pi / 2)
+
+
+def test_errors(circle):
+    r, fixes = circle
+    rec = _rec(r, np.ones(len(r.t)))
+    with pytest.raises(TooFewFixesError, match=r"2 or more distinct times.*it has 1"):
+        RotateScale().fit(rec, fixes.select(slice(0, 1)), heading=np.zeros(len(r.t)))
+    with pytest.raises(navinterp.errors.NavinterpError, match="no 'speed' channel and no constant speed"):
+        DeadReckoningLinear().fit(Recording(r.t, {}), fixes, heading=np.zeros(len(r.t)))
+    late = Fixes(np.array([0.0, r.t[-1] + 5.0]), np.zeros((2, 3)))
+    with pytest.raises(navinterp.errors.NavinterpError, match="outside the recording"):
+        StraightLine().fit(rec, late)
+
+
+MS = "ms-indoor-2.0/site1_F1_5dd9ef979191710006b57086.txt"
+
+
+@pytest.mark.parametrize(("parity", "measured"), [(0, 1.91), (1, 2.87)])
+def test_ms_indoor_straight_line(datasets, parity, measured):
+    """Every other waypoint (of those inside the recording) as fixes, the rest withheld: the
+    straight line's median error at the withheld waypoints (the issue quotes about 2.3 m)."""
+    d = navinterp.read(str(datasets / MS))
+    r, f = d.recording, d.fixes
+    inside = np.flatnonzero((f.t >= r.t[0]) & (f.t <= r.t[-1]))
+    use, held = f.select(inside[parity::2]), f.select(inside[1 - parity::2])
+    sol = StraightLine().fit(r, use)
+    med = float(np.median(np.hypot(*(sol.position_at(held.t)[:, :2] - held.position[:, :2]).T)))
+    assert med == pytest.approx(measured, abs=0.02)
+    # the dead-reckoning baselines (compass heading, 1 m/s) beat it on both splits (measured 1.13-1.45)
+    o = BaselineOptions(forward_axis=1, speed_m_s=1.0)
+    for m in (DeadReckoningLinear(o), RotateScale(o)):
+        s = m.fit(r, use)
+        e = float(np.median(np.hypot(*(s.position_at(held.t)[:, :2] - held.position[:, :2]).T)))
+        assert e < min(med, 1.6), m.name
