@@ -184,6 +184,9 @@ def convert(file, output, fixes_output, fmt, **reader_opts):
 
 
 # Commands of later stages register here.
+from .report.cli import report  # noqa: E402
+
+main.add_command(report)
 from .calibration.cli import calibrate  # noqa: E402
 
 main.add_command(calibrate)
