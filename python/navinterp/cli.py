@@ -187,6 +187,9 @@ def convert(file, output, fixes_output, fmt, **reader_opts):
 from .report.cli import report  # noqa: E402
 
 main.add_command(report)
+from .estimate.cli import run_command  # noqa: E402
+
+main.add_command(run_command)
 from .calibration.cli import calibrate  # noqa: E402
 
 main.add_command(calibrate)

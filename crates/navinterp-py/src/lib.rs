@@ -262,9 +262,11 @@ fn double_integration_rows<'py>(
 }
 
 /// The path of the linear double-integration model for unknowns `x` (12) at every sample:
-/// (position N×3 m, velocity N×3 m/s, position σ N×3 m from `covariance` (12×12), NaN without it).
+/// (position N×3 m, velocity N×3 m/s, position σ N×3 m from `covariance` (12×12), NaN without it;
+/// propagated every `sigma_stride` samples and interpolated between).
 #[pyfunction]
-#[pyo3(signature = (t, accel, attitude, x, covariance=None, gravity=vec![0.0, 0.0, -9.80665]))]
+#[pyo3(signature = (t, accel, attitude, x, covariance=None, gravity=vec![0.0, 0.0, -9.80665], sigma_stride=1))]
+#[allow(clippy::too_many_arguments)]
 fn double_integration_path<'py>(
     py: Python<'py>,
     t: PyReadonlyArray1<'py, f64>,
@@ -273,6 +275,7 @@ fn double_integration_path<'py>(
     x: Vec<f64>,
     covariance: Option<PyReadonlyArray2<'py, f64>>,
     gravity: Vec<f64>,
+    sigma_stride: usize,
 ) -> PyResult<Trajectory<'py>> {
     let inputs = model_inputs(&t, &accel, &attitude)?;
     let x = vec_n::<{ double_integration::N_PARAMS }>(&x, "x")?;
@@ -282,7 +285,7 @@ fn double_integration_path<'py>(
         None => None,
     };
     let path = py
-        .detach(|| double_integration::path(&inputs, &x, cov, g))
+        .detach(|| double_integration::path(&inputs, &x, cov, g, sigma_stride))
         .map_err(|err| PyValueError::new_err(err.to_string()))?;
     let n = inputs.t.len();
     Ok((

@@ -179,8 +179,11 @@ class DoubleIntegration:
 
     def _solution(self, recording, fixes, t, centered, attitude, center, axes, x, cov, fit: LinearFit, keep,
                   prior, at_rest, where) -> Solution:
+        # σ changes slowly: propagate it at about 25 Hz and interpolate (the quadratic form is most of the cost)
+        rate = (len(t) - 1) / (t[-1] - t[0])
         pos, vel, sig = _core.double_integration_path(t, centered, attitude, x.tolist(),
-                                                      np.ascontiguousarray(cov), GRAVITY.tolist())
+                                                      np.ascontiguousarray(cov), GRAVITY.tolist(),
+                                                      max(1, int(rate / 25.0)))
         sig = np.sqrt(sig**2 + noise_variance(t, fixes.t, self.options.accel_noise_density)[:, None])
         for a in range(3):
             if a not in axes:

@@ -128,58 +128,71 @@ fn rotation(q: &[f64]) -> [[f64; 3]; 3] {
     ]
 }
 
-/// Neumaier's compensated running sum.
-#[derive(Debug, Clone, Copy, Default)]
-struct Sum {
-    s: f64,
-    c: f64,
+/// Error-free addition (Knuth's two-sum): s + e = a + b exactly. Branch-free, so the 18 lanes of
+/// the integrator vectorise.
+#[inline(always)]
+fn two_sum(a: f64, b: f64) -> (f64, f64) {
+    let s = a + b;
+    let bb = s - a;
+    (s, (a - (s - bb)) + (b - bb))
 }
 
-impl Sum {
-    #[inline]
-    fn add(&mut self, x: f64) {
-        let t = self.s + x;
-        if self.s.abs() >= x.abs() {
-            self.c += (self.s - t) + x;
-        } else {
-            self.c += (x - t) + self.s;
-        }
-        self.s = t;
-    }
-
-    #[inline]
-    fn value(&self) -> f64 {
-        self.s + self.c
-    }
+/// Compensated running sums of `L` integrands' first (F) and second (S) integrals from t_0 up
+/// to the current sample, advanced interval by interval with the integrand linear in between.
+struct Integrator<const L: usize> {
+    first: [f64; L],
+    first_err: [f64; L],
+    second: [f64; L],
+    second_err: [f64; L],
 }
 
-/// The first (F) and second (S) integrals of the integrands from t_0 up to the current sample,
-/// advanced interval by interval with the integrand linear in between.
-struct Integrator {
-    first: [Sum; N_INTEGRANDS],
-    second: [Sum; N_INTEGRANDS],
-}
-
-impl Integrator {
+impl<const L: usize> Integrator<L> {
     fn new() -> Self {
-        Integrator { first: [Sum::default(); N_INTEGRANDS], second: [Sum::default(); N_INTEGRANDS] }
+        Integrator {
+            first: [0.0; L],
+            first_err: [0.0; L],
+            second: [0.0; L],
+            second_err: [0.0; L],
+        }
+    }
+
+    #[inline]
+    fn values(&self) -> ([f64; L], [f64; L]) {
+        let mut f = [0.0; L];
+        let mut s = [0.0; L];
+        for k in 0..L {
+            f[k] = self.first[k] + self.first_err[k];
+            s[k] = self.second[k] + self.second_err[k];
+        }
+        (f, s)
     }
 
     /// Integrals at `d` seconds into the interval [t_i, t_i + h] whose end values are y0, y1,
     /// without advancing: F(d) = F_i + y0·d + (y1 − y0)·d²/(2h), S(d) = S_i + F_i·d + y0·d²/2 + (y1 − y0)·d³/(6h).
-    #[inline]
-    fn partial(&self, y0: &[f64; N_INTEGRANDS], y1: &[f64; N_INTEGRANDS], h: f64, d: f64, k: usize) -> (f64, f64) {
-        let f = self.first[k].value();
-        let slope = (y1[k] - y0[k]) / h;
-        (f + y0[k] * d + slope * d * d / 2.0, self.second[k].value() + f * d + y0[k] * d * d / 2.0 + slope * d * d * d / 6.0)
+    fn partial(&self, y0: &[f64; L], y1: &[f64; L], h: f64, d: f64) -> ([f64; L], [f64; L]) {
+        let (f, s) = self.values();
+        let mut fo = [0.0; L];
+        let mut so = [0.0; L];
+        for k in 0..L {
+            let slope = (y1[k] - y0[k]) / h;
+            fo[k] = f[k] + y0[k] * d + slope * d * d / 2.0;
+            so[k] = s[k] + f[k] * d + y0[k] * d * d / 2.0 + slope * d * d * d / 6.0;
+        }
+        (fo, so)
     }
 
     #[inline]
-    fn advance(&mut self, y0: &[f64; N_INTEGRANDS], y1: &[f64; N_INTEGRANDS], h: f64) {
-        for k in 0..N_INTEGRANDS {
-            let f = self.first[k].value();
-            self.second[k].add(f * h + h * h * (2.0 * y0[k] + y1[k]) / 6.0);
-            self.first[k].add(h * (y0[k] + y1[k]) / 2.0);
+    fn advance(&mut self, y0: &[f64; L], y1: &[f64; L], h: f64) {
+        let h2 = h * h / 6.0;
+        let hh = h / 2.0;
+        for k in 0..L {
+            let f = self.first[k] + self.first_err[k];
+            let (s, e) = two_sum(self.second[k], f * h + h2 * (2.0 * y0[k] + y1[k]));
+            self.second[k] = s;
+            self.second_err[k] += e;
+            let (s, e) = two_sum(self.first[k], hh * (y0[k] + y1[k]));
+            self.first[k] = s;
+            self.first_err[k] += e;
         }
     }
 }
@@ -210,6 +223,49 @@ fn rows(tau: f64, first: &[f64; N_INTEGRANDS], second: &[f64; N_INTEGRANDS]) -> 
     Rows { tau, position, velocity }
 }
 
+/// Where the integrands come from: all 18 for a free-moving board, or only the 3 accelerometer
+/// axes for a parallel board, whose L_j = e_j·τ²/2 are known in closed form (6× less work).
+trait Source<const L: usize> {
+    fn at(&self, i: usize) -> [f64; L];
+    fn expand(&self, first: &[f64; L], second: &[f64; L], tau: f64) -> ([f64; N_INTEGRANDS], [f64; N_INTEGRANDS]);
+}
+
+struct Free<'a, 'b>(&'a Inputs<'b>);
+
+impl Source<N_INTEGRANDS> for Free<'_, '_> {
+    #[inline]
+    fn at(&self, i: usize) -> [f64; N_INTEGRANDS] {
+        self.0.integrands(i)
+    }
+
+    #[inline]
+    fn expand(&self, first: &[f64; N_INTEGRANDS], second: &[f64; N_INTEGRANDS], _tau: f64) -> ([f64; N_INTEGRANDS], [f64; N_INTEGRANDS]) {
+        (*first, *second)
+    }
+}
+
+struct Parallel<'a, 'b>(&'a Inputs<'b>);
+
+impl Source<3> for Parallel<'_, '_> {
+    #[inline]
+    fn at(&self, i: usize) -> [f64; 3] {
+        [self.0.accel[3 * i], self.0.accel[3 * i + 1], self.0.accel[3 * i + 2]]
+    }
+
+    #[inline]
+    fn expand(&self, first: &[f64; 3], second: &[f64; 3], tau: f64) -> ([f64; N_INTEGRANDS], [f64; N_INTEGRANDS]) {
+        let mut f = [0.0; N_INTEGRANDS];
+        let mut s = [0.0; N_INTEGRANDS];
+        for j in 0..3 {
+            f[4 * j] = first[j];
+            s[4 * j] = second[j];
+            f[9 + 4 * j] = tau;
+            s[9 + 4 * j] = tau * tau / 2.0;
+        }
+        (f, s)
+    }
+}
+
 /// Design rows at sorted times `eval` inside the recording (the fix times).
 pub fn rows_at(inputs: &Inputs<'_>, eval: &[f64]) -> Result<Vec<Rows>, ModelError> {
     let n = inputs.check()?;
@@ -220,23 +276,26 @@ pub fn rows_at(inputs: &Inputs<'_>, eval: &[f64]) -> Result<Vec<Rows>, ModelErro
     if let Some(&bad) = eval.iter().find(|&&e| !(e >= t0 && e <= tn)) {
         return Err(ModelError::EvalOutside { time: bad, start: t0, end: tn });
     }
+    Ok(match inputs.attitude {
+        Some(_) => rows_with(inputs, &Free(inputs), eval),
+        None => rows_with(inputs, &Parallel(inputs), eval),
+    })
+}
+
+fn rows_with<const L: usize>(inputs: &Inputs<'_>, src: &impl Source<L>, eval: &[f64]) -> Vec<Rows> {
+    let n = inputs.t.len();
+    let t0 = inputs.t[0];
     let mut out = Vec::with_capacity(eval.len());
-    let mut integ = Integrator::new();
-    let mut y0 = inputs.integrands(0);
+    let mut integ = Integrator::<L>::new();
+    let mut y0 = src.at(0);
     let mut k = 0;
-    let emit = |integ: &Integrator, y0: &[f64; N_INTEGRANDS], y1: &[f64; N_INTEGRANDS], ti: f64, h: f64, e: f64| {
-        let mut first = [0.0; N_INTEGRANDS];
-        let mut second = [0.0; N_INTEGRANDS];
-        for m in 0..N_INTEGRANDS {
-            (first[m], second[m]) = integ.partial(y0, y1, h, e - ti, m);
-        }
-        rows(e - t0, &first, &second)
-    };
     for i in 0..n - 1 {
         let h = inputs.t[i + 1] - inputs.t[i];
-        let y1 = inputs.integrands(i + 1);
+        let y1 = src.at(i + 1);
         while k < eval.len() && eval[k] < inputs.t[i + 1] {
-            out.push(emit(&integ, &y0, &y1, inputs.t[i], h, eval[k]));
+            let (f, s) = integ.partial(&y0, &y1, h, eval[k] - inputs.t[i]);
+            let (first, second) = src.expand(&f, &s, eval[k] - t0);
+            out.push(rows(eval[k] - t0, &first, &second));
             k += 1;
         }
         integ.advance(&y0, &y1, h);
@@ -244,16 +303,12 @@ pub fn rows_at(inputs: &Inputs<'_>, eval: &[f64]) -> Result<Vec<Rows>, ModelErro
     }
     // evaluation times exactly at the last sample
     while k < eval.len() {
-        let mut first = [0.0; N_INTEGRANDS];
-        let mut second = [0.0; N_INTEGRANDS];
-        for m in 0..N_INTEGRANDS {
-            first[m] = integ.first[m].value();
-            second[m] = integ.second[m].value();
-        }
+        let (f, s) = integ.values();
+        let (first, second) = src.expand(&f, &s, eval[k] - t0);
         out.push(rows(eval[k] - t0, &first, &second));
         k += 1;
     }
-    Ok(out)
+    out
 }
 
 /// The path at every sample for a solution `x` (and its covariance, row-major 12×12, for the
@@ -265,57 +320,123 @@ pub struct Path {
     pub position_sigma: Vec<f64>,
 }
 
+/// σ² = g·C·gᵀ for a design row g (skipping its zeros).
+#[inline]
+fn quadratic_form(g: &[f64; N_PARAMS], c: &[f64]) -> f64 {
+    let mut var = 0.0;
+    for (p, gp) in g.iter().enumerate() {
+        if *gp != 0.0 {
+            let row = &c[p * N_PARAMS..(p + 1) * N_PARAMS];
+            var += gp * row.iter().zip(g).map(|(cv, gq)| cv * gq).sum::<f64>();
+        }
+    }
+    var
+}
+
+/// `sigma_stride`: the covariance is propagated at every `sigma_stride`-th sample (and the last)
+/// and the variance interpolated linearly between — it changes slowly, and the quadratic form is
+/// most of the cost. 1 = every sample.
 pub fn path(
     inputs: &Inputs<'_>,
     x: &[f64; N_PARAMS],
     covariance: Option<&[f64]>,
     gravity: [f64; 3],
+    sigma_stride: usize,
 ) -> Result<Path, ModelError> {
-    let n = inputs.check()?;
+    inputs.check()?;
     if let Some(c) = covariance {
         if c.len() != N_PARAMS * N_PARAMS {
             return Err(ModelError::LengthMismatch { what: "covariance", expected: N_PARAMS * N_PARAMS, found: c.len() });
         }
     }
+    let stride = sigma_stride.max(1);
+    Ok(match inputs.attitude {
+        Some(_) => path_with(inputs, &Free(inputs), x, covariance, gravity, stride),
+        None => path_with(inputs, &Parallel(inputs), x, covariance, gravity, stride),
+    })
+}
+
+fn path_with<const L: usize>(
+    inputs: &Inputs<'_>,
+    src: &impl Source<L>,
+    x: &[f64; N_PARAMS],
+    covariance: Option<&[f64]>,
+    gravity: [f64; 3],
+    stride: usize,
+) -> Path {
+    let n = inputs.t.len();
     let t0 = inputs.t[0];
     let mut out = Path { position: vec![0.0; 3 * n], velocity: vec![0.0; 3 * n], position_sigma: vec![f64::NAN; 3 * n] };
-    let mut integ = Integrator::new();
-    let mut y0 = inputs.integrands(0);
+    let mut integ = Integrator::<L>::new();
+    let mut y0 = src.at(0);
+    let mut last_var: Option<(usize, [f64; 3])> = None;
     for i in 0..n {
-        let mut first = [0.0; N_INTEGRANDS];
-        let mut second = [0.0; N_INTEGRANDS];
-        for m in 0..N_INTEGRANDS {
-            first[m] = integ.first[m].value();
-            second[m] = integ.second[m].value();
-        }
         let tau = inputs.t[i] - t0;
-        let r = rows(tau, &first, &second);
-        for (a, g_a) in gravity.iter().enumerate() {
-            let p: f64 = r.position[a].iter().zip(x).map(|(g, v)| g * v).sum();
-            let v: f64 = r.velocity[a].iter().zip(x).map(|(g, v)| g * v).sum();
-            out.position[3 * i + a] = p + g_a * tau * tau / 2.0;
-            out.velocity[3 * i + a] = v + g_a * tau;
-            if let Some(c) = covariance {
-                // σ² = g·C·gᵀ for the axis's design row g
-                let g = &r.position[a];
-                let mut var = 0.0;
-                for (p, gp) in g.iter().enumerate() {
-                    if *gp != 0.0 {
-                        let row = &c[p * N_PARAMS..(p + 1) * N_PARAMS];
-                        var += gp * row.iter().zip(g).map(|(cv, gq)| cv * gq).sum::<f64>();
+        let (f, s) = integ.values();
+        let (first, second) = src.expand(&f, &s, tau);
+        for a in 0..3 {
+            let mut p = x[6 + a] + x[9 + a] * tau + gravity[a] * tau * tau / 2.0;
+            let mut v = x[9 + a] + gravity[a] * tau;
+            for j in 0..3 {
+                p += x[j] * second[3 * j + a] - x[3 + j] * second[9 + 3 * j + a];
+                v += x[j] * first[3 * j + a] - x[3 + j] * first[9 + 3 * j + a];
+            }
+            out.position[3 * i + a] = p;
+            out.velocity[3 * i + a] = v;
+        }
+        if let Some(c) = covariance {
+            if i % stride == 0 || i + 1 == n {
+                let r = rows(tau, &first, &second);
+                let var = [quadratic_form(&r.position[0], c), quadratic_form(&r.position[1], c), quadratic_form(&r.position[2], c)];
+                if let Some((k, prev)) = last_var {
+                    // fill the samples since the previous evaluation by linear interpolation
+                    for m in k + 1..i {
+                        let w = (m - k) as f64 / (i - k) as f64;
+                        for a in 0..3 {
+                            out.position_sigma[3 * m + a] = (prev[a] + w * (var[a] - prev[a])).max(0.0).sqrt();
+                        }
                     }
                 }
-                out.position_sigma[3 * i + a] = var.max(0.0).sqrt();
+                for (a, v) in var.iter().enumerate() {
+                    out.position_sigma[3 * i + a] = v.max(0.0).sqrt();
+                }
+                last_var = Some((i, var));
             }
         }
         if i + 1 < n {
             let h = inputs.t[i + 1] - inputs.t[i];
-            let y1 = inputs.integrands(i + 1);
+            let y1 = src.at(i + 1);
             integ.advance(&y0, &y1, h);
             y0 = y1;
         }
     }
-    Ok(out)
+    out
+}
+
+#[test]
+fn parallel_fast_path_equals_identity_attitude() {
+    let t: Vec<f64> = (0..500).map(|i| i as f64 * 0.01 + (i as f64 * 0.37).sin() * 1e-3).collect();
+    let accel: Vec<f64> = (0..500).flat_map(|i| [(i as f64 * 0.1).sin(), (i as f64 * 0.05).cos(), 0.3]).collect();
+    let q: Vec<f64> = (0..500).flat_map(|_| [1.0, 0.0, 0.0, 0.0]).collect();
+    let par = Inputs { t: &t, accel: &accel, attitude: None };
+    let free = Inputs { t: &t, accel: &accel, attitude: Some(&q) };
+    let eval = [0.0, 1.234, 3.3, t[499]];
+    let (a, b) = (rows_at(&par, &eval).unwrap(), rows_at(&free, &eval).unwrap());
+    for (ra, rb) in a.iter().zip(&b) {
+        for r in 0..3 {
+            for c in 0..N_PARAMS {
+                assert!((ra.position[r][c] - rb.position[r][c]).abs() < 1e-12, "{r} {c}");
+                assert!((ra.velocity[r][c] - rb.velocity[r][c]).abs() < 1e-12, "{r} {c}");
+            }
+        }
+    }
+    let x = [1.01, 0.98, 1.0, 0.01, -0.02, 0.03, 1.0, 2.0, 3.0, 0.1, 0.2, 0.3];
+    let cov: Vec<f64> = (0..N_PARAMS * N_PARAMS).map(|k| if k % 13 == 0 { 1e-4 } else { 0.0 }).collect();
+    let (pa, pb) = (path(&par, &x, Some(&cov), [0.0, 0.0, -9.8], 3).unwrap(), path(&free, &x, Some(&cov), [0.0, 0.0, -9.8], 3).unwrap());
+    for k in 0..pa.position.len() {
+        assert!((pa.position[k] - pb.position[k]).abs() < 1e-9);
+        assert!((pa.position_sigma[k] - pb.position_sigma[k]).abs() < 1e-12);
+    }
 }
 
 #[cfg(test)]
@@ -347,7 +468,7 @@ mod tests {
                 assert!((p[a] - expect[a]).abs() < 1e-12, "{a}: {} vs {}", p[a], expect[a]);
             }
         }
-        let path = path(&inputs, &x, None, [0.0; 3]).unwrap();
+        let path = path(&inputs, &x, None, [0.0; 3], 1).unwrap();
         assert!((path.position[3 * 100] - (1.0 + 3.0 + 50.0)).abs() < 1e-10);
         assert!((path.velocity[3 * 100 + 1] - (-20.0)).abs() < 1e-10);
     }

@@ -1,0 +1,102 @@
+"""Accuracy of the interpolation methods: simulated truth over many seeds, and real recordings.
+
+    python benchmarks/bench_accuracy.py            # all cases, 20 seeds
+    python benchmarks/bench_accuracy.py --seeds 5 --cases thesis-walk trolley-line
+
+Each simulated case runs the simulator (navinterp.sim presets), writes the log, reads it back through
+the reader a user would use, fits each method with the preset's fixes, and scores the path against
+the simulated truth: the maximum horizontal position error (m) over the recording, the median of it
+over the seeds, and the largest residual at the fixes. Real cases withhold reference positions and
+score the path there. A method that refuses the data (too few fixes, say) is listed with its reason.
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+import navinterp
+from navinterp.estimate.methods import METHODS, interpolate
+from navinterp.sim import presets
+from navinterp.sim.fixes import reference_fixes
+
+DATASETS = Path(__file__).resolve().parents[2] / "shared" / "datasets"
+
+
+def simulate(name: str, seed: int, board: str | None = None, fix_every: float | None = None):
+    sc = presets.scenario(name, board=board)
+    res = presets.run(sc, seed=seed)
+    with tempfile.TemporaryDirectory() as d:
+        presets.write(res, d)
+        if res.counts is not None:
+            rec = navinterp.read(Path(d) / "board.log", rate=sc.rate_hz).recording
+        else:
+            rec = navinterp.read(Path(d) / "imu.csv").recording
+        fixes = navinterp.read_fixes(Path(d) / "fixes.csv")
+    if fix_every:
+        times = np.arange(0.0, rec.t[-1], fix_every)
+        fixes, _ = reference_fixes(sc.trajectory, np.append(times, rec.t[-1]))
+    return res, rec, fixes
+
+
+def score_sim(name, methods, seeds, board=None, fix_every=None, attitude_truth=False):
+    rows = {m: [] for m in methods}
+    for seed in range(seeds):
+        res, rec, fixes = simulate(name, seed, board, fix_every)
+        for m in methods:
+            opts = {"attitude": res.truth.q} if (attitude_truth and m == "free-double") else {}
+            try:
+                sol = interpolate(rec, fixes, m, **opts)
+            except navinterp.NavinterpError as e:
+                rows[m].append((np.nan, np.nan, str(e).split(";")[0][:90]))
+                continue
+            err = np.linalg.norm((sol.position - res.truth.p)[:, :2], axis=1)
+            rows[m].append((float(np.nanmax(err)), float(np.nanmax(np.abs(sol.residuals))), ""))
+    return rows
+
+
+def print_rows(case: str, rows: dict, target: str) -> None:
+    for m, r in rows.items():
+        errs = np.array([x[0] for x in r])
+        res = np.array([x[1] for x in r])
+        why = next((x[2] for x in r if x[2]), "")
+        if np.isnan(errs).all():
+            print(f"| {case} | {m} | refused: {why} | | {target} |")
+            continue
+        print(f"| {case} | {m} | {np.nanmedian(errs):.3f} | {np.nanmax(errs):.3f} | {np.nanmax(res):.2g} | {target} |")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--seeds", type=int, default=20)
+    ap.add_argument("--cases", nargs="*", default=None)
+    args = ap.parse_args()
+    cases = {
+        "thesis-walk": dict(name="thesis-walk", target="best <= 1.0 m"),
+        "thesis-walk (true attitude)": dict(name="thesis-walk", attitude_truth=True, target="(attitude upper bound)"),
+        "thesis-walk-mems": dict(name="thesis-walk-mems", target="best <= 0.3 m"),
+        "trolley-line": dict(name="trolley-line", target="parallel-double <= 0.2 m"),
+    }
+    for suite in ("circle", "rectangle", "figure-eight", "stairs"):
+        cases[f"{suite} (MEMS, fix every 30 s)"] = dict(name=suite, board="mems", fix_every=30.0,
+                                                       target="max <= 1 m")
+    t0 = time.perf_counter()
+    print(f"methods: {', '.join(METHODS)}; {args.seeds} seeds")
+    print("| case | method | median of max horizontal error (m) | worst seed (m) | max residual at fixes (m) "
+          "| target |")
+    print("|---|---|---|---|---|---|")
+    for case, spec in cases.items():
+        if args.cases and spec["name"] not in args.cases and case not in args.cases:
+            continue
+        target = spec.pop("target")
+        rows = score_sim(methods=list(METHODS), seeds=args.seeds, **spec)
+        print_rows(case, rows, target)
+    print(f"({time.perf_counter() - t0:.0f} s)")
+
+
+if __name__ == "__main__":
+    main()

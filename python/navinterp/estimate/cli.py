@@ -1,0 +1,56 @@
+"""`navinterp run`: the main job: read a recording and its fixes, reconstruct the path, write it."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from ..cli import load, reader_options
+from .methods import METHODS
+
+
+@click.command("run")
+@click.argument("recording", type=click.Path(exists=True, dir_okay=False, path_type=Path))
+@click.option("--fixes", "fixes_path", type=click.Path(exists=True, dir_okay=False, path_type=Path), default=None,
+              help="Fixes file: generic fixes CSV (t[s],x[m],y[m],z[m][,sigma[m]] or lat/lon/h) or an RTKLIB .pos. "
+                   "Default: the fixes the recording's own format holds (waypoints, GPS).")
+@click.option("--method", type=click.Choice(["auto", *sorted(METHODS)]), default="auto", show_default=True,
+              help="Interpolation method; auto picks the best the data supports and says why.")
+@click.option("--fix-sigma", type=float, default=None,
+              help="Standard deviation (m) of fixes that state none (default 0.05 m).")
+@click.option("-o", "--output", type=click.Path(file_okay=False, path_type=Path), required=True,
+              help="Output folder: path.csv (t[s],x[m],y[m],z[m], velocity m/s, sigma m), residuals, calibration.")
+@click.option("--report", "make_report", is_flag=True, help="Also write report.html (self-contained, offline).")
+@reader_options
+def run_command(recording, fixes_path, method, fix_sigma, output, make_report, fmt, **reader_opts):
+    """Reconstruct the path between the fixes with the sensor calibration solved from them, and
+    carry it past the last fix. Positions in m in the fixes' frame (ENU unless they say otherwise)."""
+    from .. import read_fixes
+    from ..export import write_solution
+    from .methods import interpolate
+
+    ds = load(recording, fmt, **reader_opts)
+    if fixes_path is not None:
+        fixes = read_fixes(fixes_path, recording=ds.recording)
+    elif ds.fixes is not None:
+        fixes = ds.fixes
+    else:
+        raise click.UsageError(f"{recording} holds no fixes: give them with --fixes FILE")
+    inside = (fixes.t >= ds.recording.t[0]) & (fixes.t <= ds.recording.t[-1])
+    if not inside.all() and fixes_path is None:
+        # a dataset's own fix list may reach beyond its sensor data: say so, use those inside
+        click.echo(f"note: {int((~inside).sum())} of {len(fixes)} fixes lie outside the recording's time span "
+                   "and are not used")
+        fixes = fixes.select(inside)
+    options = {} if fix_sigma is None else {"fix_sigma_m": fix_sigma}
+    sol = interpolate(ds.recording, fixes, method, **options)
+    written = write_solution(sol, output)
+    click.echo(sol.summary())
+    if make_report:
+        from ..report import write_report
+
+        written.append(write_report(sol, output / "report.html", recording=ds.recording,
+                                    reference=ds.reference))
+    for p in written:
+        click.echo(f"wrote {p}")
