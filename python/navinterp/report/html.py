@@ -225,9 +225,10 @@ def _sensor_figure(sol: Solution, recording: Recording):
 
 
 def _table(headers: list[str], rows: list[list[str]], table_id: str) -> str:
-    head = "".join(f"<th>{html.escape(h)}</th>" for h in headers)
+    head = "".join(f"<th>{html.escape(h)}</th>" for h in headers) if any(headers) else ""
     body = "".join("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in r) + "</tr>" for r in rows)
-    return f'<table id="{table_id}"><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>'
+    thead = f"<thead><tr>{head}</tr></thead>" if head else ""
+    return f'<table id="{table_id}">{thead}<tbody>{body}</tbody></table>'
 
 
 def parameter_rows(sol: Solution) -> list[list[str]]:
