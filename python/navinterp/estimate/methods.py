@@ -65,34 +65,138 @@ def _free_double(recording: Recording, fixes: Fixes, attitude: np.ndarray | None
     return DoubleIntegration("free-double", Options(**options)).fit(recording, fixes, attitude=q)
 
 
-def choose(recording: Recording, fixes: Fixes) -> tuple[str, str]:
-    """The method `auto` picks, and why."""
-    turning = False
-    if "gyroscope" in recording:
-        g = recording["gyroscope"].data
-        turning = bool(np.percentile(np.linalg.norm(g - np.median(g, axis=0), axis=1), 95) > 0.2)
-    if not turning:
+@register("parallel-heading", "parallel board, single integration with heading: speed × tilt-compensated compass "
+          "heading", "speed (constant, scale of a speed channel, or scale/offset/start of the integrated "
+          "along-track accelerometer), heading offset, start position, optional current",
+          "2 fixes with x and y (3 with speed from the accelerometer)")
+def _parallel_heading(recording: Recording, fixes: Fixes, heading: np.ndarray | None = None,
+                      speed_values: np.ndarray | None = None, **options) -> Solution:
+    from .heading_integration import HeadingIntegration, HeadingOptions
+
+    return HeadingIntegration(HeadingOptions(**options)).fit(recording, fixes, heading=heading, speed=speed_values)
+
+
+@register("free-heading", "free-moving board, single integration with heading: the travel axis's azimuth from the "
+          "attitude filter", "as parallel-heading", "as parallel-heading")
+def _free_heading(recording: Recording, fixes: Fixes, attitude: np.ndarray | None = None,
+                  speed_values: np.ndarray | None = None, **options) -> Solution:
+    from .heading_integration import FreeHeadingIntegration, HeadingOptions
+
+    q = _attitude(recording) if attitude is None else attitude
+    return FreeHeadingIntegration(HeadingOptions(**options)).fit(recording, fixes, attitude=q, speed=speed_values)
+
+
+@register("straight-line", "baseline: straight lines between the fixes, linear in time", "none",
+          "2 fixes")
+def _straight_line(recording: Recording, fixes: Fixes, **options) -> Solution:
+    from .baselines import BaselineOptions, StraightLine
+
+    return StraightLine(BaselineOptions(**options)).fit(recording, fixes)
+
+
+@register("fit-tracks", "baseline: dead reckoning with the misfit spread linearly in time between fixes "
+          "(tagtools fit_tracks)", "none (speed given or assumed)", "2 fixes with x and y")
+def _fit_tracks(recording: Recording, fixes: Fixes, heading: np.ndarray | None = None, **options) -> Solution:
+    from .baselines import BaselineOptions, DeadReckoningLinear
+
+    return DeadReckoningLinear(BaselineOptions(**options)).fit(recording, fixes, heading=heading)
+
+
+@register("gundog", "baseline: dead reckoning rotated and scaled per segment onto the fixes (Gundog.Tracks)",
+          "per segment: rotation and scale", "2 fixes with x and y")
+def _gundog(recording: Recording, fixes: Fixes, heading: np.ndarray | None = None, **options) -> Solution:
+    from .baselines import BaselineOptions, RotateScale
+
+    return RotateScale(BaselineOptions(**options)).fit(recording, fixes, heading=heading)
+
+
+def _turning(recording: Recording) -> bool:
+    if "gyroscope" not in recording:
+        return False
+    g = recording["gyroscope"].data
+    return bool(np.percentile(np.linalg.norm(g - np.median(g, axis=0), axis=1), 95) > 0.2)
+
+
+def _has_attitude_filter() -> bool:
+    try:
+        return hasattr(importlib.import_module("navinterp.attitude"), "estimate_attitude")
+    except ImportError:
+        return False
+
+
+def candidates(recording: Recording) -> dict[str, dict]:
+    """Method variants worth trying on this recording: name -> options."""
+    out: dict[str, dict] = {"parallel-double": {}}
+    if _turning(recording) and _has_attitude_filter():
+        out["free-double"] = {}
+    if "magnetometer" in recording or "gyroscope" in recording:
+        from .heading_integration import step_activity
+
+        out["parallel-heading"] = {}
+        out["parallel-heading (step activity, current)"] = {
+            "speed_values": step_activity(recording), "options": {"speed": "channel", "current": True}}
+    out["straight-line"] = {}
+    return out
+
+
+def _fit_variant(recording: Recording, fixes: Fixes, name: str, spec: dict) -> Solution:
+    base = name.split(" (")[0]
+    extra = {k: v for k, v in spec.items() if k != "options"}
+    return METHODS[base].fit(recording, fixes, **extra, **spec.get("options", {}))
+
+
+MAX_CV_WORK = 3e8  # samples × folds × candidates beyond which auto decides by rules alone
+
+
+def choose(recording: Recording, fixes: Fixes) -> tuple[str, dict, str]:
+    """The method `auto` picks, its options, and why. With 5 or more fixes, by cross-validation:
+    each interior fix is withheld in turn, every candidate is fitted to the others, and the one
+    with the smallest median horizontal error at the withheld fixes wins. Otherwise by rules."""
+    cands = candidates(recording)
+    known = np.isfinite(fixes.position[:, :2]).all(axis=1)
+    interior = np.flatnonzero(known)[1:-1]
+    folds = interior if len(interior) <= 10 else interior[np.linspace(0, len(interior) - 1, 10).astype(int)]
+    if len(fixes) >= 5 and len(folds) and len(recording) * len(folds) * len(cands) <= MAX_CV_WORK:
+        scores = {}
+        for name, spec in cands.items():
+            errs = []
+            for k in folds:
+                keep = np.ones(len(fixes), bool)
+                keep[k] = False
+                try:
+                    sol = _fit_variant(recording, fixes.select(keep), name, spec)
+                except NavinterpError:
+                    errs = []
+                    break
+                errs.append(float(np.linalg.norm(sol.position_at(fixes.t[k:k + 1])[0, :2] - fixes.position[k, :2])))
+            if errs and np.all(np.isfinite(errs)):
+                scores[name] = float(np.median(errs))
+        if scores:
+            best = min(scores, key=scores.get)
+            table = ", ".join(f"{n} {v:.3g} m" for n, v in sorted(scores.items(), key=lambda kv: kv[1]))
+            return best, cands[best], (f"leave-one-out over {len(folds)} withheld fixes, median horizontal error: "
+                                       f"{table}")
+    if not _turning(recording):
         why = ("no gyroscope" if "gyroscope" not in recording
                else "the gyroscope shows no turning (95th percentile of the rate about its median < 0.2 rad/s)")
-        return "parallel-double", f"{why}: the board kept its orientation, so the parallel-board model applies"
-    if "free-double" in METHODS:
-        try:
-            importlib.import_module("navinterp.attitude").estimate_attitude  # noqa: B018
-            return "free-double", ("the board turns (gyro rate > 0.2 rad/s): attitude from the gyro-aided filter, "
+        return "parallel-double", {}, f"{why}: the board kept its orientation, so the parallel-board model applies"
+    if "free-double" in cands:
+        return "free-double", {}, ("the board turns (gyro rate > 0.2 rad/s): attitude from the gyro-aided filter, "
                                    "double integration with the calibration solved from the fixes")
-        except (ImportError, AttributeError):
-            pass
-    return "parallel-double", "the board turns but no attitude filter is available: parallel board as a fallback"
+    return "parallel-double", {}, "the board turns but no attitude filter is available: parallel board as a fallback"
 
 
 def interpolate(recording: Recording, fixes: Fixes, method: str = "auto", **options) -> Solution:
     """Reconstruct the path with `method` (a name in METHODS, or "auto")."""
-    reason = None
     if method == "auto":
-        method, reason = choose(recording, fixes)
+        name, spec, reason = choose(recording, fixes)
+        spec = dict(spec, options={**spec.get("options", {}), **options})
+        sol = _fit_variant(recording, fixes, name, spec)
+        sol.method = name
+        sol.notes.insert(0, f"method auto chose {name}: {reason}")
+        return sol
     if method not in METHODS:
         raise NavinterpError(f"unknown method {method!r}; methods are auto, {', '.join(METHODS)}")
     sol = METHODS[method].fit(recording, fixes, **options)
-    if reason:
-        sol.notes.insert(0, f"method auto chose {method}: {reason}")
+    sol.method = method
     return sol
