@@ -67,10 +67,34 @@ def thesis_counts(
     return counts, t_counts
 
 
-def write_board_log(path: str | Path, counts: np.ndarray) -> None:
+_HEX_DIGITS = np.frombuffer(b"0123456789ABCDEF", dtype=np.uint8)
+
+
+def _board_log_bytes(counts: np.ndarray) -> bytes:
+    """The log text of (n, k) counts, built with array operations (a 37-hour log has 10⁷ lines)."""
+    v = counts.astype(np.int64)
+    digits = 1 + (v >= 16) + (v >= 256)  # uppercase hex without padding
+    width = digits + 1
+    width[:, -1] += 1  # the last field is followed by CRLF, the others by a comma
+    field_end = np.cumsum(width, axis=1)
+    row_start = np.concatenate([[0], np.cumsum(field_end[:, -1])[:-1]])
+    start = row_start[:, None] + field_end - width  # first byte of each field
+    buf = np.full(int(field_end[:, -1].sum()), ord(","), dtype=np.uint8)
+    for place in range(3):  # hex digit `place` from the right, present where digits > place
+        has = digits > place
+        pos = start + digits - 1 - place
+        buf[pos[has]] = _HEX_DIGITS[(v[has] >> (4 * place)) & 0xF]
+    line_end = row_start + field_end[:, -1]
+    buf[line_end - 2] = ord("\r")
+    buf[line_end - 1] = ord("\n")
+    return buf.tobytes()
+
+
+def write_board_log(path: str | Path, counts: np.ndarray, block: int = 500_000) -> None:
     """One line per sample: uppercase hex without padding, comma-separated, CRLF."""
-    lines = [",".join(f"{int(v):X}" for v in row) for row in counts]
-    Path(path).write_bytes(("\r\n".join(lines) + "\r\n").encode("ascii"))
+    with open(path, "wb") as f:
+        for i in range(0, len(counts), block):
+            f.write(_board_log_bytes(np.asarray(counts[i:i + block])))
 
 
 IMU_CSV_HEADER = ("t[s],acc_x[m/s^2],acc_y[m/s^2],acc_z[m/s^2],gyr_x[rad/s],gyr_y[rad/s],gyr_z[rad/s],"
