@@ -4,6 +4,7 @@
 
 use std::path::PathBuf;
 
+use navinterp_core::attitude::filter as att_filter;
 use navinterp_core::corrections::{block_average as blocks, temperature};
 use navinterp_core::estimate::double_integration;
 use navinterp_core::nav::quaternion::Quaternion;
@@ -298,6 +299,81 @@ fn double_integration_path<'py>(
 /// Design rows (M×3×12 position, M×3×12 velocity) and τ (M).
 type DesignRows<'py> = (Bound<'py, PyArray3<f64>>, Bound<'py, PyArray3<f64>>, Bound<'py, PyArray1<f64>>);
 
+/// Attitude (N×4), gyro offset (N×3) and accelerometer weight (N) of the attitude filter.
+type AttitudeOut<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>);
+
+/// The gyro-aided attitude filter (explicit complementary filter with gyro-offset estimation,
+/// heading-only magnetometer correction; see `navinterp_core::attitude::filter`). `t` (N, s),
+/// `gyro` (N×3, rad/s, body), `accel` (N×3, m/s², body), `mag` (N×3, body, any unit) or None,
+/// `mag_weight` (N, 0..1) or None, `q0` (w, x, y, z; body → ENU), `b0` (rad/s). Gains in 1/s
+/// (kp_*) and 1/s² (ki_*), `acc_tolerance` and `gravity` in m/s², `declination` in rad east of
+/// north, `bias_limit` in rad/s. Returns (q N×4 body → ENU, bias N×3 rad/s, acc_weight N).
+#[pyfunction]
+#[pyo3(signature = (t, gyro, accel, mag, mag_weight, q0, b0, kp_acc=0.1, kp_mag=0.1, ki_acc=0.002, ki_mag=0.002,
+    acc_tolerance=2.0, gravity=9.80665, declination=0.0, bias_limit=0.2, min_horizontal=0.05))]
+#[allow(clippy::too_many_arguments)]
+fn attitude_filter<'py>(
+    py: Python<'py>,
+    t: PyReadonlyArray1<'py, f64>,
+    gyro: PyReadonlyArray2<'py, f64>,
+    accel: PyReadonlyArray2<'py, f64>,
+    mag: Option<PyReadonlyArray2<'py, f64>>,
+    mag_weight: Option<PyReadonlyArray1<'py, f64>>,
+    q0: Vec<f64>,
+    b0: Vec<f64>,
+    kp_acc: f64,
+    kp_mag: f64,
+    ki_acc: f64,
+    ki_mag: f64,
+    acc_tolerance: f64,
+    gravity: f64,
+    declination: f64,
+    bias_limit: f64,
+    min_horizontal: f64,
+) -> PyResult<AttitudeOut<'py>> {
+    let tv = t.as_array().to_vec();
+    let g = rows3(&gyro, "gyro")?;
+    let a = rows3(&accel, "accel")?;
+    let m = match &mag {
+        Some(m) => Some(rows3(m, "mag")?),
+        None => None,
+    };
+    let w = mag_weight.as_ref().map(|w| w.as_array().to_vec());
+    let q = vec_n::<4>(&q0, "q0")?;
+    let b = vec_n::<3>(&b0, "b0")?;
+    let options = att_filter::FilterOptions {
+        kp_acc,
+        kp_mag,
+        ki_acc,
+        ki_mag,
+        gravity,
+        acc_tolerance,
+        declination,
+        bias_limit,
+        min_horizontal,
+    };
+    let out = py
+        .detach(|| {
+            let inputs = att_filter::Inputs {
+                t: &tv,
+                gyro: &g,
+                accel: &a,
+                mag: m.as_deref(),
+                mag_weight: w.as_deref(),
+            };
+            att_filter::run(&inputs, Quaternion::new(q[0], q[1], q[2], q[3]), b, &options)
+        })
+        .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let n = out.q.len();
+    let qs: Vec<f64> = out.q.iter().flat_map(|q| [q.w, q.x, q.y, q.z]).collect();
+    let bs: Vec<f64> = out.bias.iter().flat_map(|b| *b).collect();
+    Ok((
+        PyArray1::from_vec(py, qs).reshape([n, 4])?,
+        PyArray1::from_vec(py, bs).reshape([n, 3])?,
+        PyArray1::from_vec(py, out.acc_weight),
+    ))
+}
+
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("BoardLogError", m.py().get_type::<BoardLogError>())?;
@@ -310,5 +386,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(strapdown, m)?)?;
     m.add_function(wrap_pyfunction!(double_integration_rows, m)?)?;
     m.add_function(wrap_pyfunction!(double_integration_path, m)?)?;
+    m.add_function(wrap_pyfunction!(attitude_filter, m)?)?;
     Ok(())
 }
