@@ -1,0 +1,76 @@
+"""Method registry, `auto`, and the main job `navinterp run` on the bundled example."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import navinterp
+from navinterp.cli import run
+from navinterp.estimate.methods import METHODS, interpolate
+
+EXAMPLE = Path(__file__).resolve().parents[2] / "examples/ms-indoor-walk/site1_F1_5dd9efa7c5b77e0006b17367.txt"
+
+
+@pytest.fixture(scope="module")
+def walk():
+    ds = navinterp.read(EXAMPLE)
+    fixes = ds.fixes.select(ds.fixes.t >= ds.recording.t[0])  # the first waypoint precedes the data
+    return ds.recording, fixes
+
+
+def test_every_method_states_unknowns_and_minimum():
+    for m in METHODS.values():
+        assert m.unknowns and m.minimum_fixes and m.description
+
+
+def test_auto_cross_validates_and_beats_straight_lines_at_withheld_waypoints(walk):
+    rec, fixes = walk
+    use, withheld = fixes.select(slice(0, None, 2)), fixes.select(slice(1, None, 2))
+    sol = interpolate(rec, use, "auto")
+    assert sol.notes[0].startswith(f"method auto chose {sol.method}: leave-one-out over ")
+    err = np.linalg.norm(sol.position_at(withheld.t)[:, :2] - withheld.position[:, :2], axis=1)
+    line = interpolate(rec, use, "straight-line")
+    err_line = np.linalg.norm(line.position_at(withheld.t)[:, :2] - withheld.position[:, :2], axis=1)
+    # measured: auto 0.66 m, straight lines 2.64 m median at the six withheld waypoints
+    assert np.median(err) < 1.0
+    assert np.median(err) < 0.5 * np.median(err_line)
+
+
+def test_unknown_method_is_named(walk):
+    rec, fixes = walk
+    with pytest.raises(navinterp.NavinterpError, match="unknown method 'magic'; methods are auto, parallel-double"):
+        interpolate(rec, fixes, "magic")
+
+
+def test_run_writes_the_path_and_the_report(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert run(["run", str(EXAMPLE), "-o", str(out), "--report"]) == 0
+    text = capsys.readouterr().out
+    assert "1 of 13 fixes lie outside the recording's time span" in text
+    assert "method auto chose" in text
+    header = next(ln for ln in (out / "path.csv").read_text().splitlines() if not ln.startswith("#"))
+    assert header.startswith("t[s],x[m],y[m],z[m],vx[m/s],vy[m/s],vz[m/s],sigma_x[m],sigma_y[m],sigma_z[m]")
+    path = navinterp.export.read_path(out / "path.csv")
+    assert len(path.t) == 3000
+    cal = json.loads((out / "calibration.json").read_text())
+    assert cal["method"] == text.split("method: ")[1].split("\n")[0]
+    assert (out / "report.html").stat().st_size > 1e6
+    # explicit method and fixes file, through the generic fixes CSV
+    fx = tmp_path / "fixes.csv"
+    ds = navinterp.read(EXAMPLE)
+    navinterp.export.write_fixes(ds.fixes.select(ds.fixes.t >= 0), fx)
+    assert run(["run", str(EXAMPLE), "--fixes", str(fx), "--method", "straight-line", "-o", str(out)]) == 0
+    assert "method: straight-line" in capsys.readouterr().out
+
+
+def test_run_refuses_too_few_fixes_naming_them(tmp_path, capsys):
+    fx = tmp_path / "fixes.csv"
+    fx.write_text("t[s],x[m],y[m],z[m],sigma[m]\n0.5,0,0,0,0.1\n30,1,1,0,0.1\n")
+    assert run(["run", str(EXAMPLE), "--fixes", str(fx), "--method", "parallel-double", "-o", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    # the phone walk does not start at rest: start velocity unknown too, so 4 times are needed
+    assert "needs fixes at 4 or more distinct times" in err and "axis x has 2 (0.5 s, 30 s): add 2 more" in err
