@@ -126,3 +126,28 @@ def test_raw_count_sized_offsets_over_37_hours_lose_no_precision():
     err = np.abs(sol.position[:, 0] - truth_x)
     assert err.max() < 1e-3
     assert np.isnan(sol.position[:, 1]).all()  # no fix gives y: not estimated
+
+
+def test_still_periods_and_zero_velocity(tmp_path_factory):
+    from navinterp.estimate.stillness import still_intervals
+
+    res, rec, fixes = simulated("thesis-walk", 1, tmp_path_factory)
+    intervals = still_intervals(rec)
+    # the walker stands 0-3 s and 35-38 s; turning round at 15-17 s is rotation, not stillness
+    assert len(intervals) == 2
+    assert intervals[0][0] == 0.0 and 3.0 <= intervals[0][1] < 3.5
+    assert 34.5 < intervals[1][0] <= 35.0
+    plain = DoubleIntegration("free-double").fit(rec, fixes, attitude=res.truth.q)
+    zupt = DoubleIntegration("free-double", Options(zero_velocity=True)).fit(rec, fixes, attitude=res.truth.q)
+    err = [np.linalg.norm((s.position - res.truth.p)[:, :2], axis=1).max() for s in (plain, zupt)]
+    # measured 0.51 m without, 0.28 m with the zero-velocity pseudo-fixes
+    assert err[1] < 0.35 < err[0]
+    assert any("zero velocity stated at" in n for n in zupt.notes)
+
+
+def test_a_smooth_trolley_looks_still_so_zero_velocity_is_opt_in(trolley_line):
+    from navinterp.estimate.stillness import still_intervals
+
+    _, rec, _ = trolley_line
+    (a, b), = still_intervals(rec)
+    assert b - a > 39.0  # accelerometer and gyro alone cannot tell smooth rolling from rest

@@ -49,6 +49,8 @@ class Options:
     fix_sigma_m: float = 0.05  # std of a fix that gives none (m)
     start_at_rest: bool | None = None  # None: detected from the first second of data
     rest_velocity_sigma_m_s: float = 0.01  # std of v0 when at rest (m/s)
+    zero_velocity: bool = False  # state v = 0 in still periods (pedestrians; a smooth trolley looks still)
+    zero_velocity_sigma_m_s: float = 0.02  # std of those zero-velocity pseudo-fixes (m/s)
     accel_noise_density: float = 2.5e-3  # (m/s²)/√Hz, white noise for the path's σ between fixes (ADXL320: 250 µg/√Hz)
 
 
@@ -164,6 +166,9 @@ class DoubleIntegration:
         t, centered, attitude, center, axes, prior, unused, at_rest = self._setup(recording, fixes, attitude)
         rows_p, _, tau = _core.double_integration_rows(t, centered, attitude, np.ascontiguousarray(fixes.t))
         H, y, s, where = _equations(fixes, rows_p, tau, axes, self.options.fix_sigma_m)
+        zupt = None
+        if self.options.zero_velocity:
+            H, y, s, zupt = self._zero_velocity(recording, t, centered, attitude, axes, H, y, s)
         keep = _estimated(H, prior, unused)
         names = [n for n, k in zip(NAMES, keep, strict=True) if k]
         try:
@@ -174,8 +179,14 @@ class DoubleIntegration:
         x[keep] = fit.x
         cov = np.zeros((12, 12))
         cov[np.ix_(keep, keep)] = fit.covariance
-        return self._solution(recording, fixes, t, centered, attitude, center, axes, x, cov, fit, keep, prior,
-                              at_rest, where)
+        sol = self._solution(recording, fixes, t, centered, attitude, center, axes, x, cov, fit, keep, prior,
+                             at_rest, where)
+        if zupt is not None:
+            intervals, n = zupt
+            spans = ", ".join(f"{a:.1f}-{b:.1f} s" for a, b in intervals[:8]) or "none"
+            sol.notes.append(f"zero velocity stated at {n} times in {len(intervals)} still periods ({spans})")
+            sol.metadata["still_intervals"] = intervals
+        return sol
 
     def _solution(self, recording, fixes, t, centered, attitude, center, axes, x, cov, fit: LinearFit, keep,
                   prior, at_rest, where) -> Solution:
@@ -189,7 +200,7 @@ class DoubleIntegration:
             if a not in axes:
                 pos[:, a] = vel[:, a] = sig[:, a] = np.nan
         residuals = np.full((len(fixes), 3), np.nan)
-        for (k, a), r in zip(where, fit.residuals, strict=True):
+        for (k, a), r in zip(where, fit.residuals[:len(where)], strict=True):
             residuals[k, a] = r
         params = _parameters(x, cov, center, keep, prior, fit)
         notes = []
@@ -205,6 +216,20 @@ class DoubleIntegration:
                         parameter_names=NAMES, attitude=attitude, frame_name=fixes.frame_name, notes=notes,
                         metadata={"chi2": fit.chi2, "dof": fit.dof, "center_m_s2": center.tolist(),
                                   "x": x.tolist(), "start_at_rest": at_rest})
+
+    def _zero_velocity(self, recording, t, centered, attitude, axes, H, y, s):
+        """Append v = 0 equations (velocity rows = −g·τ) at times inside still periods."""
+        from .stillness import still_intervals, zero_velocity_times
+
+        intervals = still_intervals(recording)
+        times = zero_velocity_times(intervals)
+        if not len(times):
+            return H, y, s, (intervals, 0)
+        _, rows_v, tau = _core.double_integration_rows(t, centered, attitude, np.ascontiguousarray(times))
+        Hz = rows_v[:, axes].reshape(-1, 12)
+        yz = (-GRAVITY[axes][None, :] * tau[:, None]).ravel()
+        sz = np.full(len(yz), self.options.zero_velocity_sigma_m_s)
+        return np.vstack([H, Hz]), np.concatenate([y, yz]), np.concatenate([s, sz]), (intervals, len(times))
 
     def ongoing(self, recording: Recording, fixes: Fixes, attitude: np.ndarray | None = None,
                 forgetting: float = 1.0) -> list[dict]:

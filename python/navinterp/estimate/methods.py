@@ -4,7 +4,6 @@ own modules (double_integration, heading_integration, baselines)."""
 
 from __future__ import annotations
 
-import importlib
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -35,15 +34,20 @@ def register(name: str, description: str, unknowns: str, minimum_fixes: str):
     return deco
 
 
-def _attitude(recording: Recording) -> np.ndarray:
-    """Attitude body → ENU per sample from the gyro-aided filter of `navinterp.attitude`."""
-    try:
-        attitude = importlib.import_module("navinterp.attitude")
-        estimate = attitude.estimate_attitude
-    except (ImportError, AttributeError):
-        raise NavinterpError("free-moving methods need navinterp.attitude.estimate_attitude, which this "
-                             "installation lacks; give the attitude explicitly") from None
-    return estimate(recording).quaternion
+def _attitude(recording: Recording):
+    """Attitude body → ENU per sample from the gyro-aided filter (with magnetic-disturbance
+    detection), as the orient stage gives it."""
+    from ..attitude import orient
+
+    return orient(recording)
+
+
+def _with_attitude(sol: Solution, est) -> Solution:
+    """Carry the orient stage's notes and disturbance mask into a solution."""
+    sol.notes.extend(f"attitude: {n}" for n in est.notes)
+    if est.disturbance is not None:
+        sol.metadata["magnetic_disturbance"] = est.disturbance.mask
+    return sol
 
 
 @register("parallel-double", "parallel board, double integration: the board keeps its orientation, its axes "
@@ -61,8 +65,11 @@ def _parallel_double(recording: Recording, fixes: Fixes, **options) -> Solution:
 def _free_double(recording: Recording, fixes: Fixes, attitude: np.ndarray | None = None, **options) -> Solution:
     from .double_integration import DoubleIntegration, Options
 
-    q = _attitude(recording) if attitude is None else attitude
-    return DoubleIntegration("free-double", Options(**options)).fit(recording, fixes, attitude=q)
+    if attitude is not None:
+        return DoubleIntegration("free-double", Options(**options)).fit(recording, fixes, attitude=attitude)
+    est = _attitude(recording)
+    return _with_attitude(DoubleIntegration("free-double", Options(**options)).fit(recording, fixes, attitude=est.q),
+                          est)
 
 
 @register("parallel-heading", "parallel board, single integration with heading: speed × tilt-compensated compass "
@@ -82,8 +89,11 @@ def _free_heading(recording: Recording, fixes: Fixes, attitude: np.ndarray | Non
                   speed_values: np.ndarray | None = None, **options) -> Solution:
     from .heading_integration import FreeHeadingIntegration, HeadingOptions
 
-    q = _attitude(recording) if attitude is None else attitude
-    return FreeHeadingIntegration(HeadingOptions(**options)).fit(recording, fixes, attitude=q, speed=speed_values)
+    method = FreeHeadingIntegration(HeadingOptions(**options))
+    if attitude is not None:
+        return method.fit(recording, fixes, attitude=attitude, speed=speed_values)
+    est = _attitude(recording)
+    return _with_attitude(method.fit(recording, fixes, attitude=est.q, speed=speed_values), est)
 
 
 @register("straight-line", "baseline: straight lines between the fixes, linear in time", "none",
@@ -117,24 +127,21 @@ def _turning(recording: Recording) -> bool:
     return bool(np.percentile(np.linalg.norm(g - np.median(g, axis=0), axis=1), 95) > 0.2)
 
 
-def _has_attitude_filter() -> bool:
-    try:
-        return hasattr(importlib.import_module("navinterp.attitude"), "estimate_attitude")
-    except ImportError:
-        return False
-
-
 def candidates(recording: Recording) -> dict[str, dict]:
     """Method variants worth trying on this recording: name -> options."""
     out: dict[str, dict] = {"parallel-double": {}}
-    if _turning(recording) and _has_attitude_filter():
+    turning = _turning(recording)
+    if turning:
         out["free-double"] = {}
     if "magnetometer" in recording or "gyroscope" in recording:
         from .heading_integration import step_activity
 
+        steps = step_activity(recording)
         out["parallel-heading"] = {}
         out["parallel-heading (step activity, current)"] = {
-            "speed_values": step_activity(recording), "options": {"speed": "channel", "current": True}}
+            "speed_values": steps, "options": {"speed": "channel", "current": True}}
+        if "gyroscope" in recording:
+            out["free-heading (step activity)"] = {"speed_values": steps, "options": {"speed": "channel"}}
     out["straight-line"] = {}
     return out
 
@@ -180,10 +187,8 @@ def choose(recording: Recording, fixes: Fixes) -> tuple[str, dict, str]:
         why = ("no gyroscope" if "gyroscope" not in recording
                else "the gyroscope shows no turning (95th percentile of the rate about its median < 0.2 rad/s)")
         return "parallel-double", {}, f"{why}: the board kept its orientation, so the parallel-board model applies"
-    if "free-double" in cands:
-        return "free-double", {}, ("the board turns (gyro rate > 0.2 rad/s): attitude from the gyro-aided filter, "
-                                   "double integration with the calibration solved from the fixes")
-    return "parallel-double", {}, "the board turns but no attitude filter is available: parallel board as a fallback"
+    return "free-double", {}, ("the board turns (gyro rate > 0.2 rad/s): attitude from the gyro-aided filter, "
+                               "double integration with the calibration solved from the fixes")
 
 
 def interpolate(recording: Recording, fixes: Fixes, method: str = "auto", **options) -> Solution:

@@ -1,0 +1,58 @@
+"""Still periods: where the board is at rest, its velocity is zero — a free pseudo-fix for every
+double-integration method (zero-velocity updates). Found from the sensors alone: the
+accelerometer norm and the gyro rate barely vary over a short window."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..model import Recording
+
+
+def _moving_std(x: np.ndarray, n: int) -> np.ndarray:
+    """Standard deviation over a centred window of n samples, per column (centred before the
+    cumulative sums, so that an offset like gravity costs no precision)."""
+    x = np.asarray(x, dtype=float)
+    x = x - np.median(x, axis=0)
+    c1 = np.concatenate([np.zeros((1, *x.shape[1:])), np.cumsum(x, axis=0)])
+    c2 = np.concatenate([np.zeros((1, *x.shape[1:])), np.cumsum(x * x, axis=0)])
+    m = len(x)
+    half = n // 2
+    lo = np.clip(np.arange(m) - half, 0, m)
+    hi = np.clip(np.arange(m) + half + 1, 0, m)
+    k = (hi - lo).reshape((-1, *(1,) * (x.ndim - 1)))
+    mean = (c1[hi] - c1[lo]) / k
+    return np.sqrt(np.maximum((c2[hi] - c2[lo]) / k - mean**2, 0.0))
+
+
+def still_mask(recording: Recording, window_s: float = 0.5, accel_std_m_s2: float = 0.15,
+               gyro_std_rad_s: float = 0.03) -> np.ndarray:
+    """True where the board is at rest: over `window_s` the accelerometer norm varies by less than
+    `accel_std_m_s2` (std) and each gyro axis by less than `gyro_std_rad_s` (the rates themselves
+    may carry uncalibrated offsets). Defaults sit between a 12-bit board's noise and quantization
+    (~0.03 m/s², ~0.005 rad/s) and hand-held walking (~1 m/s², ~0.3 rad/s)."""
+    t = recording.t
+    n = max(3, round(window_s / float(np.median(np.diff(t)))))
+    a = np.linalg.norm(recording["accelerometer"].data, axis=1)
+    still = _moving_std(a, n) < accel_std_m_s2
+    if "gyroscope" in recording:
+        still &= np.all(_moving_std(recording["gyroscope"].data, n) < gyro_std_rad_s, axis=1)
+    return still
+
+
+def still_intervals(recording: Recording, min_duration_s: float = 0.5, **kwargs) -> list[tuple[float, float]]:
+    """The still periods (start, end) in s lasting at least `min_duration_s`."""
+    m = still_mask(recording, **kwargs)
+    t = recording.t
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], m.astype(np.int8), [0]])))
+    out = []
+    for a, b in zip(edges[::2], edges[1::2], strict=True):
+        if t[b - 1] - t[a] >= min_duration_s:
+            out.append((float(t[a]), float(t[b - 1])))
+    return out
+
+
+def zero_velocity_times(intervals: list[tuple[float, float]], spacing_s: float = 0.5) -> np.ndarray:
+    """Times inside still periods at which to state v = 0: every `spacing_s`, both ends included."""
+    times = [np.linspace(a, b, max(2, int((b - a) / spacing_s) + 1)) for a, b in intervals]
+    return np.unique(np.concatenate(times)) if times else np.zeros(0)
