@@ -43,6 +43,13 @@ class PathTable:
     metadata: dict[str, Any] = field(default_factory=dict)
 
 
+def plan_axis_labels(frame_name: str) -> tuple[str, str]:
+    """Plan-view axis titles: east/north only when the frame is ENU."""
+    if frame_name.upper() == "ENU":
+        return "x (east) [m]", "y (north) [m]"
+    return "x [m]", "y [m]"
+
+
 def frame_description(frame_name: str) -> str:
     axes = FRAME_AXES.get(frame_name)
     return f"{frame_name} ({axes})" if axes else frame_name

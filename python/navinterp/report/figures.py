@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from ..estimate.solution import Solution
+from ..export.path import plan_axis_labels
 from ..model import Reference
 from .stats import error_statistics, reference_errors
 
@@ -45,8 +46,9 @@ def write_figures(solution: Solution, directory: str | Path, reference: Referenc
     ax.plot(sol.fixes.position[:, 0], sol.fixes.position[:, 1], "kx", ms=8, mew=2, label="fixes")
     ax.fill([], [], color="tab:blue", alpha=0.15, label="1σ")
     ax.set_aspect("equal", adjustable="datalim")
-    ax.set_xlabel("x (east) [m]")
-    ax.set_ylabel("y (north) [m]")
+    xlabel, ylabel = plan_axis_labels(sol.frame_name)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
     ax.set_title(f"{sol.method}, {sol.frame_name}")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)

@@ -21,7 +21,7 @@ import numpy as np
 
 from .. import __version__
 from ..estimate.solution import Solution
-from ..export.path import frame_description, magnetic_disturbance
+from ..export.path import frame_description, magnetic_disturbance, plan_axis_labels
 from ..model import Recording, Reference
 from .stats import error_statistics, euler_degrees, reference_errors
 
@@ -88,8 +88,9 @@ def plan_view(sol: Solution, reference: Reference | None, every: int | None = No
     fig.add_trace(go.Scatter(x=f.position[:, 0], y=f.position[:, 1], mode="markers", name="fixes",
                              marker={"symbol": "x", "size": 10, "color": COLORS["fix"]},
                              text=[f"fix {i}: t = {t:.3f} s" for i, t in enumerate(f.t)]))
-    fig.update_layout(title=f"Plan view ({frame_description(sol.frame_name)})", xaxis_title="x (east) [m]",
-                      yaxis_title="y (north) [m]", yaxis={"scaleanchor": "x", "scaleratio": 1}, height=600)
+    xlabel, ylabel = plan_axis_labels(sol.frame_name)
+    fig.update_layout(title=f"Plan view ({frame_description(sol.frame_name)})", xaxis_title=xlabel,
+                      yaxis_title=ylabel, yaxis={"scaleanchor": "x", "scaleratio": 1}, height=600)
     return fig
 
 
