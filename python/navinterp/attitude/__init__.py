@@ -6,7 +6,21 @@ from .heading import heading, roll_pitch
 from .known_heading import correct_heading, headings_between_fixes, offset_from_heading_changes, remove_offset
 from .tilt import attitude_errors, static_gyro_offset, tilt_quaternion, triad
 
-__all__ = ["AttitudeEstimate", "FilterOptions", "MagneticDisturbance", "attitude_errors", "attitude_filter",
-           "correct_heading", "detect_magnetic_disturbance", "headings_between_fixes", "heading",
-           "offset_from_heading_changes", "orient", "remove_offset", "roll_pitch", "static_gyro_offset",
-           "tilt_quaternion", "triad"]
+__all__ = [
+           "AttitudeEstimate",
+           "FilterOptions",
+           "MagneticDisturbance",
+           "attitude_errors",
+           "attitude_filter",
+           "correct_heading",
+           "detect_magnetic_disturbance",
+           "heading",
+           "headings_between_fixes",
+           "offset_from_heading_changes",
+           "orient",
+           "remove_offset",
+           "roll_pitch",
+           "static_gyro_offset",
+           "tilt_quaternion",
+           "triad",
+]
