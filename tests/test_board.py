@@ -40,3 +40,33 @@ def test_bad_board_files_name_the_key(tmp_path):
     p.write_text("not = [toml")
     with pytest.raises(FormatError, match="not valid TOML"):
         BoardDescription.load(p)
+
+
+def test_calibration_matrices_fitted_in_counts_are_applied(tmp_path):
+    """A board file written by `navinterp calibrate` carries the magnetometer's soft iron and the
+    accelerometer's K; reading a log with it applies them to (counts - zero)."""
+    from importlib import resources
+
+    import numpy as np
+
+    import navinterp
+
+    base = (resources.files("navinterp") / "boards" / "thesis.toml").read_text()
+    board = tmp_path / "cal.toml"
+    board.write_text(base + "\n[magnetometer.calibration]\nunit = \"count\"\n"
+                     "soft_iron = [[2.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.5, 1.0]]\n"
+                     "\n[accelerometer.calibration]\nunit = \"count\"\n"
+                     "matrix = [[0.1, 0.0, 0.0], [0.0, 0.2, 0.0], [0.0, 0.0, 0.05]]\n")
+    log = tmp_path / "x.log"
+    log.write_text("933,7F5,7F9,840,886,7FD,7FB,224,269,58E,7CC,5D9\r\n" * 3)
+    plain = navinterp.read(log, rate=10.0, temperature_compensation=False).recording
+    cal = navinterp.read(log, rate=10.0, board=board, temperature_compensation=False).recording
+    m0 = plain["magnetometer"].data[0]  # counts - hard iron, scale 1
+    np.testing.assert_allclose(cal["magnetometer"].data[0], [2 * m0[0], m0[1], 0.5 * m0[1] + m0[2]])
+    a0 = plain["accelerometer"].raw[0] - np.array([2048.0, 2048.0, 2048.0])
+    np.testing.assert_allclose(cal["accelerometer"].data[0], a0 * [0.1, 0.2, 0.05])
+    assert any("calibration matrix" in c for c in cal.metadata["corrections"])
+    bad = tmp_path / "bad.toml"
+    bad.write_text(base + "\n[magnetometer.calibration]\nunit = \"count\"\nsoft_iron = [[1.0, 0.0], [0.0, 1.0]]\n")
+    with pytest.raises(FormatError, match=r"magnetometer\.calibration\.soft_iron must be a finite 3x3 matrix"):
+        BoardDescription.load(bad)

@@ -12,6 +12,8 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from .errors import FormatError
 
 if sys.version_info >= (3, 11):
@@ -33,6 +35,19 @@ class VectorSensor:
     unit: str
     temperature_coefficient: float = 0.0
     sensor: str = ""
+    # From a `[<sensor>.calibration]` table fitted in raw counts (navinterp calibrate): the 3×3
+    # matrix applied to (counts − zero_counts) — the magnetometer's soft iron W (counts → counts),
+    # or the accelerometer's K (counts → m/s², so it replaces scale_si_per_count).
+    matrix: tuple[tuple[float, float, float], ...] | None = None
+    matrix_includes_scale: bool = False
+
+    def to_si(self, counts: np.ndarray) -> np.ndarray:
+        """SI values (or calibrated counts) of (N, 3) counts, in the body axes x, y, z."""
+        centered = counts - np.asarray(self.zero_counts)
+        if self.matrix is not None:
+            centered = centered @ np.asarray(self.matrix).T
+        scale = 1.0 if self.matrix_includes_scale else self.scale_si_per_count
+        return centered * (np.asarray(self.signs) * scale)
 
 
 @dataclass(frozen=True)
@@ -162,9 +177,25 @@ class _Reader:
                               field=f"{name}.{key}")
         return tuple(float(v[a]) for a in AXES)
 
+    def calibration_matrix(self, name: str, t: dict[str, Any]) -> tuple[tuple | None, bool]:
+        """The matrix of a `[<name>.calibration]` table fitted in counts, if any."""
+        cal = t.get("calibration")
+        if not isinstance(cal, dict) or cal.get("unit") != "count":
+            return None, False
+        key = {"magnetometer": "soft_iron", "accelerometer": "matrix"}.get(name)
+        m = cal.get(key) if key else None
+        if m is None:
+            return None, False
+        a = np.asarray(m, dtype=float)
+        if a.shape != (3, 3) or not np.all(np.isfinite(a)):
+            raise FormatError(self.source, f"{name}.calibration.{key} must be a finite 3x3 matrix",
+                              field=f"{name}.calibration.{key}")
+        return tuple(map(tuple, a.tolist())), name == "accelerometer"
+
     def vector_sensor(self, name: str) -> VectorSensor:
         t = self.table(name)
         cols = self.per_axis(t, name, "columns")
+        matrix, includes_scale = self.calibration_matrix(name, t)
         return VectorSensor(
             columns=tuple(int(c) for c in cols),
             signs=self.per_axis(t, name, "signs", 1.0),
@@ -173,4 +204,6 @@ class _Reader:
             unit=str(t.get("unit", "")),
             temperature_coefficient=float(t.get("temperature_coefficient", 0.0)),
             sensor=str(t.get("sensor", "")),
+            matrix=matrix,
+            matrix_includes_scale=includes_scale,
         )

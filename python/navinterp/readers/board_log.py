@@ -116,7 +116,9 @@ def read_board_log(
             corrections.append(f"{name}: linear temperature compensation, coefficient "
                                f"{s.temperature_coefficient:g} per count about "
                                f"{board.temperature.calibration_counts:g} counts")
-        si = (values - np.asarray(s.zero_counts)) * (np.asarray(s.signs) * s.scale_si_per_count)
+        si = s.to_si(values)
+        if s.matrix is not None:
+            corrections.append(f"{name}: calibration matrix from {board.source} applied")
         channels[name] = Channel(name, si, s.unit, _AXES, raw=raw, raw_unit="count",
                                  saturated=(raw == 0) | (raw == board.adc_max))
     for name, cols in board.extra_columns.items():
