@@ -75,14 +75,13 @@ def solve(H: np.ndarray, y: np.ndarray, sigma: np.ndarray, prior: Prior, names: 
     if np.any(norms == 0):
         missing = [names[i] for i in np.flatnonzero(norms == 0)]
         raise UndeterminedError(f"no fix constrains {', '.join(missing)}", missing)
+    _check_determined(H * w[:, None], ~has, names)
     As = A / norms
     u, s, vt = np.linalg.svd(As, full_matrices=False)
-    if s[-1] < RANK_TOLERANCE * s[0]:
+    if s[-1] < 1e-15 * s[0]:  # beyond what float64 can resolve, priors or not
         null = vt[-1]
         involved = [names[i] for i in np.argsort(-np.abs(null)) if abs(null[i]) > 0.1]
-        raise UndeterminedError(
-            "the fixes do not determine " + ", ".join(involved) + " (the fix geometry leaves a combination of "
-            "them free: fixes at too few distinct times or on too few axes)", involved)
+        raise UndeterminedError("the fixes and priors together do not determine " + ", ".join(involved), involved)
     z = vt.T @ ((u.T @ b) / s)
     x = z / norms
     cov = (vt.T / s**2) @ vt / np.outer(norms, norms)
@@ -91,6 +90,31 @@ def solve(H: np.ndarray, y: np.ndarray, sigma: np.ndarray, prior: Prior, names: 
     info[has] = 1.0 - np.diag(cov)[has] / prior.sigma[has] ** 2
     chi2 = float(np.sum((residuals * w) ** 2) + np.sum(((x - prior.mean)[has] / prior.sigma[has]) ** 2))
     return LinearFit(x, cov, residuals, np.clip(info, 0.0, 1.0), chi2, int(len(y) + has.sum() - p))
+
+
+def _check_determined(Aw: np.ndarray, free: np.ndarray, names: Sequence[str]) -> None:
+    """The parameters without a prior must be determined by the fix equations alone (given the
+    others): their columns must be independent. Judged on those columns only, scaled to unit norm,
+    so that huge, well-determined columns (a 37-hour τ²) cannot hide a degenerate geometry, and a
+    prior-held parameter's collinearity (the vertical scale of a level walk) is not mistaken for one."""
+    if not free.any():
+        return
+    idx = np.flatnonzero(free)
+    F = Aw[:, idx]
+    norms = np.linalg.norm(F, axis=0)
+    if np.any(norms == 0):
+        missing = [names[idx[i]] for i in np.flatnonzero(norms == 0)]
+        raise UndeterminedError(f"no fix constrains {', '.join(missing)}", missing)
+    if F.shape[0] < F.shape[1]:
+        raise UndeterminedError(f"{F.shape[0]} fix equations for {F.shape[1]} unknowns without a prior "
+                                f"({', '.join(names[i] for i in idx)})", [names[i] for i in idx])
+    _, s, vt = np.linalg.svd(F / norms, full_matrices=False)
+    if s[-1] < RANK_TOLERANCE * s[0]:
+        null = vt[-1]
+        involved = [names[idx[i]] for i in np.argsort(-np.abs(null)) if abs(null[i]) > 0.1]
+        raise UndeterminedError(
+            "the fixes do not determine " + ", ".join(involved) + " (the fix geometry leaves a combination of "
+            "them free: fixes at too few distinct times or on too few axes)", involved)
 
 
 class RecursiveLinear:

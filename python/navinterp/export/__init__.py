@@ -121,13 +121,27 @@ def write_recording(recording: Recording, path: str | Path) -> Path:
 
 
 def _write_csv(path: Path, meta: dict[str, str], headers: list[str], columns: list[np.ndarray]) -> None:
-    texts = [_as_text(c) for c in columns]
+    """`# key: value` lines, the header, then the rows: numbers at round-trip precision (shortest
+    text that reads back as the same float64), NaN as an empty field. All-numeric tables are
+    written by Arrow's CSV writer (a 10⁷-row path in seconds), others value by value."""
+    numeric = all(np.asarray(c).dtype.kind in "fiub" for c in columns)
     with open(path, "w", encoding="utf-8", newline="\n") as f:
         for k, v in meta.items():
             f.write(f"# {k}: {v}\n")
         f.write(",".join(headers) + "\n")
-        for row in zip(*texts, strict=True):
-            f.write(",".join(row) + "\n")
+        if not numeric:
+            texts = [_as_text(c) for c in columns]
+            for row in zip(*texts, strict=True):
+                f.write(",".join(row) + "\n")
+            return
+    import pyarrow as pa
+    import pyarrow.csv as pacsv
+
+    arrays = [pa.array(np.asarray(c).astype(np.int64) if np.asarray(c).dtype.kind == "b" else c, from_pandas=True)
+              for c in columns]
+    table = pa.Table.from_arrays(arrays, names=[f"c{i}" for i in range(len(arrays))])
+    with open(path, "ab") as f:
+        pacsv.write_csv(table, f, pacsv.WriteOptions(include_header=False))
 
 
 def _write_parquet(path: Path, meta: dict[str, str], cols: list[_Column]) -> None:
