@@ -5,6 +5,7 @@
 use std::path::PathBuf;
 
 use navinterp_core::attitude::filter as att_filter;
+use navinterp_core::attitude::smoother as att_smoother;
 use navinterp_core::corrections::{block_average as blocks, temperature};
 use navinterp_core::estimate::double_integration;
 use navinterp_core::nav::quaternion::Quaternion;
@@ -13,7 +14,7 @@ use navinterp_core::readers::board_log::{self, BadLine, Edge, Mode, ParseError, 
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyReadwriteArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::{PyOSError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::types::{PyDict, PyList, PyTuple};
 
 pyo3::create_exception!(_core, BoardLogError, PyValueError, "Malformed thesis board log.");
 
@@ -374,6 +375,113 @@ fn attitude_filter<'py>(
     ))
 }
 
+/// Still-period flags: (acc_still N bool, still N bool) — the std of |a| (m/s²) and the root of
+/// the summed per-axis rate variances (rad/s) over a centred `window` (s) below the limits.
+#[pyfunction]
+#[pyo3(signature = (t, gyro, accel, window=0.5, acc_std_max=0.1, gyro_std_max=0.04))]
+fn still_masks<'py>(
+    py: Python<'py>,
+    t: PyReadonlyArray1<'py, f64>,
+    gyro: PyReadonlyArray2<'py, f64>,
+    accel: PyReadonlyArray2<'py, f64>,
+    window: f64,
+    acc_std_max: f64,
+    gyro_std_max: f64,
+) -> PyResult<(Bound<'py, PyArray1<bool>>, Bound<'py, PyArray1<bool>>)> {
+    let tv = t.as_array().to_vec();
+    let g = rows3(&gyro, "gyro")?;
+    let a = rows3(&accel, "accel")?;
+    let m = py
+        .detach(|| att_smoother::still_masks(&tv, &g, &a, window, acc_std_max, gyro_std_max))
+        .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    Ok((PyArray1::from_vec(py, m.acc_still), PyArray1::from_vec(py, m.still)))
+}
+
+/// Forward–backward smoothed attitude (see `navinterp_core::attitude::smoother`). Arguments as
+/// `attitude_filter`, plus `acc_still` (N bool, required), `bias` (N×3 rad/s known offsets, or
+/// None), `kp_still` (1/s), `eps` (s). Returns (q, q_forward, q_backward N×4, bias_forward,
+/// bias_backward N×3, weight_backward N).
+#[pyfunction]
+#[pyo3(signature = (t, gyro, accel, mag, mag_weight, acc_still, bias, q0, b0, kp_still=3.0, eps=0.5, kp_acc=0.0,
+    kp_mag=0.1, ki_acc=0.0, ki_mag=0.0, acc_tolerance=2.0, gravity=9.80665, declination=0.0, bias_limit=0.2,
+    min_horizontal=0.05))]
+#[allow(clippy::too_many_arguments)]
+fn attitude_smoother<'py>(
+    py: Python<'py>,
+    t: PyReadonlyArray1<'py, f64>,
+    gyro: PyReadonlyArray2<'py, f64>,
+    accel: PyReadonlyArray2<'py, f64>,
+    mag: Option<PyReadonlyArray2<'py, f64>>,
+    mag_weight: Option<PyReadonlyArray1<'py, f64>>,
+    acc_still: PyReadonlyArray1<'py, bool>,
+    bias: Option<PyReadonlyArray2<'py, f64>>,
+    q0: Vec<f64>,
+    b0: Vec<f64>,
+    kp_still: f64,
+    eps: f64,
+    kp_acc: f64,
+    kp_mag: f64,
+    ki_acc: f64,
+    ki_mag: f64,
+    acc_tolerance: f64,
+    gravity: f64,
+    declination: f64,
+    bias_limit: f64,
+    min_horizontal: f64,
+) -> PyResult<Bound<'py, PyTuple>> {
+    let tv = t.as_array().to_vec();
+    let g = rows3(&gyro, "gyro")?;
+    let a = rows3(&accel, "accel")?;
+    let m = match &mag {
+        Some(m) => Some(rows3(m, "mag")?),
+        None => None,
+    };
+    let w = mag_weight.as_ref().map(|w| w.as_array().to_vec());
+    let still = acc_still.as_array().to_vec();
+    let bias = match &bias {
+        Some(b) => Some(rows3(b, "bias")?),
+        None => None,
+    };
+    let q = vec_n::<4>(&q0, "q0")?;
+    let b = vec_n::<3>(&b0, "b0")?;
+    let options = att_filter::FilterOptions {
+        kp_acc,
+        kp_mag,
+        ki_acc,
+        ki_mag,
+        gravity,
+        acc_tolerance,
+        declination,
+        bias_limit,
+        min_horizontal,
+    };
+    let out = py
+        .detach(|| {
+            let inputs = att_filter::Inputs { t: &tv, gyro: &g, accel: &a, mag: m.as_deref(), mag_weight: w.as_deref() };
+            let aid = att_filter::Aiding { acc_still: Some(&still), kp_still, bias: bias.as_deref() };
+            att_smoother::smooth(&inputs, &aid, Quaternion::new(q[0], q[1], q[2], q[3]), b, &options, eps)
+        })
+        .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let n = out.q.len();
+    let quats = |qs: &[Quaternion]| -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let v: Vec<f64> = qs.iter().flat_map(|q| [q.w, q.x, q.y, q.z]).collect();
+        Ok(PyArray1::from_vec(py, v).reshape([n, 4])?)
+    };
+    let vecs = |bs: &[[f64; 3]]| -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let v: Vec<f64> = bs.iter().flat_map(|b| *b).collect();
+        Ok(PyArray1::from_vec(py, v).reshape([n, 3])?)
+    };
+    let items: Vec<Bound<'py, PyAny>> = vec![
+        quats(&out.q)?.into_any(),
+        quats(&out.forward.q)?.into_any(),
+        quats(&out.backward.q)?.into_any(),
+        vecs(&out.forward.bias)?.into_any(),
+        vecs(&out.backward.bias)?.into_any(),
+        PyArray1::from_vec(py, out.weight_backward).into_any(),
+    ];
+    PyTuple::new(py, items)
+}
+
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("BoardLogError", m.py().get_type::<BoardLogError>())?;
@@ -387,5 +495,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(double_integration_rows, m)?)?;
     m.add_function(wrap_pyfunction!(double_integration_path, m)?)?;
     m.add_function(wrap_pyfunction!(attitude_filter, m)?)?;
+    m.add_function(wrap_pyfunction!(still_masks, m)?)?;
+    m.add_function(wrap_pyfunction!(attitude_smoother, m)?)?;
     Ok(())
 }

@@ -18,6 +18,7 @@ from .. import _core
 from ..errors import NavinterpError
 from ..model import Recording
 from .disturbance import MagneticDisturbance, detect_magnetic_disturbance
+from .smoother import Smoothed, SmootherOptions, smooth_attitude
 from .tilt import G, GyroOffset, _rows3, rest_at_start, static_gyro_offset, tilt_quaternion, triad
 
 
@@ -44,7 +45,8 @@ class AttitudeEstimate:
     """`q` (N, 4) body → ENU; `bias` (N, 3) estimated gyro offset, rad/s, body; `acc_weight` (N)
     the accelerometer weight applied; `mag_weight` (N) the magnetometer weight applied (None
     without magnetometer); `disturbance` the detector's result (None when not run);
-    `initial_offset` the static-start offset estimate (None without a rest at the start)."""
+    `initial_offset` the static-start offset estimate (None without a rest at the start);
+    `smoothed` the smoother's passes and masks (None without `smooth`)."""
 
     t: np.ndarray
     q: np.ndarray
@@ -54,6 +56,7 @@ class AttitudeEstimate:
     disturbance: MagneticDisturbance | None = None
     initial_offset: GyroOffset | None = None
     notes: list[str] = field(default_factory=list)
+    smoothed: Smoothed | None = None
 
 
 def attitude_filter(t, gyro, accel, mag=None, *, mag_weight=None, q0=None, b0=None,
@@ -83,7 +86,8 @@ def attitude_filter(t, gyro, accel, mag=None, *, mag_weight=None, q0=None, b0=No
 
 def orient(recording: Recording, *, use_magnetometer: bool = True, detect_disturbances: bool = True,
            options: FilterOptions | None = None, rest_seconds: float | None = None,
-           static_offset: bool = True, disturbance_options: dict | None = None) -> AttitudeEstimate:
+           static_offset: bool = True, disturbance_options: dict | None = None, smooth: bool = False,
+           smoother_options: SmootherOptions | None = None) -> AttitudeEstimate:
     """The attitude (body → ENU) of a recording with accelerometer and gyroscope (and, if
     `use_magnetometer`, magnetometer) channels.
 
@@ -94,7 +98,10 @@ def orient(recording: Recording, *, use_magnetometer: bool = True, detect_distur
     3. With magnetometer and `detect_disturbances`: a gyro-only pass gives the reference for
        `detect_magnetic_disturbance(**disturbance_options)`; its mask sets the magnetometer weight to
        0 there.
-    4. The filter with the magnetometer weights.
+    4. The filter with the magnetometer weights — or, with `smooth` (offline: the whole recording),
+       `smooth_attitude`: still periods trusted fully for tilt, gyro offsets re-estimated at each,
+       forward and backward passes blended (`navinterp.attitude.smoother`). `est.bias` is then the
+       interpolated offset, `est.acc_weight` 1 on still samples and `kp_acc`-weighted elsewhere.
     """
     o = options or FilterOptions()
     for name in ("accelerometer", "gyroscope"):
@@ -141,7 +148,16 @@ def orient(recording: Recording, *, use_magnetometer: bool = True, detect_distur
     else:
         q0 = q_tilt0
         notes.append("no magnetometer: heading from the gyro alone, relative to the start (yaw 0 at t[0])")
-    est = attitude_filter(t, w, a, m, mag_weight=weight, q0=q0, b0=b0, options=o)
+    if smooth:
+        so = smoother_options or SmootherOptions()
+        sm = smooth_attitude(t, w, a, m, mag_weight=weight, q0=q0, b0=b0, filter_options=o, options=so)
+        wa = np.where(sm.acc_still, 1.0, 1.0 if so.kp_acc > 0 else 0.0)
+        est = AttitudeEstimate(t, sm.q, sm.bias_forward, wa, weight if m is not None else None)
+        est.smoothed = sm
+        notes.append(f"smoothed forward-backward: {len(sm.offset_knots)} still periods re-estimate the gyro offset, "
+                     f"{100 * sm.acc_still.mean():.0f} % of samples trust the accelerometer fully")
+    else:
+        est = attitude_filter(t, w, a, m, mag_weight=weight, q0=q0, b0=b0, options=o)
     est.disturbance = disturbance
     est.initial_offset = offset
     est.notes = notes

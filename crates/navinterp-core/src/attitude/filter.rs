@@ -160,6 +160,10 @@ fn finite3(a: [f64; 3]) -> bool {
     a.iter().all(|x| x.is_finite())
 }
 
+pub(crate) fn check_inputs(inp: &Inputs<'_>) -> Result<(), FilterError> {
+    check(inp)
+}
+
 fn check(inp: &Inputs<'_>) -> Result<(), FilterError> {
     let n = inp.t.len();
     if n < 2 {
@@ -197,10 +201,50 @@ fn check(inp: &Inputs<'_>) -> Result<(), FilterError> {
     Ok(())
 }
 
+/// Offline aiding of the filter (all optional): `acc_still` marks samples with no linear
+/// acceleration (still, or turning in place), where the accelerometer is trusted fully for tilt
+/// (weight 1, gain `kp_still` instead of `kp_acc`, no offset integration: a short still period
+/// would leave the proportional transient in the offset); `bias` (rad/s, body, per sample) is a
+/// known gyro offset (e.g. interpolated between still periods) that replaces the integral estimate.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Aiding<'a> {
+    pub acc_still: Option<&'a [bool]>,
+    pub kp_still: f64,
+    pub bias: Option<&'a [[f64; 3]]>,
+}
+
 /// Run the filter from attitude `q0` (body → ENU) and gyro offset `b0` (rad/s) at t[0].
 pub fn run(inp: &Inputs<'_>, q0: Quaternion, b0: [f64; 3], opt: &FilterOptions) -> Result<Output, FilterError> {
+    run_aided(inp, &Aiding::default(), q0, b0, opt)
+}
+
+/// `run` with offline aiding (see `Aiding`); with a known `bias`, `b0` is ignored.
+pub fn run_aided(
+    inp: &Inputs<'_>,
+    aid: &Aiding<'_>,
+    q0: Quaternion,
+    b0: [f64; 3],
+    opt: &FilterOptions,
+) -> Result<Output, FilterError> {
     check(inp)?;
     opt.check()?;
+    let n = inp.t.len();
+    if let Some(s) = aid.acc_still {
+        if s.len() != n {
+            return Err(FilterError::LengthMismatch { what: "acc_still", len: s.len(), n });
+        }
+    }
+    if let Some(b) = aid.bias {
+        if b.len() != n {
+            return Err(FilterError::LengthMismatch { what: "bias", len: b.len(), n });
+        }
+        if let Some(i) = b.iter().position(|x| !finite3(*x)) {
+            return Err(FilterError::NotFinite { what: "bias", index: i });
+        }
+    }
+    if !(aid.kp_still.is_finite() && aid.kp_still >= 0.0) {
+        return Err(FilterError::BadOption { name: "kp_still", value: aid.kp_still });
+    }
     let qn = q0.norm();
     if !qn.is_finite() || qn == 0.0 {
         return Err(FilterError::ZeroQuaternion);
@@ -208,11 +252,13 @@ pub fn run(inp: &Inputs<'_>, q0: Quaternion, b0: [f64; 3], opt: &FilterOptions) 
     if !finite3(b0) {
         return Err(FilterError::NotFinite { what: "initial offset b0", index: 0 });
     }
-    let n = inp.t.len();
     let north = [opt.declination.sin(), opt.declination.cos()];
     let lim = opt.bias_limit;
     let mut q = q0.normalized();
-    let mut b = b0.map(|x| x.clamp(-lim, lim));
+    let mut b = match aid.bias {
+        Some(bias) => bias[0],
+        None => b0.map(|x| x.clamp(-lim, lim)),
+    };
     let mut out = Output { q: Vec::with_capacity(n), bias: Vec::with_capacity(n), acc_weight: Vec::with_capacity(n) };
     for k in 0..n {
         let r = q.to_matrix();
@@ -221,9 +267,10 @@ pub fn run(inp: &Inputs<'_>, q0: Quaternion, b0: [f64; 3], opt: &FilterOptions) 
         let a = inp.accel[k];
         let an = norm(a);
         let (mut e_a, mut w_a) = ([0.0; 3], 0.0);
+        let still = aid.acc_still.is_some_and(|s| s[k]);
         if finite3(a) && an > 0.0 {
             let d = (an - opt.gravity) / opt.acc_tolerance;
-            w_a = (-0.5 * d * d).exp();
+            w_a = if still { 1.0 } else { (-0.5 * d * d).exp() };
             e_a = cross([a[0] / an, a[1] / an, a[2] / an], up);
         }
         // heading from the magnetic field
@@ -254,12 +301,23 @@ pub fn run(inp: &Inputs<'_>, q0: Quaternion, b0: [f64; 3], opt: &FilterOptions) 
         let dt = inp.t[k + 1] - inp.t[k];
         let g0 = inp.gyro[k];
         let g1 = inp.gyro[k + 1];
+        let (kp_a, ki_a) = if still { (aid.kp_still, 0.0) } else { (opt.kp_acc, opt.ki_acc) };
         let mut w = [0.0; 3];
         for i in 0..3 {
-            let corr = opt.kp_acc * w_a * e_a[i] + opt.kp_mag * w_m * e_m[i];
-            w[i] = 0.5 * (g0[i] + g1[i]) - b[i] + corr;
-            let db = opt.ki_acc * w_a * e_a[i] + opt.ki_mag * w_m * e_m[i];
-            b[i] = (b[i] - dt * db).clamp(-lim, lim);
+            let corr = kp_a * w_a * e_a[i] + opt.kp_mag * w_m * e_m[i];
+            match aid.bias {
+                // the known offset, trapezoid over the interval like the rates
+                Some(bias) => {
+                    let bm = 0.5 * (bias[k][i] + bias[k + 1][i]);
+                    w[i] = 0.5 * (g0[i] + g1[i]) - bm + corr;
+                    b[i] = bias[k + 1][i];
+                }
+                None => {
+                    w[i] = 0.5 * (g0[i] + g1[i]) - b[i] + corr;
+                    let db = ki_a * w_a * e_a[i] + opt.ki_mag * w_m * e_m[i];
+                    b[i] = (b[i] - dt * db).clamp(-lim, lim);
+                }
+            }
         }
         q = (q * Quaternion::from_rotation_vector([w[0] * dt, w[1] * dt, w[2] * dt])).normalized();
     }

@@ -4,3 +4,4 @@
 //! TRIAD, disturbance detection) are vectorised in the Python package (`navinterp.attitude`).
 
 pub mod filter;
+pub mod smoother;
