@@ -375,6 +375,9 @@ fn attitude_filter<'py>(
     ))
 }
 
+/// Two boolean arrays (N): acc_still, still.
+type StillMasks<'py> = (Bound<'py, PyArray1<bool>>, Bound<'py, PyArray1<bool>>);
+
 /// Still-period flags: (acc_still N bool, still N bool) — the std of |a| (m/s²) and the root of
 /// the summed per-axis rate variances (rad/s) over a centred `window` (s) below the limits.
 #[pyfunction]
@@ -387,7 +390,7 @@ fn still_masks<'py>(
     window: f64,
     acc_std_max: f64,
     gyro_std_max: f64,
-) -> PyResult<(Bound<'py, PyArray1<bool>>, Bound<'py, PyArray1<bool>>)> {
+) -> PyResult<StillMasks<'py>> {
     let tv = t.as_array().to_vec();
     let g = rows3(&gyro, "gyro")?;
     let a = rows3(&accel, "accel")?;
@@ -465,11 +468,11 @@ fn attitude_smoother<'py>(
     let n = out.q.len();
     let quats = |qs: &[Quaternion]| -> PyResult<Bound<'py, PyArray2<f64>>> {
         let v: Vec<f64> = qs.iter().flat_map(|q| [q.w, q.x, q.y, q.z]).collect();
-        Ok(PyArray1::from_vec(py, v).reshape([n, 4])?)
+        PyArray1::from_vec(py, v).reshape([n, 4])
     };
     let vecs = |bs: &[[f64; 3]]| -> PyResult<Bound<'py, PyArray2<f64>>> {
         let v: Vec<f64> = bs.iter().flat_map(|b| *b).collect();
-        Ok(PyArray1::from_vec(py, v).reshape([n, 3])?)
+        PyArray1::from_vec(py, v).reshape([n, 3])
     };
     let items: Vec<Bound<'py, PyAny>> = vec![
         quats(&out.q)?.into_any(),
