@@ -70,6 +70,69 @@ def print_rows(case: str, rows: dict, target: str) -> None:
         print(f"| {case} | {m} | {np.nanmedian(errs):.3f} | {np.nanmax(errs):.3f} | {np.nanmax(res):.2g} | {target} |")
 
 
+def withheld_error(sol, withheld) -> np.ndarray:
+    return np.linalg.norm(sol.position_at(withheld.t)[:, :2] - withheld.position[:, :2], axis=1)
+
+
+def ms_indoor() -> None:
+    """Every other waypoint as a fix, the others withheld; both splits of both walks."""
+    print("\n| ms-indoor walk | split | method | median error at withheld waypoints (m) |")
+    print("|---|---|---|---|")
+    for f in ("site1_F1_5dd9ef979191710006b57086.txt", "site1_F1_5dd9efa7c5b77e0006b17367.txt"):
+        ds = navinterp.read(DATASETS / "ms-indoor-2.0" / f)
+        fx = ds.fixes.select(ds.fixes.t >= ds.recording.t[0])
+        for split in (0, 1):
+            use, withheld = fx.select(slice(split, None, 2)), fx.select(slice(1 - split, None, 2))
+            for m in ["auto", *METHODS]:
+                try:
+                    sol = interpolate(ds.recording, use, m)
+                    name = sol.method if m == "auto" else m
+                    print(f"| {f[9:17]} | {split} | {'auto → ' + name if m == 'auto' else m} | "
+                          f"{np.median(withheld_error(sol, withheld)):.2f} |")
+                except navinterp.NavinterpError as e:
+                    print(f"| {f[9:17]} | {split} | {m} | refused: {str(e)[:80]} |")
+
+
+def furseal() -> None:
+    """Leave each of the 6 GPS fixes inside the recording out in turn (fixes 0 and 5 are then
+    extrapolation). The raw magnetometer is calibrated by the ellipsoid fit first; speed for the
+    dead-reckoning baselines: 1.5 m/s (a typical fur seal transit speed, assumed)."""
+    from dataclasses import replace
+
+    from navinterp.calibration.magnetometer import fit_ellipsoid
+
+    ds = navinterp.read(DATASETS / "furseal-trackreconstruction" / "rawdata.csv")
+    rec = ds.recording
+    mag = rec["magnetometer"].data
+    ok = np.all(np.isfinite(mag), axis=1)
+    cal = fit_ellipsoid(mag[ok], "rawdata.csv")
+    h = (mag - cal.hard_iron) @ np.asarray(cal.soft_iron).T
+    rec.channels["magnetometer"] = replace(rec["magnetometer"], data=h, unit="uT")
+    declination = np.radians(10.23)
+    variants = {
+        "straight-line": ("straight-line", {}),
+        "fit-tracks (1.5 m/s)": ("fit-tracks", {"speed_m_s": 1.5, "declination_rad": declination}),
+        "gundog (1.5 m/s)": ("gundog", {"speed_m_s": 1.5, "declination_rad": declination}),
+        "parallel-heading (constant speed)": ("parallel-heading", {"declination_rad": declination}),
+        "parallel-heading (constant speed, current)": ("parallel-heading", {"declination_rad": declination,
+                                                                            "current": True}),
+    }
+    print("\n| fur seal: withheld fix | " + " | ".join(variants) + " |")
+    print("|---|" + "---|" * len(variants))
+    fx = ds.fixes
+    for k in range(len(fx)):
+        keep = np.ones(len(fx), bool)
+        keep[k] = False
+        row = []
+        for method, opts in variants.values():
+            try:
+                sol = interpolate(rec, fx.select(keep), method, **opts)
+                row.append(f"{withheld_error(sol, fx.select([k]))[0]:.0f}")
+            except navinterp.NavinterpError as e:
+                row.append(f"refused ({str(e)[:40]})")
+        print(f"| {k} (t = {fx.t[k]:.0f} s) | " + " | ".join(row) + " |")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--seeds", type=int, default=20)
@@ -95,6 +158,10 @@ def main() -> None:
         target = spec.pop("target")
         rows = score_sim(methods=list(METHODS), seeds=args.seeds, **spec)
         print_rows(case, rows, target)
+    if not args.cases or "ms-indoor" in args.cases:
+        ms_indoor()
+    if not args.cases or "furseal" in args.cases:
+        furseal()
     print(f"({time.perf_counter() - t0:.0f} s)")
 
 
