@@ -6,6 +6,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from itertools import pairwise
 
 import numpy as np
 
@@ -34,12 +35,24 @@ def register(name: str, description: str, unknowns: str, minimum_fixes: str):
     return deco
 
 
-def _attitude(recording: Recording):
+def _attitude(recording: Recording, smoothing: bool | str = "auto"):
     """Attitude body → ENU per sample from the gyro-aided filter (with magnetic-disturbance
-    detection), as the orient stage gives it."""
+    detection), as the orient stage gives it. `smoothing` "auto": the forward-backward smoother
+    when the recording starts and ends at rest and never moves for more than 30 s without a rest
+    (the smoother re-estimates the gyro offsets at rests and runs gyro-only between them)."""
     from ..attitude import orient
 
-    return orient(recording)
+    if smoothing == "auto":
+        from .stillness import still_intervals
+
+        rests = still_intervals(recording)
+        t0, t1 = recording.t[0], recording.t[-1]
+        ends = bool(rests) and rests[0][0] <= t0 + 0.5 and rests[-1][1] >= t1 - 0.5
+        gaps = [b[0] - a[1] for a, b in pairwise(rests)]
+        smoothing = ends and max(gaps, default=0.0) <= 30.0
+    est = orient(recording, smooth=bool(smoothing))
+    est.notes.append("forward-backward smoothed between rests" if smoothing else "forward filter (not smoothed)")
+    return est
 
 
 def _with_attitude(sol: Solution, est) -> Solution:
@@ -62,12 +75,13 @@ def _parallel_double(recording: Recording, fixes: Fixes, **options) -> Solution:
 @register("free-double", "free-moving board, double integration: attitude from the gyro-aided filter, specific "
           "force rotated into ENU before gravity is removed", "per body axis: scale, offset; start position and "
           "velocity", "3 distinct fix times per estimated axis (4 if not starting at rest)")
-def _free_double(recording: Recording, fixes: Fixes, attitude: np.ndarray | None = None, **options) -> Solution:
+def _free_double(recording: Recording, fixes: Fixes, attitude: np.ndarray | None = None,
+                 attitude_smoothing: bool | str = "auto", **options) -> Solution:
     from .double_integration import DoubleIntegration, Options
 
     if attitude is not None:
         return DoubleIntegration("free-double", Options(**options)).fit(recording, fixes, attitude=attitude)
-    est = _attitude(recording)
+    est = _attitude(recording, attitude_smoothing)
     return _with_attitude(DoubleIntegration("free-double", Options(**options)).fit(recording, fixes, attitude=est.q),
                           est)
 
@@ -86,13 +100,14 @@ def _parallel_heading(recording: Recording, fixes: Fixes, heading: np.ndarray | 
 @register("free-heading", "free-moving board, single integration with heading: the travel axis's azimuth from the "
           "attitude filter", "as parallel-heading", "as parallel-heading")
 def _free_heading(recording: Recording, fixes: Fixes, attitude: np.ndarray | None = None,
-                  speed_values: np.ndarray | None = None, **options) -> Solution:
+                  speed_values: np.ndarray | None = None, attitude_smoothing: bool | str = "auto",
+                  **options) -> Solution:
     from .heading_integration import FreeHeadingIntegration, HeadingOptions
 
     method = FreeHeadingIntegration(HeadingOptions(**options))
     if attitude is not None:
         return method.fit(recording, fixes, attitude=attitude, speed=speed_values)
-    est = _attitude(recording)
+    est = _attitude(recording, attitude_smoothing)
     return _with_attitude(method.fit(recording, fixes, attitude=est.q, speed=speed_values), est)
 
 
