@@ -25,6 +25,8 @@ from navinterp.sim import presets
 from navinterp.sim.fixes import reference_fixes
 
 DATASETS = Path(__file__).resolve().parents[2] / "shared" / "datasets"
+# The dead-reckoning baselines need a speed: a walker's 1.2 m/s (assumed), as a biologist would give it.
+BASELINE_SPEED = {"fit-tracks": {"speed_m_s": 1.2}, "gundog": {"speed_m_s": 1.2}}
 
 
 def simulate(name: str, seed: int, board: str | None = None, fix_every: float | None = None):
@@ -49,6 +51,7 @@ def score_sim(name, methods, seeds, board=None, fix_every=None, attitude_truth=F
         res, rec, fixes = simulate(name, seed, board, fix_every)
         for m in methods:
             opts = {"attitude": res.truth.q} if (attitude_truth and m == "free-double") else {}
+            opts.update(BASELINE_SPEED.get(m, {}))
             try:
                 sol = interpolate(rec, fixes, m, **opts)
             except navinterp.NavinterpError as e:
@@ -85,7 +88,7 @@ def ms_indoor() -> None:
             use, withheld = fx.select(slice(split, None, 2)), fx.select(slice(1 - split, None, 2))
             for m in ["auto", *METHODS]:
                 try:
-                    sol = interpolate(ds.recording, use, m)
+                    sol = interpolate(ds.recording, use, m, **BASELINE_SPEED.get(m, {}))
                     name = sol.method if m == "auto" else m
                     print(f"| {f[9:17]} | {split} | {'auto → ' + name if m == 'auto' else m} | "
                           f"{np.median(withheld_error(sol, withheld)):.2f} |")

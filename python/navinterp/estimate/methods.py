@@ -38,7 +38,7 @@ def register(name: str, description: str, unknowns: str, minimum_fixes: str):
 def _attitude(recording: Recording, smoothing: bool | str = "auto"):
     """Attitude body → ENU per sample from the gyro-aided filter (with magnetic-disturbance
     detection), as the orient stage gives it. `smoothing` "auto": the forward-backward smoother
-    when the recording starts and ends at rest and never moves for more than 30 s without a rest
+    when the recording starts and ends at rest and never moves for more than 45 s without a rest
     (the smoother re-estimates the gyro offsets at rests and runs gyro-only between them)."""
     from ..attitude import orient
 
@@ -49,7 +49,7 @@ def _attitude(recording: Recording, smoothing: bool | str = "auto"):
         t0, t1 = recording.t[0], recording.t[-1]
         ends = bool(rests) and rests[0][0] <= t0 + 0.5 and rests[-1][1] >= t1 - 0.5
         gaps = [b[0] - a[1] for a, b in pairwise(rests)]
-        smoothing = ends and max(gaps, default=0.0) <= 30.0
+        smoothing = ends and max(gaps, default=0.0) <= 45.0
     est = orient(recording, smooth=bool(smoothing))
     est.notes.append("forward-backward smoothed between rests" if smoothing else "forward filter (not smoothed)")
     return est
