@@ -39,9 +39,10 @@ def test_free_double_with_true_attitude_meets_the_thesis_target(thesis_walk):
     err = np.linalg.norm(sol.position - res.truth.p, axis=1)
     # the thesis's own result peaked at 30 m for this 10 m walk; the issue asks for <= 1 m
     assert err.max() < 1.0
-    # through the tilt, body z's prior-held scale reaches the horizontal axes: the fit is not exact
-    # there, but well inside the fixes' 5 cm
-    assert np.abs(sol.residuals[:, :2]).max() < 0.02
+    # the fixes are not hit exactly: body z's prior-held scale reaches the horizontal axes through
+    # the tilt, and the zero-velocity pseudo-fixes of the walker's rests compete with them; all
+    # residuals stay within 2 σ of the fixes' 5 cm
+    assert np.abs(sol.residuals[:, :2]).max() < 0.1
     # the scale factors the fixes determine are near the simulated 1/(1 + scale error)
     assert sol.parameters["scale_x"].source == "fixes"
     assert sol.parameters["scale_z"].source == "prior"
@@ -96,8 +97,9 @@ def test_too_few_fixes_say_what_is_missing(thesis_walk):
 def test_fixes_at_one_instant_are_refused(thesis_walk):
     _, rec, _ = thesis_walk
     same = Fixes(t=[10.0, 10.0 + 1e-9, 10.0 + 2e-9], position=np.zeros((3, 3)))
+    # (without the walker's zero-velocity pseudo-fixes, which would determine the offsets)
     with pytest.raises(TooFewFixesError, match="do not determine"):
-        DoubleIntegration("parallel-double").fit(rec, same)
+        DoubleIntegration("parallel-double", Options(zero_velocity=False)).fit(rec, same)
     outside = Fixes(t=[0.0, 16.0, 50.0], position=np.zeros((3, 3)))
     with pytest.raises(navinterp.NavinterpError, match=r"1 fixes lie outside the recording .*50\.000 s"):
         DoubleIntegration("parallel-double").fit(rec, outside)
@@ -137,17 +139,23 @@ def test_still_periods_and_zero_velocity(tmp_path_factory):
     assert len(intervals) == 2
     assert intervals[0][0] == 0.0 and 3.0 <= intervals[0][1] < 3.5
     assert 34.5 < intervals[1][0] <= 35.0
-    plain = DoubleIntegration("free-double").fit(rec, fixes, attitude=res.truth.q)
-    zupt = DoubleIntegration("free-double", Options(zero_velocity=True)).fit(rec, fixes, attitude=res.truth.q)
-    err = [np.linalg.norm((s.position - res.truth.p)[:, :2], axis=1).max() for s in (plain, zupt)]
-    # measured 0.51 m without, 0.28 m with the zero-velocity pseudo-fixes
-    assert err[1] < 0.35 < err[0]
-    assert any("zero velocity stated at" in n for n in zupt.notes)
+    assert len(still_intervals(rec, gyro_std_rad_s=None)) == 3  # the accelerometer alone sees the turn too
+    opts = [Options(zero_velocity=False), Options(zero_velocity=True, zero_velocity_while_turning=False), Options()]
+    sols = [DoubleIntegration("free-double", o).fit(rec, fixes, attitude=res.truth.q) for o in opts]
+    err = [np.linalg.norm((s.position - res.truth.p)[:, :2], axis=1).max() for s in sols]
+    # measured 0.51 m without, 0.28 m with v = 0 at the rests, 0.16 m with the turn on the spot as well
+    # (the default for a recording with walking steps)
+    assert err[2] < 0.2 < err[1] < 0.35 < err[0]
+    assert any("zero velocity stated at" in n and "walking steps" in n for n in sols[2].notes)
 
 
-def test_a_smooth_trolley_looks_still_so_zero_velocity_is_opt_in(trolley_line):
-    from navinterp.estimate.stillness import still_intervals
+def test_a_smooth_trolley_looks_still_so_zero_velocity_needs_walking(trolley_line, thesis_walk):
+    from navinterp.estimate.stillness import still_intervals, walking
 
-    _, rec, _ = trolley_line
+    _, rec, fixes = trolley_line
     (a, b), = still_intervals(rec)
     assert b - a > 39.0  # accelerometer and gyro alone cannot tell smooth rolling from rest
+    # so zero velocity is stated only where the recording shows walking steps
+    assert not walking(rec) and walking(thesis_walk[1])
+    sol = DoubleIntegration("parallel-double").fit(rec, fixes)
+    assert not any("zero velocity" in n for n in sol.notes)

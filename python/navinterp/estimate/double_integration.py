@@ -49,8 +49,13 @@ class Options:
     fix_sigma_m: float = 0.05  # std of a fix that gives none (m)
     start_at_rest: bool | None = None  # None: detected from the first second of data
     rest_velocity_sigma_m_s: float = 0.01  # std of v0 when at rest (m/s)
-    zero_velocity: bool = False  # state v = 0 in still periods (pedestrians; a smooth trolley looks still)
+    # v = 0 where the board rests: True, False, or "auto" = when the recording shows walking steps
+    # (a smooth trolley or car would look at rest to the accelerometer while it rolls)
+    zero_velocity: bool | str = "auto"
     zero_velocity_sigma_m_s: float = 0.02  # std of those zero-velocity pseudo-fixes (m/s)
+    # rests by the accelerometer alone, so that turning round on the spot counts: True, False, or
+    # "auto" = when walking (a walker's steady accelerometer means standing, however the board turns)
+    zero_velocity_while_turning: bool | str = "auto"
     accel_noise_density: float = 2.5e-3  # (m/s²)/√Hz, white noise for the path's σ between fixes (ADXL320: 250 µg/√Hz)
 
 
@@ -162,13 +167,23 @@ class DoubleIntegration:
         unused = [6 + a for a in range(3) if a not in axes] + [9 + a for a in range(3) if a not in axes]
         return t, centered, attitude, center, axes, Prior(mean, sigma), unused, at_rest
 
-    def fit(self, recording: Recording, fixes: Fixes, attitude: np.ndarray | None = None) -> Solution:
-        t, centered, attitude, center, axes, prior, unused, at_rest = self._setup(recording, fixes, attitude)
+    def _system(self, recording: Recording, fixes: Fixes, setup):
+        """All equations: the fixes, then the zero-velocity pseudo-fixes; with each row's time."""
+        t, centered, attitude, _, axes, _, _, _ = setup
         rows_p, _, tau = _core.double_integration_rows(t, centered, attitude, np.ascontiguousarray(fixes.t))
         H, y, s, where = _equations(fixes, rows_p, tau, axes, self.options.fix_sigma_m)
+        row_t = np.array([fixes.t[k] for k, _ in where])
         zupt = None
-        if self.options.zero_velocity:
-            H, y, s, zupt = self._zero_velocity(recording, t, centered, attitude, axes, H, y, s)
+        use, turning = self._zero_velocity_mode(recording)
+        if use:
+            H, y, s, zt, zupt = self._zero_velocity(recording, t, centered, attitude, axes, H, y, s, turning)
+            row_t = np.concatenate([row_t, zt])
+        return H, y, s, where, row_t, zupt
+
+    def fit(self, recording: Recording, fixes: Fixes, attitude: np.ndarray | None = None) -> Solution:
+        setup = self._setup(recording, fixes, attitude)
+        t, centered, attitude, center, axes, prior, unused, at_rest = setup
+        H, y, s, where, _, zupt = self._system(recording, fixes, setup)
         keep = _estimated(H, prior, unused)
         names = [n for n, k in zip(NAMES, keep, strict=True) if k]
         try:
@@ -184,7 +199,8 @@ class DoubleIntegration:
         if zupt is not None:
             intervals, n = zupt
             spans = ", ".join(f"{a:.1f}-{b:.1f} s" for a, b in intervals[:8]) or "none"
-            sol.notes.append(f"zero velocity stated at {n} times in {len(intervals)} still periods ({spans})")
+            why = "; the recording shows walking steps" if self.options.zero_velocity == "auto" else ""
+            sol.notes.append(f"zero velocity stated at {n} times in {len(intervals)} still periods ({spans}){why}")
             sol.metadata["still_intervals"] = intervals
         return sol
 
@@ -217,41 +233,63 @@ class DoubleIntegration:
                         metadata={"chi2": fit.chi2, "dof": fit.dof, "center_m_s2": center.tolist(),
                                   "x": x.tolist(), "start_at_rest": at_rest})
 
-    def _zero_velocity(self, recording, t, centered, attitude, axes, H, y, s):
+    def _zero_velocity_mode(self, recording) -> tuple[bool, bool]:
+        from .stillness import walking
+
+        o = self.options
+        walks = None
+        if "auto" in (o.zero_velocity, o.zero_velocity_while_turning):
+            walks = walking(recording)
+        use = walks if o.zero_velocity == "auto" else bool(o.zero_velocity)
+        turning = walks if o.zero_velocity_while_turning == "auto" else bool(o.zero_velocity_while_turning)
+        return use, turning
+
+    def _zero_velocity(self, recording, t, centered, attitude, axes, H, y, s, turning: bool):
         """Append v = 0 equations (velocity rows = −g·τ) at times inside still periods."""
         from .stillness import still_intervals, zero_velocity_times
 
-        intervals = still_intervals(recording)
+        kw = {"gyro_std_rad_s": None} if turning else {}
+        intervals = still_intervals(recording, **kw)
         times = zero_velocity_times(intervals)
         if not len(times):
-            return H, y, s, (intervals, 0)
+            return H, y, s, np.zeros(0), (intervals, 0)
         _, rows_v, tau = _core.double_integration_rows(t, centered, attitude, np.ascontiguousarray(times))
         Hz = rows_v[:, axes].reshape(-1, 12)
         yz = (-GRAVITY[axes][None, :] * tau[:, None]).ravel()
         sz = np.full(len(yz), self.options.zero_velocity_sigma_m_s)
-        return np.vstack([H, Hz]), np.concatenate([y, yz]), np.concatenate([s, sz]), (intervals, len(times))
+        zt = np.repeat(times, len(axes))
+        return (np.vstack([H, Hz]), np.concatenate([y, yz]), np.concatenate([s, sz]), zt,
+                (intervals, len(times)))
 
     def ongoing(self, recording: Recording, fixes: Fixes, attitude: np.ndarray | None = None,
                 forgetting: float = 1.0) -> list[dict]:
         """The calibration refreshed at every fix (the thesis's "ongoing calibration", 7.3): for each
         fix in time order, the estimate from the fixes up to it (None until they determine it), with
-        a forgetting factor for old fixes."""
-        t, centered, attitude, _, axes, prior, unused, _ = self._setup(recording, fixes, attitude)
-        rows_p, _, tau = _core.double_integration_rows(t, centered, attitude, np.ascontiguousarray(fixes.t))
-        keep = _estimated(_equations(fixes, rows_p, tau, axes, self.options.fix_sigma_m)[0], prior, unused)
+        a forgetting factor for old fixes. Zero-velocity pseudo-fixes enter at their own times."""
+        setup = self._setup(recording, fixes, attitude)
+        prior, unused = setup[5], setup[6]
+        H, y, s, _, row_t, _ = self._system(recording, fixes, setup)
+        keep = _estimated(H, prior, unused)
         names = [n for n, k in zip(NAMES, keep, strict=True) if k]
         rls = RecursiveLinear(Prior(prior.mean[keep], prior.sigma[keep]), names, forgetting)
-        history = []
+        order = np.argsort(row_t, kind="stable")
+        history, done = [], 0
         for k in range(len(fixes)):
-            H, y, s, _ = _equations(fixes.select(slice(k, k + 1)), rows_p[k:k + 1], tau[k:k + 1], axes,
-                                    self.options.fix_sigma_m)
-            if len(y):
-                rls.update(H[:, keep], y, s)
+            upto = int(np.searchsorted(row_t[order], fixes.t[k], side="right"))
+            if upto > done:
+                rows = order[done:upto]
+                rls.update(H[np.ix_(rows, keep)], y[rows], s[rows])
+                done = upto
             est = rls.estimate()
             entry = {"t": float(fixes.t[k]), "x": None, "covariance": None, "names": names}
             if est is not None:
                 entry["x"], entry["covariance"] = est
             history.append(entry)
+        if done < len(order):  # pseudo-fixes after the last fix
+            rls.update(H[np.ix_(order[done:], keep)], y[order[done:]], s[order[done:]])
+            est = rls.estimate()
+            if est is not None:
+                history.append({"t": float(row_t[order[-1]]), "x": est[0], "covariance": est[1], "names": names})
         return history
 
 

@@ -26,18 +26,43 @@ def _moving_std(x: np.ndarray, n: int) -> np.ndarray:
 
 
 def still_mask(recording: Recording, window_s: float = 0.5, accel_std_m_s2: float = 0.15,
-               gyro_std_rad_s: float = 0.03) -> np.ndarray:
+               gyro_std_rad_s: float | None = 0.03) -> np.ndarray:
     """True where the board is at rest: over `window_s` the accelerometer norm varies by less than
     `accel_std_m_s2` (std) and each gyro axis by less than `gyro_std_rad_s` (the rates themselves
     may carry uncalibrated offsets). Defaults sit between a 12-bit board's noise and quantization
-    (~0.03 m/s², ~0.005 rad/s) and hand-held walking (~1 m/s², ~0.3 rad/s)."""
+    (~0.03 m/s², ~0.005 rad/s) and hand-held walking (~1 m/s², ~0.3 rad/s). `gyro_std_rad_s=None`
+    ignores the gyro: a walker turning round on the spot has no steps in the accelerometer and no
+    velocity, though the board rotates."""
     t = recording.t
     n = max(3, round(window_s / float(np.median(np.diff(t)))))
     a = np.linalg.norm(recording["accelerometer"].data, axis=1)
     still = _moving_std(a, n) < accel_std_m_s2
-    if "gyroscope" in recording:
+    if "gyroscope" in recording and gyro_std_rad_s is not None:
         still &= np.all(_moving_std(recording["gyroscope"].data, n) < gyro_std_rad_s, axis=1)
     return still
+
+
+def walking(recording: Recording, band_hz: tuple[float, float] = (1.3, 2.8), share: float = 0.25,
+            step_rms_m_s2: float = 0.5) -> bool:
+    """True when the accelerometer norm shows steps: at least `share` of its variance between
+    0.3 and 10 Hz lies in the step band (default 1.3–2.8 Hz, walking to jogging cadence), and that
+    band carries at least `step_rms_m_s2` RMS. Steps of a hand-held or body-worn sensor reach
+    1–6 m/s² (simulated and real walks here); a car's suspension (0.3 m/s² in the 2025 drive), a
+    trolley's smooth motion do not. This is what makes "steady accelerometer = standing" safe."""
+    t = recording.t
+    if len(t) < 64:
+        return False
+    rate = (len(t) - 1) / (t[-1] - t[0])
+    a = np.linalg.norm(recording["accelerometer"].data, axis=1)
+    a = a - a.mean()
+    spectrum = np.fft.rfft(a * np.hanning(len(a)))
+    power = np.abs(spectrum) ** 2
+    f = np.fft.rfftfreq(len(a), 1.0 / rate)
+    band = (f >= band_hz[0]) & (f <= band_hz[1])
+    total = power[(f >= 0.3) & (f <= 10.0)].sum()
+    in_band = np.where(band, np.fft.rfft(a), 0.0)
+    rms = float(np.fft.irfft(in_band, len(a)).std())
+    return bool(total > 0 and power[band].sum() >= share * total and rms >= step_rms_m_s2)
 
 
 def still_intervals(recording: Recording, min_duration_s: float = 0.5, **kwargs) -> list[tuple[float, float]]:
