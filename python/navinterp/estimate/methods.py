@@ -157,6 +157,8 @@ def candidates(recording: Recording) -> dict[str, dict]:
             "speed_values": steps, "options": {"speed": "channel", "current": True}}
         if "gyroscope" in recording:
             out["free-heading (step activity)"] = {"speed_values": steps, "options": {"speed": "channel"}}
+        # per-segment rotate-and-scale: its scale absorbs the speed, so any constant will do
+        out["gundog (1 m/s)"] = {"options": {"speed_m_s": 1.0}}
     out["straight-line"] = {}
     return out
 
