@@ -82,8 +82,10 @@ def test_mems_csv_and_fixes_and_truth_files(tmp_path):
     assert lines[0] == IMU_CSV_HEADER
     data = np.loadtxt(tmp_path / "imu.csv", delimiter=",", skiprows=1)
     np.testing.assert_array_equal(data[:, 1:4], res.accel)  # %.17g round-trips float64 exactly
-    fixes = np.loadtxt(tmp_path / "fixes.csv", delimiter=",", skiprows=1)
-    np.testing.assert_allclose(fixes[:, :4], [[0, 0, 0, 0], [16, 10, 0, 0], [37.99, 0, 0, 0]], atol=1e-9)
+    fixes = navinterp.read_fixes(tmp_path / "fixes.csv")
+    np.testing.assert_allclose(np.column_stack([fixes.t, fixes.position]),
+                               [[0, 0, 0, 0], [16, 10, 0, 0], [37.99, 0, 0, 0]], atol=1e-9)
+    np.testing.assert_allclose(fixes.sigma, 0.05)
     truth = np.loadtxt(tmp_path / "truth.csv", delimiter=",", skiprows=1)
     np.testing.assert_array_equal(truth[:, 7:11], res.truth.q)
     params = json.loads((tmp_path / "params.json").read_text())

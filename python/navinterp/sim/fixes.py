@@ -35,9 +35,10 @@ def gnss_fixes(traj: Trajectory, rng: np.random.Generator, period: float = 1.0, 
 
 
 def write_fixes_csv(path: str | Path, fixes: Fixes) -> None:
-    """`t[s],x[m],y[m],z[m],sigma[m]` (one std per fix: the first axis's), %.17g."""
-    data = np.column_stack([fixes.t, fixes.position, fixes.sigma[:, 0]])
-    np.savetxt(path, data, fmt="%.17g", delimiter=",", header="t[s],x[m],y[m],z[m],sigma[m]", comments="")
+    """The generic fixes CSV (`navinterp.export.write_fixes`: t[s], x/y/z[m], sigma_x/y/z[m])."""
+    from ..export import write_fixes
+
+    write_fixes(fixes, path)
 
 
 def write_positions_csv(path: str | Path, t: np.ndarray, p: np.ndarray) -> None:
