@@ -74,3 +74,23 @@ def test_run_refuses_too_few_fixes_naming_them(tmp_path, capsys):
     err = capsys.readouterr().err
     # the phone walk does not start at rest: start velocity unknown too, so 4 times are needed
     assert "needs fixes at 4 or more distinct times" in err and "axis x has 2 (0.5 s, 30 s): add 2 more" in err
+
+
+def test_run_on_a_simulated_board_log_with_origin_and_sensor_errors_over_time(tmp_path, capsys):
+    from navinterp.sim import presets
+
+    sc = presets.scenario("thesis-walk")
+    presets.write(presets.run(sc, seed=1), tmp_path / "sim")
+    out = tmp_path / "out"
+    args = ["run", str(tmp_path / "sim/board.log"), "--rate", repr(sc.rate_hz), "--fixes",
+            str(tmp_path / "sim/fixes.csv"), "--origin", "47.3769,8.5417,408", "-o", str(out), "--report"]
+    assert run(args) == 0
+    text = capsys.readouterr().out
+    assert "method auto chose free-double" in text  # 3 fixes: too few to cross-validate; the board turns
+    from navinterp.export.geo import read_geojson
+
+    lat_lon = read_geojson(out / "path.geojson")[0]  # lat, lon, h
+    assert abs(lat_lon[0, 0] - 47.3769) < 1e-4 and abs(lat_lon[0, 1] - 8.5417) < 1e-4
+    html = (out / "report.html").read_text()
+    assert 'id="sensor-errors"' in html  # the ongoing calibration after each fix
+    assert run([*args[:-3], "--origin", "47.3", "-o", str(out)]) == 2

@@ -5,6 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 import click
+import numpy as np
 
 from ..cli import load, reader_options
 from .methods import METHODS
@@ -22,13 +23,26 @@ from .methods import METHODS
 @click.option("-o", "--output", type=click.Path(file_okay=False, path_type=Path), required=True,
               help="Output folder: path.csv (t[s],x[m],y[m],z[m], velocity m/s, sigma m), residuals, calibration.")
 @click.option("--report", "make_report", is_flag=True, help="Also write report.html (self-contained, offline).")
+@click.option("--origin", default=None, metavar="LAT,LON[,H]",
+              help="Geodetic origin (degrees, m) of local ENU fixes, for path.geojson and path.gpx; fixes "
+                   "given as latitude/longitude carry their own.")
 @reader_options
-def run_command(recording, fixes_path, method, fix_sigma, output, make_report, fmt, **reader_opts):
+def run_command(recording, fixes_path, method, fix_sigma, output, make_report, origin, fmt, **reader_opts):
     """Reconstruct the path between the fixes with the sensor calibration solved from them, and
     carry it past the last fix. Positions in m in the fixes' frame (ENU unless they say otherwise)."""
     from .. import read_fixes
     from ..export import write_solution
+    from ..model import LocalFrame
     from .methods import interpolate
+
+    if origin is not None:
+        try:
+            parts = [float(v) for v in origin.split(",")]
+            if len(parts) not in (2, 3):
+                raise ValueError
+        except ValueError:
+            raise click.BadParameter(f"{origin!r} is not LAT,LON or LAT,LON,H", param_hint="--origin") from None
+        origin = LocalFrame(*parts)
 
     ds = load(recording, fmt, **reader_opts)
     if fixes_path is not None:
@@ -45,7 +59,13 @@ def run_command(recording, fixes_path, method, fix_sigma, output, make_report, f
         fixes = fixes.select(inside)
     options = {} if fix_sigma is None else {"fix_sigma_m": fix_sigma}
     sol = interpolate(ds.recording, fixes, method, **options)
-    written = write_solution(sol, output)
+    if sol.method in ("parallel-double", "free-double"):
+        # the calibration as it stood after each fix (ongoing calibration), for the report
+        from .double_integration import DoubleIntegration, Options, parameter_history
+
+        history = DoubleIntegration(sol.method, Options(**options)).ongoing(ds.recording, fixes, attitude=sol.attitude)
+        sol.metadata["parameter_history"] = parameter_history(history, np.array(sol.metadata["center_m_s2"]))
+    written = write_solution(sol, output, origin=origin)
     click.echo(sol.summary())
     if make_report:
         from ..report import write_report

@@ -293,6 +293,30 @@ class DoubleIntegration:
         return history
 
 
+def parameter_history(history: list[dict], center: np.ndarray) -> dict:
+    """The accelerometer scale factors and offsets (with σ) after each fix of `ongoing`, in the
+    form the report plots ("estimated sensor errors over time"); offset = centering + c/σ."""
+    out = {"t": [], "values": {}, "sigmas": {}}
+    for entry in history:
+        if entry["x"] is None:
+            continue
+        names, x, cov = entry["names"], entry["x"], entry["covariance"]
+        out["t"].append(entry["t"])
+        for j, a in enumerate(AXES):
+            if f"scale_{a}" not in names:
+                continue
+            i = names.index(f"scale_{a}")
+            out["values"].setdefault(f"scale_{a}", []).append(float(x[i]))
+            out["sigmas"].setdefault(f"scale_{a}", []).append(float(np.sqrt(cov[i, i])))
+            if f"c_{a}" in names:
+                k = names.index(f"c_{a}")
+                g = np.array([-x[k] / x[i] ** 2, 1.0 / x[i]])
+                sub = cov[np.ix_([i, k], [i, k])]
+                out["values"].setdefault(f"offset_{a}", []).append(float(center[j] + x[k] / x[i]))
+                out["sigmas"].setdefault(f"offset_{a}", []).append(float(np.sqrt(g @ sub @ g)))
+    return out
+
+
 def _estimated(H: np.ndarray, prior: Prior, unused: list[int]) -> np.ndarray:
     """Which unknowns are estimated: not on an axis without fixes, and either seen by some fix
     equation or held by a prior (a parallel board's c_y does not enter x-only fixes at all)."""
