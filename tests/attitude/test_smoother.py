@@ -16,7 +16,7 @@ import pytest
 from navinterp.attitude.filter import orient
 from navinterp.attitude.smoother import segments, still_masks
 from navinterp.attitude.tilt import attitude_errors
-from navinterp.estimate.double_integration import DoubleIntegration
+from navinterp.estimate.double_integration import DoubleIntegration, Options
 
 from .test_attitude import ZURICH, _sim, _true_bias
 
@@ -90,6 +90,7 @@ def test_free_double_integration_with_smoothed_attitude(runs):
         err = {}
         for smooth in (False, True):
             q = orient(rec, options=ZURICH, smooth=smooth).q
-            sol = DoubleIntegration("free-double").fit(rec, fx, attitude=q)
+            # the attitude alone: without the zero-velocity pseudo-fixes the estimator adds for walkers
+            sol = DoubleIntegration("free-double", Options(zero_velocity=False)).fit(rec, fx, attitude=q)
             err[smooth] = np.linalg.norm(sol.position - res.truth.p, axis=1).max()
         assert err[True] < bound and err[False] > was, (name, err)

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..estimate import DoubleIntegration, Solution
+from ..estimate import DoubleIntegration, Options, Solution
 from ..model import Channel, LocalFrame, Recording, Reference
 
 ZURICH = LocalFrame(47.3769, 8.5417, 408.0)  # an ENU origin for the geodetic exports of the example
@@ -45,7 +45,8 @@ def simulated(preset: str = "free-path", seed: int = 1, fix_every_s: float = 8.0
     fix_times = np.arange(0.0, last + 1e-9, fix_every_s)
     idx = np.unique(np.searchsorted(t, fix_times))
     fixes = truth.as_fixes(idx, sigma=0.05)
-    sol = DoubleIntegration("free-double").fit(rec, fixes, attitude=tr.q)
+    # fixes every few seconds already: no zero-velocity pseudo-fixes, so the example stays the plain model
+    sol = DoubleIntegration("free-double", Options(zero_velocity=False)).fit(rec, fixes, attitude=tr.q)
     strength = np.linalg.norm(res.mag, axis=1)
     sol.metadata["magnetic_disturbance"] = np.abs(strength - np.median(strength)) > disturbance_ut
     between = np.unique(np.searchsorted(t, fix_times[:-1] + fix_every_s / 2))
