@@ -150,3 +150,27 @@ def test_reference_in_another_frame_is_refused(example):
     r = Reference(example.reference.t, example.reference.position, frame_name="NED")
     with pytest.raises(NavinterpError, match="frame"):
         reference_errors(example.solution, r)
+
+
+def test_long_paths_are_drawn_decimated_with_full_statistics(tmp_path):
+    """A path of 10^5+ samples is drawn at every k-th sample (the file stays small enough to open);
+    the summary says so and the error statistics still use every sample."""
+    from navinterp.estimate import Solution
+    from navinterp.model import Fixes
+    from navinterp.report.html import MAX_DISPLAY_POINTS, display_indices, write_report
+
+    n = 200_000
+    t = np.arange(n) * 0.01
+    pos = np.column_stack([np.sin(t / 100), np.cos(t / 100), np.zeros(n)])
+    fixes = Fixes(t=t[[0, n // 2, n - 1]], position=pos[[0, n // 2, n - 1]])
+    sol = Solution(method="test", t=t, position=pos + 0.01, position_sigma=np.full((n, 3), 0.1), fixes=fixes,
+                   residuals=np.zeros((3, 3)))
+    ref = Reference(t=t, position=pos)
+    out = write_report(sol, tmp_path / "r.html", reference=ref)
+    html = out.read_text()
+    k = int(np.ceil(n / MAX_DISPLAY_POINTS))
+    assert f"plots drawn at every {k}th sample" in html
+    assert len(display_indices(n)) == n // k + 1
+    assert out.stat().st_size < 15e6  # undecimated: about 80 MB
+    # statistics from all 200 000 samples: the error is 0.01 m on each axis everywhere, |e| = 0.01732 m
+    assert re.search(r"<td>all</td><td>200000</td><td>0\.01732", html)

@@ -49,6 +49,36 @@ def ellipses(position: np.ndarray, sigma: np.ndarray, every: int, n_vertices: in
     return np.hstack([ex, gap]).ravel(), np.hstack([ey, gap]).ravel(), len(idx)
 
 
+# Beyond this many samples a trace is drawn at every k-th sample (the statistics use them all): a
+# 37-hour path would otherwise make a report of gigabytes that no browser opens.
+MAX_DISPLAY_POINTS = 20_000
+
+
+def display_indices(n: int, max_points: int = MAX_DISPLAY_POINTS) -> np.ndarray:
+    """Every k-th index of n samples (and the last) so that at most about `max_points` are drawn."""
+    k = max(1, int(np.ceil(n / max_points)))
+    return np.unique(np.append(np.arange(0, n, k), n - 1)) if n else np.zeros(0, dtype=int)
+
+
+def display_view(sol: Solution) -> Solution:
+    """The solution at the samples that are drawn (unchanged when it is short)."""
+    from dataclasses import replace
+
+    idx = display_indices(len(sol.t))
+    if len(idx) == len(sol.t):
+        return sol
+
+    def pick(a):
+        return None if a is None else np.asarray(a)[idx]
+
+    meta = dict(sol.metadata)
+    if meta.get("magnetic_disturbance") is not None:
+        meta["magnetic_disturbance"] = pick(meta["magnetic_disturbance"])
+    meta["display_every"] = int(idx[1] - idx[0])
+    return replace(sol, t=sol.t[idx], position=sol.position[idx], position_sigma=sol.position_sigma[idx],
+                   velocity=pick(sol.velocity), attitude=pick(sol.attitude), metadata=meta)
+
+
 def _f32(a: np.ndarray) -> np.ndarray:
     """Display precision: float32 halves the embedded data; the exports keep float64."""
     return np.asarray(a, dtype=np.float32)
@@ -193,10 +223,11 @@ def error_figure(sol: Solution, reference: Reference):
     fig = go.Figure()
     sparse = len(reference) <= SPARSE_REFERENCE
     mode = "markers" if sparse else "lines"
+    d = display_indices(len(e.t))  # drawn; the statistics use every reference sample
     for j, a in enumerate(AXES):
         if np.isfinite(e.error[:, j]).any():
-            fig.add_trace(go.Scatter(x=_f32(e.t), y=_f32(e.error[:, j]), mode=mode, name=f"error {a}"))
-    fig.add_trace(go.Scatter(x=_f32(e.t), y=_f32(e.norm), mode=mode, name=f"|error| ({e.norm_axes})",
+            fig.add_trace(go.Scatter(x=_f32(e.t[d]), y=_f32(e.error[d, j]), mode=mode, name=f"error {a}"))
+    fig.add_trace(go.Scatter(x=_f32(e.t[d]), y=_f32(e.norm[d]), mode=mode, name=f"|error| ({e.norm_axes})",
                              line={"color": "black"}, marker={"color": "black"}))
     if sol.extrapolated.any():
         fig.add_vrect(x0=sol.last_fix_time, x1=float(sol.t[-1]), fillcolor="rgba(214,39,40,0.08)", line_width=0)
@@ -213,10 +244,11 @@ def _sensor_figure(sol: Solution, recording: Recording):
     if not chans:
         return None
     fig = make_subplots(rows=len(chans), cols=1, shared_xaxes=True, vertical_spacing=0.05)
-    t = _f32(recording.t)
+    d = display_indices(len(recording.t))
+    t = _f32(recording.t[d])
     for r, name in enumerate(chans, start=1):
         ch = recording[name]
-        data = ch.data.reshape(len(ch), -1)
+        data = ch.data.reshape(len(ch), -1)[d]
         for j, ax in enumerate(ch.axes or ("",)):
             fig.add_trace(go.Scatter(x=t, y=_f32(data[:, j]), mode="lines", name=f"{name} {ax}"), row=r, col=1)
         fig.update_yaxes(title_text=f"{name} [{ch.unit}] (body)", row=r, col=1)
@@ -251,7 +283,8 @@ def write_report(solution: Solution, path: str | Path, recording: Recording | No
     import plotly.offline
 
     path = Path(path)
-    sol = solution
+    full = solution
+    sol = display_view(full)  # what is drawn; statistics below use `full`
     title = title or f"navinterp report: {sol.method}"
     disturbed = magnetic_disturbance(sol)
     plots: list[tuple[str, object]] = [("plan-view", plan_view(sol, reference, ellipse_step))]
@@ -291,9 +324,9 @@ def write_report(solution: Solution, path: str | Path, recording: Recording | No
         plots.append(("magnetic-disturbance", fig))
     stats_html = ""
     if reference is not None and reference.position is not None:
-        fig, e = error_figure(sol, reference)
+        fig, e = error_figure(full, reference)
         plots.append(("error-time", fig))
-        stats_html = _stats_html(sol, reference, e)
+        stats_html = _stats_html(full, reference, e)
     if recording is not None:
         fig = _sensor_figure(sol, recording)
         if fig is not None:
@@ -311,11 +344,13 @@ def write_report(solution: Solution, path: str | Path, recording: Recording | No
             return f'<section><h2>{pid}</h2><div id="{pid}" class="note">{sections[pid]}</div></section>'
         return f'<div id="{pid}" class="plot"></div>' if any(p == pid for p, _ in plots) else ""
 
-    finite = sol.residuals[np.isfinite(sol.residuals)]
+    finite = full.residuals[np.isfinite(full.residuals)]
+    drawn = (f"; plots drawn at every {sol.metadata['display_every']}th sample"
+             if "display_every" in sol.metadata else "")
     summary = [
-        ["method", sol.method], ["frame", frame_description(sol.frame_name)],
-        ["samples", f"{len(sol.t)} (t = {sol.t[0]:.3f} .. {sol.t[-1]:.3f} s)"],
-        ["fixes", f"{len(sol.fixes)}; last at {sol.last_fix_time:.3f} s; {int(sol.extrapolated.sum())} samples "
+        ["method", full.method], ["frame", frame_description(full.frame_name)],
+        ["samples", f"{len(full.t)} (t = {full.t[0]:.3f} .. {full.t[-1]:.3f} s){drawn}"],
+        ["fixes", f"{len(full.fixes)}; last at {full.last_fix_time:.3f} s; {int(full.extrapolated.sum())} samples "
                   "extrapolated after it"],
         ["residual rms at fixes", f"{sol.residual_rms():.4g} m (max |residual| "
                                   f"{(np.abs(finite).max() if finite.size else float('nan')):.4g} m)"],
