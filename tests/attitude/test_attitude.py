@@ -139,7 +139,7 @@ def test_filter_errors_are_value_errors():
     z = np.zeros((5, 3))
     with pytest.raises(ValueError, match="not strictly increasing"):
         attitude_filter(t[::-1].copy(), z, z + np.array([0, 0, 9.8]))
-    with pytest.raises(ValueError, match="accel has 4 samples"):
+    with pytest.raises(ValueError, match="accel has 4 values, expected 5"):
         attitude_filter(t, z, z[:4] + np.array([0, 0, 9.8]), q0=[1, 0, 0, 0])
 
 

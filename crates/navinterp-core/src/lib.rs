@@ -8,3 +8,4 @@ pub mod corrections;
 pub mod estimate;
 pub mod nav;
 pub mod readers;
+pub mod samples;

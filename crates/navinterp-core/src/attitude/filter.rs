@@ -33,14 +33,12 @@
 use std::fmt;
 
 use crate::nav::quaternion::Quaternion;
+use crate::samples::{self, SampleError};
 
 /// Why the filter cannot run (indices are 0-based sample numbers).
 #[derive(Debug, Clone, PartialEq)]
 pub enum FilterError {
-    TooFewSamples { n: usize },
-    LengthMismatch { what: &'static str, len: usize, n: usize },
-    TimeNotIncreasing { index: usize },
-    NotFinite { what: &'static str, index: usize },
+    Samples(SampleError),
     ZeroQuaternion,
     BadOption { name: &'static str, value: f64 },
 }
@@ -48,10 +46,7 @@ pub enum FilterError {
 impl fmt::Display for FilterError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            FilterError::TooFewSamples { n } => write!(f, "need at least 2 samples, got {n}"),
-            FilterError::LengthMismatch { what, len, n } => write!(f, "{what} has {len} samples, time has {n}"),
-            FilterError::TimeNotIncreasing { index } => write!(f, "time is not strictly increasing at sample {index}"),
-            FilterError::NotFinite { what, index } => write!(f, "{what} is not finite at sample {index}"),
+            FilterError::Samples(e) => e.fmt(f),
             FilterError::ZeroQuaternion => write!(f, "initial quaternion has zero (or non-finite) norm"),
             FilterError::BadOption { name, value } => write!(f, "option {name} = {value} is out of range"),
         }
@@ -59,6 +54,12 @@ impl fmt::Display for FilterError {
 }
 
 impl std::error::Error for FilterError {}
+
+impl From<SampleError> for FilterError {
+    fn from(e: SampleError) -> Self {
+        FilterError::Samples(e)
+    }
+}
 
 /// Gains (SI: 1/s for proportional, 1/s² for integral), tolerances and the local field.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -166,36 +167,19 @@ pub(crate) fn check_inputs(inp: &Inputs<'_>) -> Result<(), FilterError> {
 
 fn check(inp: &Inputs<'_>) -> Result<(), FilterError> {
     let n = inp.t.len();
-    if n < 2 {
-        return Err(FilterError::TooFewSamples { n });
-    }
-    let lens = [
-        ("gyro", Some(inp.gyro.len())),
-        ("accel", Some(inp.accel.len())),
-        ("mag", inp.mag.map(|m| m.len())),
-        ("mag_weight", inp.mag_weight.map(|w| w.len())),
-    ];
-    for (what, len) in lens {
-        if let Some(len) = len {
-            if len != n {
-                return Err(FilterError::LengthMismatch { what, len, n });
-            }
-        }
-    }
-    for i in 0..n {
-        if !inp.t[i].is_finite() {
-            return Err(FilterError::NotFinite { what: "time", index: i });
-        }
-        if i > 0 && inp.t[i] <= inp.t[i - 1] {
-            return Err(FilterError::TimeNotIncreasing { index: i });
-        }
-        if !finite3(inp.gyro[i]) {
-            return Err(FilterError::NotFinite { what: "angular rate", index: i });
-        }
+    samples::check_len("gyro", inp.gyro.len(), n)?;
+    samples::check_len("accel", inp.accel.len(), n)?;
+    if let Some(m) = inp.mag {
+        samples::check_len("mag", m.len(), n)?;
     }
     if let Some(w) = inp.mag_weight {
+        samples::check_len("mag_weight", w.len(), n)?;
+    }
+    samples::check_time(inp.t)?;
+    samples::check_finite("angular rate", inp.gyro.as_flattened(), 3)?;
+    if let Some(w) = inp.mag_weight {
         if let Some(i) = w.iter().position(|x| !(x.is_finite() && (0.0..=1.0).contains(x))) {
-            return Err(FilterError::NotFinite { what: "mag_weight (must be finite, 0..1)", index: i });
+            return Err(SampleError::NotFinite { what: "mag_weight (must be finite, 0..1)", index: i }.into());
         }
     }
     Ok(())
@@ -230,17 +214,11 @@ pub fn run_aided(
     opt.check()?;
     let n = inp.t.len();
     if let Some(s) = aid.acc_still {
-        if s.len() != n {
-            return Err(FilterError::LengthMismatch { what: "acc_still", len: s.len(), n });
-        }
+        samples::check_len("acc_still", s.len(), n)?;
     }
     if let Some(b) = aid.bias {
-        if b.len() != n {
-            return Err(FilterError::LengthMismatch { what: "bias", len: b.len(), n });
-        }
-        if let Some(i) = b.iter().position(|x| !finite3(*x)) {
-            return Err(FilterError::NotFinite { what: "bias", index: i });
-        }
+        samples::check_len("bias", b.len(), n)?;
+        samples::check_finite("bias", b.as_flattened(), 3)?;
     }
     if !(aid.kp_still.is_finite() && aid.kp_still >= 0.0) {
         return Err(FilterError::BadOption { name: "kp_still", value: aid.kp_still });
@@ -250,7 +228,7 @@ pub fn run_aided(
         return Err(FilterError::ZeroQuaternion);
     }
     if !finite3(b0) {
-        return Err(FilterError::NotFinite { what: "initial offset b0", index: 0 });
+        return Err(SampleError::NotFinite { what: "initial offset b0", index: 0 }.into());
     }
     let north = [opt.declination.sin(), opt.declination.cos()];
     let lim = opt.bias_limit;
@@ -449,18 +427,18 @@ mod tests {
         let short = Inputs { accel: &a[..2], ..inp };
         assert_eq!(
             run(&short, Quaternion::IDENTITY, [0.0; 3], &o),
-            Err(FilterError::LengthMismatch { what: "accel", len: 2, n: 3 })
+            Err(FilterError::Samples(SampleError::LengthMismatch { what: "accel", len: 2, n: 3 }))
         );
         let back = [0.0, 0.02, 0.01];
         assert_eq!(
             run(&Inputs { t: &back, ..inp }, Quaternion::IDENTITY, [0.0; 3], &o),
-            Err(FilterError::TimeNotIncreasing { index: 2 })
+            Err(FilterError::Samples(SampleError::TimeNotIncreasing { index: 2 }))
         );
         let mut g = z;
         g[1][0] = f64::NAN;
         assert_eq!(
             run(&Inputs { gyro: &g, ..inp }, Quaternion::IDENTITY, [0.0; 3], &o),
-            Err(FilterError::NotFinite { what: "angular rate", index: 1 })
+            Err(FilterError::Samples(SampleError::NotFinite { what: "angular rate", index: 1 }))
         );
         assert_eq!(run(&inp, Quaternion::new(0.0, 0.0, 0.0, 0.0), [0.0; 3], &o), Err(FilterError::ZeroQuaternion));
         let bad = FilterOptions { acc_tolerance: 0.0, ..o };
@@ -471,11 +449,11 @@ mod tests {
         let w = [0.0, 2.0, 1.0];
         assert!(matches!(
             run(&Inputs { mag: Some(&a), mag_weight: Some(&w), ..inp }, Quaternion::IDENTITY, [0.0; 3], &o),
-            Err(FilterError::NotFinite { index: 1, .. })
+            Err(FilterError::Samples(SampleError::NotFinite { index: 1, .. }))
         ));
         assert_eq!(
             run(&Inputs { t: &t[..1], gyro: &z[..1], accel: &a[..1], ..inp }, Quaternion::IDENTITY, [0.0; 3], &o),
-            Err(FilterError::TooFewSamples { n: 1 })
+            Err(FilterError::Samples(SampleError::TooFewSamples { n: 1 }))
         );
         // a NaN accelerometer sample only skips its correction
         let mut an = a;

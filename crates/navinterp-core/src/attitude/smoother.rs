@@ -176,6 +176,7 @@ pub fn smooth(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::samples::SampleError;
     use crate::nav::strapdown::STANDARD_GRAVITY as G;
     use std::f64::consts::PI;
 
@@ -255,18 +256,18 @@ mod tests {
         let z = [[0.0; 3]; 3];
         let a = [[0.0, 0.0, G]; 3];
         assert!(matches!(still_masks(&t, &z, &a, 0.0, 0.1, 0.1), Err(FilterError::BadOption { name: "window", .. })));
-        assert!(matches!(still_masks(&t, &z, &a[..2], 0.5, 0.1, 0.1), Err(FilterError::LengthMismatch { .. })));
+        assert!(matches!(still_masks(&t, &z, &a[..2], 0.5, 0.1, 0.1), Err(FilterError::Samples(SampleError::LengthMismatch { .. }))));
         let inp = Inputs { t: &t, gyro: &z, accel: &a, mag: None, mag_weight: None };
         let o = FilterOptions::default();
         let short = [true; 2];
         let aid = Aiding { acc_still: Some(&short), kp_still: 1.0, bias: None };
-        assert!(matches!(smooth(&inp, &aid, Quaternion::IDENTITY, [0.0; 3], &o, 0.1), Err(FilterError::LengthMismatch { .. })));
+        assert!(matches!(smooth(&inp, &aid, Quaternion::IDENTITY, [0.0; 3], &o, 0.1), Err(FilterError::Samples(SampleError::LengthMismatch { .. }))));
         let none = Aiding::default();
         assert!(smooth(&inp, &none, Quaternion::IDENTITY, [0.0; 3], &o, 0.1).is_err());
         let s = [true; 3];
         let nanb = [[f64::NAN; 3]; 3];
         let aid = Aiding { acc_still: Some(&s), kp_still: 1.0, bias: Some(&nanb) };
-        assert!(matches!(run_aided(&inp, &aid, Quaternion::IDENTITY, [0.0; 3], &o), Err(FilterError::NotFinite { .. })));
+        assert!(matches!(run_aided(&inp, &aid, Quaternion::IDENTITY, [0.0; 3], &o), Err(FilterError::Samples(SampleError::NotFinite { .. }))));
         let aid = Aiding { acc_still: Some(&s), kp_still: -1.0, bias: None };
         assert!(matches!(run_aided(&inp, &aid, Quaternion::IDENTITY, [0.0; 3], &o), Err(FilterError::BadOption { .. })));
         let aid = Aiding { acc_still: Some(&s), kp_still: 1.0, bias: None };

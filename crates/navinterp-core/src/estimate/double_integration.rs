@@ -23,6 +23,8 @@
 
 use std::fmt;
 
+use crate::samples::{self, SampleError};
+
 /// Number of unknowns of the linear model.
 pub const N_PARAMS: usize = 12;
 /// Integrands: for each body axis j, R[:, j]·a_j (3) and R[:, j] (3).
@@ -31,23 +33,21 @@ const N_INTEGRANDS: usize = 18;
 /// Why the model cannot be evaluated. Indices are 0-based sample numbers.
 #[derive(Debug, Clone, PartialEq)]
 pub enum ModelError {
-    TooFewSamples { n: usize },
-    LengthMismatch { what: &'static str, expected: usize, found: usize },
-    TimeNotIncreasing { index: usize },
-    NotFinite { what: &'static str, index: usize },
+    Samples(SampleError),
     EvalOutside { time: f64, start: f64, end: f64 },
     EvalNotSorted { index: usize },
+}
+
+impl From<SampleError> for ModelError {
+    fn from(e: SampleError) -> Self {
+        ModelError::Samples(e)
+    }
 }
 
 impl fmt::Display for ModelError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            ModelError::TooFewSamples { n } => write!(f, "need at least 2 samples, got {n}"),
-            ModelError::LengthMismatch { what, expected, found } => {
-                write!(f, "{what} has {found} values, expected {expected}")
-            }
-            ModelError::TimeNotIncreasing { index } => write!(f, "time is not strictly increasing at sample {index}"),
-            ModelError::NotFinite { what, index } => write!(f, "{what} is not finite at sample {index}"),
+            ModelError::Samples(e) => e.fmt(f),
             ModelError::EvalOutside { time, start, end } => {
                 write!(f, "time {time} s is outside the recording ({start} .. {end} s)")
             }
@@ -70,29 +70,12 @@ pub struct Inputs<'a> {
 
 impl Inputs<'_> {
     fn check(&self) -> Result<usize, ModelError> {
-        let n = self.t.len();
-        if n < 2 {
-            return Err(ModelError::TooFewSamples { n });
-        }
-        if self.accel.len() != 3 * n {
-            return Err(ModelError::LengthMismatch { what: "accelerometer", expected: 3 * n, found: self.accel.len() });
-        }
+        let n = samples::check_time(self.t)?;
+        samples::check_len("accelerometer", self.accel.len(), 3 * n)?;
+        samples::check_finite("accelerometer", self.accel, 3)?;
         if let Some(q) = self.attitude {
-            if q.len() != 4 * n {
-                return Err(ModelError::LengthMismatch { what: "attitude", expected: 4 * n, found: q.len() });
-            }
-            if let Some(i) = q.chunks_exact(4).position(|c| c.iter().any(|v| !v.is_finite())) {
-                return Err(ModelError::NotFinite { what: "attitude", index: i });
-            }
-        }
-        if let Some(i) = self.t.iter().position(|v| !v.is_finite()) {
-            return Err(ModelError::NotFinite { what: "time", index: i });
-        }
-        if let Some(i) = self.t.windows(2).position(|w| w[1] <= w[0]) {
-            return Err(ModelError::TimeNotIncreasing { index: i + 1 });
-        }
-        if let Some(i) = self.accel.chunks_exact(3).position(|c| c.iter().any(|v| !v.is_finite())) {
-            return Err(ModelError::NotFinite { what: "accelerometer", index: i });
+            samples::check_len("attitude", q.len(), 4 * n)?;
+            samples::check_finite("attitude", q, 4)?;
         }
         Ok(n)
     }
@@ -345,9 +328,7 @@ pub fn path(
 ) -> Result<Path, ModelError> {
     inputs.check()?;
     if let Some(c) = covariance {
-        if c.len() != N_PARAMS * N_PARAMS {
-            return Err(ModelError::LengthMismatch { what: "covariance", expected: N_PARAMS * N_PARAMS, found: c.len() });
-        }
+        samples::check_len("covariance", c.len(), N_PARAMS * N_PARAMS)?;
     }
     let stride = sigma_stride.max(1);
     Ok(match inputs.attitude {
@@ -526,11 +507,11 @@ mod tests {
         let t = [0.0, 1.0, 1.0];
         let accel = [0.0; 9];
         let e = rows_at(&Inputs { t: &t, accel: &accel, attitude: None }, &[0.5]).unwrap_err();
-        assert_eq!(e, ModelError::TimeNotIncreasing { index: 2 });
+        assert_eq!(e, ModelError::Samples(SampleError::TimeNotIncreasing { index: 2 }));
         let t = [0.0, 1.0, 2.0];
         let e = rows_at(&Inputs { t: &t, accel: &accel, attitude: None }, &[2.5]).unwrap_err();
         assert!(matches!(e, ModelError::EvalOutside { .. }));
         let e = rows_at(&Inputs { t: &t, accel: &accel[..6], attitude: None }, &[0.5]).unwrap_err();
-        assert!(matches!(e, ModelError::LengthMismatch { what: "accelerometer", .. }));
+        assert!(matches!(e, ModelError::Samples(SampleError::LengthMismatch { what: "accelerometer", .. })));
     }
 }

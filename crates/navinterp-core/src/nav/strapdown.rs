@@ -15,6 +15,7 @@
 use std::fmt;
 
 use super::quaternion::Quaternion;
+use crate::samples::{self, SampleError};
 
 /// Standard gravity (m/s², CGPM 1901), the default magnitude of g_n.
 pub const STANDARD_GRAVITY: f64 = 9.80665;
@@ -30,25 +31,21 @@ pub struct NavState {
 /// Why inputs cannot be integrated (indices are 0-based sample numbers).
 #[derive(Debug, Clone, PartialEq)]
 pub enum StrapdownError {
-    TooFewSamples { n: usize },
-    LengthMismatch { time: usize, gyro: usize, accel: usize },
-    TimeNotIncreasing { index: usize },
-    NotFinite { what: &'static str, index: usize },
+    Samples(SampleError),
     ZeroQuaternion,
     BadWindow { window: usize },
+}
+
+impl From<SampleError> for StrapdownError {
+    fn from(e: SampleError) -> Self {
+        StrapdownError::Samples(e)
+    }
 }
 
 impl fmt::Display for StrapdownError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
-            StrapdownError::TooFewSamples { n } => write!(f, "need at least 2 samples, got {n}"),
-            StrapdownError::LengthMismatch { time, gyro, accel } => {
-                write!(f, "time has {time} samples, gyro {gyro}, accelerometer {accel}")
-            }
-            StrapdownError::TimeNotIncreasing { index } => {
-                write!(f, "time is not strictly increasing at sample {index}")
-            }
-            StrapdownError::NotFinite { what, index } => write!(f, "{what} is not finite at sample {index}"),
+            StrapdownError::Samples(e) => e.fmt(f),
             StrapdownError::ZeroQuaternion => write!(f, "initial quaternion has zero (or non-finite) norm"),
             StrapdownError::BadWindow { window } => {
                 write!(f, "interpolation window must be 2..=8 samples, got {window}")
@@ -113,29 +110,14 @@ impl Strapdown {
         initial: NavState,
     ) -> Result<Vec<NavState>, StrapdownError> {
         let n = t.len();
-        if gyro.len() != n || accel.len() != n {
-            return Err(StrapdownError::LengthMismatch { time: n, gyro: gyro.len(), accel: accel.len() });
-        }
-        if n < 2 {
-            return Err(StrapdownError::TooFewSamples { n });
-        }
+        samples::check_len("gyro", gyro.len(), n)?;
+        samples::check_len("accel", accel.len(), n)?;
+        samples::check_time(t)?;
         if !(2..=8).contains(&self.window) {
             return Err(StrapdownError::BadWindow { window: self.window });
         }
-        for i in 0..n {
-            if !t[i].is_finite() {
-                return Err(StrapdownError::NotFinite { what: "time", index: i });
-            }
-            if i > 0 && t[i] <= t[i - 1] {
-                return Err(StrapdownError::TimeNotIncreasing { index: i });
-            }
-            if gyro[i].iter().any(|x| !x.is_finite()) {
-                return Err(StrapdownError::NotFinite { what: "angular rate", index: i });
-            }
-            if accel[i].iter().any(|x| !x.is_finite()) {
-                return Err(StrapdownError::NotFinite { what: "specific force", index: i });
-            }
-        }
+        samples::check_finite("angular rate", gyro.as_flattened(), 3)?;
+        samples::check_finite("specific force", accel.as_flattened(), 3)?;
         let qn = initial.q.norm();
         if !qn.is_finite() || qn == 0.0 {
             return Err(StrapdownError::ZeroQuaternion);
@@ -248,15 +230,16 @@ mod tests {
         let s = Strapdown::default();
         let init = NavState { q: Quaternion::IDENTITY, v: [0.0; 3], p: [0.0; 3] };
         let z = vec![[0.0; 3]; 3];
-        assert_eq!(s.integrate(&[0.0], &z[..1], &z[..1], init), Err(StrapdownError::TooFewSamples { n: 1 }));
-        assert_eq!(s.integrate(&[0.0, 1.0, 1.0], &z, &z, init), Err(StrapdownError::TimeNotIncreasing { index: 2 }));
+        let e = |x: SampleError| Err(StrapdownError::Samples(x));
+        assert_eq!(s.integrate(&[0.0], &z[..1], &z[..1], init), e(SampleError::TooFewSamples { n: 1 }));
+        assert_eq!(s.integrate(&[0.0, 1.0, 1.0], &z, &z, init), e(SampleError::TimeNotIncreasing { index: 2 }));
         assert_eq!(
             s.integrate(&[0.0, 1.0], &z, &z[..2], init),
-            Err(StrapdownError::LengthMismatch { time: 2, gyro: 3, accel: 2 })
+            e(SampleError::LengthMismatch { what: "gyro", len: 3, n: 2 })
         );
         let mut g = z.clone();
         g[1][2] = f64::NAN;
-        assert_eq!(s.integrate(&[0.0, 1.0, 2.0], &g, &z, init), Err(StrapdownError::NotFinite { what: "angular rate", index: 1 }));
+        assert_eq!(s.integrate(&[0.0, 1.0, 2.0], &g, &z, init), e(SampleError::NotFinite { what: "angular rate", index: 1 }));
         let zero = NavState { q: Quaternion::new(0.0, 0.0, 0.0, 0.0), ..init };
         assert_eq!(s.integrate(&[0.0, 1.0, 2.0], &z, &z, zero), Err(StrapdownError::ZeroQuaternion));
         // fewer samples than the window: a lower-degree interpolation, not an out-of-bounds index

@@ -1,0 +1,74 @@
+//! Checks shared by every per-sample algorithm (strapdown, attitude filter, double integration):
+//! a strictly increasing, finite time vector, series of the same length, finite values. One error
+//! type for them, so that every algorithm words the same defect the same way.
+
+use std::fmt;
+
+/// Why a series of samples cannot be processed. Indices are 0-based sample numbers.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SampleError {
+    TooFewSamples { n: usize },
+    LengthMismatch { what: &'static str, len: usize, n: usize },
+    TimeNotIncreasing { index: usize },
+    NotFinite { what: &'static str, index: usize },
+}
+
+impl fmt::Display for SampleError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            SampleError::TooFewSamples { n } => write!(f, "need at least 2 samples, got {n}"),
+            SampleError::LengthMismatch { what, len, n } => write!(f, "{what} has {len} values, expected {n}"),
+            SampleError::TimeNotIncreasing { index } => write!(f, "time is not strictly increasing at sample {index}"),
+            SampleError::NotFinite { what, index } => write!(f, "{what} is not finite at sample {index}"),
+        }
+    }
+}
+
+impl std::error::Error for SampleError {}
+
+/// At least two finite, strictly increasing times; returns their number.
+pub fn check_time(t: &[f64]) -> Result<usize, SampleError> {
+    let n = t.len();
+    if n < 2 {
+        return Err(SampleError::TooFewSamples { n });
+    }
+    if let Some(i) = t.iter().position(|v| !v.is_finite()) {
+        return Err(SampleError::NotFinite { what: "time", index: i });
+    }
+    if let Some(i) = t.windows(2).position(|w| w[1] <= w[0]) {
+        return Err(SampleError::TimeNotIncreasing { index: i + 1 });
+    }
+    Ok(n)
+}
+
+/// `len` values where `n` were expected.
+pub fn check_len(what: &'static str, len: usize, n: usize) -> Result<(), SampleError> {
+    if len == n {
+        Ok(())
+    } else {
+        Err(SampleError::LengthMismatch { what, len, n })
+    }
+}
+
+/// Every value of a series of `width`-wide samples (row-major) finite.
+pub fn check_finite(what: &'static str, values: &[f64], width: usize) -> Result<(), SampleError> {
+    match values.chunks_exact(width).position(|c| c.iter().any(|v| !v.is_finite())) {
+        Some(index) => Err(SampleError::NotFinite { what, index }),
+        None => Ok(()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn time_checks_name_the_first_bad_sample() {
+        assert_eq!(check_time(&[0.0]), Err(SampleError::TooFewSamples { n: 1 }));
+        assert_eq!(check_time(&[0.0, f64::NAN, 2.0]), Err(SampleError::NotFinite { what: "time", index: 1 }));
+        assert_eq!(check_time(&[0.0, 1.0, 1.0, 0.5]), Err(SampleError::TimeNotIncreasing { index: 2 }));
+        assert_eq!(check_time(&[0.0, 1.0, 2.0]), Ok(3));
+        assert_eq!(check_finite("gyro", &[0.0, 1.0, f64::INFINITY, 2.0], 2), Err(SampleError::NotFinite { what: "gyro", index: 1 }));
+        assert_eq!(check_len("accel", 4, 3).unwrap_err().to_string(), "accel has 4 values, expected 3");
+    }
+}
