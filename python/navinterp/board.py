@@ -41,13 +41,16 @@ class VectorSensor:
     matrix: tuple[tuple[float, float, float], ...] | None = None
     matrix_includes_scale: bool = False
 
-    def to_si(self, counts: np.ndarray) -> np.ndarray:
-        """SI values (or calibrated counts) of (N, 3) counts, in the body axes x, y, z."""
-        centered = counts - np.asarray(self.zero_counts)
+    def to_si(self, counts: np.ndarray, in_place: bool = False) -> np.ndarray:
+        """SI values (or calibrated counts) of (N, 3) counts, in the body axes x, y, z. With
+        `in_place`, a float64 `counts` array is overwritten (a 37-hour log: no 240 MB temporaries)."""
+        centered = counts if in_place else np.array(counts, dtype=np.float64)
+        centered -= np.asarray(self.zero_counts)
         if self.matrix is not None:
             centered = centered @ np.asarray(self.matrix).T
         scale = 1.0 if self.matrix_includes_scale else self.scale_si_per_count
-        return centered * (np.asarray(self.signs) * scale)
+        centered *= np.asarray(self.signs) * scale
+        return centered
 
 
 @dataclass(frozen=True)

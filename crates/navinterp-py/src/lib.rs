@@ -265,9 +265,11 @@ fn double_integration_rows<'py>(
 
 /// The path of the linear double-integration model for unknowns `x` (12) at every sample:
 /// (position N×3 m, velocity N×3 m/s, position σ N×3 m from `covariance` (12×12), NaN without it;
-/// propagated every `sigma_stride` samples and interpolated between).
+/// propagated every `sigma_stride` samples and interpolated between, plus the white-noise term
+/// density²·τ³/3 of `noise_density` ((m/s²)/√Hz) with τ the time to the nearest of `noise_fix_times`).
 #[pyfunction]
-#[pyo3(signature = (t, accel, attitude, x, covariance=None, gravity=vec![0.0, 0.0, -9.80665], sigma_stride=1))]
+#[pyo3(signature = (t, accel, attitude, x, covariance=None, gravity=vec![0.0, 0.0, -9.80665], sigma_stride=1,
+    noise_fix_times=None, noise_density=0.0))]
 #[allow(clippy::too_many_arguments)]
 fn double_integration_path<'py>(
     py: Python<'py>,
@@ -278,6 +280,8 @@ fn double_integration_path<'py>(
     covariance: Option<PyReadonlyArray2<'py, f64>>,
     gravity: Vec<f64>,
     sigma_stride: usize,
+    noise_fix_times: Option<PyReadonlyArray1<'py, f64>>,
+    noise_density: f64,
 ) -> PyResult<Trajectory<'py>> {
     let inputs = model_inputs(&t, &accel, &attitude)?;
     let x = vec_n::<{ double_integration::N_PARAMS }>(&x, "x")?;
@@ -286,8 +290,19 @@ fn double_integration_path<'py>(
         Some(c) => Some(contiguous(c, "covariance")?),
         None => None,
     };
+    let noise = match &noise_fix_times {
+        Some(ft) => {
+            let fix_times = contiguous(ft, "noise_fix_times")?;
+            let sorted = fix_times.iter().all(|v| v.is_finite()) && fix_times.windows(2).all(|w| w[1] >= w[0]);
+            if !(sorted && noise_density.is_finite() && noise_density >= 0.0) {
+                return Err(PyValueError::new_err("noise_fix_times must be sorted and noise_density finite, >= 0"));
+            }
+            Some(double_integration::Noise { fix_times, density: noise_density })
+        }
+        None => None,
+    };
     let path = py
-        .detach(|| double_integration::path(&inputs, &x, cov, g, sigma_stride))
+        .detach(|| double_integration::path(&inputs, &x, cov, g, sigma_stride, noise.as_ref()))
         .map_err(|err| PyValueError::new_err(err.to_string()))?;
     let n = inputs.t.len();
     Ok((

@@ -210,8 +210,8 @@ class DoubleIntegration:
         rate = (len(t) - 1) / (t[-1] - t[0])
         pos, vel, sig = _core.double_integration_path(t, centered, attitude, x.tolist(),
                                                       np.ascontiguousarray(cov), GRAVITY.tolist(),
-                                                      max(1, int(rate / 25.0)))
-        sig = np.sqrt(sig**2 + noise_variance(t, fixes.t, self.options.accel_noise_density)[:, None])
+                                                      max(1, int(rate / 25.0)), np.ascontiguousarray(fixes.t),
+                                                      self.options.accel_noise_density)
         for a in range(3):
             if a not in axes:
                 pos[:, a] = vel[:, a] = sig[:, a] = np.nan
@@ -322,16 +322,6 @@ def _estimated(H: np.ndarray, prior: Prior, unused: list[int]) -> np.ndarray:
     equation or held by a prior (a parallel board's c_y does not enter x-only fixes at all)."""
     seen = np.any(H != 0, axis=0) | prior.has
     return np.array([seen[i] and i not in unused for i in range(12)])
-
-
-def noise_variance(t: np.ndarray, fix_t: np.ndarray, density: float) -> np.ndarray:
-    """Position variance (m²) from white accelerometer noise of `density` (m/s²)/√Hz: q·τ³/3 with τ
-    the time to the nearest fix (after the last fix: the time since it)."""
-    idx = np.searchsorted(fix_t, t)
-    before = np.where(idx > 0, t - fix_t[np.maximum(idx - 1, 0)], np.inf)
-    after = np.where(idx < len(fix_t), fix_t[np.minimum(idx, len(fix_t) - 1)] - t, np.inf)
-    tau = np.minimum(before, after)
-    return density**2 * tau**3 / 3.0
 
 
 def _parameters(x, cov, center, keep, prior, fit) -> dict[str, Parameter]:

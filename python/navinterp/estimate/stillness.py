@@ -54,14 +54,19 @@ def walking(recording: Recording, band_hz: tuple[float, float] = (1.3, 2.8), sha
         return False
     rate = (len(t) - 1) / (t[-1] - t[0])
     a = np.linalg.norm(recording["accelerometer"].data, axis=1)
-    a = a - a.mean()
-    spectrum = np.fft.rfft(a * np.hanning(len(a)))
-    power = np.abs(spectrum) ** 2
-    f = np.fft.rfftfreq(len(a), 1.0 / rate)
+    # Welch-style: the mean spectrum of up to 64 windows of ~20 s spread over the recording, so
+    # that a 37-hour log costs what a 20-minute one does
+    m = int(min(len(a), 2 ** np.ceil(np.log2(20.0 * rate))))
+    starts = np.unique(np.linspace(0, len(a) - m, min(64, max(1, len(a) // m))).astype(int))
+    seg = np.stack([a[s0:s0 + m] for s0 in starts])
+    seg = seg - seg.mean(axis=1, keepdims=True)
+    f = np.fft.rfftfreq(m, 1.0 / rate)
     band = (f >= band_hz[0]) & (f <= band_hz[1])
+    spectra = np.fft.rfft(seg * np.hanning(m), axis=1)
+    power = (np.abs(spectra) ** 2).mean(axis=0)
     total = power[(f >= 0.3) & (f <= 10.0)].sum()
-    in_band = np.where(band, np.fft.rfft(a), 0.0)
-    rms = float(np.fft.irfft(in_band, len(a)).std())
+    in_band = np.fft.irfft(np.where(band, np.fft.rfft(seg, axis=1), 0.0), m, axis=1)
+    rms = float(np.sqrt((in_band**2).mean()))
     return bool(total > 0 and power[band].sum() >= share * total and rms >= step_rms_m_s2)
 
 

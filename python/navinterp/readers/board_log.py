@@ -116,7 +116,7 @@ def read_board_log(
             corrections.append(f"{name}: linear temperature compensation, coefficient "
                                f"{s.temperature_coefficient:g} per count about "
                                f"{board.temperature.calibration_counts:g} counts")
-        si = s.to_si(values)
+        si = s.to_si(values, in_place=True)  # `values` is this loop's own float copy
         if s.matrix is not None:
             corrections.append(f"{name}: calibration matrix from {board.source} applied")
         channels[name] = Channel(name, si, s.unit, _AXES, raw=raw, raw_unit="count",

@@ -316,15 +316,26 @@ fn quadratic_form(g: &[f64; N_PARAMS], c: &[f64]) -> f64 {
     var
 }
 
+/// White accelerometer noise between fixes: position variance density²·τ³/3 per axis, τ the time
+/// to the nearest fix (after the last fix: since it), added to the parameters' variance.
+#[derive(Debug, Clone, Copy)]
+pub struct Noise<'a> {
+    /// Sorted fix times (s).
+    pub fix_times: &'a [f64],
+    /// Accelerometer white-noise density, (m/s²)/√Hz.
+    pub density: f64,
+}
+
 /// `sigma_stride`: the covariance is propagated at every `sigma_stride`-th sample (and the last)
 /// and the variance interpolated linearly between — it changes slowly, and the quadratic form is
-/// most of the cost. 1 = every sample.
+/// most of the cost. 1 = every sample. `noise` adds the white-noise term exactly at every sample.
 pub fn path(
     inputs: &Inputs<'_>,
     x: &[f64; N_PARAMS],
     covariance: Option<&[f64]>,
     gravity: [f64; 3],
     sigma_stride: usize,
+    noise: Option<&Noise<'_>>,
 ) -> Result<Path, ModelError> {
     inputs.check()?;
     if let Some(c) = covariance {
@@ -332,8 +343,8 @@ pub fn path(
     }
     let stride = sigma_stride.max(1);
     Ok(match inputs.attitude {
-        Some(_) => path_with(inputs, &Free(inputs), x, covariance, gravity, stride),
-        None => path_with(inputs, &Parallel(inputs), x, covariance, gravity, stride),
+        Some(_) => path_with(inputs, &Free(inputs), x, covariance, gravity, stride, noise),
+        None => path_with(inputs, &Parallel(inputs), x, covariance, gravity, stride, noise),
     })
 }
 
@@ -344,6 +355,7 @@ fn path_with<const L: usize>(
     covariance: Option<&[f64]>,
     gravity: [f64; 3],
     stride: usize,
+    noise: Option<&Noise<'_>>,
 ) -> Path {
     let n = inputs.t.len();
     let t0 = inputs.t[0];
@@ -374,12 +386,12 @@ fn path_with<const L: usize>(
                     for m in k + 1..i {
                         let w = (m - k) as f64 / (i - k) as f64;
                         for a in 0..3 {
-                            out.position_sigma[3 * m + a] = (prev[a] + w * (var[a] - prev[a])).max(0.0).sqrt();
+                            out.position_sigma[3 * m + a] = (prev[a] + w * (var[a] - prev[a])).max(0.0);
                         }
                     }
                 }
                 for (a, v) in var.iter().enumerate() {
-                    out.position_sigma[3 * i + a] = v.max(0.0).sqrt();
+                    out.position_sigma[3 * i + a] = v.max(0.0);
                 }
                 last_var = Some((i, var));
             }
@@ -389,6 +401,27 @@ fn path_with<const L: usize>(
             let y1 = src.at(i + 1);
             integ.advance(&y0, &y1, h);
             y0 = y1;
+        }
+    }
+    if covariance.is_some() {
+        // variances so far; add the white-noise term and take the root
+        let mut k = 0;
+        for (i, &ti) in inputs.t.iter().enumerate() {
+            let extra = match noise {
+                Some(nz) if !nz.fix_times.is_empty() => {
+                    while k < nz.fix_times.len() && nz.fix_times[k] <= ti {
+                        k += 1;
+                    }
+                    let before = if k > 0 { ti - nz.fix_times[k - 1] } else { f64::INFINITY };
+                    let after = if k < nz.fix_times.len() { nz.fix_times[k] - ti } else { f64::INFINITY };
+                    let tau = before.min(after);
+                    nz.density * nz.density * tau * tau * tau / 3.0
+                }
+                _ => 0.0,
+            };
+            for v in &mut out.position_sigma[3 * i..3 * i + 3] {
+                *v = (*v + extra).sqrt();
+            }
         }
     }
     out
@@ -413,7 +446,7 @@ fn parallel_fast_path_equals_identity_attitude() {
     }
     let x = [1.01, 0.98, 1.0, 0.01, -0.02, 0.03, 1.0, 2.0, 3.0, 0.1, 0.2, 0.3];
     let cov: Vec<f64> = (0..N_PARAMS * N_PARAMS).map(|k| if k % 13 == 0 { 1e-4 } else { 0.0 }).collect();
-    let (pa, pb) = (path(&par, &x, Some(&cov), [0.0, 0.0, -9.8], 3).unwrap(), path(&free, &x, Some(&cov), [0.0, 0.0, -9.8], 3).unwrap());
+    let (pa, pb) = (path(&par, &x, Some(&cov), [0.0, 0.0, -9.8], 3, None).unwrap(), path(&free, &x, Some(&cov), [0.0, 0.0, -9.8], 3, None).unwrap());
     for k in 0..pa.position.len() {
         assert!((pa.position[k] - pb.position[k]).abs() < 1e-9);
         assert!((pa.position_sigma[k] - pb.position_sigma[k]).abs() < 1e-12);
@@ -449,7 +482,7 @@ mod tests {
                 assert!((p[a] - expect[a]).abs() < 1e-12, "{a}: {} vs {}", p[a], expect[a]);
             }
         }
-        let path = path(&inputs, &x, None, [0.0; 3], 1).unwrap();
+        let path = path(&inputs, &x, None, [0.0; 3], 1, None).unwrap();
         assert!((path.position[3 * 100] - (1.0 + 3.0 + 50.0)).abs() < 1e-10);
         assert!((path.velocity[3 * 100 + 1] - (-20.0)).abs() < 1e-10);
     }
@@ -500,6 +533,21 @@ mod tests {
         let p = apply(&r[0], &x, [0.0; 3]);
         let expect = 1e-6 * tn * tn / 2.0;
         assert!(((p[0] - expect) / expect).abs() < 1e-9, "{} vs {expect}", p[0]);
+    }
+
+    #[test]
+    fn white_noise_term_grows_with_the_distance_to_the_nearest_fix() {
+        let t: Vec<f64> = (0..=100).map(|i| i as f64 * 0.1).collect();
+        let accel = vec![0.0; 3 * t.len()];
+        let inputs = Inputs { t: &t, accel: &accel, attitude: None };
+        let cov = vec![0.0; N_PARAMS * N_PARAMS];
+        let noise = Noise { fix_times: &[0.0, 4.0], density: 0.01 };
+        let p = path(&inputs, &[1.0; N_PARAMS], Some(&cov), [0.0; 3], 7, Some(&noise)).unwrap();
+        for (i, &ti) in t.iter().enumerate() {
+            let tau: f64 = if ti <= 4.0 { ti.min(4.0 - ti) } else { ti - 4.0 };
+            let expect = (1e-4 * tau.powi(3) / 3.0).sqrt();
+            assert!((p.position_sigma[3 * i] - expect).abs() < 1e-12, "{ti}: {} vs {expect}", p.position_sigma[3 * i]);
+        }
     }
 
     #[test]
