@@ -154,7 +154,8 @@ def _write_parquet(path: Path, meta: dict[str, str], cols: list[_Column]) -> Non
         fields.append(pa.field(c.header, arr.type, metadata={"unit": c.unit}))
         arrays.append(arr)
     schema = pa.schema(fields, metadata={k: v for k, v in meta.items()})
-    pq.write_table(pa.Table.from_arrays(arrays, schema=schema), path)
+    # float columns gain nothing from dictionary encoding, which costs 3x the write time
+    pq.write_table(pa.Table.from_arrays(arrays, schema=schema), path, use_dictionary=False)
 
 
 def write_fixes(fixes: Fixes, path: str | Path) -> Path:

@@ -121,7 +121,8 @@ def write_path(solution: Solution, path: str | Path, origin: LocalFrame | None =
             fields.append(pa.field(c.header, arr.type, metadata={"unit": c.unit} if c.unit else None))
             arrays.append(arr)
         schema = pa.schema(fields, metadata=meta)
-        pq.write_table(pa.Table.from_arrays(arrays, schema=schema), path)
+        # float columns gain nothing from dictionary encoding, which costs 3x the write time
+        pq.write_table(pa.Table.from_arrays(arrays, schema=schema), path, use_dictionary=False)
     else:
         raise NavinterpError(f"{path}: cannot tell the output format from {path.suffix!r}; use .csv or .parquet")
     return path
