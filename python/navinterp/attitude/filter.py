@@ -59,13 +59,8 @@ class AttitudeEstimate:
     smoothed: Smoothed | None = None
 
 
-def attitude_filter(t, gyro, accel, mag=None, *, mag_weight=None, q0=None, b0=None,
-                    options: FilterOptions | None = None) -> AttitudeEstimate:
-    """Run the filter on arrays: `t` (N, s), `gyro` (N, 3, rad/s), `accel` (N, 3, m/s²), `mag`
-    (N, 3, any unit) or None (heading from the gyro alone, relative to q0's), `mag_weight` (N,
-    0..1) or None, `q0` (4, body → ENU; default: tilt from the first accelerometer sample, yaw 0 —
-    TRIAD of the first sample when `mag` is given), `b0` (3, rad/s; default 0)."""
-    o = options or FilterOptions()
+def contiguous_inputs(t, gyro, accel, mag=None, mag_weight=None):
+    """The filter's inputs as C-contiguous float64 arrays of the shapes the Rust core takes."""
     t = np.ascontiguousarray(t, dtype=np.float64)
     gyro = np.ascontiguousarray(_rows3(gyro, "gyroscope"))
     accel = np.ascontiguousarray(_rows3(accel, "accelerometer"))
@@ -73,6 +68,17 @@ def attitude_filter(t, gyro, accel, mag=None, *, mag_weight=None, q0=None, b0=No
         mag = np.ascontiguousarray(_rows3(mag, "magnetometer"))
     if mag_weight is not None:
         mag_weight = np.ascontiguousarray(mag_weight, dtype=np.float64)
+    return t, gyro, accel, mag, mag_weight
+
+
+def attitude_filter(t, gyro, accel, mag=None, *, mag_weight=None, q0=None, b0=None,
+                    options: FilterOptions | None = None) -> AttitudeEstimate:
+    """Run the filter on arrays: `t` (N, s), `gyro` (N, 3, rad/s), `accel` (N, 3, m/s²), `mag`
+    (N, 3, any unit) or None (heading from the gyro alone, relative to q0's), `mag_weight` (N,
+    0..1) or None, `q0` (4, body → ENU; default: tilt from the first accelerometer sample, yaw 0 —
+    TRIAD of the first sample when `mag` is given), `b0` (3, rad/s; default 0)."""
+    o = options or FilterOptions()
+    t, gyro, accel, mag, mag_weight = contiguous_inputs(t, gyro, accel, mag, mag_weight)
     if q0 is None:
         q0 = (triad(accel[:1], mag[:1], o.declination_deg) if mag is not None else tilt_quaternion(accel[:1]))[0]
     b0 = np.zeros(3) if b0 is None else np.asarray(b0, dtype=np.float64)

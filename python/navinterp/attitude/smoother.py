@@ -99,17 +99,11 @@ def smooth_attitude(t, gyro, accel, mag=None, *, mag_weight=None, q0, b0=None, f
     """Forward–backward smoothed attitude of arrays (units as `attitude_filter`); `q0` the initial
     attitude (body → ENU), `b0` the initial offset used when no still segment gives one;
     `filter_options` a `FilterOptions` (magnetometer gains, tolerance, declination)."""
-    from .filter import FilterOptions
+    from .filter import FilterOptions, contiguous_inputs
 
     fo = filter_options or FilterOptions()
     o = options or SmootherOptions()
-    t = np.ascontiguousarray(t, dtype=np.float64)
-    gyro = np.ascontiguousarray(_rows3(gyro, "gyroscope"))
-    accel = np.ascontiguousarray(_rows3(accel, "accelerometer"))
-    if mag is not None:
-        mag = np.ascontiguousarray(_rows3(mag, "magnetometer"))
-    if mag_weight is not None:
-        mag_weight = np.ascontiguousarray(mag_weight, dtype=np.float64)
+    t, gyro, accel, mag, mag_weight = contiguous_inputs(t, gyro, accel, mag, mag_weight)
     acc_still, still = still_masks(t, gyro, accel, o)
     b0 = np.zeros(3) if b0 is None else np.asarray(b0, dtype=np.float64)
     bias, knots = still_offsets(t, gyro, accel, still, o.min_still_s, fallback=b0)

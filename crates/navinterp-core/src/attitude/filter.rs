@@ -305,6 +305,7 @@ pub fn run_aided(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::attitude::tilt_deg;
     use crate::nav::strapdown::STANDARD_GRAVITY as G;
 
     /// Body-frame specific force at rest and the field for attitude q (body → ENU).
@@ -313,13 +314,6 @@ mod tests {
     }
 
     const FIELD: [f64; 3] = [0.0, 21.6, -43.4]; // µT, ENU, inclination 63.5°, no declination
-
-    fn tilt_deg(a: Quaternion, b: Quaternion) -> f64 {
-        let ua = a.conj().rotate([0.0, 0.0, 1.0]);
-        let ub = b.conj().rotate([0.0, 0.0, 1.0]);
-        let c = (ua[0] * ub[0] + ua[1] * ub[1] + ua[2] * ub[2]).clamp(-1.0, 1.0);
-        c.acos().to_degrees()
-    }
 
     /// A board turning about up at 0.3 rad/s while rocking ±20° in roll, with a gyro offset: the
     /// filter converges to the true attitude and the offset from a 30° initial error.

@@ -176,16 +176,10 @@ pub fn smooth(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::attitude::tilt_deg;
     use crate::samples::SampleError;
     use crate::nav::strapdown::STANDARD_GRAVITY as G;
     use std::f64::consts::PI;
-
-    fn tilt_deg(a: Quaternion, b: Quaternion) -> f64 {
-        let ua = a.conj().rotate([0.0, 0.0, 1.0]);
-        let ub = b.conj().rotate([0.0, 0.0, 1.0]);
-        let c = (ua[0] * ub[0] + ua[1] * ub[1] + ua[2] * ub[2]).clamp(-1.0, 1.0);
-        c.acos().to_degrees()
-    }
 
     /// Rest 3 s, 20 s of "walking" (|a| oscillating ±1.5 m/s² along up, rocking in roll), rest 3 s;
     /// the gyro has an offset error the filter is not told about (0.002 rad/s on x). The forward
