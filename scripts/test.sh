@@ -4,6 +4,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 python -m pip install --quiet ".[test]"
+cargo fmt --all --check
 cargo test --workspace --quiet
 cargo clippy --workspace --all-targets --quiet -- -D warnings
 python -m ruff check python tests benchmarks

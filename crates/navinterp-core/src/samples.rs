@@ -68,7 +68,10 @@ mod tests {
         assert_eq!(check_time(&[0.0, f64::NAN, 2.0]), Err(SampleError::NotFinite { what: "time", index: 1 }));
         assert_eq!(check_time(&[0.0, 1.0, 1.0, 0.5]), Err(SampleError::TimeNotIncreasing { index: 2 }));
         assert_eq!(check_time(&[0.0, 1.0, 2.0]), Ok(3));
-        assert_eq!(check_finite("gyro", &[0.0, 1.0, f64::INFINITY, 2.0], 2), Err(SampleError::NotFinite { what: "gyro", index: 1 }));
+        assert_eq!(
+            check_finite("gyro", &[0.0, 1.0, f64::INFINITY, 2.0], 2),
+            Err(SampleError::NotFinite { what: "gyro", index: 1 })
+        );
         assert_eq!(check_len("accel", 4, 3).unwrap_err().to_string(), "accel has 4 values, expected 3");
     }
 }

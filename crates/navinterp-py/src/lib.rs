@@ -11,7 +11,10 @@ use navinterp_core::estimate::double_integration;
 use navinterp_core::nav::quaternion::Quaternion;
 use navinterp_core::nav::strapdown::{NavState, Strapdown};
 use navinterp_core::readers::board_log::{self, BadLine, Edge, Mode, ParseError, ParseOptions};
-use numpy::{IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyReadwriteArray2, PyUntypedArrayMethods};
+use numpy::{
+    IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyReadwriteArray2,
+    PyUntypedArrayMethods,
+};
 use pyo3::exceptions::{PyOSError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
@@ -145,8 +148,7 @@ fn rows3(a: &PyReadonlyArray2<'_, f64>, what: &str) -> PyResult<Vec<[f64; 3]>> {
 }
 
 fn vec_n<const K: usize>(a: &[f64], what: &str) -> PyResult<[f64; K]> {
-    a.try_into()
-        .map_err(|_| PyValueError::new_err(format!("{what} must have {K} elements, got {}", a.len())))
+    a.try_into().map_err(|_| PyValueError::new_err(format!("{what} must have {K} elements, got {}", a.len())))
 }
 
 /// Three 2-D arrays: the strapdown's attitude (N×4), velocity and position (N×3); the model
@@ -175,18 +177,14 @@ fn strapdown<'py>(
     let g = rows3(&gyro, "gyro")?;
     let a = rows3(&accel, "accel")?;
     let q = vec_n::<4>(&q0, "q0")?;
-    let initial = NavState {
-        q: Quaternion::new(q[0], q[1], q[2], q[3]),
-        v: vec_n::<3>(&v0, "v0")?,
-        p: vec_n::<3>(&p0, "p0")?,
-    };
+    let initial =
+        NavState { q: Quaternion::new(q[0], q[1], q[2], q[3]), v: vec_n::<3>(&v0, "v0")?, p: vec_n::<3>(&p0, "p0")? };
     if initial.v.iter().chain(initial.p.iter()).any(|x| !x.is_finite()) {
         return Err(PyValueError::new_err("v0 and p0 must be finite"));
     }
     let integrator = Strapdown { gravity: vec_n::<3>(&gravity, "gravity")?, window };
-    let states = py
-        .detach(|| integrator.integrate(&tv, &g, &a, initial))
-        .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let states =
+        py.detach(|| integrator.integrate(&tv, &g, &a, initial)).map_err(|e| PyValueError::new_err(e.to_string()))?;
     let n = states.len();
     let mut qs = Vec::with_capacity(4 * n);
     let mut vs = Vec::with_capacity(3 * n);
@@ -243,9 +241,8 @@ fn double_integration_rows<'py>(
 ) -> PyResult<DesignRows<'py>> {
     let inputs = model_inputs(&t, &accel, &attitude)?;
     let e = contiguous(&eval, "eval")?;
-    let rows = py
-        .detach(|| double_integration::rows_at(&inputs, e))
-        .map_err(|err| PyValueError::new_err(err.to_string()))?;
+    let rows =
+        py.detach(|| double_integration::rows_at(&inputs, e)).map_err(|err| PyValueError::new_err(err.to_string()))?;
     let m = rows.len();
     let np = double_integration::N_PARAMS;
     let mut p = Vec::with_capacity(m * 3 * np);
@@ -370,13 +367,8 @@ fn attitude_filter<'py>(
     };
     let out = py
         .detach(|| {
-            let inputs = att_filter::Inputs {
-                t: &tv,
-                gyro: &g,
-                accel: &a,
-                mag: m.as_deref(),
-                mag_weight: w.as_deref(),
-            };
+            let inputs =
+                att_filter::Inputs { t: &tv, gyro: &g, accel: &a, mag: m.as_deref(), mag_weight: w.as_deref() };
             att_filter::run(&inputs, Quaternion::new(q[0], q[1], q[2], q[3]), b, &options)
         })
         .map_err(|e| PyValueError::new_err(e.to_string()))?;
@@ -475,7 +467,8 @@ fn attitude_smoother<'py>(
     };
     let out = py
         .detach(|| {
-            let inputs = att_filter::Inputs { t: &tv, gyro: &g, accel: &a, mag: m.as_deref(), mag_weight: w.as_deref() };
+            let inputs =
+                att_filter::Inputs { t: &tv, gyro: &g, accel: &a, mag: m.as_deref(), mag_weight: w.as_deref() };
             let aid = att_filter::Aiding { acc_still: Some(&still), kp_still, bias: bias.as_deref() };
             att_smoother::smooth(&inputs, &aid, Quaternion::new(q[0], q[1], q[2], q[3]), b, &options, eps)
         })

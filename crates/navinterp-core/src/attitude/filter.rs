@@ -241,7 +241,7 @@ pub fn run_aided(
     for k in 0..n {
         let r = q.to_matrix();
         let up = [r[2][0], r[2][1], r[2][2]]; // Rᵀ·(0, 0, 1): ENU up in body coordinates
-        // tilt from gravity
+                                              // tilt from gravity
         let a = inp.accel[k];
         let an = norm(a);
         let (mut e_a, mut w_a) = ([0.0; 3], 0.0);
@@ -406,7 +406,8 @@ mod tests {
         assert!((out.acc_weight[0] - want_w).abs() < 1e-12 && want_w < 0.3);
         let tilt = tilt_deg(out.q[n - 1], Quaternion::IDENTITY);
         let flat = FilterOptions { acc_tolerance: 1e6, ..tight };
-        let unweighted = tilt_deg(run(&inp, Quaternion::IDENTITY, [0.0; 3], &flat).unwrap().q[n - 1], Quaternion::IDENTITY);
+        let unweighted =
+            tilt_deg(run(&inp, Quaternion::IDENTITY, [0.0; 3], &flat).unwrap().q[n - 1], Quaternion::IDENTITY);
         assert!(unweighted > 8.0 && tilt < 0.5 * unweighted && tilt > 0.1, "tilt {tilt}° vs {unweighted}°");
     }
 

@@ -177,8 +177,8 @@ pub fn smooth(
 mod tests {
     use super::*;
     use crate::attitude::tilt_deg;
-    use crate::samples::SampleError;
     use crate::nav::strapdown::STANDARD_GRAVITY as G;
+    use crate::samples::SampleError;
     use std::f64::consts::PI;
 
     /// Rest 3 s, 20 s of "walking" (|a| oscillating ±1.5 m/s² along up, rocking in roll), rest 3 s;
@@ -250,20 +250,32 @@ mod tests {
         let z = [[0.0; 3]; 3];
         let a = [[0.0, 0.0, G]; 3];
         assert!(matches!(still_masks(&t, &z, &a, 0.0, 0.1, 0.1), Err(FilterError::BadOption { name: "window", .. })));
-        assert!(matches!(still_masks(&t, &z, &a[..2], 0.5, 0.1, 0.1), Err(FilterError::Samples(SampleError::LengthMismatch { .. }))));
+        assert!(matches!(
+            still_masks(&t, &z, &a[..2], 0.5, 0.1, 0.1),
+            Err(FilterError::Samples(SampleError::LengthMismatch { .. }))
+        ));
         let inp = Inputs { t: &t, gyro: &z, accel: &a, mag: None, mag_weight: None };
         let o = FilterOptions::default();
         let short = [true; 2];
         let aid = Aiding { acc_still: Some(&short), kp_still: 1.0, bias: None };
-        assert!(matches!(smooth(&inp, &aid, Quaternion::IDENTITY, [0.0; 3], &o, 0.1), Err(FilterError::Samples(SampleError::LengthMismatch { .. }))));
+        assert!(matches!(
+            smooth(&inp, &aid, Quaternion::IDENTITY, [0.0; 3], &o, 0.1),
+            Err(FilterError::Samples(SampleError::LengthMismatch { .. }))
+        ));
         let none = Aiding::default();
         assert!(smooth(&inp, &none, Quaternion::IDENTITY, [0.0; 3], &o, 0.1).is_err());
         let s = [true; 3];
         let nanb = [[f64::NAN; 3]; 3];
         let aid = Aiding { acc_still: Some(&s), kp_still: 1.0, bias: Some(&nanb) };
-        assert!(matches!(run_aided(&inp, &aid, Quaternion::IDENTITY, [0.0; 3], &o), Err(FilterError::Samples(SampleError::NotFinite { .. }))));
+        assert!(matches!(
+            run_aided(&inp, &aid, Quaternion::IDENTITY, [0.0; 3], &o),
+            Err(FilterError::Samples(SampleError::NotFinite { .. }))
+        ));
         let aid = Aiding { acc_still: Some(&s), kp_still: -1.0, bias: None };
-        assert!(matches!(run_aided(&inp, &aid, Quaternion::IDENTITY, [0.0; 3], &o), Err(FilterError::BadOption { .. })));
+        assert!(matches!(
+            run_aided(&inp, &aid, Quaternion::IDENTITY, [0.0; 3], &o),
+            Err(FilterError::BadOption { .. })
+        ));
         let aid = Aiding { acc_still: Some(&s), kp_still: 1.0, bias: None };
         assert!(smooth(&inp, &aid, Quaternion::IDENTITY, [0.0; 3], &o, 0.0).is_err());
         assert!(smooth(&inp, &aid, Quaternion::IDENTITY, [0.0; 3], &o, 0.1).is_ok());

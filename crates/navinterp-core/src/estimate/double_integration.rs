@@ -131,12 +131,7 @@ struct Integrator<const L: usize> {
 
 impl<const L: usize> Integrator<L> {
     fn new() -> Self {
-        Integrator {
-            first: [0.0; L],
-            first_err: [0.0; L],
-            second: [0.0; L],
-            second_err: [0.0; L],
-        }
+        Integrator { first: [0.0; L], first_err: [0.0; L], second: [0.0; L], second_err: [0.0; L] }
     }
 
     #[inline]
@@ -222,7 +217,12 @@ impl Source<N_INTEGRANDS> for Free<'_, '_> {
     }
 
     #[inline]
-    fn expand(&self, first: &[f64; N_INTEGRANDS], second: &[f64; N_INTEGRANDS], _tau: f64) -> ([f64; N_INTEGRANDS], [f64; N_INTEGRANDS]) {
+    fn expand(
+        &self,
+        first: &[f64; N_INTEGRANDS],
+        second: &[f64; N_INTEGRANDS],
+        _tau: f64,
+    ) -> ([f64; N_INTEGRANDS], [f64; N_INTEGRANDS]) {
         (*first, *second)
     }
 }
@@ -359,7 +359,8 @@ fn path_with<const L: usize>(
 ) -> Path {
     let n = inputs.t.len();
     let t0 = inputs.t[0];
-    let mut out = Path { position: vec![0.0; 3 * n], velocity: vec![0.0; 3 * n], position_sigma: vec![f64::NAN; 3 * n] };
+    let mut out =
+        Path { position: vec![0.0; 3 * n], velocity: vec![0.0; 3 * n], position_sigma: vec![f64::NAN; 3 * n] };
     let mut integ = Integrator::<L>::new();
     let mut y0 = src.at(0);
     let mut last_var: Option<(usize, [f64; 3])> = None;
@@ -380,7 +381,11 @@ fn path_with<const L: usize>(
         if let Some(c) = covariance {
             if i % stride == 0 || i + 1 == n {
                 let r = rows(tau, &first, &second);
-                let var = [quadratic_form(&r.position[0], c), quadratic_form(&r.position[1], c), quadratic_form(&r.position[2], c)];
+                let var = [
+                    quadratic_form(&r.position[0], c),
+                    quadratic_form(&r.position[1], c),
+                    quadratic_form(&r.position[2], c),
+                ];
                 if let Some((k, prev)) = last_var {
                     // fill the samples since the previous evaluation by linear interpolation
                     for m in k + 1..i {
@@ -446,7 +451,10 @@ fn parallel_fast_path_equals_identity_attitude() {
     }
     let x = [1.01, 0.98, 1.0, 0.01, -0.02, 0.03, 1.0, 2.0, 3.0, 0.1, 0.2, 0.3];
     let cov: Vec<f64> = (0..N_PARAMS * N_PARAMS).map(|k| if k % 13 == 0 { 1e-4 } else { 0.0 }).collect();
-    let (pa, pb) = (path(&par, &x, Some(&cov), [0.0, 0.0, -9.8], 3, None).unwrap(), path(&free, &x, Some(&cov), [0.0, 0.0, -9.8], 3, None).unwrap());
+    let (pa, pb) = (
+        path(&par, &x, Some(&cov), [0.0, 0.0, -9.8], 3, None).unwrap(),
+        path(&free, &x, Some(&cov), [0.0, 0.0, -9.8], 3, None).unwrap(),
+    );
     for k in 0..pa.position.len() {
         assert!((pa.position[k] - pb.position[k]).abs() < 1e-9);
         assert!((pa.position_sigma[k] - pb.position_sigma[k]).abs() < 1e-12);

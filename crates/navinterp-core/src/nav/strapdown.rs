@@ -86,18 +86,7 @@ impl Strapdown {
         let dq = q * Quaternion::new(0.0, w[0], w[1], w[2]);
         let a = q.rotate(f);
         let g = self.gravity;
-        [
-            0.5 * dq.w,
-            0.5 * dq.x,
-            0.5 * dq.y,
-            0.5 * dq.z,
-            a[0] + g[0],
-            a[1] + g[1],
-            a[2] + g[2],
-            y[4],
-            y[5],
-            y[6],
-        ]
+        [0.5 * dq.w, 0.5 * dq.x, 0.5 * dq.y, 0.5 * dq.z, a[0] + g[0], a[1] + g[1], a[2] + g[2], y[4], y[5], y[6]]
     }
 
     /// Integrate from `initial` at t[0]; returns one state per sample (the first is `initial`
@@ -124,8 +113,18 @@ impl Strapdown {
         }
         let m = self.window.min(n);
         let q0 = initial.q.normalized();
-        let mut y = [q0.w, q0.x, q0.y, q0.z, initial.v[0], initial.v[1], initial.v[2], initial.p[0], initial.p[1],
-            initial.p[2]];
+        let mut y = [
+            q0.w,
+            q0.x,
+            q0.y,
+            q0.z,
+            initial.v[0],
+            initial.v[1],
+            initial.v[2],
+            initial.p[0],
+            initial.p[1],
+            initial.p[2],
+        ];
         let mut out = Vec::with_capacity(n);
         out.push(NavState { q: q0, ..initial });
         for k in 0..n - 1 {
@@ -173,8 +172,12 @@ mod tests {
         let n = 1000;
         let t: Vec<f64> = (0..n).map(|i| i as f64 * 0.01).collect();
         let out = Strapdown::default()
-            .integrate(&t, &vec![[0.0; 3]; n], &vec![[0.0, 0.0, STANDARD_GRAVITY]; n],
-                NavState { q: Quaternion::IDENTITY, v: [0.0; 3], p: [1.0, 2.0, 3.0] })
+            .integrate(
+                &t,
+                &vec![[0.0; 3]; n],
+                &vec![[0.0, 0.0, STANDARD_GRAVITY]; n],
+                NavState { q: Quaternion::IDENTITY, v: [0.0; 3], p: [1.0, 2.0, 3.0] },
+            )
             .unwrap();
         let last = out[n - 1];
         // the interpolation weights sum to 1 only to rounding: far below a nanometre
@@ -215,8 +218,12 @@ mod tests {
         let n = 101;
         let t: Vec<f64> = (0..n).map(|i| i as f64 * 0.01).collect();
         let out = Strapdown::default()
-            .integrate(&t, &vec![[FRAC_PI_2, 0.0, 0.0]; n], &vec![[0.0; 3]; n],
-                NavState { q: Quaternion::IDENTITY, v: [0.0; 3], p: [0.0; 3] })
+            .integrate(
+                &t,
+                &vec![[FRAC_PI_2, 0.0, 0.0]; n],
+                &vec![[0.0; 3]; n],
+                NavState { q: Quaternion::IDENTITY, v: [0.0; 3], p: [0.0; 3] },
+            )
             .unwrap();
         let want = Quaternion::from_rotation_vector([FRAC_PI_2, 0.0, 0.0]);
         let e = out[n - 1].q.angle_to(want);
@@ -239,7 +246,10 @@ mod tests {
         );
         let mut g = z.clone();
         g[1][2] = f64::NAN;
-        assert_eq!(s.integrate(&[0.0, 1.0, 2.0], &g, &z, init), e(SampleError::NotFinite { what: "angular rate", index: 1 }));
+        assert_eq!(
+            s.integrate(&[0.0, 1.0, 2.0], &g, &z, init),
+            e(SampleError::NotFinite { what: "angular rate", index: 1 })
+        );
         let zero = NavState { q: Quaternion::new(0.0, 0.0, 0.0, 0.0), ..init };
         assert_eq!(s.integrate(&[0.0, 1.0, 2.0], &z, &z, zero), Err(StrapdownError::ZeroQuaternion));
         // fewer samples than the window: a lower-degree interpolation, not an out-of-bounds index

@@ -322,10 +322,8 @@ impl State {
 
     fn bad(&mut self, reason: BadLineReason) {
         let line = self.log.n_lines;
-        let edge_truncation = matches!(
-            reason,
-            BadLineReason::Empty | BadLineReason::FieldCount { .. } | BadLineReason::NoLineEnd
-        );
+        let edge_truncation =
+            matches!(reason, BadLineReason::Empty | BadLineReason::FieldCount { .. } | BadLineReason::NoLineEnd);
         if line == 1 && edge_truncation {
             self.record(BadLine { line, reason, truncated: Some(Edge::First) });
         } else {
@@ -516,7 +514,10 @@ mod tests {
     fn parses_the_thesis_listing_sample() {
         let log = parse_bytes(&log_of(&[SAMPLE, SAMPLE], "\r\n"), ParseOptions::default()).unwrap();
         assert_eq!(log.n_samples(), 2);
-        assert_eq!(&log.counts[..COLUMNS], &[0x933, 0x7F5, 0x7F9, 0x840, 0x886, 0x7FD, 0x7FB, 0x224, 0x269, 0x58E, 0x7CC, 0x5D9]);
+        assert_eq!(
+            &log.counts[..COLUMNS],
+            &[0x933, 0x7F5, 0x7F9, 0x840, 0x886, 0x7FD, 0x7FB, 0x224, 0x269, 0x58E, 0x7CC, 0x5D9]
+        );
         assert_eq!(log.line_numbers, vec![1, 2]);
         assert_eq!(log.n_bad_lines, 0);
     }
@@ -533,7 +534,8 @@ mod tests {
 
     #[test]
     fn strict_mode_names_interior_bad_lines() {
-        let data = log_of(&[SAMPLE, SAMPLE, "933,7F5,7G9,840,886,7FD,7FB,224,269,58E,7CC,5D9", SAMPLE, "", SAMPLE], "\r\n");
+        let data =
+            log_of(&[SAMPLE, SAMPLE, "933,7F5,7G9,840,886,7FD,7FB,224,269,58E,7CC,5D9", SAMPLE, "", SAMPLE], "\r\n");
         let err = parse_bytes(&data, ParseOptions::default()).unwrap_err();
         match err {
             ParseError::BadLines { bad, .. } => {
@@ -554,8 +556,14 @@ mod tests {
         assert_eq!(log.n_samples(), 2);
         assert_eq!(log.line_numbers, vec![2, 3]);
         assert_eq!(log.n_bad_lines, 2);
-        assert_eq!(log.bad_lines[0], BadLine { line: 1, reason: BadLineReason::FieldCount { found: 2 }, truncated: Some(Edge::First) });
-        assert_eq!(log.bad_lines[1], BadLine { line: 4, reason: BadLineReason::FieldCount { found: 3 }, truncated: Some(Edge::Last) });
+        assert_eq!(
+            log.bad_lines[0],
+            BadLine { line: 1, reason: BadLineReason::FieldCount { found: 2 }, truncated: Some(Edge::First) }
+        );
+        assert_eq!(
+            log.bad_lines[1],
+            BadLine { line: 4, reason: BadLineReason::FieldCount { found: 3 }, truncated: Some(Edge::Last) }
+        );
     }
 
     #[test]
@@ -570,7 +578,15 @@ mod tests {
     #[test]
     fn skip_mode_keeps_going_and_counts() {
         let data = log_of(
-            &[SAMPLE, "1000,7F5,7F9,840,886,7FD,7FB,224,269,58E,7CC,5D9", SAMPLE, "1,2,3", SAMPLE, "1,,3,4,5,6,7,8,9,A,B,C", SAMPLE],
+            &[
+                SAMPLE,
+                "1000,7F5,7F9,840,886,7FD,7FB,224,269,58E,7CC,5D9",
+                SAMPLE,
+                "1,2,3",
+                SAMPLE,
+                "1,,3,4,5,6,7,8,9,A,B,C",
+                SAMPLE,
+            ],
             "\n",
         );
         let log = parse_bytes(&data, ParseOptions { mode: Mode::Skip }).unwrap();
