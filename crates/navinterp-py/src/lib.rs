@@ -261,8 +261,9 @@ fn double_integration_rows<'py>(
 }
 
 /// The path of the linear double-integration model for unknowns `x` (12) at every sample:
-/// (position N×3 m, velocity N×3 m/s, position σ N×3 m from `covariance` (12×12), NaN without it;
-/// propagated every `sigma_stride` samples and interpolated between, plus the white-noise term
+/// (position 3×N m, velocity 3×N m/s, position σ N×3 m from `covariance` (12×12), NaN without it;
+/// axis-major: each axis contiguous; propagated every `sigma_stride` samples and interpolated
+/// between, plus the white-noise term
 /// density²·τ³/3 of `noise_density` ((m/s²)/√Hz) with τ the time to the nearest of `noise_fix_times`).
 #[pyfunction]
 #[pyo3(signature = (t, accel, attitude, x, covariance=None, gravity=vec![0.0, 0.0, -9.80665], sigma_stride=1,
@@ -302,10 +303,11 @@ fn double_integration_path<'py>(
         .detach(|| double_integration::path(&inputs, &x, cov, g, sigma_stride, noise.as_ref()))
         .map_err(|err| PyValueError::new_err(err.to_string()))?;
     let n = inputs.t.len();
+    // axis-major from the core: (3, N) here, (N, 3) column-contiguous views in Python
     Ok((
-        PyArray1::from_vec(py, path.position).reshape([n, 3])?,
-        PyArray1::from_vec(py, path.velocity).reshape([n, 3])?,
-        PyArray1::from_vec(py, path.position_sigma).reshape([n, 3])?,
+        PyArray1::from_vec(py, path.position).reshape([3, n])?,
+        PyArray1::from_vec(py, path.velocity).reshape([3, n])?,
+        PyArray1::from_vec(py, path.position_sigma).reshape([3, n])?,
     ))
 }
 

@@ -16,13 +16,16 @@ def ad22103_celsius(counts: np.ndarray, sensor: TemperatureSensor, volts_per_cou
 
 
 def compensate_temperature(
-    values: np.ndarray, temperature: np.ndarray, coefficient: float, reference: float
+    values: np.ndarray, temperature: np.ndarray, coefficient: float, reference: float, in_place: bool = False
 ) -> np.ndarray:
     """a_corr = coefficient * (T - reference) * a + a (thesis eq. 4.9/4.20), for (N,) or (N, K) values.
 
     `temperature` and `reference` in the unit the coefficient was fitted in (the thesis: raw counts).
+    With `in_place`, a C-contiguous float64 `values` is overwritten instead of copied.
     """
-    v = np.array(values, dtype=np.float64, order="C")  # a fresh copy, compensated in place
+    fresh = not (in_place and isinstance(values, np.ndarray) and values.dtype == np.float64
+                 and values.flags.c_contiguous and values.flags.writeable)
+    v = np.array(values, dtype=np.float64, order="C") if fresh else values
     _core.compensate_linear(v.reshape(len(v), -1), np.ascontiguousarray(temperature, dtype=np.float64),
                             float(coefficient), float(reference))
     return v

@@ -77,12 +77,10 @@ def first_offset(accel: np.ndarray, attitude: np.ndarray | None) -> np.ndarray:
     recording is small. Only centers the sums; the fit finds the rest."""
     up = -GRAVITY
     if attitude is None:
-        g_body = np.broadcast_to(up, accel.shape)
-    else:
-        from scipy.spatial.transform import Rotation
+        return accel.mean(axis=0) - up
+    from scipy.spatial.transform import Rotation
 
-        g_body = Rotation.from_quat(attitude[:, [1, 2, 3, 0]]).inv().apply(up)
-    return (accel - g_body).mean(axis=0)
+    return accel.mean(axis=0) - Rotation.from_quat(attitude[:, [1, 2, 3, 0]]).inv().apply(up).mean(axis=0)
 
 
 def check_fixes(fixes: Fixes, recording: Recording, needed: int, method: str, why: str) -> list[int]:
@@ -212,6 +210,7 @@ class DoubleIntegration:
                                                       np.ascontiguousarray(cov), GRAVITY.tolist(),
                                                       max(1, int(rate / 25.0)), np.ascontiguousarray(fixes.t),
                                                       self.options.accel_noise_density)
+        pos, vel, sig = pos.T, vel.T, sig.T  # (N, 3) views, each axis contiguous
         for a in range(3):
             if a not in axes:
                 pos[:, a] = vel[:, a] = sig[:, a] = np.nan

@@ -53,12 +53,12 @@ def walking(recording: Recording, band_hz: tuple[float, float] = (1.3, 2.8), sha
     if len(t) < 64:
         return False
     rate = (len(t) - 1) / (t[-1] - t[0])
-    a = np.linalg.norm(recording["accelerometer"].data, axis=1)
+    acc = recording["accelerometer"].data
     # Welch-style: the mean spectrum of up to 64 windows of ~20 s spread over the recording, so
     # that a 37-hour log costs what a 20-minute one does
-    m = int(min(len(a), 2 ** np.ceil(np.log2(20.0 * rate))))
-    starts = np.unique(np.linspace(0, len(a) - m, min(64, max(1, len(a) // m))).astype(int))
-    seg = np.stack([a[s0:s0 + m] for s0 in starts])
+    m = int(min(len(acc), 2 ** np.ceil(np.log2(20.0 * rate))))
+    starts = np.unique(np.linspace(0, len(acc) - m, min(64, max(1, len(acc) // m))).astype(int))
+    seg = np.stack([np.linalg.norm(acc[s0:s0 + m], axis=1) for s0 in starts])
     seg = seg - seg.mean(axis=1, keepdims=True)
     f = np.fft.rfftfreq(m, 1.0 / rate)
     band = (f >= band_hz[0]) & (f <= band_hz[1])

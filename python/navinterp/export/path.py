@@ -58,12 +58,17 @@ def frame_description(frame_name: str) -> str:
 def _path_columns(sol: Solution) -> list[_Column]:
     n = len(sol.t)
     cols = [_Column("t[s]", "t", "s", np.asarray(sol.t, dtype=np.float64))]
-    cols += [_Column(f"{a}[m]", a, "m", sol.position[:, j]) for j, a in enumerate(AXES)]
-    vel = sol.velocity if sol.velocity is not None else np.full((n, 3), np.nan)
-    cols += [_Column(f"v{a}[m/s]", f"v{a}", "m/s", vel[:, j]) for j, a in enumerate(AXES)]
-    cols += [_Column(f"sigma_{a}[m]", f"sigma_{a}", "m", sol.position_sigma[:, j]) for j, a in enumerate(AXES)]
+    # one transposing copy per array, so that every column is contiguous (Arrow then takes it
+    # without a strided copy: a 37-hour path has 10⁷ rows)
+    pos = np.ascontiguousarray(sol.position.T)
+    cols += [_Column(f"{a}[m]", a, "m", pos[j]) for j, a in enumerate(AXES)]
+    vel = np.ascontiguousarray(sol.velocity.T) if sol.velocity is not None else np.full((3, n), np.nan)
+    cols += [_Column(f"v{a}[m/s]", f"v{a}", "m/s", vel[j]) for j, a in enumerate(AXES)]
+    sig = np.ascontiguousarray(sol.position_sigma.T)
+    cols += [_Column(f"sigma_{a}[m]", f"sigma_{a}", "m", sig[j]) for j, a in enumerate(AXES)]
     if sol.attitude is not None:
-        cols += [_Column(f"q{c}[1]", f"q{c}", "1", sol.attitude[:, j]) for j, c in enumerate("wxyz")]
+        att = np.ascontiguousarray(sol.attitude.T)
+        cols += [_Column(f"q{c}[1]", f"q{c}", "1", att[j]) for j, c in enumerate("wxyz")]
     cols.append(_Column("extrapolated", "extrapolated", "", sol.extrapolated.astype(np.uint8)))
     mag = magnetic_disturbance(sol)
     if mag is not None:

@@ -112,7 +112,7 @@ def read_board_log(
         values = raw.astype(np.float64)
         if temperature_compensation and s.temperature_coefficient and temp_counts is not None:
             values = compensate_temperature(values, temp_counts, s.temperature_coefficient,
-                                            board.temperature.calibration_counts)
+                                            board.temperature.calibration_counts, in_place=True)
             corrections.append(f"{name}: linear temperature compensation, coefficient "
                                f"{s.temperature_coefficient:g} per count about "
                                f"{board.temperature.calibration_counts:g} counts")

@@ -295,7 +295,8 @@ fn rows_with<const L: usize>(inputs: &Inputs<'_>, src: &impl Source<L>, eval: &[
 }
 
 /// The path at every sample for a solution `x` (and its covariance, row-major 12×12, for the
-/// position standard deviation per axis). Outputs row-major N×3: position (m), velocity (m/s),
+/// position standard deviation per axis). Outputs axis-major 3×N (x values, then y, then z: each
+/// axis contiguous, as the columns of a path file want them): position (m), velocity (m/s),
 /// position σ (m; NaN when no covariance is given).
 pub struct Path {
     pub position: Vec<f64>,
@@ -375,8 +376,8 @@ fn path_with<const L: usize>(
                 p += x[j] * second[3 * j + a] - x[3 + j] * second[9 + 3 * j + a];
                 v += x[j] * first[3 * j + a] - x[3 + j] * first[9 + 3 * j + a];
             }
-            out.position[3 * i + a] = p;
-            out.velocity[3 * i + a] = v;
+            out.position[a * n + i] = p;
+            out.velocity[a * n + i] = v;
         }
         if let Some(c) = covariance {
             if i % stride == 0 || i + 1 == n {
@@ -391,12 +392,12 @@ fn path_with<const L: usize>(
                     for m in k + 1..i {
                         let w = (m - k) as f64 / (i - k) as f64;
                         for a in 0..3 {
-                            out.position_sigma[3 * m + a] = (prev[a] + w * (var[a] - prev[a])).max(0.0);
+                            out.position_sigma[a * n + m] = (prev[a] + w * (var[a] - prev[a])).max(0.0);
                         }
                     }
                 }
                 for (a, v) in var.iter().enumerate() {
-                    out.position_sigma[3 * i + a] = v.max(0.0);
+                    out.position_sigma[a * n + i] = v.max(0.0);
                 }
                 last_var = Some((i, var));
             }
@@ -424,7 +425,8 @@ fn path_with<const L: usize>(
                 }
                 _ => 0.0,
             };
-            for v in &mut out.position_sigma[3 * i..3 * i + 3] {
+            for a in 0..3 {
+                let v = &mut out.position_sigma[a * n + i];
                 *v = (*v + extra).sqrt();
             }
         }
@@ -491,8 +493,8 @@ mod tests {
             }
         }
         let path = path(&inputs, &x, None, [0.0; 3], 1, None).unwrap();
-        assert!((path.position[3 * 100] - (1.0 + 3.0 + 50.0)).abs() < 1e-10);
-        assert!((path.velocity[3 * 100 + 1] - (-20.0)).abs() < 1e-10);
+        assert!((path.position[100] - (1.0 + 3.0 + 50.0)).abs() < 1e-10);
+        assert!((path.velocity[101 + 100] - (-20.0)).abs() < 1e-10);
     }
 
     #[test]
@@ -554,7 +556,7 @@ mod tests {
         for (i, &ti) in t.iter().enumerate() {
             let tau: f64 = if ti <= 4.0 { ti.min(4.0 - ti) } else { ti - 4.0 };
             let expect = (1e-4 * tau.powi(3) / 3.0).sqrt();
-            assert!((p.position_sigma[3 * i] - expect).abs() < 1e-12, "{ti}: {} vs {expect}", p.position_sigma[3 * i]);
+            assert!((p.position_sigma[i] - expect).abs() < 1e-12, "{ti}: {} vs {expect}", p.position_sigma[i]);
         }
     }
 
