@@ -41,16 +41,19 @@ class VectorSensor:
     matrix: tuple[tuple[float, float, float], ...] | None = None
     matrix_includes_scale: bool = False
 
-    def to_si(self, counts: np.ndarray, in_place: bool = False) -> np.ndarray:
-        """SI values (or calibrated counts) of (N, 3) counts, in the body axes x, y, z. With
-        `in_place`, a float64 `counts` array is overwritten (a 37-hour log: no 240 MB temporaries)."""
-        centered = counts if in_place else np.array(counts, dtype=np.float64)
-        centered -= np.asarray(self.zero_counts)
-        if self.matrix is not None:
-            centered = centered @ np.asarray(self.matrix).T
-        scale = 1.0 if self.matrix_includes_scale else self.scale_si_per_count
-        centered *= np.asarray(self.signs) * scale
-        return centered
+    def convert(self, counts: np.ndarray, temperature: tuple[int, float, float] | None = None) -> np.ndarray:
+        """SI values (or calibrated counts), (N, 3) in the body axes x, y, z, from a board log's
+        (N, K) uint16 count matrix: `sign * (M @ (counts * (1 + a_T (T - T_cal)) - zero)) * scale`
+        in one pass in the Rust core. `temperature` = (1-based temperature column, a_T, T_cal) to
+        compensate, or None."""
+        from . import _core
+
+        scale = np.asarray(self.signs) * (1.0 if self.matrix_includes_scale else self.scale_si_per_count)
+        matrix = None if self.matrix is None else np.ascontiguousarray(self.matrix, dtype=np.float64)
+        t_col, coef, t_cal = (None, 0.0, 0.0) if temperature is None else temperature
+        return _core.convert_triad(np.ascontiguousarray(counts), [c - 1 for c in self.columns],
+                                   list(self.zero_counts), scale.tolist(), matrix,
+                                   None if t_col is None else t_col - 1, coef, t_cal)
 
 
 @dataclass(frozen=True)

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use navinterp_core::attitude::filter as att_filter;
 use navinterp_core::attitude::smoother as att_smoother;
-use navinterp_core::corrections::{block_average as blocks, temperature};
+use navinterp_core::corrections::{block_average as blocks, counts as triad, temperature};
 use navinterp_core::estimate::double_integration;
 use navinterp_core::nav::quaternion::Quaternion;
 use navinterp_core::nav::strapdown::{NavState, Strapdown};
@@ -119,6 +119,54 @@ fn compensate_linear<'py>(
     let t = temperature.as_slice().map_err(|_| PyValueError::new_err("temperature must be contiguous"))?;
     py.detach(|| temperature::compensate_linear(v, k, t, coefficient, reference));
     Ok(())
+}
+
+/// One three-axis sensor's counts (columns of the N×K uint16 `counts`, 0-based) to values:
+/// temperature compensation with the raw counts of `temperature_column`, zero subtraction, the
+/// optional 3×3 `matrix`, then `scale` (sign × unit per count). Returns N×3 float64.
+#[pyfunction]
+#[pyo3(signature = (counts, columns, zero, scale, matrix=None, temperature_column=None, coefficient=0.0, reference=0.0))]
+#[allow(clippy::too_many_arguments)]
+fn convert_triad<'py>(
+    py: Python<'py>,
+    counts: PyReadonlyArray2<'py, u16>,
+    columns: Vec<usize>,
+    zero: Vec<f64>,
+    scale: Vec<f64>,
+    matrix: Option<PyReadonlyArray2<'py, f64>>,
+    temperature_column: Option<usize>,
+    coefficient: f64,
+    reference: f64,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let [n, k] = [counts.shape()[0], counts.shape()[1]];
+    if columns.len() != 3 {
+        return Err(PyValueError::new_err(format!("columns must have 3 elements, got {}", columns.len())));
+    }
+    if columns.iter().chain(temperature_column.iter()).any(|&c| c >= k) {
+        return Err(PyValueError::new_err(format!("columns must be < {k} (0-based)")));
+    }
+    let m = match &matrix {
+        Some(m) if m.shape() != [3, 3] => return Err(PyValueError::new_err("matrix must be 3x3")),
+        Some(m) => {
+            let a = m.as_array();
+            Some([
+                [a[[0, 0]], a[[0, 1]], a[[0, 2]]],
+                [a[[1, 0]], a[[1, 1]], a[[1, 2]]],
+                [a[[2, 0]], a[[2, 1]], a[[2, 2]]],
+            ])
+        }
+        None => None,
+    };
+    let conv = triad::TriadConversion {
+        columns: [columns[0], columns[1], columns[2]],
+        zero: vec_n::<3>(&zero, "zero")?,
+        matrix: m,
+        scale: vec_n::<3>(&scale, "scale")?,
+        temperature: temperature_column.map(|c| (c, coefficient, reference)),
+    };
+    let c = contiguous(&counts, "counts")?;
+    let out = py.detach(|| triad::convert_triad(c, k, &conv));
+    PyArray1::from_vec(py, out).reshape([n, 3])
 }
 
 /// Mean of each block of `block` rows; a final partial block is the mean of its rows.
@@ -504,6 +552,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(ad22103_celsius, m)?)?;
     m.add_function(wrap_pyfunction!(compensate_linear, m)?)?;
     m.add_function(wrap_pyfunction!(block_average, m)?)?;
+    m.add_function(wrap_pyfunction!(convert_triad, m)?)?;
     m.add_function(wrap_pyfunction!(strapdown, m)?)?;
     m.add_function(wrap_pyfunction!(double_integration_rows, m)?)?;
     m.add_function(wrap_pyfunction!(double_integration_path, m)?)?;

@@ -15,7 +15,7 @@ import numpy as np
 
 from .. import _core
 from ..board import BoardDescription
-from ..corrections.temperature import ad22103_celsius, compensate_temperature
+from ..corrections.temperature import ad22103_celsius
 from ..errors import BadLine, FormatError, MalformedLinesError, MissingTimeBaseError
 from ..model import Channel, Dataset, Recording
 from . import check_on_bad_line, head_text, register
@@ -109,14 +109,13 @@ def read_board_log(
         )
     for name, s in board.sensors.items():
         raw = counts[:, [c - 1 for c in s.columns]]
-        values = raw.astype(np.float64)
-        if temperature_compensation and s.temperature_coefficient and temp_counts is not None:
-            values = compensate_temperature(values, temp_counts, s.temperature_coefficient,
-                                            board.temperature.calibration_counts, in_place=True)
+        comp = None
+        if temperature_compensation and s.temperature_coefficient and board.temperature is not None:
+            comp = (board.temperature.column, s.temperature_coefficient, board.temperature.calibration_counts)
             corrections.append(f"{name}: linear temperature compensation, coefficient "
                                f"{s.temperature_coefficient:g} per count about "
                                f"{board.temperature.calibration_counts:g} counts")
-        si = s.to_si(values, in_place=True)  # `values` is this loop's own float copy
+        si = s.convert(counts, comp)
         if s.matrix is not None:
             corrections.append(f"{name}: calibration matrix from {board.source} applied")
         channels[name] = Channel(name, si, s.unit, _AXES, raw=raw, raw_unit="count",
