@@ -140,13 +140,19 @@ def test_still_periods_and_zero_velocity(tmp_path_factory):
     assert intervals[0][0] == 0.0 and 3.0 <= intervals[0][1] < 3.5
     assert 34.5 < intervals[1][0] <= 35.0
     assert len(still_intervals(rec, gyro_std_rad_s=None)) == 3  # the accelerometer alone sees the turn too
-    opts = [Options(zero_velocity=False), Options(zero_velocity=True, zero_velocity_while_turning=False), Options()]
+    opts = [Options(zero_velocity=False),
+            Options(zero_velocity=True, zero_velocity_while_turning=False, segment_bias=False),
+            Options(segment_bias=False),
+            Options()]
     sols = [DoubleIntegration("free-double", o).fit(rec, fixes, attitude=res.truth.q) for o in opts]
     err = [np.linalg.norm((s.position - res.truth.p)[:, :2], axis=1).max() for s in sols]
-    # measured 0.51 m without, 0.28 m with v = 0 at the rests, 0.16 m with the turn on the spot as well
-    # (the default for a recording with walking steps)
-    assert err[2] < 0.2 < err[1] < 0.35 < err[0]
-    assert any("zero velocity stated at" in n and "walking steps" in n for n in sols[2].notes)
+    # measured 0.51 m without, 0.28 m with v = 0 at the rests, 0.16 m with the turn on the spot as
+    # well, 0.08 m with a navigation-frame acceleration bias per moving segment (the defaults for a
+    # recording with walking steps)
+    assert err[3] < 0.1 < err[2] < 0.2 < err[1] < 0.35 < err[0]
+    assert any("moving segments between rests" in n for n in sols[3].notes)
+    assert sum(n.startswith("accel_bias_seg") for n in sols[3].parameters) == 4  # 2 segments × x, y
+    assert any("zero velocity stated at" in n and "walking steps" in n for n in sols[3].notes)
 
 
 def test_a_smooth_trolley_looks_still_so_zero_velocity_needs_walking(trolley_line, thesis_walk):

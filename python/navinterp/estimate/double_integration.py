@@ -29,6 +29,7 @@ from .. import _core
 from ..errors import NavinterpError
 from ..model import Fixes, Recording
 from .least_squares import LinearFit, Prior, RecursiveLinear, UndeterminedError, solve
+from .segment_bias import SegmentBias
 from .solution import Parameter, Solution
 
 GRAVITY = np.array([0.0, 0.0, -9.80665])  # m/s², ENU (z up)
@@ -56,6 +57,11 @@ class Options:
     # rests by the accelerometer alone, so that turning round on the spot counts: True, False, or
     # "auto" = when walking (a walker's steady accelerometer means standing, however the board turns)
     zero_velocity_while_turning: bool | str = "auto"
+    # a navigation-frame acceleration bias per moving segment between rests (the attitude's tilt
+    # error leaks gravity; the rests' zero velocity makes each segment's leak observable):
+    # True, False, or "auto" = whenever zero velocity is stated at two or more rests
+    segment_bias: bool | str = "auto"
+    segment_bias_sigma_m_s2: float = 0.34  # prior std: g · 2°, a 2° tilt error
     accel_noise_density: float = 2.5e-3  # (m/s²)/√Hz, white noise for the path's σ between fixes (ADXL320: 250 µg/√Hz)
 
 
@@ -166,51 +172,76 @@ class DoubleIntegration:
         return t, centered, attitude, center, axes, Prior(mean, sigma), unused, at_rest
 
     def _system(self, recording: Recording, fixes: Fixes, setup):
-        """All equations: the fixes, then the zero-velocity pseudo-fixes; with each row's time."""
-        t, centered, attitude, _, axes, _, _, _ = setup
+        """All equations: the fixes, then the zero-velocity pseudo-fixes; with each row's time.
+        With segment biases, their columns follow the 12 of the model and their prior extends it."""
+        t, centered, attitude, _, axes, prior, _, _ = setup
         rows_p, _, tau = _core.double_integration_rows(t, centered, attitude, np.ascontiguousarray(fixes.t))
         H, y, s, where = _equations(fixes, rows_p, tau, axes, self.options.fix_sigma_m)
         row_t = np.array([fixes.t[k] for k, _ in where])
-        zupt = None
+        zupt, seg = None, None
         use, turning = self._zero_velocity_mode(recording)
         if use:
             H, y, s, zt, zupt = self._zero_velocity(recording, t, centered, attitude, axes, H, y, s, turning)
             row_t = np.concatenate([row_t, zt])
-        return H, y, s, where, row_t, zupt
+            rests = zupt[0]
+            o = self.options
+            if (o.segment_bias == "auto" and len(rests) >= 2) or o.segment_bias is True:
+                seg = SegmentBias.between(rests)
+                seg = SegmentBias(seg.segments, tuple(a for a in seg.axes if a in axes))
+        if seg is not None and len(seg):
+            n_fix = len(where)
+            row_axis = np.concatenate([[a for _, a in where], np.tile(axes, (len(y) - n_fix) // len(axes))])
+            is_velocity = np.arange(len(y)) >= n_fix
+            H = np.hstack([H, seg.columns(row_t, row_axis, is_velocity)])
+            prior = Prior(np.concatenate([prior.mean, np.zeros(len(seg))]),
+                          np.concatenate([prior.sigma, np.full(len(seg), self.options.segment_bias_sigma_m_s2)]))
+        else:
+            seg = None
+        return H, y, s, where, row_t, zupt, seg, prior
 
     def fit(self, recording: Recording, fixes: Fixes, attitude: np.ndarray | None = None) -> Solution:
         setup = self._setup(recording, fixes, attitude)
-        t, centered, attitude, center, axes, prior, unused, at_rest = setup
-        H, y, s, where, _, zupt = self._system(recording, fixes, setup)
+        t, centered, attitude, center, axes, _, unused, at_rest = setup
+        H, y, s, where, _, zupt, seg, prior = self._system(recording, fixes, setup)
+        names_all = list(NAMES) + (seg.names if seg else [])
         keep = _estimated(H, prior, unused)
-        names = [n for n, k in zip(NAMES, keep, strict=True) if k]
+        names = [n for n, k in zip(names_all, keep, strict=True) if k]
         try:
             fit = solve(H[:, keep], y, s, Prior(prior.mean[keep], prior.sigma[keep]), names)
         except UndeterminedError as e:
             raise TooFewFixesError(f"{self.name}: {e}") from None
-        x = np.zeros(12)
+        p = len(names_all)
+        x = np.zeros(p)
         x[keep] = fit.x
-        cov = np.zeros((12, 12))
+        cov = np.zeros((p, p))
         cov[np.ix_(keep, keep)] = fit.covariance
         sol = self._solution(recording, fixes, t, centered, attitude, center, axes, x, cov, fit, keep, prior,
-                             at_rest, where)
+                             at_rest, where, seg, names_all)
         if zupt is not None:
             intervals, n = zupt
             spans = ", ".join(f"{a:.1f}-{b:.1f} s" for a, b in intervals[:8]) or "none"
             why = "; the recording shows walking steps" if self.options.zero_velocity == "auto" else ""
             sol.notes.append(f"zero velocity stated at {n} times in {len(intervals)} still periods ({spans}){why}")
             sol.metadata["still_intervals"] = intervals
+        if seg is not None:
+            sol.notes.append(f"navigation-frame acceleration bias estimated on {len(seg.segments)} moving segments "
+                             "between rests (absorbs the attitude's gravity leak)")
         return sol
 
     def _solution(self, recording, fixes, t, centered, attitude, center, axes, x, cov, fit: LinearFit, keep,
-                  prior, at_rest, where) -> Solution:
+                  prior, at_rest, where, seg, names_all) -> Solution:
         # σ changes slowly: propagate it at about 25 Hz and interpolate (the quadratic form is most of the cost)
         rate = (len(t) - 1) / (t[-1] - t[0])
-        pos, vel, sig = _core.double_integration_path(t, centered, attitude, x.tolist(),
-                                                      np.ascontiguousarray(cov), GRAVITY.tolist(),
-                                                      max(1, int(rate / 25.0)), np.ascontiguousarray(fixes.t),
+        stride = max(1, int(rate / 25.0))
+        pos, vel, sig = _core.double_integration_path(t, centered, attitude, x[:12].tolist(),
+                                                      np.ascontiguousarray(cov[:12, :12]), GRAVITY.tolist(),
+                                                      stride, np.ascontiguousarray(fixes.t),
                                                       self.options.accel_noise_density)
         pos, vel, sig = pos.T, vel.T, sig.T  # (N, 3) views, each axis contiguous
+        if seg is not None:
+            seg.add_to(t, x[12:], pos, vel)
+            # the segments' own variance and their (negative) covariance with the other unknowns
+            sig[:] = np.sqrt(np.maximum(sig**2 + _segment_variance(t, centered, attitude, cov, seg, stride), 0.0))
         for a in range(3):
             if a not in axes:
                 pos[:, a] = vel[:, a] = sig[:, a] = np.nan
@@ -218,6 +249,13 @@ class DoubleIntegration:
         for (k, a), r in zip(where, fit.residuals[:len(where)], strict=True):
             residuals[k, a] = r
         params = _parameters(x, cov, center, keep, prior, fit)
+        if seg is not None:
+            info = np.ones(len(x))
+            info[keep] = fit.information_from_fixes
+            for i, name in enumerate(seg.names, start=12):
+                params[name] = Parameter(name, float(x[i]), float(np.sqrt(cov[i, i])), "m/s^2", _source(info[i]), 0.0,
+                                         float(prior.sigma[i]), float(info[i]),
+                                         "navigation-frame acceleration bias on a moving segment")
         notes = []
         from_prior = [p.name for p in params.values() if p.source == "prior"]
         if from_prior:
@@ -228,7 +266,7 @@ class DoubleIntegration:
             notes.append(f"axes without any fix coordinate are not estimated (NaN): {', '.join(missing)}")
         return Solution(method=self.name, t=recording.t, position=pos, velocity=vel, position_sigma=sig,
                         fixes=fixes, residuals=residuals, parameters=params, covariance=cov,
-                        parameter_names=NAMES, attitude=attitude, frame_name=fixes.frame_name, notes=notes,
+                        parameter_names=tuple(names_all), attitude=attitude, frame_name=fixes.frame_name, notes=notes,
                         metadata={"chi2": fit.chi2, "dof": fit.dof, "center_m_s2": center.tolist(),
                                   "x": x.tolist(), "start_at_rest": at_rest})
 
@@ -266,10 +304,11 @@ class DoubleIntegration:
         fix in time order, the estimate from the fixes up to it (None until they determine it), with
         a forgetting factor for old fixes. Zero-velocity pseudo-fixes enter at their own times."""
         setup = self._setup(recording, fixes, attitude)
-        prior, unused = setup[5], setup[6]
-        H, y, s, _, row_t, _ = self._system(recording, fixes, setup)
+        unused = setup[6]
+        H, y, s, _, row_t, _, seg, prior = self._system(recording, fixes, setup)
         keep = _estimated(H, prior, unused)
-        names = [n for n, k in zip(NAMES, keep, strict=True) if k]
+        names_all = list(NAMES) + (seg.names if seg else [])
+        names = [n for n, k in zip(names_all, keep, strict=True) if k]
         rls = RecursiveLinear(Prior(prior.mean[keep], prior.sigma[keep]), names, forgetting)
         order = np.argsort(row_t, kind="stable")
         history, done = [], 0
@@ -316,15 +355,34 @@ def parameter_history(history: list[dict], center: np.ndarray) -> dict:
     return out
 
 
+def _segment_variance(t, centered, attitude, cov, seg: SegmentBias, stride: int) -> np.ndarray:
+    """The position variance (N, 3) the segment biases add to the 12-unknown part's: their own and
+    twice their covariance with the model's unknowns — often negative (a fix constrains the sum),
+    so it is not clipped here. Evaluated every `stride` samples and interpolated between."""
+    idx = np.unique(np.append(np.arange(0, len(t), stride), len(t) - 1))
+    te = np.ascontiguousarray(t[idx])
+    rows_p, _, _ = _core.double_integration_rows(t, centered, attitude, te)  # (M, 3, 12)
+    P = seg.basis(te)
+    na = len(seg.axes)
+    out = np.zeros((len(t), 3))
+    c12s, css = cov[:12, 12:], cov[12:, 12:]
+    for j, a in enumerate(seg.axes):
+        S = np.zeros((len(te), len(seg)))
+        S[:, j::na] = P
+        extra = np.einsum("ik,kl,il->i", S, css, S) + 2.0 * np.einsum("ik,kl,il->i", rows_p[:, a, :], c12s, S)
+        out[:, a] = np.interp(t, te, extra)
+    return out
+
+
 def _estimated(H: np.ndarray, prior: Prior, unused: list[int]) -> np.ndarray:
     """Which unknowns are estimated: not on an axis without fixes, and either seen by some fix
     equation or held by a prior (a parallel board's c_y does not enter x-only fixes at all)."""
     seen = np.any(H != 0, axis=0) | prior.has
-    return np.array([seen[i] and i not in unused for i in range(12)])
+    return np.array([seen[i] and i not in unused for i in range(H.shape[1])])
 
 
 def _parameters(x, cov, center, keep, prior, fit) -> dict[str, Parameter]:
-    info = np.ones(12)
+    info = np.ones(len(x))
     info[keep] = fit.information_from_fixes
     out = {}
     for j, a in enumerate(AXES):
