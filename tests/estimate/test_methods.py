@@ -94,3 +94,21 @@ def test_run_on_a_simulated_board_log_with_origin_and_sensor_errors_over_time(tm
     html = (out / "report.html").read_text()
     assert 'id="sensor-errors"' in html  # the ongoing calibration after each fix
     assert run([*args[:-3], "--origin", "47.3", "-o", str(out)]) == 2
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_thesis_walk_with_the_thesis_board_within_a_metre(tmp_path, seed):
+    """The thesis's own test (DIGEST ch. 6): 10 m along x and back in 38 s, fixes at the start,
+    at 16 s and at the end, the 2006 board's sensors simulated with their errors, the attitude
+    estimated (not the truth). The thesis's path peaked at 30 m; the target is 1 m."""
+    from navinterp.sim import presets
+
+    sc = presets.scenario("thesis-walk")
+    res = presets.run(sc, seed=seed)
+    presets.write(res, tmp_path)
+    rec = navinterp.read(tmp_path / "board.log", rate=sc.rate_hz).recording
+    fixes = navinterp.read_fixes(tmp_path / "fixes.csv")
+    sol = interpolate(rec, fixes, "auto")
+    assert sol.method == "free-double"
+    err = np.linalg.norm((sol.position - res.truth.p)[:, :2], axis=1)
+    assert err.max() < 1.0  # measured 0.79 m median over 20 seeds (benchmarks/bench_accuracy.py)
