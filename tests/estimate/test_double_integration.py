@@ -43,8 +43,8 @@ def test_free_double_with_true_attitude_meets_the_thesis_target(thesis_walk):
     # the tilt, and the zero-velocity pseudo-fixes of the walker's rests compete with them; all
     # residuals stay within 2 σ of the fixes' 5 cm
     assert np.abs(sol.residuals[:, :2]).max() < 0.1
-    # the scale factors the fixes determine are near the simulated 1/(1 + scale error)
-    assert sol.parameters["scale_x"].source == "fixes"
+    # along-track scale: mostly from the fixes (the segment biases share their information)
+    assert sol.parameters["scale_x"].information > 0.8
     assert sol.parameters["scale_z"].source == "prior"
     assert any("scale_z" in n for n in sol.notes)
     # the uncertainty is reported per sample, smallest at the fixes

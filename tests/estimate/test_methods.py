@@ -111,4 +111,19 @@ def test_thesis_walk_with_the_thesis_board_within_a_metre(tmp_path, seed):
     sol = interpolate(rec, fixes, "auto")
     assert sol.method == "free-double"
     err = np.linalg.norm((sol.position - res.truth.p)[:, :2], axis=1)
-    assert err.max() < 1.0  # measured 0.79 m median over 20 seeds (benchmarks/bench_accuracy.py)
+    assert err.max() < 1.0  # measured 0.40 m median over 20 seeds, worst 0.71 (benchmarks/bench_accuracy.py)
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_thesis_walk_with_a_modern_mems_imu_within_30_cm(tmp_path, seed):
+    """The same walk with a modern MEMS IMU at 100 Hz (read back from its generic CSV): 0.3 m."""
+    from navinterp.sim import presets
+
+    sc = presets.scenario("thesis-walk-mems")
+    res = presets.run(sc, seed=seed)
+    presets.write(res, tmp_path)
+    rec = navinterp.read(tmp_path / "imu.csv").recording
+    fixes = navinterp.read_fixes(tmp_path / "fixes.csv")
+    sol = interpolate(rec, fixes, "auto")
+    err = np.linalg.norm((sol.position - res.truth.p)[:, :2], axis=1)
+    assert err.max() < 0.3  # measured 0.266 m median over 20 seeds, worst 0.280

@@ -57,11 +57,11 @@ class Options:
     # rests by the accelerometer alone, so that turning round on the spot counts: True, False, or
     # "auto" = when walking (a walker's steady accelerometer means standing, however the board turns)
     zero_velocity_while_turning: bool | str = "auto"
-    # a navigation-frame acceleration bias per moving segment between rests (the attitude's tilt
-    # error leaks gravity; the rests' zero velocity makes each segment's leak observable):
+    # a navigation-frame acceleration bias (constant and rate) per moving segment between rests
+    # (the attitude's tilt error leaks gravity; the rests' zero velocity and fixes make it observable):
     # True, False, or "auto" = whenever zero velocity is stated at two or more rests
     segment_bias: bool | str = "auto"
-    segment_bias_sigma_m_s2: float = 0.34  # prior std: g · 2°, a 2° tilt error
+    segment_bias_sigma_m_s2: float = 0.34  # prior std: g · 2°, a 2° tilt error (its rate: that over the segment)
     accel_noise_density: float = 2.5e-3  # (m/s²)/√Hz, white noise for the path's σ between fixes (ADXL320: 250 µg/√Hz)
 
 
@@ -187,14 +187,14 @@ class DoubleIntegration:
             o = self.options
             if (o.segment_bias == "auto" and len(rests) >= 2) or o.segment_bias is True:
                 seg = SegmentBias.between(rests)
-                seg = SegmentBias(seg.segments, tuple(a for a in seg.axes if a in axes))
+                seg = SegmentBias(seg.segments, tuple(a for a in seg.axes if a in axes), seg.order)
         if seg is not None and len(seg):
             n_fix = len(where)
             row_axis = np.concatenate([[a for _, a in where], np.tile(axes, (len(y) - n_fix) // len(axes))])
             is_velocity = np.arange(len(y)) >= n_fix
             H = np.hstack([H, seg.columns(row_t, row_axis, is_velocity)])
             prior = Prior(np.concatenate([prior.mean, np.zeros(len(seg))]),
-                          np.concatenate([prior.sigma, np.full(len(seg), self.options.segment_bias_sigma_m_s2)]))
+                          np.concatenate([prior.sigma, seg.prior_sigma(self.options.segment_bias_sigma_m_s2)]))
         else:
             seg = None
         return H, y, s, where, row_t, zupt, seg, prior
@@ -252,10 +252,11 @@ class DoubleIntegration:
         if seg is not None:
             info = np.ones(len(x))
             info[keep] = fit.information_from_fixes
-            for i, name in enumerate(seg.names, start=12):
-                params[name] = Parameter(name, float(x[i]), float(np.sqrt(cov[i, i])), "m/s^2", _source(info[i]), 0.0,
+            for i, (name, unit) in enumerate(zip(seg.names, seg.units, strict=True), start=12):
+                what = "rate of the " if "rate" in name else ""
+                params[name] = Parameter(name, float(x[i]), float(np.sqrt(cov[i, i])), unit, _source(info[i]), 0.0,
                                          float(prior.sigma[i]), float(info[i]),
-                                         "navigation-frame acceleration bias on a moving segment")
+                                         f"{what}navigation-frame acceleration bias on a moving segment")
         notes = []
         from_prior = [p.name for p in params.values() if p.source == "prior"]
         if from_prior:

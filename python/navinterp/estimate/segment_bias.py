@@ -1,16 +1,18 @@
-"""A navigation-frame acceleration bias, constant on each moving segment between two rests.
+"""A navigation-frame acceleration bias on each moving segment between two rests: a constant and
+a rate (it may drift linearly within the segment).
 
 Why: a free-moving board's attitude is never exact; a tilt error of θ leaks g·θ of gravity into the
 horizontal acceleration (0.17 m/s² per degree), and it changes as the filter is pulled between
 rests. Body-frame offsets cannot absorb it once the board turns. Between two rests, though, the
 velocity is known to start and end at zero (the zero-velocity pseudo-fixes) — exactly what makes a
-segment's mean leak observable. So each segment k = (a, b) gets an unknown b_k per horizontal
-axis (ENU x, y), entering the position as b_k·P_k(t) and the velocity as b_k·V_k(t):
+segment's mean leak observable, and the position fix at a rest its drift. So each segment
+k = (a, b), L = b − a, gets unknowns b_k (m/s²) and r_k (m/s³) per horizontal axis (ENU x, y): the
+acceleration error b_k + r_k·(t − a) inside the segment, entering the position and velocity as
 
-    P_k(t) = 0 (t ≤ a),  (t − a)²/2 (a < t ≤ b),  (b − a)²/2 + (b − a)(t − b) (t > b)
-    V_k(t) = 0,          t − a,                   b − a
+    b_k:  P = (t − a)²/2,  V = t − a          inside; L²/2 + L·(t − b),  L        after
+    r_k:  P = (t − a)³/6,  V = (t − a)²/2     inside; L³/6 + L²/2·(t − b), L²/2  after
 
-Linear, like every other unknown of the double-integration model.
+(0 before the segment). Linear, like every other unknown of the double-integration model.
 """
 
 from __future__ import annotations
@@ -26,28 +28,48 @@ HORIZONTAL = (0, 1)
 class SegmentBias:
     segments: tuple[tuple[float, float], ...]  # (start, end) s of each moving segment
     axes: tuple[int, ...] = HORIZONTAL
+    order: int = 1  # 0: a constant per segment; 1: a constant and a rate
 
     @classmethod
-    def between(cls, rests: list[tuple[float, float]]) -> SegmentBias:
+    def between(cls, rests: list[tuple[float, float]], order: int = 1) -> SegmentBias:
         """The moving segments between consecutive rests (start, end) s."""
-        return cls(tuple((rests[i][1], rests[i + 1][0]) for i in range(len(rests) - 1)))
+        return cls(tuple((rests[i][1], rests[i + 1][0]) for i in range(len(rests) - 1)), order=order)
+
+    @property
+    def terms(self) -> list[tuple[int, int]]:
+        """(segment, degree) of each basis function, in column order."""
+        return [(k, d) for k in range(len(self.segments)) for d in range(self.order + 1)]
 
     @property
     def names(self) -> list[str]:
-        return [f"accel_bias_seg{k}_{'xyz'[a]}" for k in range(len(self.segments)) for a in self.axes]
+        kinds = ("accel_bias", "accel_bias_rate")
+        return [f"{kinds[d]}_seg{k}_{'xyz'[a]}" for k, d in self.terms for a in self.axes]
+
+    @property
+    def units(self) -> list[str]:
+        return [("m/s^2", "m/s^3")[d] for _, d in self.terms for _ in self.axes]
 
     def __len__(self) -> int:
-        return len(self.segments) * len(self.axes)
+        return len(self.terms) * len(self.axes)
+
+    def prior_sigma(self, sigma_m_s2: float) -> np.ndarray:
+        """Prior std per unknown: `sigma_m_s2` for a constant, `sigma_m_s2 / L` for a rate (at
+        most that much change over the segment)."""
+        out = [sigma_m_s2 / (self.segments[k][1] - self.segments[k][0]) ** d for k, d in self.terms]
+        return np.repeat(out, len(self.axes))
 
     def basis(self, t: np.ndarray, velocity: bool = False) -> np.ndarray:
-        """(len(t), number of segments): P_k(t), or V_k(t) with `velocity`."""
+        """(len(t), number of terms): each term's position (or, with `velocity`, velocity) at `t`."""
         t = np.asarray(t, dtype=float)[:, None]
-        a = np.array([s[0] for s in self.segments])[None, :]
-        b = np.array([s[1] for s in self.segments])[None, :]
-        inside = np.clip(t - a, 0.0, b - a)
+        k = np.array([k for k, _ in self.terms])
+        d = np.array([d for _, d in self.terms])[None, :]
+        a = np.array([self.segments[i][0] for i in k])[None, :]
+        b = np.array([self.segments[i][1] for i in k])[None, :]
+        inside = np.clip(t - a, 0.0, b - a)  # time spent in the segment so far
+        after = np.maximum(t - b, 0.0)
         if velocity:
-            return inside
-        return inside**2 / 2 + (b - a) * np.maximum(t - b, 0.0)
+            return np.where(d == 0, inside, inside**2 / 2)
+        return np.where(d == 0, inside**2 / 2 + (b - a) * after, inside**3 / 6 + (b - a) ** 2 / 2 * after)
 
     def columns(self, t: np.ndarray, axis: np.ndarray, velocity: np.ndarray) -> np.ndarray:
         """Design columns (rows, len(self)) for equation rows at times `t` on navigation `axis`,
@@ -61,7 +83,7 @@ class SegmentBias:
         return out
 
     def add_to(self, t: np.ndarray, b: np.ndarray, position: np.ndarray, velocity: np.ndarray) -> None:
-        """Add the segments' contribution for biases `b` (len(self)) to (N, 3) position/velocity."""
+        """Add the segments' contribution for unknowns `b` (len(self)) to (N, 3) position/velocity."""
         P, V = self.basis(t), self.basis(t, velocity=True)
         na = len(self.axes)
         for j, a in enumerate(self.axes):
