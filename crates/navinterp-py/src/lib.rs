@@ -362,6 +362,53 @@ fn double_integration_path<'py>(
 /// Design rows (M×3×12 position, M×3×12 velocity) and τ (M).
 type DesignRows<'py> = (Bound<'py, PyArray3<f64>>, Bound<'py, PyArray3<f64>>, Bound<'py, PyArray1<f64>>);
 
+/// The attitude filter's per-sample inputs and start, converted once for both filter bindings.
+struct FilterArrays {
+    t: Vec<f64>,
+    gyro: Vec<[f64; 3]>,
+    accel: Vec<[f64; 3]>,
+    mag: Option<Vec<[f64; 3]>>,
+    mag_weight: Option<Vec<f64>>,
+    q0: Quaternion,
+    b0: [f64; 3],
+}
+
+impl FilterArrays {
+    fn new(
+        t: &PyReadonlyArray1<'_, f64>,
+        gyro: &PyReadonlyArray2<'_, f64>,
+        accel: &PyReadonlyArray2<'_, f64>,
+        mag: &Option<PyReadonlyArray2<'_, f64>>,
+        mag_weight: &Option<PyReadonlyArray1<'_, f64>>,
+        q0: &[f64],
+        b0: &[f64],
+    ) -> PyResult<Self> {
+        let q = vec_n::<4>(q0, "q0")?;
+        Ok(FilterArrays {
+            t: t.as_array().to_vec(),
+            gyro: rows3(gyro, "gyro")?,
+            accel: rows3(accel, "accel")?,
+            mag: match mag {
+                Some(m) => Some(rows3(m, "mag")?),
+                None => None,
+            },
+            mag_weight: mag_weight.as_ref().map(|w| w.as_array().to_vec()),
+            q0: Quaternion::new(q[0], q[1], q[2], q[3]),
+            b0: vec_n::<3>(b0, "b0")?,
+        })
+    }
+
+    fn inputs(&self) -> att_filter::Inputs<'_> {
+        att_filter::Inputs {
+            t: &self.t,
+            gyro: &self.gyro,
+            accel: &self.accel,
+            mag: self.mag.as_deref(),
+            mag_weight: self.mag_weight.as_deref(),
+        }
+    }
+}
+
 /// Attitude (N×4), gyro offset (N×3) and accelerometer weight (N) of the attitude filter.
 type AttitudeOut<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>);
 
@@ -394,16 +441,7 @@ fn attitude_filter<'py>(
     bias_limit: f64,
     min_horizontal: f64,
 ) -> PyResult<AttitudeOut<'py>> {
-    let tv = t.as_array().to_vec();
-    let g = rows3(&gyro, "gyro")?;
-    let a = rows3(&accel, "accel")?;
-    let m = match &mag {
-        Some(m) => Some(rows3(m, "mag")?),
-        None => None,
-    };
-    let w = mag_weight.as_ref().map(|w| w.as_array().to_vec());
-    let q = vec_n::<4>(&q0, "q0")?;
-    let b = vec_n::<3>(&b0, "b0")?;
+    let arrays = FilterArrays::new(&t, &gyro, &accel, &mag, &mag_weight, &q0, &b0)?;
     let options = att_filter::FilterOptions {
         kp_acc,
         kp_mag,
@@ -416,11 +454,7 @@ fn attitude_filter<'py>(
         min_horizontal,
     };
     let out = py
-        .detach(|| {
-            let inputs =
-                att_filter::Inputs { t: &tv, gyro: &g, accel: &a, mag: m.as_deref(), mag_weight: w.as_deref() };
-            att_filter::run(&inputs, Quaternion::new(q[0], q[1], q[2], q[3]), b, &options)
-        })
+        .detach(|| att_filter::run(&arrays.inputs(), arrays.q0, arrays.b0, &options))
         .map_err(|e| PyValueError::new_err(e.to_string()))?;
     let n = out.q.len();
     let qs: Vec<f64> = out.q.iter().flat_map(|q| [q.w, q.x, q.y, q.z]).collect();
@@ -489,21 +523,12 @@ fn attitude_smoother<'py>(
     bias_limit: f64,
     min_horizontal: f64,
 ) -> PyResult<Bound<'py, PyTuple>> {
-    let tv = t.as_array().to_vec();
-    let g = rows3(&gyro, "gyro")?;
-    let a = rows3(&accel, "accel")?;
-    let m = match &mag {
-        Some(m) => Some(rows3(m, "mag")?),
-        None => None,
-    };
-    let w = mag_weight.as_ref().map(|w| w.as_array().to_vec());
+    let arrays = FilterArrays::new(&t, &gyro, &accel, &mag, &mag_weight, &q0, &b0)?;
     let still = acc_still.as_array().to_vec();
     let bias = match &bias {
         Some(b) => Some(rows3(b, "bias")?),
         None => None,
     };
-    let q = vec_n::<4>(&q0, "q0")?;
-    let b = vec_n::<3>(&b0, "b0")?;
     let options = att_filter::FilterOptions {
         kp_acc,
         kp_mag,
@@ -517,10 +542,8 @@ fn attitude_smoother<'py>(
     };
     let out = py
         .detach(|| {
-            let inputs =
-                att_filter::Inputs { t: &tv, gyro: &g, accel: &a, mag: m.as_deref(), mag_weight: w.as_deref() };
             let aid = att_filter::Aiding { acc_still: Some(&still), kp_still, bias: bias.as_deref() };
-            att_smoother::smooth(&inputs, &aid, Quaternion::new(q[0], q[1], q[2], q[3]), b, &options, eps)
+            att_smoother::smooth(&arrays.inputs(), &aid, arrays.q0, arrays.b0, &options, eps)
         })
         .map_err(|e| PyValueError::new_err(e.to_string()))?;
     let n = out.q.len();
