@@ -50,11 +50,7 @@ def write_figures(solution: Solution, directory: str | Path, reference: Referenc
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.set_title(f"{sol.method}, {sol.frame_name}")
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    out.append(d / "plan.png")
-    fig.savefig(out[-1], dpi=dpi)
-    plt.close(fig)
+    out.append(_finish(fig, ax, d / "plan.png", dpi))
     if reference is not None and reference.position is not None:
         e = reference_errors(sol, reference)
         st = error_statistics(e, sol)["all"]
@@ -67,9 +63,16 @@ def write_figures(solution: Solution, directory: str | Path, reference: Referenc
         ax.set_xlabel("t [s]")
         ax.set_ylabel("error [m]")
         ax.set_title(f"RMS {st['rms']:.3g} m, median {st['median']:.3g} m, max {st['max']:.3g} m")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8)
-        out.append(d / "error.png")
-        fig.savefig(out[-1], dpi=dpi)
-        plt.close(fig)
+        out.append(_finish(fig, ax, d / "error.png", dpi))
     return out
+
+
+def _finish(fig, ax, path: Path, dpi: int) -> Path:
+    """Grid, legend, save as PNG, close: the same for every figure."""
+    import matplotlib.pyplot as plt
+
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return path
