@@ -1,17 +1,29 @@
 """Speed of the heading-integration methods and the baselines on long synthetic recordings.
 
-Prints, per method and size: wall time of a whole fit (the O(N) cumulative sums, the LM
-iterations on the fix rows, the path and its σ at every sample), the number of model evaluations,
-and samples/s = N / (fit time / evaluations), i.e. samples processed per iteration-equivalent,
-beside N / fit time (the whole fit). Run: python benchmarks/bench_heading_methods.py [N ...]
+Prints, per method and size (best of `--repeat` fits after a warm-up):
+
+- `fit s`: wall time of a whole fit: the one-off O(N) work (trigonometry of the heading, the
+  cumulative sums S_j, the path, velocity and σ at every sample) plus the Levenberg–Marquardt
+  iterations;
+- `LM s` and `evals`: the time spent inside `scipy.optimize.least_squares` (every call, including
+  the second one after a branch flip) and its model evaluations. An evaluation works on the fix
+  rows only (the sums S_j hold the model at every sample), so it costs O(fixes), not O(N);
+- `M/s fit` = N / fit s (whole fit);
+- `M/s per iter` = N × evals / fit s: samples per model evaluation, charging the whole fit to the
+  evaluations (what a fit that re-evaluated the model at every sample would have to reach per
+  iteration; the issue's target is >= 2 M samples/s per iteration);
+- `M/s in LM` = N × evals / LM s: the same, charging only the time inside the iterations.
+
+Run: python benchmarks/bench_heading_methods.py [--repeat R] [N ...]
 """
 
 from __future__ import annotations
 
-import sys
+import argparse
 import time
 
 import numpy as np
+import scipy.optimize
 
 from navinterp.estimate.baselines import DeadReckoningLinear, RotateScale, StraightLine
 from navinterp.estimate.heading_integration import HeadingIntegration, HeadingOptions
@@ -34,8 +46,30 @@ def synthetic(n: int, rate: float = 100.0, n_fixes: int = 60, seed: int = 0):
     return rec, fixes, psi
 
 
-def main(sizes):
-    print(f"{'method':34s} {'N':>10s} {'fit s':>8s} {'evals':>6s} {'Msamples/s/iter':>16s} {'Msamples/s fit':>15s}")
+class _LMTimer:
+    """Wraps scipy.optimize.least_squares (the heading methods import it at each fit): time and
+    model evaluations of every call."""
+
+    def __init__(self):
+        self.inner = scipy.optimize.least_squares
+        self.seconds, self.nfev = 0.0, 0
+
+    def __call__(self, *args, **kwargs):
+        t0 = time.perf_counter()
+        res = self.inner(*args, **kwargs)
+        self.seconds += time.perf_counter() - t0
+        self.nfev += int(res.nfev)
+        return res
+
+    def reset(self):
+        self.seconds, self.nfev = 0.0, 0
+
+
+def main(sizes, repeat):
+    timer = _LMTimer()
+    scipy.optimize.least_squares = timer
+    print(f"{'method':36s} {'N':>9s} {'fit s':>7s} {'LM s':>8s} {'evals':>5s} {'M/s fit':>8s} "
+          f"{'M/s per iter':>12s} {'M/s in LM':>10s}")
     for n in sizes:
         rec, fixes, psi = synthetic(n)
         methods = [(f"heading-integration ({m})", HeadingIntegration(HeadingOptions(speed=m))) for m in
@@ -43,12 +77,24 @@ def main(sizes):
         methods += [(m.name, m) for m in (StraightLine(), DeadReckoningLinear(), RotateScale())]
         for label, m in methods:
             m.fit(rec, fixes, heading=psi)  # warm-up
-            t0 = time.perf_counter()
-            sol = m.fit(rec, fixes, heading=psi)
-            dt = time.perf_counter() - t0
-            evals = int(sol.metadata.get("nfev", 1))
-            print(f"{label:34s} {n:10d} {dt:8.3f} {evals:6d} {n * evals / dt / 1e6:16.1f} {n / dt / 1e6:15.2f}")
+            best = None
+            for _ in range(repeat):
+                timer.reset()
+                t0 = time.perf_counter()
+                m.fit(rec, fixes, heading=psi)
+                run = (time.perf_counter() - t0, timer.seconds, timer.nfev)
+                best = run if best is None or run[0] < best[0] else best
+            dt, lm, evals = best
+            if evals:
+                print(f"{label:36s} {n:9d} {dt:7.3f} {lm:8.4f} {evals:5d} {n / dt / 1e6:8.2f} "
+                      f"{n * evals / dt / 1e6:12.2f} {n * evals / lm / 1e6:10.0f}")
+            else:  # no iterations: a closed-form baseline
+                print(f"{label:36s} {n:9d} {dt:7.3f} {'-':>8s} {'-':>5s} {n / dt / 1e6:8.2f} {'-':>12s} {'-':>10s}")
 
 
 if __name__ == "__main__":
-    main([int(a) for a in sys.argv[1:]] or [1_000_000, 4_000_000])
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("sizes", nargs="*", type=int, default=[1_000_000, 4_000_000])
+    ap.add_argument("--repeat", type=int, default=3, help="fits per method and size; the fastest is shown")
+    args = ap.parse_args()
+    main(args.sizes, args.repeat)

@@ -12,8 +12,10 @@ from navinterp.estimate.baselines import (
     DeadReckoningLinear,
     RotateScale,
     StraightLine,
+    bridge_variance,
     dead_reckon,
     heading_from_attitude,
+    unwrap,
 )
 from navinterp.estimate.double_integration import TooFewFixesError
 from navinterp.model import Channel, Fixes, Recording
@@ -132,3 +134,29 @@ def test_ms_indoor_straight_line(datasets, parity, measured):
         s = m.fit(r, use)
         e = float(np.median(np.hypot(*(s.position_at(held.t)[:, :2] - held.position[:, :2]).T)))
         assert e < min(med, 1.6), m.name
+
+
+def test_bridge_variance_gap_by_gap_equals_the_per_sample_formula():
+    """q·(t−a)(b−t)/(b−a) between fixes a, b and q·|t − nearest fix| outside, also with a fix on a
+    sample, two fixes in one gap of the samples, and fixes outside the samples."""
+    t = np.linspace(0.0, 10.0, 1001)
+    ft = np.array([-1.0, 0.5, 2.0, 2.004, 2.0055, 7.0, 12.0])
+    q = 0.3
+    v = bridge_variance(t, ft, q)
+    j = np.searchsorted(ft, t, side="right") - 1
+    a, b = ft[j], ft[j + 1]
+    np.testing.assert_allclose(v, q * (t - a) * (b - t) / (b - a), rtol=1e-12, atol=1e-15)
+    ft2 = np.array([1.0, 4.0])
+    expected = np.where(t < 1.0, q * (1.0 - t), np.where(t >= 4.0, q * (t - 4.0), q * (t - 1.0) * (4.0 - t) / 3.0))
+    np.testing.assert_allclose(bridge_variance(t, ft2, q), expected, rtol=1e-12, atol=1e-15)
+    many = np.linspace(-0.5, 10.5, 1500)  # the per-sample path for many fixes gives the same
+    j = np.searchsorted(many, t, side="right") - 1
+    np.testing.assert_allclose(bridge_variance(t, many, q),
+                               q * (t - many[j]) * (many[j + 1] - t) / (many[j + 1] - many[j]), rtol=1e-12)
+
+
+def test_unwrap_returns_a_continuous_heading_as_it_is():
+    psi = np.linspace(0.0, 20.0, 500)
+    assert unwrap(psi) is psi
+    wrapped = np.angle(np.exp(1j * psi))
+    np.testing.assert_allclose(unwrap(wrapped), psi, atol=1e-12)

@@ -180,3 +180,33 @@ def test_baseline_options_pass_through(datasets):
     r, use, held = withheld_split(datasets, MS, 0)
     sol = DeadReckoningLinear(BaselineOptions(forward_axis=1, speed_m_s=1.0)).fit(r, use)
     assert median_withheld(sol, held) < 1.5  # measured 1.24
+
+
+@pytest.mark.parametrize(("speed", "current"), [("constant", False), ("accelerometer", True)])
+def test_blockwise_outputs_match_the_per_sample_jacobian(monkeypatch, speed, current):
+    """The path, velocity and σ are computed in blocks from the sums (σ² = J C Jᵀ with J linear in
+    the sums); they must equal the model and its Jacobian evaluated at every sample directly, also
+    across block edges (blocks of 7 samples here)."""
+    import navinterp.estimate.heading_integration as hi
+
+    monkeypatch.setattr(hi, "CHUNK", 7)
+    _, rec, fixes, psi = simulated("trolley")
+    sol = HeadingIntegration(HeadingOptions(speed=speed, current=current)).fit(rec, fixes, heading=psi)
+    t = rec.t
+    cols = HeadingIntegration(HeadingOptions(speed=speed))._basis(rec, None)[0]
+    B = np.column_stack([np.broadcast_to(c, t.shape) for c in cols])
+    cs = np.column_stack([np.cos(psi[:-1]), np.sin(psi[:-1])]) * np.diff(t)[:, None]
+    S = np.zeros((B.shape[1], len(t), 2))
+    S[:, 1:] = np.cumsum(B[:-1].T[:, :, None] * cs[None], axis=1)
+    model = hi._HeadingModel(S, t - t[0], current)
+    x = np.array([sol.parameters[n].value for n in sol.parameter_names])
+    np.testing.assert_allclose(sol.position[:, :2], model.position(x), rtol=0, atol=1e-9)
+    J = model.jacobian(x)
+    var = np.einsum("nap,pq,naq->na", J, sol.covariance, J)
+    bridge = hi.bridge_variance(t, fixes.t, sol.metadata["path_noise_m2_s"])
+    np.testing.assert_allclose(sol.position_sigma[:, :2], np.sqrt(var + bridge[:, None]), rtol=1e-9)
+    _, d, th, c = model.split(x)
+    u = B @ th
+    np.testing.assert_allclose(sol.velocity[:, 0], u * np.cos(psi + d) + c[0], rtol=0, atol=1e-9)
+    np.testing.assert_allclose(sol.velocity[:, 1], u * np.sin(psi + d) + c[1], rtol=0, atol=1e-9)
+    assert np.isnan(sol.velocity[:, 2]).all()

@@ -104,7 +104,17 @@ def resolve_heading(recording: Recording, heading: np.ndarray | None, forward_ax
         raise NavinterpError(f"{method}: heading must have shape ({len(recording)},), got {psi.shape}")
     if not np.all(np.isfinite(psi)):
         raise NavinterpError(f"{method}: heading is not finite at sample {int(np.flatnonzero(~np.isfinite(psi))[0])}")
-    return np.unwrap(psi), "heading given by the caller"
+    return unwrap(psi), "heading given by the caller"
+
+
+def unwrap(psi: np.ndarray) -> np.ndarray:
+    """`np.unwrap(psi)`, without its five temporaries when no step reaches π (a heading that is
+    already continuous, the usual case for a given heading): then it is `psi` itself."""
+    step = np.subtract(psi[1:], psi[:-1])
+    np.abs(step, out=step)
+    if step.size == 0 or step.max() < np.pi:
+        return psi
+    return np.unwrap(psi)
 
 
 def resolve_speed(recording: Recording, speed: float | None, channel: str, method: str) -> tuple[np.ndarray, str]:
@@ -124,8 +134,14 @@ def dead_reckon(t: np.ndarray, speed: np.ndarray, psi: np.ndarray) -> np.ndarray
     """Horizontal dead-reckoned displacement (N, 2) from the first sample: Σ_{i<k} u_i·(cos ψ_i,
     sin ψ_i)·Δt_i (rectangle rule, cumulative sums)."""
     dt = np.diff(t)
-    step = (speed[:-1] * dt)[:, None] * np.column_stack([np.cos(psi[:-1]), np.sin(psi[:-1])])
-    return np.vstack([np.zeros((1, 2)), np.cumsum(step, axis=0)])
+    ds = speed[:-1] * dt
+    out = np.empty((len(t), 2))
+    out[0] = 0.0
+    for a, f in enumerate((np.cos, np.sin)):
+        step = f(psi[:-1])
+        step *= ds
+        np.cumsum(step, out=out[1:, a])
+    return out
 
 
 def fix_sigma(fixes: Fixes, default: float) -> np.ndarray:
@@ -180,16 +196,30 @@ def _interp_with_sigma(t, ft, fv, fs):
 
 def bridge_variance(t: np.ndarray, ft: np.ndarray, q: float) -> np.ndarray:
     """Variance of a random walk of intensity q (m²/s per axis) pinned at the fix times: q·(t−a)(b−t)/(b−a)
-    between fixes a, b; q·(time to the nearest fix) before the first and after the last."""
+    between fixes a, b; q·(time to the nearest fix) before the first and after the last. `t` increasing
+    (a recording's time), `ft` sorted."""
     out = np.empty(len(t))
-    j = np.searchsorted(ft, t, side="right") - 1
-    before, after = j < 0, j >= len(ft) - 1
-    out[before] = q * (ft[0] - t[before])
-    out[after] = q * (t[after] - ft[-1])
-    mid = ~(before | after)
-    a, b = ft[j[mid]], ft[j[mid] + 1]
-    out[mid] = q * (t[mid] - a) * (b - t[mid]) / (b - a)
-    return np.maximum(out, 0.0)
+    if len(ft) > 1000:  # many fixes: per sample
+        j = np.searchsorted(ft, t, side="right") - 1
+        before, after = j < 0, j >= len(ft) - 1
+        out[before] = q * (ft[0] - t[before])
+        out[after] = q * (t[after] - ft[-1])
+        mid = ~(before | after)
+        a, b = ft[j[mid]], ft[j[mid] + 1]
+        out[mid] = q * (t[mid] - a) * (b - t[mid]) / (b - a)
+        return np.maximum(out, 0.0)
+    # t increasing: the samples of each gap are one slice, so no per-sample index arrays
+    edge = np.searchsorted(t, ft, side="left")  # first sample at or after each fix
+    np.multiply(ft[0] - t[:edge[0]], q, out=out[:edge[0]])
+    for k in range(len(ft) - 1):
+        a, b, sl = ft[k], ft[k + 1], slice(edge[k], edge[k + 1])
+        if sl.start < sl.stop:
+            v = np.subtract(t[sl], a, out=out[sl])
+            v *= q
+            v *= b - t[sl]
+            v /= b - a
+    np.multiply(t[edge[-1]:] - ft[-1], q, out=out[edge[-1]:])
+    return np.maximum(out, 0.0, out=out)
 
 
 def _residuals(fixes: Fixes, t: np.ndarray, pos: np.ndarray) -> np.ndarray:

@@ -117,6 +117,104 @@ class _HeadingModel:
         return J
 
 
+def _ones(n: int) -> np.ndarray:
+    """A read-only column of n ones that costs no memory (zero stride)."""
+    return np.broadcast_to(np.float64(1.0), (n,))
+
+
+def _is_one(col: np.ndarray) -> bool:
+    return col.strides == (0,) and float(col[0]) == 1.0
+
+
+CHUNK = 1 << 14  # samples per block of the per-sample outputs (their temporaries stay in the cache)
+
+
+def _speed_sums(t: np.ndarray, trig: tuple[np.ndarray, np.ndarray], cols: list[np.ndarray]) -> np.ndarray:
+    """S_j(k) = Σ_{i<k} B_ij·(cos ψ_i, sin ψ_i)·Δt_i at every sample, (m, 2, N): one product and one
+    float64 cumulative sum per column and axis, written in place (no (m, N, 2) temporaries)."""
+    n = len(t)
+    dt = np.diff(t)
+    S = np.empty((len(cols), 2, n))
+    S[:, :, 0] = 0.0
+    tmp = np.empty(n - 1)
+    for a in (0, 1):
+        base = np.multiply(trig[a][:-1], dt, out=tmp if len(cols) == 1 and _is_one(cols[0]) else None)
+        for j, col in enumerate(cols):
+            if _is_one(col):
+                np.cumsum(base, out=S[j, a, 1:])
+            else:
+                np.multiply(col[:-1], base, out=tmp)
+                np.cumsum(tmp, out=S[j, a, 1:])
+    return S
+
+
+def _jacobian_maps(x: np.ndarray, m: int, current: bool) -> list[np.ndarray]:
+    """Per axis a, the (P, k) matrix L_a with ∂p_a/∂x = L_a·w at a sample, w = (1, S_0x, S_0y, …,
+    S_(m−1)x, S_(m−1)y[, τ]): the Jacobian is linear in the sums, so a block of its rows is one small
+    matrix product instead of an (N, 2, P) array."""
+    d, th = x[2], x[3:3 + m]
+    cd, sd = np.cos(d), np.sin(d)
+    k = 1 + 2 * m + (1 if current else 0)
+    maps = []
+    for a in (0, 1):
+        L = np.zeros((len(x), k))
+        L[a, 0] = 1.0  # s0
+        for j in range(m):
+            # ∂p/∂δ = R'(δ)·Σθ_j S_j, ∂p/∂θ_j = R(δ)·S_j (rows of R' = [[−s, −c], [c, −s]], R = [[c, −s], [s, c]])
+            rd, rr = ((-sd, -cd), (cd, -sd)) if a == 0 else ((cd, -sd), (sd, cd))
+            L[2, 1 + 2 * j], L[2, 2 + 2 * j] = rd[0] * th[j], rd[1] * th[j]
+            L[3 + j, 1 + 2 * j], L[3 + j, 2 + 2 * j] = rr
+        if current:
+            L[3 + m + a, k - 1] = 1.0  # c·τ
+        maps.append(L)
+    return maps
+
+
+def _path_outputs(t, S, cols, trig, x, cov, current, bridge):
+    """Position, velocity (x, y; z left for the caller) and σ (x, y) at every sample, in blocks of
+    `CHUNK` samples: p = s0 + R(δ)·Σθ_j S_j + c·τ, v = (Σθ_j B_j)·(cos(ψ+δ), sin(ψ+δ)) + c (the
+    angle sum from the cos ψ, sin ψ of the sums), σ² = J_a C J_aᵀ + the random walk `bridge`, with
+    J_a = L_a·w (`_jacobian_maps`). (Expanding σ² as one quadratic form wᵀ L_aᵀ C L_a w would be
+    cheaper but loses digits: S and τ reach 10⁴ while σ² is small.)"""
+    n, m = len(t), len(cols)
+    s0, d, th = x[:2], x[2], x[3:3 + m]
+    c = x[3 + m:5 + m] if current else np.zeros(2)
+    cd, sd = np.cos(d), np.sin(d)
+    maps = [(L[:, 1:], L[:, :1]) for L in _jacobian_maps(x, m, current)]
+    pos, vel, sig = np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3))
+    vel[:, 2] = np.nan
+    t0 = t[0]
+    Sw = S.reshape(2 * m, n)  # rows S_0x, S_0y, S_1x, …
+    k = Sw.shape[0] + (1 if current else 0)
+    W = np.empty((k, CHUNK))
+    for lo in range(0, n, CHUNK):
+        hi = min(n, lo + CHUNK)
+        sl, w = slice(lo, hi), W[:, :hi - lo]
+        w[:2 * m] = Sw[:, sl]
+        tau = np.subtract(t[sl], t0, out=w[-1]) if current else None
+        vx, vy = th[0] * S[0, 0, sl], th[0] * S[0, 1, sl]
+        for j in range(1, m):
+            vx += th[j] * S[j, 0, sl]
+            vy += th[j] * S[j, 1, sl]
+        px = cd * vx - sd * vy + s0[0]
+        py = sd * vx + cd * vy + s0[1]
+        if current:
+            px += c[0] * tau
+            py += c[1] * tau
+        pos[sl, 0], pos[sl, 1] = px, py
+        u = sum(th[j] * (1.0 if _is_one(col) else col[sl]) for j, col in enumerate(cols))
+        cp, sp = trig[0][sl], trig[1][sl]
+        vel[sl, 0] = u * (cp * cd - sp * sd) + c[0]
+        vel[sl, 1] = u * (sp * cd + cp * sd) + c[1]
+        for a, (L, l0) in enumerate(maps):
+            J = L @ w
+            J += l0
+            var = np.einsum("pc,pc->c", cov @ J, J)
+            var += bridge[sl]
+            np.sqrt(var, out=sig[sl, a])
+    return pos, vel, sig
+
+
 def step_activity(recording: Recording, window_s: float = 1.0) -> np.ndarray:
     """A walking-speed proxy (m/s², not a speed): the moving standard deviation of the
     accelerometer norm over `window_s`. Zero when standing, roughly proportional to the step
@@ -166,17 +264,18 @@ class HeadingIntegration:
         parallel board stays level)."""
         return np.asarray(recording["accelerometer"].data[:, self.options.forward_axis], dtype=float)
 
-    def _basis(self, recording, attitude, speed=None) -> tuple[np.ndarray, dict, str]:
-        """Speed basis B (N, m) with u = B·θ, plus what is needed to report the parameters."""
+    def _basis(self, recording, attitude, speed=None) -> tuple[list[np.ndarray], dict, str]:
+        """Speed basis columns B_j (each (N,); u = Σ_j θ_j·B_j), plus what is needed to report the
+        parameters. A column of ones is a zero-stride view (`_is_one`): no array, no product."""
         o = self.options
         t = recording.t
         if o.speed == "channel" and speed is not None:
             u = np.asarray(speed, dtype=float)
             if u.shape != (len(t),) or not np.all(np.isfinite(u)):
                 raise NavinterpError(f"{self.name}: speed must be a finite ({len(t)},) array, got shape {u.shape}")
-            return u.reshape(-1, 1), {}, "speed proxy given by the caller × unknown scale"
+            return [u], {}, "speed proxy given by the caller × unknown scale"
         if o.speed == "constant":
-            return np.ones((len(t), 1)), {}, "constant speed (unknown)"
+            return [_ones(len(t))], {}, "constant speed (unknown)"
         if o.speed == "channel":
             if o.speed_channel not in recording:
                 raise NavinterpError(f"{self.name}: speed='channel' needs a {o.speed_channel!r} channel; the "
@@ -184,15 +283,18 @@ class HeadingIntegration:
             ch = recording[o.speed_channel]
             if ch.unit != "m/s":
                 raise NavinterpError(f"{self.name}: speed channel {o.speed_channel!r} must be in m/s, got {ch.unit}")
-            return ch.data.reshape(-1, 1).astype(float), {}, f"speed channel {o.speed_channel!r} × unknown scale"
+            return [np.asarray(ch.data, dtype=float).reshape(-1)], {}, \
+                f"speed channel {o.speed_channel!r} × unknown scale"
         if "accelerometer" not in recording or recording["accelerometer"].unit != "m/s^2":
             raise NavinterpError(f"{self.name}: speed='accelerometer' needs an accelerometer channel in m/s^2")
         a = self._along_track(recording, attitude)
         center = float(a.mean())
-        dt = np.diff(t)
-        A = np.concatenate([[0.0], np.cumsum((a[:-1] - center) * dt)])
-        tau = t - t[0]
-        return np.column_stack([A, tau, np.ones(len(t))]), {"center": center}, \
+        A = np.empty(len(t))
+        A[0] = 0.0
+        np.subtract(a[:-1], center, out=A[1:])
+        A[1:] *= np.diff(t)
+        np.cumsum(A[1:], out=A[1:])
+        return [A, t - t[0], _ones(len(t))], {"center": center}, \
             "speed integrated from the along-track accelerometer (scale, offset, start speed unknown)"
 
     # -- fit ----------------------------------------------------------------------------------
@@ -211,16 +313,14 @@ class HeadingIntegration:
         why = f"unknowns without a prior: {', '.join(unknown)}"
         idx = horizontal_fixes(fixes, recording, needed, self.name, why)
         psi, hnote = self._heading(recording, heading, attitude)
-        B, extra, snote = self._basis(recording, attitude, speed)
+        cols, extra, snote = self._basis(recording, attitude, speed)
+        n_theta = len(cols)
         t = recording.t
-        dt = np.diff(t)
-        cs = np.column_stack([np.cos(psi[:-1]), np.sin(psi[:-1])]) * dt[:, None]
-        # S_j at every sample: cumulative sums (m, N, 2)
-        S = np.zeros((B.shape[1], len(t), 2))
-        S[:, 1:] = np.cumsum(B[:-1].T[:, :, None] * cs[None], axis=1)
+        trig = np.cos(psi), np.sin(psi)  # once: the sums and the velocity share them
+        S = _speed_sums(t, trig, cols)  # S_j at every sample, (m, 2, N)
         ft = fixes.t[idx]
-        S_f = np.stack([np.column_stack([np.interp(ft, t, S[j, :, 0]), np.interp(ft, t, S[j, :, 1])])
-                        for j in range(S.shape[0])])
+        S_f = np.stack([np.column_stack([np.interp(ft, t, S[j, 0]), np.interp(ft, t, S[j, 1])])
+                        for j in range(n_theta)])
         model = _HeadingModel(S_f, ft - t[0], o.current)
         F = fixes.position[idx, :2]
         w = 1.0 / fix_sigma(fixes, o.fix_sigma_m)[idx, :2]
@@ -241,10 +341,11 @@ class HeadingIntegration:
         res = least_squares(resid, x0, jac=jac, method="lm", x_scale="jac", max_nfev=o.max_iterations * 10)
         x = res.x
         # (δ + π, −θ) gives the same path: choose the branch that moves forward (mean speed > 0)
-        if float(np.mean(B @ x[3:3 + B.shape[1]])) < 0:
+        col_means = np.array([c[0] if _is_one(c) else c.mean() for c in cols])
+        if float(col_means @ x[3:3 + n_theta]) < 0:
             x = x.copy()
             x[2] += np.pi
-            x[3:3 + B.shape[1]] *= -1
+            x[3:3 + n_theta] *= -1
             res = least_squares(resid, x, jac=jac, method="lm", x_scale="jac", max_nfev=o.max_iterations * 10)
             x = res.x
         x[2] = float(np.angle(np.exp(1j * x[2])))  # report the offset in (−π, π]
@@ -254,21 +355,18 @@ class HeadingIntegration:
         r = resid(x)
         chi2 = float(r @ r)
         dof = int(len(r) - model.n_params)
-        # the path at every sample, its σ from the parameters and a random walk pinned at the fixes
-        full = _HeadingModel(S, t - t[0], o.current)
-        pos = np.full((len(t), 3), np.nan)
-        pos[:, :2] = full.position(x)
-        Jp = full.jacobian(x)
-        var_par = np.einsum("nap,pq,naq->na", Jp, cov, Jp)
         fit_res = F - model.position(x)
         s_f = fix_sigma(fixes, o.fix_sigma_m)[idx, :2]
         q = o.path_noise_m2_s
         if q is None:  # misfit beyond the fixes' own σ, per second of the gaps
             excess = max(0.0, float(np.sum(fit_res**2 - s_f**2)) / max(2 * dof, 1))
             q = excess / max(float(np.mean(np.diff(ft))), 1e-9) * 4.0
-        sig = np.full((len(t), 3), np.nan)
-        sig[:, :2] = np.sqrt(var_par + bridge_variance(t, ft, q)[:, None])
-        pos[:, 2], sig[:, 2] = linear_z(recording, fixes, o.fix_sigma_m)
+        # the path, velocity and σ (parameters + a random walk pinned at the fixes) at every sample
+        pos, vel, sig = _path_outputs(t, S, cols, trig, x, cov, o.current, bridge_variance(t, ft, q))
+        if np.isfinite(fixes.position[:, 2]).any():
+            pos[:, 2], sig[:, 2] = linear_z(recording, fixes, o.fix_sigma_m)
+        else:
+            pos[:, 2] = sig[:, 2] = np.nan
         residuals = np.full((len(fixes), 3), np.nan)
         residuals[idx, :2] = fit_res
         if np.isfinite(fixes.position[:, 2]).any():
@@ -286,11 +384,6 @@ class HeadingIntegration:
                          f"standard errors (from the fixes' σ) are too small by about √{chi2 / dof:.3g}")
         if not np.isfinite(pos[:, 2]).any():
             notes.append("no fix gives a height: z is not estimated (NaN)")
-        vel = np.full((len(t), 3), np.nan)
-        _, d, th, c = full.split(x)
-        u = B @ th
-        vel[:, 0] = u * np.cos(psi + d) + c[0]
-        vel[:, 1] = u * np.sin(psi + d) + c[1]
         return Solution(method=self.name, t=t, position=pos, position_sigma=sig, fixes=fixes, residuals=residuals,
                         parameters=params, covariance=cov, parameter_names=tuple(names), velocity=vel,
                         frame_name=fixes.frame_name, notes=notes,
