@@ -86,7 +86,7 @@ def test_run_on_a_simulated_board_log_with_origin_and_sensor_errors_over_time(tm
             str(tmp_path / "sim/fixes.csv"), "--origin", "47.3769,8.5417,408", "-o", str(out), "--report"]
     assert run(args) == 0
     text = capsys.readouterr().out
-    assert "method auto chose free-double" in text  # 3 fixes: too few to cross-validate; the board turns
+    assert "method auto chose free-strapdown" in text  # 3 fixes: too few to cross-validate; the board turns
     from navinterp.export.geo import read_geojson
 
     lat_lon = read_geojson(out / "path.geojson")[0]  # lat, lon, h
@@ -109,9 +109,10 @@ def test_thesis_walk_with_the_thesis_board_within_a_metre(tmp_path, seed):
     rec = navinterp.read(tmp_path / "board.log", rate=sc.rate_hz).recording
     fixes = navinterp.read_fixes(tmp_path / "fixes.csv")
     sol = interpolate(rec, fixes, "auto")
-    assert sol.method == "free-double"
+    assert sol.method == "free-strapdown"
     err = np.linalg.norm((sol.position - res.truth.p)[:, :2], axis=1)
-    assert err.max() < 1.0  # measured 0.40 m median over 20 seeds, worst 0.71 (benchmarks/bench_accuracy.py)
+    assert err.max() < 0.5  # free-strapdown: 0.19 m median (benchmarks/bench_accuracy.py); free-double 0.40
+    assert np.nanmax(np.abs(sol.residuals)) < 0.1
 
 
 @pytest.mark.parametrize("seed", [0, 1])
@@ -126,4 +127,4 @@ def test_thesis_walk_with_a_modern_mems_imu_within_30_cm(tmp_path, seed):
     fixes = navinterp.read_fixes(tmp_path / "fixes.csv")
     sol = interpolate(rec, fixes, "auto")
     err = np.linalg.norm((sol.position - res.truth.p)[:, :2], axis=1)
-    assert err.max() < 0.3  # measured 0.266 m median over 20 seeds, worst 0.280
+    assert err.max() < 0.15  # free-strapdown: 0.06 m median (benchmarks/bench_accuracy.py); free-double 0.27

@@ -59,8 +59,9 @@ def run_command(recording, fixes_path, method, fix_sigma, output, make_report, o
         fixes = fixes.select(inside)
     options = {} if fix_sigma is None else {"fix_sigma_m": fix_sigma}
     sol = interpolate(ds.recording, fixes, method, **options)
-    if sol.method in ("parallel-double", "free-double"):
-        # the calibration as it stood after each fix (ongoing calibration), for the report
+    if sol.method in ("parallel-double", "free-double", "free-strapdown"):
+        # the calibration as it stood after each fix (ongoing calibration), for the report; for
+        # free-strapdown the accelerometer's, with the final attitude held
         from .double_integration import DoubleIntegration, Options, parameter_history
 
         history = DoubleIntegration(sol.method, Options(**options)).ongoing(ds.recording, fixes, attitude=sol.attitude)

@@ -22,6 +22,7 @@ scale and offset), 4 when the start velocity is unknown.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
@@ -36,6 +37,55 @@ GRAVITY = np.array([0.0, 0.0, -9.80665])  # m/s², ENU (z up)
 AXES = ("x", "y", "z")
 NAMES = tuple([f"scale_{a}" for a in AXES] + [f"c_{a}" for a in AXES] + [f"s0_{a}" for a in AXES]
               + [f"v0_{a}" for a in AXES])
+
+
+class Unknowns(Protocol):
+    """Further unknowns of the linear model (segment biases, attitude errors): their names, units
+    and descriptions; their design columns at equation rows; their contribution to a path."""
+
+    names: list[str]
+    units: list[str]
+    descriptions: list[str]
+
+    def columns(self, t: np.ndarray, axis: np.ndarray, velocity: np.ndarray) -> np.ndarray: ...
+
+    def add_to(self, t: np.ndarray, x: np.ndarray, position: np.ndarray, velocity: np.ndarray) -> None: ...
+
+    # optionally, equations of their own: equations() -> (A (rows, len(names)), y, sigma, times)
+
+
+@dataclass
+class Block:
+    """A block of further unknowns with its Gaussian prior (mean, std per unknown)."""
+
+    unknowns: Unknowns
+    mean: np.ndarray
+    sigma: np.ndarray
+
+
+@dataclass
+class Estimate:
+    """A least-squares solution of the double-integration model before the path is computed."""
+
+    setup: tuple
+    x: np.ndarray
+    covariance: np.ndarray
+    fit: LinearFit
+    keep: np.ndarray
+    prior: Prior
+    where: list
+    zupt: tuple | None
+    blocks: tuple[Block, ...]
+    names: list[str]
+
+    @property
+    def slices(self) -> list[slice]:
+        """Where each block's unknowns sit in x."""
+        out, start = [], 12
+        for b in self.blocks:
+            out.append(slice(start, start + len(b.unknowns.names)))
+            start = out[-1].stop
+        return out
 
 
 class TooFewFixesError(NavinterpError):
@@ -171,14 +221,15 @@ class DoubleIntegration:
         unused = [6 + a for a in range(3) if a not in axes] + [9 + a for a in range(3) if a not in axes]
         return t, centered, attitude, center, axes, Prior(mean, sigma), unused, at_rest
 
-    def _system(self, recording: Recording, fixes: Fixes, setup):
+    def _system(self, recording: Recording, fixes: Fixes, setup, extra: tuple[Block, ...] = ()):
         """All equations: the fixes, then the zero-velocity pseudo-fixes; with each row's time.
-        With segment biases, their columns follow the 12 of the model and their prior extends it."""
+        Blocks of further unknowns (the segment biases, a caller's `extra`) add their columns after
+        the 12 of the model and extend its prior."""
         t, centered, attitude, _, axes, prior, _, _ = setup
         rows_p, _, tau = _core.double_integration_rows(t, centered, attitude, np.ascontiguousarray(fixes.t))
         H, y, s, where = _equations(fixes, rows_p, tau, axes, self.options.fix_sigma_m)
         row_t = np.array([fixes.t[k] for k, _ in where])
-        zupt, seg = None, None
+        zupt, blocks = None, []
         use, turning = self._zero_velocity_mode(recording)
         if use:
             H, y, s, zt, zupt = self._zero_velocity(recording, t, centered, attitude, axes, H, y, s, turning)
@@ -188,22 +239,35 @@ class DoubleIntegration:
             if (o.segment_bias == "auto" and len(rests) >= 2) or o.segment_bias is True:
                 seg = SegmentBias.between(rests)
                 seg = SegmentBias(seg.segments, tuple(a for a in seg.axes if a in axes), seg.order)
-        if seg is not None and len(seg):
+                if len(seg):
+                    blocks.append(Block(seg, np.zeros(len(seg)), seg.prior_sigma(o.segment_bias_sigma_m_s2)))
+        blocks.extend(extra)
+        if blocks:
             n_fix = len(where)
             row_axis = np.concatenate([[a for _, a in where], np.tile(axes, (len(y) - n_fix) // len(axes))])
             is_velocity = np.arange(len(y)) >= n_fix
-            H = np.hstack([H, seg.columns(row_t, row_axis, is_velocity)])
-            prior = Prior(np.concatenate([prior.mean, np.zeros(len(seg))]),
-                          np.concatenate([prior.sigma, seg.prior_sigma(self.options.segment_bias_sigma_m_s2)]))
-        else:
-            seg = None
-        return H, y, s, where, row_t, zupt, seg, prior
+            H = np.hstack([H, *(b.unknowns.columns(row_t, row_axis, is_velocity) for b in blocks)])
+            prior = Prior(np.concatenate([prior.mean, *(b.mean for b in blocks)]),
+                          np.concatenate([prior.sigma, *(b.sigma for b in blocks)]))
+            start = 12
+            for b in blocks:  # a block's own equations (the compass's), zero in every other column
+                p = len(b.unknowns.names)
+                if hasattr(b.unknowns, "equations"):
+                    A, yb, sb, tb = b.unknowns.equations()
+                    rows = np.zeros((len(yb), H.shape[1]))
+                    rows[:, start:start + p] = A
+                    H, y, s, row_t = np.vstack([H, rows]), np.concatenate([y, yb]), np.concatenate([s, sb]), \
+                        np.concatenate([row_t, tb])
+                start += p
+        return H, y, s, where, row_t, zupt, tuple(blocks), prior
 
-    def fit(self, recording: Recording, fixes: Fixes, attitude: np.ndarray | None = None) -> Solution:
+    def estimate(self, recording: Recording, fixes: Fixes, attitude: np.ndarray | None = None,
+                 extra: tuple[Block, ...] = ()) -> Estimate:
+        """The least-squares solution without the per-sample path (what an iterating caller needs)."""
         setup = self._setup(recording, fixes, attitude)
-        t, centered, attitude, center, axes, _, unused, at_rest = setup
-        H, y, s, where, _, zupt, seg, prior = self._system(recording, fixes, setup)
-        names_all = list(NAMES) + (seg.names if seg else [])
+        unused = setup[6]
+        H, y, s, where, _, zupt, blocks, prior = self._system(recording, fixes, setup, extra)
+        names_all = list(NAMES) + [n for b in blocks for n in b.unknowns.names]
         keep = _estimated(H, prior, unused)
         names = [n for n, k in zip(names_all, keep, strict=True) if k]
         try:
@@ -215,21 +279,30 @@ class DoubleIntegration:
         x[keep] = fit.x
         cov = np.zeros((p, p))
         cov[np.ix_(keep, keep)] = fit.covariance
-        sol = self._solution(recording, fixes, t, centered, attitude, center, axes, x, cov, fit, keep, prior,
-                             at_rest, where, seg, names_all)
-        if zupt is not None:
-            intervals, n = zupt
+        return Estimate(setup, x, cov, fit, keep, prior, where, zupt, blocks, names_all)
+
+    def fit(self, recording: Recording, fixes: Fixes, attitude: np.ndarray | None = None,
+            extra: tuple[Block, ...] = ()) -> Solution:
+        return self.solution(recording, fixes, self.estimate(recording, fixes, attitude, extra))
+
+    def solution(self, recording: Recording, fixes: Fixes, est: Estimate) -> Solution:
+        """The path, its σ and the parameters of an `estimate`."""
+        sol = self._solution(recording, fixes, est)
+        if est.zupt is not None:
+            intervals, n = est.zupt
             spans = ", ".join(f"{a:.1f}-{b:.1f} s" for a, b in intervals[:8]) or "none"
             why = "; the recording shows walking steps" if self.options.zero_velocity == "auto" else ""
             sol.notes.append(f"zero velocity stated at {n} times in {len(intervals)} still periods ({spans}){why}")
             sol.metadata["still_intervals"] = intervals
-        if seg is not None:
-            sol.notes.append(f"navigation-frame acceleration bias estimated on {len(seg.segments)} moving segments "
-                             "between rests (absorbs the attitude's gravity leak)")
+        for b in est.blocks:
+            if isinstance(b.unknowns, SegmentBias):
+                sol.notes.append(f"navigation-frame acceleration bias estimated on {len(b.unknowns.segments)} moving "
+                                 "segments between rests (absorbs the attitude's gravity leak)")
         return sol
 
-    def _solution(self, recording, fixes, t, centered, attitude, center, axes, x, cov, fit: LinearFit, keep,
-                  prior, at_rest, where, seg, names_all) -> Solution:
+    def _solution(self, recording, fixes, est: Estimate) -> Solution:
+        t, centered, attitude, center, axes, _, _, at_rest = est.setup
+        x, cov, fit, keep, prior, where = est.x, est.covariance, est.fit, est.keep, est.prior, est.where
         # σ changes slowly: propagate it at about 25 Hz and interpolate (the quadratic form is most of the cost)
         rate = (len(t) - 1) / (t[-1] - t[0])
         stride = max(1, int(rate / 25.0))
@@ -238,10 +311,12 @@ class DoubleIntegration:
                                                       stride, np.ascontiguousarray(fixes.t),
                                                       self.options.accel_noise_density)
         pos, vel, sig = pos.T, vel.T, sig.T  # (N, 3) views, each axis contiguous
-        if seg is not None:
-            seg.add_to(t, x[12:], pos, vel)
-            # the segments' own variance and their (negative) covariance with the other unknowns
-            sig[:] = np.sqrt(np.maximum(sig**2 + _segment_variance(t, centered, attitude, cov, seg, stride), 0.0))
+        if est.blocks:
+            for b, sl in zip(est.blocks, est.slices, strict=True):
+                b.unknowns.add_to(t, x[sl], pos, vel)
+            # the blocks' own variance and their (negative) covariance with the other unknowns
+            sig[:] = np.sqrt(np.maximum(sig**2 + _block_variance(t, centered, attitude, cov, est.blocks, axes, stride),
+                                        0.0))
         for a in range(3):
             if a not in axes:
                 pos[:, a] = vel[:, a] = sig[:, a] = np.nan
@@ -249,14 +324,13 @@ class DoubleIntegration:
         for (k, a), r in zip(where, fit.residuals[:len(where)], strict=True):
             residuals[k, a] = r
         params = _parameters(x, cov, center, keep, prior, fit)
-        if seg is not None:
-            info = np.ones(len(x))
-            info[keep] = fit.information_from_fixes
-            for i, (name, unit) in enumerate(zip(seg.names, seg.units, strict=True), start=12):
-                what = "rate of the " if "rate" in name else ""
-                params[name] = Parameter(name, float(x[i]), float(np.sqrt(cov[i, i])), unit, _source(info[i]), 0.0,
-                                         float(prior.sigma[i]), float(info[i]),
-                                         f"{what}navigation-frame acceleration bias on a moving segment")
+        info = np.ones(len(x))
+        info[keep] = fit.information_from_fixes
+        for b, sl in zip(est.blocks, est.slices, strict=True):
+            u = b.unknowns
+            for i, name, unit, what in zip(range(sl.start, sl.stop), u.names, u.units, u.descriptions, strict=True):
+                params[name] = Parameter(name, float(x[i]), float(np.sqrt(cov[i, i])), unit, _source(info[i]),
+                                         float(prior.mean[i]), float(prior.sigma[i]), float(info[i]), what)
         notes = []
         from_prior = [p.name for p in params.values() if p.source == "prior"]
         if from_prior:
@@ -267,7 +341,7 @@ class DoubleIntegration:
             notes.append(f"axes without any fix coordinate are not estimated (NaN): {', '.join(missing)}")
         return Solution(method=self.name, t=recording.t, position=pos, velocity=vel, position_sigma=sig,
                         fixes=fixes, residuals=residuals, parameters=params, covariance=cov,
-                        parameter_names=tuple(names_all), attitude=attitude, frame_name=fixes.frame_name, notes=notes,
+                        parameter_names=tuple(est.names), attitude=attitude, frame_name=fixes.frame_name, notes=notes,
                         metadata={"chi2": fit.chi2, "dof": fit.dof, "center_m_s2": center.tolist(),
                                   "x": x.tolist(), "start_at_rest": at_rest})
 
@@ -306,9 +380,9 @@ class DoubleIntegration:
         a forgetting factor for old fixes. Zero-velocity pseudo-fixes enter at their own times."""
         setup = self._setup(recording, fixes, attitude)
         unused = setup[6]
-        H, y, s, _, row_t, _, seg, prior = self._system(recording, fixes, setup)
+        H, y, s, _, row_t, _, blocks, prior = self._system(recording, fixes, setup)
         keep = _estimated(H, prior, unused)
-        names_all = list(NAMES) + (seg.names if seg else [])
+        names_all = list(NAMES) + [n for b in blocks for n in b.unknowns.names]
         names = [n for n, k in zip(names_all, keep, strict=True) if k]
         rls = RecursiveLinear(Prior(prior.mean[keep], prior.sigma[keep]), names, forgetting)
         order = np.argsort(row_t, kind="stable")
@@ -356,20 +430,18 @@ def parameter_history(history: list[dict], center: np.ndarray) -> dict:
     return out
 
 
-def _segment_variance(t, centered, attitude, cov, seg: SegmentBias, stride: int) -> np.ndarray:
-    """The position variance (N, 3) the segment biases add to the 12-unknown part's: their own and
-    twice their covariance with the model's unknowns — often negative (a fix constrains the sum),
-    so it is not clipped here. Evaluated every `stride` samples and interpolated between."""
+def _block_variance(t, centered, attitude, cov, blocks: tuple[Block, ...], axes, stride: int) -> np.ndarray:
+    """The position variance (N, 3) the blocks add to the 12-unknown part's: their own and twice
+    their covariance with the model's unknowns — often negative (a fix constrains the sum), so it
+    is not clipped here. Evaluated every `stride` samples and interpolated between."""
     idx = np.unique(np.append(np.arange(0, len(t), stride), len(t) - 1))
     te = np.ascontiguousarray(t[idx])
     rows_p, _, _ = _core.double_integration_rows(t, centered, attitude, te)  # (M, 3, 12)
-    P = seg.basis(te)
-    na = len(seg.axes)
     out = np.zeros((len(t), 3))
     c12s, css = cov[:12, 12:], cov[12:, 12:]
-    for j, a in enumerate(seg.axes):
-        S = np.zeros((len(te), len(seg)))
-        S[:, j::na] = P
+    no_velocity = np.zeros(len(te), bool)
+    for a in axes:
+        S = np.hstack([b.unknowns.columns(te, np.full(len(te), a), no_velocity) for b in blocks])
         extra = np.einsum("ik,kl,il->i", S, css, S) + 2.0 * np.einsum("ik,kl,il->i", rows_p[:, a, :], c12s, S)
         out[:, a] = np.interp(t, te, extra)
     return out

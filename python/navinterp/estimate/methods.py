@@ -86,6 +86,27 @@ def _free_double(recording: Recording, fixes: Fixes, attitude: np.ndarray | None
                           est)
 
 
+@register("free-strapdown", "free-moving board, strapdown: the gyro integrated once, its errors (initial attitude, "
+          "offset, scale, misalignment) and the magnetometer's hard iron solved from the fixes and the compass "
+          "with the accelerometer calibration (Levenberg–Marquardt)", "as free-double, plus initial attitude, gyro "
+          "offset, scale and cross-axis terms (priors), hard iron", "as free-double")
+def _free_strapdown(recording: Recording, fixes: Fixes, **options) -> Solution:
+    from ..attitude import orient
+    from ..attitude.filter import FilterOptions
+    from .strapdown_fit import StrapdownFit, split_options
+
+    options.setdefault("segment_bias_sigma_m_s2", 0.1)  # the attitude errors are modelled: a small residual bias
+    di_options, options_ = split_options(options)
+    est = orient(recording, options=FilterOptions(declination_deg=options_.declination_deg))
+    if est.initial_offset is not None:
+        offset = est.initial_offset.offset
+    else:  # no initial rest: the filter's offset estimate over the recording
+        offset = np.median(est.bias, axis=0)
+    mask = est.disturbance.mask if est.disturbance is not None else None
+    sol = StrapdownFit(di_options, options_).fit(recording, fixes, est.q[0], offset, mask)
+    return _with_attitude(sol, est)
+
+
 @register("parallel-heading", "parallel board, single integration with heading: speed × tilt-compensated compass "
           "heading", "speed (constant, scale of a speed channel, or scale/offset/start of the integrated "
           "along-track accelerometer), heading offset, start position, optional current",
@@ -148,6 +169,7 @@ def candidates(recording: Recording) -> dict[str, dict]:
     turning = _turning(recording)
     if turning:
         out["free-double"] = {}
+        out["free-strapdown"] = {}
     if "magnetometer" in recording or "gyroscope" in recording:
         from .heading_integration import step_activity
 
@@ -204,8 +226,8 @@ def choose(recording: Recording, fixes: Fixes) -> tuple[str, dict, str]:
         why = ("no gyroscope" if "gyroscope" not in recording
                else "the gyroscope shows no turning (95th percentile of the rate about its median < 0.2 rad/s)")
         return "parallel-double", {}, f"{why}: the board kept its orientation, so the parallel-board model applies"
-    return "free-double", {}, ("the board turns (gyro rate > 0.2 rad/s): attitude from the gyro-aided filter, "
-                               "double integration with the calibration solved from the fixes")
+    return "free-strapdown", {}, ("the board turns (gyro rate > 0.2 rad/s): the gyro integrated once, its errors "
+                                  "solved from the fixes and the compass with the accelerometer calibration")
 
 
 def interpolate(recording: Recording, fixes: Fixes, method: str = "auto", **options) -> Solution:

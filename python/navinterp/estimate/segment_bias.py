@@ -46,6 +46,12 @@ class SegmentBias:
         return [f"{kinds[d]}_seg{k}_{'xyz'[a]}" for k, d in self.terms for a in self.axes]
 
     @property
+    def descriptions(self) -> list[str]:
+        kinds = ("", "rate of the ")
+        return [f"{kinds[d]}navigation-frame acceleration bias on a moving segment" for _, d in self.terms
+                for _ in self.axes]
+
+    @property
     def units(self) -> list[str]:
         return [("m/s^2", "m/s^3")[d] for _, d in self.terms for _ in self.axes]
 

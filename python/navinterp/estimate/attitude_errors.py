@@ -1,0 +1,182 @@
+"""Small errors of a gyro-integrated attitude as unknowns of the linear double-integration model.
+
+Why: a free-moving board's position is only as good as its attitude; 1° of tilt leaks 0.17 m/s² of
+gravity into the horizontal. When the attitude comes from integrating the gyro once (no
+accelerometer pulling the tilt during the motion), its error ψ (navigation frame, small angles,
+C_true = (I + [ψ×])·C) follows the gyro's errors exactly:
+
+    ψ(t) = ψ0 − ∫₀ᵗ C(τ)·(δb + δM·ω(τ)) dτ
+
+with ψ0 the initial attitude error, δb the gyro offset error and δM the scale/misalignment error
+(ω_meas = (I + M)·ω + b), all in the body frame. The specific force rotated by the estimated
+attitude, f, then misses ψ × f, so the position gains
+
+    Δp(t) = ∬ ψ × f,   Δv(t) = ∫ ψ × f,
+
+linear in (ψ0, δb, δM). These are the columns here (trapezoidal cumulative integrals of the
+samples; the corrections are small, so their own discretisation error is second order). The
+caller re-integrates the gyro with the corrections and re-linearises (Gauss–Newton), see
+`strapdown_fit`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+AXES = "xyz"
+
+
+def gyro_terms(misalignment: bool) -> list[tuple[int, int]]:
+    """(body axis i, rate axis j) of each estimated δM element: δω_i = δM_ij·ω_j; all nine with
+    `misalignment`, else the diagonal (scale errors)."""
+    return [(i, j) for i in range(3) for j in range(3) if misalignment or i == j]
+
+
+@dataclass
+class Compass:
+    """The magnetometer as heading equations: `field` (N, 3) µT body frame, `hard_iron` (µT) the
+    current estimate removed from it, equations at sample indices `samples` (undisturbed, about
+    two a second), each with std `heading_sigma_rad` as an angle; magnetic north `declination_rad`
+    east of true north."""
+
+    field: np.ndarray
+    samples: np.ndarray
+    hard_iron: np.ndarray
+    heading_sigma_rad: float
+    declination_rad: float = 0.0
+
+    @property
+    def magnetic_east(self) -> np.ndarray:
+        d = self.declination_rad
+        return np.array([np.cos(d), -np.sin(d), 0.0])
+
+    def misfit(self, rotation: np.ndarray, hard_iron: np.ndarray) -> float:
+        """Σ (east component / its std)² for an attitude and hard iron: the compass part of the cost."""
+        k = self.samples
+        field = np.einsum("nij,nj->ni", rotation[k], self.field[k] - hard_iron)
+        sigma = self.heading_sigma_rad * np.linalg.norm(field[:, :2], axis=1)
+        return float(np.sum((field @ self.magnetic_east / sigma) ** 2))
+
+
+def cumulative(t: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """Trapezoidal ∫₀ᵗ x (N, 3), starting at 0."""
+    out = np.empty_like(x)
+    out[0] = 0.0
+    np.cumsum((x[1:] + x[:-1]) * (0.5 * np.diff(t))[:, None], axis=0, out=out[1:])
+    return out
+
+
+@dataclass
+class AttitudeErrors:
+    """The unknowns (ψ0, δb, δM) of a gyro-integrated attitude and their effect on the position.
+
+    `rotation` (N, 3, 3) body → navigation, `specific_force` (N, 3) navigation frame (calibrated),
+    `rate` (N, 3) body angular rate (rad/s), at times `t`. `misalignment`: all nine elements of δM
+    (else its diagonal, the scale errors, only). `compass`: the magnetometer as heading equations
+    too, with a hard-iron correction as three more unknowns (`Compass`)."""
+
+    t: np.ndarray
+    rotation: np.ndarray
+    specific_force: np.ndarray
+    rate: np.ndarray
+    misalignment: bool = True
+    compass: Compass | None = None
+
+    @property
+    def gyro_terms(self) -> list[tuple[int, int]]:
+        return gyro_terms(self.misalignment)
+
+    @property
+    def n_attitude(self) -> int:
+        """Unknowns that move the attitude (the hard iron, if any, follows them)."""
+        return 6 + len(self.gyro_terms)
+
+    @property
+    def names(self) -> list[str]:
+        return ([f"attitude0_{a}" for a in AXES] + [f"gyro_offset_{a}" for a in AXES]
+                + [f"gyro_scale_{AXES[i]}" if i == j else f"gyro_misalignment_{AXES[i]}{AXES[j]}"
+                   for i, j in self.gyro_terms] + ([f"hard_iron_{a}" for a in AXES] if self.compass else []))
+
+    @property
+    def units(self) -> list[str]:
+        return ["rad"] * 3 + ["rad/s"] * 3 + ["1"] * len(self.gyro_terms) + (["uT"] * 3 if self.compass else [])
+
+    @property
+    def descriptions(self) -> list[str]:
+        return ([f"initial attitude error about navigation {a} (small angle)" for a in AXES]
+                + [f"gyroscope offset correction, body {a}" for a in AXES]
+                + [f"gyroscope scale factor error, body {AXES[i]}" if i == j else
+                   f"gyroscope cross-axis sensitivity of body {AXES[i]} to rate about {AXES[j]}"
+                   for i, j in self.gyro_terms]
+                + ([f"magnetometer hard iron, body {a}" for a in AXES] if self.compass else []))
+
+    def _psi(self):
+        """ψ(t) (N, 3) per unit of each unknown, in column order (a constant for ψ0)."""
+        for a in range(3):
+            yield np.eye(3)[a]
+        C, w = self.rotation, self.rate
+        for i in range(3):
+            yield -cumulative(self.t, np.ascontiguousarray(C[:, :, i]))
+        for i, j in self.gyro_terms:
+            yield -cumulative(self.t, C[:, :, i] * w[:, j:j + 1])
+
+    def _at(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Position and velocity per unit of each unknown at `times`: (n, 3, p) each (zero for
+        the hard iron, which only the compass equations see)."""
+        t = self.t
+        n, p = len(times), len(self.names)
+        P, V = np.zeros((n, 3, p)), np.zeros((n, 3, p))
+        for k, psi in enumerate(self._psi()):
+            leak = np.cross(np.broadcast_to(psi, self.specific_force.shape), self.specific_force)
+            v = cumulative(t, leak)
+            pos = cumulative(t, v)
+            for a in range(3):
+                V[:, a, k] = np.interp(times, t, v[:, a])
+                P[:, a, k] = np.interp(times, t, pos[:, a])
+        return P, V
+
+    def columns(self, t: np.ndarray, axis: np.ndarray, velocity: np.ndarray) -> np.ndarray:
+        """Design columns (rows, p) for equations at times `t` on navigation `axis`, position rows
+        or (where `velocity`) velocity rows."""
+        times, inverse = np.unique(np.asarray(t, dtype=float), return_inverse=True)
+        P, V = self._at(times)
+        axis = np.asarray(axis, dtype=int)
+        return np.where(np.asarray(velocity)[:, None], V[inverse, axis], P[inverse, axis])
+
+    def equations(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The compass equations (rows, p), right-hand sides, std and times; none without a compass.
+
+        With the true attitude the field, hard iron removed, has no component along magnetic east
+        e (horizontal, perpendicular to magnetic north): e·(I + [ψ×])·C·(m − h − δh) = 0, i.e.
+        (C(m − h) × e)·ψ − (Cᵀe)·δh = −e·C(m − h), linear in the unknowns; a tilt error enters
+        too, through the field's vertical component."""
+        c = self.compass
+        if c is None:
+            return np.zeros((0, len(self.names))), np.zeros(0), np.zeros(0), np.zeros(0)
+        k = c.samples
+        C = self.rotation[k]
+        field = np.einsum("nij,nj->ni", C, c.field[k] - c.hard_iron)
+        east = c.magnetic_east
+        psi = np.empty((len(k), 3, self.n_attitude))
+        for u, basis in enumerate(self._psi()):
+            psi[:, :, u] = basis if basis.ndim == 1 else basis[k]
+        A = np.hstack([np.einsum("ni,niu->nu", np.cross(field, east), psi), -np.einsum("nji,j->ni", C, east)])
+        horizontal = np.linalg.norm(field[:, :2], axis=1)
+        return A, -field @ east, c.heading_sigma_rad * horizontal, self.t[k]
+
+    def psi(self, x: np.ndarray) -> np.ndarray:
+        """The attitude error ψ(t) (N, 3, rad) for unknowns `x`."""
+        out = np.zeros((len(self.t), 3))
+        for k, psi in enumerate(self._psi()):
+            if x[k]:
+                out += x[k] * psi
+        return out
+
+    def add_to(self, t: np.ndarray, x: np.ndarray, position: np.ndarray, velocity: np.ndarray) -> None:
+        """Add the correction for unknowns `x` to (N, 3) position and velocity at the samples `t`."""
+        leak = np.cross(self.psi(x), self.specific_force)
+        v = cumulative(self.t, leak)
+        velocity += v
+        position += cumulative(self.t, v)

@@ -1,0 +1,107 @@
+"""free-strapdown: the attitude-error columns against re-integration, the compass equations, and
+the whole fit against simulated truth (circle and thesis walk, MEMS IMU)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial.transform import Rotation
+
+import navinterp
+from navinterp import _core
+from navinterp.estimate.attitude_errors import AttitudeErrors, Compass
+from navinterp.estimate.methods import interpolate
+from navinterp.sim import presets
+from navinterp.sim.fixes import reference_fixes
+
+
+def _sim(name, tmp_path, seed=0, fix_every=None):
+    sc = presets.scenario(name, board="mems")
+    res = presets.run(sc, seed=seed)
+    presets.write(res, tmp_path)
+    rec = navinterp.read(tmp_path / "imu.csv").recording
+    fixes = navinterp.read_fixes(tmp_path / "fixes.csv")
+    if fix_every:
+        times = np.append(np.arange(0.0, rec.t[-1], fix_every), rec.t[-1])
+        fixes, _ = reference_fixes(sc.trajectory, times)
+    return sc, res, rec, fixes
+
+
+def _integrate(t, w, a, r0, b, M):
+    rate = w - b
+    corrected = np.ascontiguousarray(rate - rate @ M.T)
+    return _core.strapdown(t, corrected, a, r0.as_quat()[[3, 0, 1, 2]].tolist(), [0, 0, 0], [0, 0, 0])
+
+
+def test_position_columns_match_reintegration(tmp_path):
+    """Each column (per unit of initial attitude error, gyro offset, scale, cross-axis term) equals
+    the change of the strapdown position when that error is applied and the IMU re-integrated."""
+    _, res, rec, _ = _sim("circle", tmp_path)
+    t, w = rec.t, rec["gyroscope"].data
+    a = np.ascontiguousarray(rec["accelerometer"].data)
+    r0 = Rotation.from_quat(res.truth.q[0, [1, 2, 3, 0]])
+    b = np.zeros(3)
+    q, _, p = _integrate(t, w, a, r0, b, np.zeros((3, 3)))
+    C = Rotation.from_quat(q[:, [1, 2, 3, 0]]).as_matrix()
+    errors = AttitudeErrors(t, C, np.einsum("nij,nj->ni", C, a), w - b)
+    times = t[::700]
+    cols = np.stack([errors.columns(times, np.full(len(times), ax), np.zeros(len(times), bool)) for ax in range(3)],
+                    axis=1)  # (n, 3, p)
+    eps = 1e-5
+    for k, name in enumerate(errors.names):
+        M = np.zeros((3, 3))
+        r, bb = r0, b
+        if k < 3:
+            r = Rotation.from_rotvec(eps * np.eye(3)[k]) * r0
+        elif k < 6:
+            bb = b + eps * np.eye(3)[k - 3]
+        else:
+            i, j = errors.gyro_terms[k - 6]
+            M[i, j] = eps
+        numeric = (_integrate(t, w, a, r, bb, M)[2] - p)[::700] / eps
+        scale = np.abs(numeric).max()
+        assert scale > 1.0, name  # every error moves this 57 s circle measurably
+        assert np.abs(cols[:, :, k] - numeric).max() < 2e-3 * scale, name
+
+
+def test_compass_equations_recover_a_heading_error_and_a_hard_iron(tmp_path):
+    """With the true attitude turned by 4° about up and a hard iron added to the field, the compass
+    equations alone (initial heading error and hard iron as unknowns) give both back. (The tilt
+    needs the fixes: on a level circle the compass alone cannot tell it from the heading.)"""
+    sc, res, rec, _ = _sim("circle", tmp_path)
+    t = rec.t
+    hard = np.array([6.0, -4.0, 3.0])
+    turned = Rotation.from_rotvec([0, 0, np.radians(4.0)]) * Rotation.from_quat(res.truth.q[:, [1, 2, 3, 0]])
+    C = turned.as_matrix()
+    decl = np.radians(sc.magnetometer.earth.declination_deg)
+    compass = Compass(res.mag + hard, np.arange(0, len(t), 50), np.zeros(3), np.radians(1.0), decl)
+    errors = AttitudeErrors(t, C, np.zeros((len(t), 3)), rec["gyroscope"].data, misalignment=False, compass=compass)
+    A, y, s, _ = errors.equations()
+    use = [2, len(errors.names) - 3, len(errors.names) - 2, len(errors.names) - 1]
+    x, *_ = np.linalg.lstsq(A[:, use] / s[:, None], y / s, rcond=None)
+    assert np.degrees(x[0]) == pytest.approx(-4.0, abs=0.1)  # ψ_z undoes the turn
+    assert np.abs(x[1:] - hard).max() < 0.5  # µT
+
+
+def test_circle_with_fixes_every_30_s_within_a_metre(tmp_path):
+    """MEMS IMU, two laps of a 5 m circle, fixes every 30 s (3 fixes), declination given: the
+    filter's attitude gives free-double 4–5 m; the strapdown fit gets under 1 m."""
+    sc, res, rec, fixes = _sim("circle", tmp_path, seed=0, fix_every=30.0)
+    decl = sc.magnetometer.earth.declination_deg
+    sol = interpolate(rec, fixes, "free-strapdown", declination_deg=decl)
+    err = np.linalg.norm((sol.position - res.truth.p)[:, :2], axis=1)
+    assert err.max() < 1.0
+    base = interpolate(rec, fixes, "free-double")
+    assert np.linalg.norm((base.position - res.truth.p)[:, :2], axis=1).max() > 2 * err.max()
+    # the gyro offsets the fixes found, against the simulated turn-on offsets
+    found = np.array([sol.parameters[f"gyro_offset_{a}"].value for a in "xy"])
+    assert np.abs(found - np.array(sc.gyroscope.bias[:2])).max() < 1e-3  # rad/s (0.06 °/s of 0.3–0.5 °/s)
+    assert "Levenberg–Marquardt" in " ".join(sol.notes) and "not converged" not in " ".join(sol.notes)
+    assert np.all(np.isfinite(sol.position_sigma[:, :2]))
+
+
+def test_needs_a_gyroscope(tmp_path):
+    _, _, rec, fixes = _sim("thesis-walk-mems", tmp_path)
+    del rec.channels["gyroscope"]
+    with pytest.raises(navinterp.NavinterpError, match="gyroscope"):
+        interpolate(rec, fixes, "free-strapdown")
