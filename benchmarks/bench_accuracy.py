@@ -6,7 +6,8 @@
 Each simulated case runs the simulator (navinterp.sim presets), writes the log, reads it back through
 the reader a user would use, fits each method with the preset's fixes, and scores the path against
 the simulated truth: the maximum horizontal position error (m) over the recording, the median of it
-over the seeds, and the largest residual at the fixes. Real cases withhold reference positions and
+over the seeds, and the largest residual at the fixes. free-strapdown is given the simulated
+field's declination (3° E), as a user gives their site's. Real cases withhold reference positions and
 score the path there. A method that refuses the data (too few fixes, say) is listed with its reason.
 """
 
@@ -52,6 +53,8 @@ def score_sim(name, methods, seeds, board=None, fix_every=None, attitude_truth=F
         for m in methods:
             opts = {"attitude": res.truth.q} if (attitude_truth and m == "free-double") else {}
             opts.update(BASELINE_SPEED.get(m, {}))
+            if m == "free-strapdown":  # the simulated field's declination, as a user would give it
+                opts["declination_deg"] = res.scenario.magnetometer.earth.declination_deg
             try:
                 sol = interpolate(rec, fixes, m, **opts)
             except navinterp.NavinterpError as e:
