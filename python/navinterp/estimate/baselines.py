@@ -24,7 +24,8 @@ from ..model import Fixes, Recording
 from .double_integration import AXES, TooFewFixesError, check_fixes
 from .solution import Solution
 
-FORWARD_AXIS_ANGLE = {0: 0.0, 1: np.pi / 2}  # body axis of travel → its angle from body x in the body xy plane
+FORWARD_AXIS_ANGLE = {0: 0.0, 1: np.pi / 2}
+HEADING_SOURCES = ("compass", "gyro")  # body axis of travel → its angle from body x in the body xy plane
 
 
 @dataclass
@@ -38,6 +39,7 @@ class BaselineOptions:
     forward_axis: int = 0  # body axis along which the board travels (0 = x, 1 = y; phone held flat: 1)
     declination_rad: float = 0.0  # added to a magnetic heading computed from the recording
     tilt_window_s: float = 1.0  # moving-average window of the accelerometer for the compass tilt
+    heading_source: str = "compass"  # without a given heading: "compass", or "gyro" (rotate-scale only)
 
 
 # ---------------------------------------------------------------------------------------------- helpers
@@ -93,6 +95,20 @@ def heading_from_attitude(attitude: np.ndarray, forward_axis: int = 0) -> np.nda
     return np.unwrap(np.arctan2(ey, ex))
 
 
+def gyro_heading(recording: Recording, forward_axis: int = 0) -> np.ndarray:
+    """ENU yaw (rad, unwrapped) of the travel axis from the gyro-aided attitude *without* the
+    magnetometer: tilt from the accelerometer, yaw the integrated gyro rate (zero at the start).
+    A heading relative to the start, with the gyro's slow drift but none of the magnetometer's
+    local disturbances (steel, electrics indoors); for methods that solve a rotation per segment
+    between fixes (rotate-scale), where only the heading's changes within a segment matter."""
+    from ..attitude import orient
+
+    for ch in ("gyroscope", "accelerometer"):
+        if ch not in recording:
+            raise NavinterpError(f"a gyro heading needs a {ch} channel (channels: {sorted(recording.channels)})")
+    return heading_from_attitude(orient(recording, use_magnetometer=False).q, forward_axis)
+
+
 def resolve_heading(recording: Recording, heading: np.ndarray | None, forward_axis: int,
                     declination: float, tilt_window_s: float, method: str) -> tuple[np.ndarray, str]:
     """The heading per sample (given, or from the compass) and a note saying where it came from."""
@@ -117,8 +133,16 @@ def unwrap(psi: np.ndarray) -> np.ndarray:
     return np.unwrap(psi)
 
 
-def resolve_speed(recording: Recording, speed: float | None, channel: str, method: str) -> tuple[np.ndarray, str]:
-    """Speed per sample (m/s): the named channel if present, else the constant."""
+def resolve_speed(recording: Recording, speed: float | None, channel: str, method: str,
+                  values: np.ndarray | None = None) -> tuple[np.ndarray, str]:
+    """Speed per sample (m/s): `values` if given (a speed or, for rotate-scale, any speed proxy such
+    as `step_activity`: its scale is solved per segment), else the named channel if present, else
+    the constant."""
+    if values is not None:
+        u = np.asarray(values, dtype=float)
+        if u.shape != (len(recording),) or not np.all(np.isfinite(u)):
+            raise NavinterpError(f"{method}: speed must be a finite ({len(recording)},) array, got shape {u.shape}")
+        return u, "speed (or speed proxy) given by the caller"
     if channel in recording:
         ch = recording[channel]
         if ch.unit != "m/s":
@@ -281,21 +305,36 @@ class _SegmentDR:
     """Shared part of the two dead-reckoning baselines: the track and the segments."""
 
     name = "dead-reckoning"
+    relative_heading = False  # True where a rotation per segment absorbs the heading's offset
 
     def __init__(self, options: BaselineOptions | None = None):
         self.options = options or BaselineOptions()
+        if self.options.heading_source not in HEADING_SOURCES:
+            raise NavinterpError(f"heading_source must be one of {HEADING_SOURCES}, got "
+                                 f"{self.options.heading_source!r}")
 
-    def _track(self, recording, fixes, heading):
+    def _track(self, recording, fixes, heading, speed):
         o = self.options
         idx = horizontal_fixes(fixes, recording, 2, self.name, "a segment between two fixes")
-        psi, hnote = resolve_heading(recording, heading, o.forward_axis, o.declination_rad, o.tilt_window_s,
-                                     self.name)
-        u, snote = resolve_speed(recording, o.speed_m_s, o.speed_channel, self.name)
+        if heading is None and o.heading_source == "gyro":
+            if not self.relative_heading:
+                raise NavinterpError(f"{self.name} needs an absolute heading: heading_source='gyro' gives one "
+                                     f"relative to the start (rotate-scale solves the rotation per segment)")
+            psi = gyro_heading(recording, o.forward_axis)
+            hnote = ("heading from the gyro (attitude without the magnetometer): relative to the start, its "
+                     "offset absorbed by each segment's rotation")
+        else:
+            psi, hnote = resolve_heading(recording, heading, o.forward_axis, o.declination_rad, o.tilt_window_s,
+                                         self.name)
+        u, snote = resolve_speed(recording, o.speed_m_s, o.speed_channel, self.name, speed)
         d = dead_reckon(recording.t, u, psi)
         return idx, d, [hnote, snote]
 
-    def fit(self, recording: Recording, fixes: Fixes, heading: np.ndarray | None = None) -> Solution:
-        idx, d, notes = self._track(recording, fixes, heading)
+    def fit(self, recording: Recording, fixes: Fixes, heading: np.ndarray | None = None,
+            speed: np.ndarray | None = None) -> Solution:
+        """`heading` (N,) rad and `speed` (N,) per sample instead of the compass and the options'
+        speed."""
+        idx, d, notes = self._track(recording, fixes, heading, speed)
         t = recording.t
         ft = fixes.t[idx]
         F = fixes.position[idx, :2]
@@ -346,13 +385,18 @@ class RotateScale(_SegmentDR):
     its start) so that it starts and ends on the fixes (Gundog.Tracks).
 
     Unknowns per segment: a rotation and a scale (two numbers, exactly determined by its two
-    fixes). Minimum: two fixes with x and y. A segment whose dead-reckoned displacement is below
-    1 % of the distance travelled along it (the mover went round and came back) is corrected
-    linearly instead (its similarity would be ill-conditioned); that is noted. Before the first
-    fix and after the last the nearest segment's rotation and scale are applied. z: linear.
+    fixes). Minimum: two fixes with x and y. The rotation and the scale absorb a constant heading
+    offset and speed scale on each segment, so the heading may be relative (`heading_source="gyro"`:
+    the gyro's, free of magnetic disturbances) and the speed a proxy (`speed=step_activity(rec)`:
+    pedestrian dead reckoning, where standing still costs no distance). A segment whose
+    dead-reckoned displacement is below 1 % of the distance travelled along it (the mover went
+    round and came back) is corrected linearly instead (its similarity would be ill-conditioned);
+    that is noted. Before the first fix and after the last the nearest segment's rotation and scale
+    are applied. z: linear.
     """
 
     name = "rotate-scale"
+    relative_heading = True
 
     def _segments(self, t, d, ft, F, D, seg):
         dD = D[1:] - D[:-1]
@@ -377,8 +421,9 @@ class RotateScale(_SegmentDR):
         misfit = dF - dD
         return np.column_stack([p.real, p.imag]), misfit
 
-    def fit(self, recording: Recording, fixes: Fixes, heading: np.ndarray | None = None) -> Solution:
-        sol = super().fit(recording, fixes, heading)
+    def fit(self, recording: Recording, fixes: Fixes, heading: np.ndarray | None = None,
+            speed: np.ndarray | None = None) -> Solution:
+        sol = super().fit(recording, fixes, heading, speed)
         if self._closed:
             sol.notes.append(f"{self._closed} segments with (nearly) no net dead-reckoned displacement were "
                              f"corrected linearly instead of rotated and scaled")

@@ -150,10 +150,11 @@ def _fit_tracks(recording: Recording, fixes: Fixes, heading: np.ndarray | None =
 
 @register("gundog", "baseline: dead reckoning rotated and scaled per segment onto the fixes (Gundog.Tracks)",
           "per segment: rotation and scale", "2 fixes with x and y")
-def _gundog(recording: Recording, fixes: Fixes, heading: np.ndarray | None = None, **options) -> Solution:
+def _gundog(recording: Recording, fixes: Fixes, heading: np.ndarray | None = None,
+            speed_values: np.ndarray | None = None, **options) -> Solution:
     from .baselines import BaselineOptions, RotateScale
 
-    return RotateScale(BaselineOptions(**options)).fit(recording, fixes, heading=heading)
+    return RotateScale(BaselineOptions(**options)).fit(recording, fixes, heading=heading, speed=speed_values)
 
 
 def _turning(recording: Recording) -> bool:
@@ -181,6 +182,11 @@ def candidates(recording: Recording) -> dict[str, dict]:
             out["free-heading (step activity)"] = {"speed_values": steps, "options": {"speed": "channel"}}
         # per-segment rotate-and-scale: its scale absorbs the speed, so any constant will do
         out["gundog (1 m/s)"] = {"options": {"speed_m_s": 1.0}}
+        if "gyroscope" in recording:
+            # pedestrian dead reckoning: step activity as the speed (no distance while standing), the
+            # gyro's heading (no magnetic disturbances); rotation and scale solved per segment
+            out["gundog (step activity, gyro heading)"] = {"speed_values": steps,
+                                                           "options": {"heading_source": "gyro"}}
     out["straight-line"] = {}
     return out
 

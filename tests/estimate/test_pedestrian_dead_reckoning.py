@@ -1,0 +1,88 @@
+"""Pedestrian dead reckoning for walkers: step activity as the speed, the gyro's heading, rotation
+and scale solved per segment between fixes (rotate-scale), and `auto` choosing it on the real
+ms-indoor walks (every other waypoint a fix, the median error at the withheld ones)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import navinterp
+from navinterp.estimate.baselines import BaselineOptions, DeadReckoningLinear, RotateScale
+from navinterp.estimate.heading_integration import step_activity
+from navinterp.estimate.methods import interpolate
+from navinterp.model import Channel, Recording
+from navinterp.sim import presets
+from navinterp.sim.fixes import reference_fixes
+
+WALKS = ["site1_F1_5dd9ef979191710006b57086.txt", "site1_F1_5dd9efa7c5b77e0006b17367.txt"]
+
+
+@pytest.fixture(scope="module")
+def free_path():
+    """The simulated free path (MEMS IMU, a phone magnet attached 20-25 s, standing at the start
+    and the end), with reference fixes every 8 s."""
+    sc = presets.scenario("free-path")
+    res = presets.run(sc, seed=0)
+    rec = Recording(res.t, {"accelerometer": Channel("accelerometer", res.accel, "m/s^2", ("x", "y", "z")),
+                            "gyroscope": Channel("gyroscope", res.gyro, "rad/s", ("x", "y", "z")),
+                            "magnetometer": Channel("magnetometer", res.mag, "uT", ("x", "y", "z"))})
+    fixes, _ = reference_fixes(sc.trajectory, np.append(np.arange(0.0, rec.t[-1], 8.0), rec.t[-1]))
+    return res, rec, fixes
+
+
+def max_error(sol, res) -> float:
+    return float(np.max(np.hypot(*(sol.position - res.truth.p)[:, :2].T)))
+
+
+def test_gyro_heading_and_step_speed_on_a_simulated_walk(free_path):
+    """Measured max errors (m): gyro heading + step activity 0.18; the compass instead 1.08 (the
+    magnet turns it by tens of degrees for 5 s); a constant speed instead 2.05 (it walks on while
+    the walker stands)."""
+    res, rec, fixes = free_path
+    steps = step_activity(rec)
+    pdr = RotateScale(BaselineOptions(heading_source="gyro")).fit(rec, fixes, speed=steps)
+    assert max_error(pdr, res) < 0.3
+    assert "heading from the gyro" in pdr.notes[0]
+    compass = RotateScale().fit(rec, fixes, speed=steps)
+    assert max_error(compass, res) > 0.8
+    constant = RotateScale(BaselineOptions(heading_source="gyro", speed_m_s=1.0)).fit(rec, fixes)
+    assert max_error(constant, res) > 1.5
+    # the path passes through the fixes
+    assert np.nanmax(np.abs(pdr.residuals[:, :2])) < 1e-9
+
+
+def test_relative_heading_and_speed_proxy_are_checked(free_path):
+    _, rec, fixes = free_path
+    with pytest.raises(navinterp.NavinterpError, match="needs an absolute heading"):
+        DeadReckoningLinear(BaselineOptions(heading_source="gyro", speed_m_s=1.0)).fit(rec, fixes)
+    with pytest.raises(navinterp.NavinterpError, match="heading_source must be one of"):
+        RotateScale(BaselineOptions(heading_source="magic"))
+    with pytest.raises(navinterp.NavinterpError, match="speed must be a finite"):
+        RotateScale().fit(rec, fixes, speed=np.ones(3))
+
+
+def _split(datasets, name, parity):
+    ds = navinterp.read(datasets / "ms-indoor-2.0" / name)
+    r = ds.recording
+    fx = ds.fixes.select(ds.fixes.t >= r.t[0])
+    return r, fx.select(slice(parity, None, 2)), fx.select(slice(1 - parity, None, 2))
+
+
+def _median_withheld(sol, held) -> float:
+    return float(np.median(np.hypot(*(sol.position_at(held.t)[:, :2] - held.position[:, :2]).T)))
+
+
+# measured median errors at the withheld waypoints (m), PDR / gundog at 1 m/s with the compass /
+# auto (its choice) — 5dd9ef97: 0.62 / 1.19 / 0.63 (PDR), 0.56 / 1.45 / 0.57 (PDR);
+# 5dd9efa7: 0.50 / 1.32 / 0.50 (PDR), 0.55 / 1.30 / 0.96 (parallel-heading, step activity, current)
+@pytest.mark.parametrize("name", WALKS)
+@pytest.mark.parametrize("parity", [0, 1])
+def test_ms_indoor_pedestrian_dead_reckoning_and_auto(datasets, name, parity):
+    r, use, held = _split(datasets, name, parity)
+    pdr = RotateScale(BaselineOptions(heading_source="gyro")).fit(r, use, speed=step_activity(r))
+    compass_constant = RotateScale(BaselineOptions(speed_m_s=1.0)).fit(r, use)
+    assert _median_withheld(pdr, held) < 0.8
+    assert _median_withheld(pdr, held) < _median_withheld(compass_constant, held)
+    sol = interpolate(r, use, "auto")
+    assert _median_withheld(sol, held) <= 1.2, sol.notes[0]
