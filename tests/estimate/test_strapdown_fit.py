@@ -105,3 +105,19 @@ def test_needs_a_gyroscope(tmp_path):
     del rec.channels["gyroscope"]
     with pytest.raises(navinterp.NavinterpError, match="gyroscope"):
         interpolate(rec, fixes, "free-strapdown")
+
+
+def test_a_wandering_gyro_offset_on_a_five_minute_walk(tmp_path):
+    """300 s of circling without rests, fixes every 30 s: the gyro offset's rate random walk
+    (0.001 °/s/√s simulated) bends a constant-offset fit (7.7 m); piecewise linear between knots at
+    the fixes it halves (3.8 m measured)."""
+    sc = presets.scenario("circle", board="mems", duration=300.0)
+    res = presets.run(sc, seed=0)
+    presets.write(res, tmp_path)
+    rec = navinterp.read(tmp_path / "imu.csv").recording
+    fixes, _ = reference_fixes(sc.trajectory, np.append(np.arange(0.0, rec.t[-1], 30.0), rec.t[-1]))
+    errs = {}
+    for walk in (5e-5, 0.0):
+        sol = interpolate(rec, fixes, "free-strapdown", declination_deg=3.0, gyro_offset_walk_rad_s_sqrt_s=walk)
+        errs[walk] = np.linalg.norm((sol.position - res.truth.p)[:, :2], axis=1).max()
+    assert errs[5e-5] < 0.6 * errs[0.0] and errs[5e-5] < 5.0

@@ -22,6 +22,7 @@ caller re-integrates the gyro with the corrections and re-linearises (Gauss–Ne
 from __future__ import annotations
 
 from dataclasses import dataclass
+from itertools import pairwise
 
 import numpy as np
 
@@ -60,6 +61,27 @@ class Compass:
         return float(np.sum((field @ self.magnetic_east / sigma) ** 2))
 
 
+def ramps(t: np.ndarray, knots: np.ndarray | None):
+    """Per interval k of `knots`, 0 before it, rising linearly to 1 across it, 1 after: the offset
+    Σ d_k·ramp_k(t) is piecewise linear and continuous, d_k its change over interval k."""
+    if knots is None:
+        return
+    for a, b in pairwise(knots):
+        yield np.clip((t - a) / (b - a), 0.0, 1.0)
+
+
+def offset_knots(t: np.ndarray, fix_times: np.ndarray, spacing_s: float, most: int) -> np.ndarray | None:
+    """Knots for a wandering gyro offset: the start, fix times at least `spacing_s` apart, the end;
+    at most `most` (wider spacing for long recordings). None when only the two ends remain."""
+    spacing = max(spacing_s, (t[-1] - t[0]) / max(most - 1, 1))
+    knots = [t[0]]
+    for f in np.sort(fix_times):
+        if f - knots[-1] >= spacing and t[-1] - f >= spacing / 2:
+            knots.append(float(f))
+    knots.append(t[-1])
+    return np.array(knots) if len(knots) > 2 else None
+
+
 def cumulative(t: np.ndarray, x: np.ndarray) -> np.ndarray:
     """Trapezoidal ∫₀ᵗ x (N, 3), starting at 0."""
     out = np.empty_like(x)
@@ -83,25 +105,33 @@ class AttitudeErrors:
     rate: np.ndarray
     misalignment: bool = True
     compass: Compass | None = None
+    offset_knots: np.ndarray | None = None  # s; the offset may change linearly between these (`ramps`)
 
     @property
     def gyro_terms(self) -> list[tuple[int, int]]:
         return gyro_terms(self.misalignment)
 
     @property
+    def n_changes(self) -> int:
+        return 0 if self.offset_knots is None else len(self.offset_knots) - 1
+
+    @property
     def n_attitude(self) -> int:
         """Unknowns that move the attitude (the hard iron, if any, follows them)."""
-        return 6 + len(self.gyro_terms)
+        return 6 + len(self.gyro_terms) + 3 * self.n_changes
 
     @property
     def names(self) -> list[str]:
         return ([f"attitude0_{a}" for a in AXES] + [f"gyro_offset_{a}" for a in AXES]
                 + [f"gyro_scale_{AXES[i]}" if i == j else f"gyro_misalignment_{AXES[i]}{AXES[j]}"
-                   for i, j in self.gyro_terms] + ([f"hard_iron_{a}" for a in AXES] if self.compass else []))
+                   for i, j in self.gyro_terms]
+                + [f"gyro_offset_change{k}_{a}" for k in range(1, self.n_changes + 1) for a in AXES]
+                + ([f"hard_iron_{a}" for a in AXES] if self.compass else []))
 
     @property
     def units(self) -> list[str]:
-        return ["rad"] * 3 + ["rad/s"] * 3 + ["1"] * len(self.gyro_terms) + (["uT"] * 3 if self.compass else [])
+        return (["rad"] * 3 + ["rad/s"] * 3 + ["1"] * len(self.gyro_terms) + ["rad/s"] * 3 * self.n_changes
+                + (["uT"] * 3 if self.compass else []))
 
     @property
     def descriptions(self) -> list[str]:
@@ -110,6 +140,8 @@ class AttitudeErrors:
                 + [f"gyroscope scale factor error, body {AXES[i]}" if i == j else
                    f"gyroscope cross-axis sensitivity of body {AXES[i]} to rate about {AXES[j]}"
                    for i, j in self.gyro_terms]
+                + [f"gyroscope offset change from knot {k - 1} to {k}, body {a}" for k in range(1, self.n_changes + 1)
+                   for a in AXES]
                 + ([f"magnetometer hard iron, body {a}" for a in AXES] if self.compass else []))
 
     def _psi(self):
@@ -121,6 +153,9 @@ class AttitudeErrors:
             yield -cumulative(self.t, np.ascontiguousarray(C[:, :, i]))
         for i, j in self.gyro_terms:
             yield -cumulative(self.t, C[:, :, i] * w[:, j:j + 1])
+        for ramp in ramps(self.t, self.offset_knots):
+            for i in range(3):
+                yield -cumulative(self.t, C[:, :, i] * ramp[:, None])
 
     def _at(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Position and velocity per unit of each unknown at `times`: (n, 3, p) each (zero for

@@ -25,7 +25,7 @@ from scipy.spatial.transform import Rotation
 from .. import _core
 from ..errors import NavinterpError
 from ..model import Fixes, Recording
-from .attitude_errors import AttitudeErrors, Compass, gyro_terms
+from .attitude_errors import AttitudeErrors, Compass, gyro_terms, offset_knots, ramps
 from .double_integration import Block, DoubleIntegration, Options
 from .solution import Parameter, Solution
 
@@ -48,6 +48,11 @@ class StrapdownOptions:
     compass_rate_hz: float = 2.0
     hard_iron_sigma_ut: float = 50.0  # prior std of the hard iron left in the field (µT)
     declination_deg: float = 0.0  # magnetic north, ° east of true north
+    # a gyro offset that wanders (rate random walk): piecewise linear between knots at fixes at least
+    # `offset_knot_spacing_s` apart, each change with prior std walk·√(interval)
+    gyro_offset_walk_rad_s_sqrt_s: float = 5e-5  # 0.003 °/s/√s
+    offset_knot_spacing_s: float = 20.0
+    offset_knots_most: int = 40
     iterations: int = 12
     tolerance_rad: float = 1e-6
 
@@ -84,8 +89,11 @@ class StrapdownFit:
         b0 = np.asarray(gyro_offset, dtype=float)
         terms = gyro_terms(o.misalignment)
         compass = self._compass(recording, magnetic_disturbance)
-        sigma = self._prior_sigma(terms, compass is not None)
-        n_att = 6 + len(terms)
+        knots = (offset_knots(t, fixes.t, o.offset_knot_spacing_s, o.offset_knots_most)
+                 if o.gyro_offset_walk_rad_s_sqrt_s > 0 else None)
+        sigma = self._prior_sigma(terms, compass is not None, knots)
+        n_att = len(sigma) - (3 if compass is not None else 0)
+        n_fixed = 6 + len(terms)
         # θ: the initial attitude correction (rad), the gyro offset minus b0 (rad/s), the δM terms,
         # the hard iron (µT, with a compass); prior N(0, σ) on each
         theta = np.zeros(len(sigma))
@@ -99,6 +107,8 @@ class StrapdownFit:
             M = np.zeros((3, 3))
             for k, (i, j) in enumerate(terms):
                 M[i, j] = theta[6 + k]
+            for k, ramp in enumerate(ramps(t, knots)):
+                b = b + np.outer(ramp, theta[n_fixed + 3 * k:n_fixed + 3 * k + 3])
             rate = w - b
             corrected = np.ascontiguousarray(rate - rate @ M.T)  # ω = (I + M)⁻¹(ω_m − b) to first order
             q = _core.strapdown(t, corrected, np.zeros_like(corrected), r0.as_quat()[[3, 0, 1, 2]].tolist(),
@@ -117,7 +127,7 @@ class StrapdownFit:
             C = Rotation.from_quat(q[:, [1, 2, 3, 0]]).as_matrix()
             accel = base.x[:3] * (a - base.setup[3]) - base.x[3:6]  # calibrated, to linearise about
             here = None if compass is None else replace(compass, hard_iron=theta[n_att:])
-            return AttitudeErrors(t, C, np.einsum("nij,nj->ni", C, accel), rate, o.misalignment, here)
+            return AttitudeErrors(t, C, np.einsum("nij,nj->ni", C, accel), rate, o.misalignment, here, knots)
 
         q, rate = attitude(theta)
         J, base = cost(theta, q)
@@ -138,7 +148,8 @@ class StrapdownFit:
                 break
             theta, q, rate, J, base = theta + dx, q_trial, rate_trial, J_trial, est_trial
             lam = lam / 10 if lam > 1e-3 else 0.0
-            step = max(np.abs(dx[:3]).max(), np.abs(dx[3:6]).max() * span, np.abs(dx[6:]).max() * rates * span)
+            step = max(np.abs(dx[:3]).max(), np.abs(dx[3:6]).max() * span,
+                       np.abs(dx[6:n_fixed]).max() * rates * span, np.abs(dx[n_fixed:n_att]).max(initial=0.0) * span)
             history.append(float(step))
             if step < o.tolerance_rad:
                 break
@@ -159,11 +170,12 @@ class StrapdownFit:
         sol.metadata["iteration_steps_rad"] = history
         return sol
 
-    def _prior_sigma(self, terms, compass: bool) -> np.ndarray:
+    def _prior_sigma(self, terms, compass: bool, knots: np.ndarray | None) -> np.ndarray:
         o = self.strapdown
         tilt, heading = np.radians(o.tilt_sigma_deg), np.radians(o.heading_sigma_deg)
         gyro = [o.gyro_scale_sigma if i == j else o.gyro_misalignment_sigma_rad for i, j in terms]
-        return np.concatenate([[tilt, tilt, heading], np.full(3, o.gyro_offset_sigma_rad_s), gyro,
+        walk = [] if knots is None else np.repeat(o.gyro_offset_walk_rad_s_sqrt_s * np.sqrt(np.diff(knots)), 3)
+        return np.concatenate([[tilt, tilt, heading], np.full(3, o.gyro_offset_sigma_rad_s), gyro, walk,
                                np.full(3 if compass else 0, o.hard_iron_sigma_ut)])
 
     def _compass(self, recording: Recording, disturbance: np.ndarray | None) -> Compass | None:
