@@ -2,6 +2,7 @@
 
     python benchmarks/bench_pipeline.py                 # 10 million samples (37 h at 75 Hz)
     python benchmarks/bench_pipeline.py --samples 2000000
+    python benchmarks/bench_pipeline.py --kernels-only --repeat 5   # part 1 only, min–max of 5 runs
 
 1. Linear method kernels (Rust, excluding I/O): the design rows at the fixes and the path with its
    σ at every sample, for a parallel board and for a free-moving one (an attitude per sample),
@@ -31,7 +32,13 @@ from navinterp.sim import presets
 from navinterp.sim.board_log_writer import write_board_log
 
 
-def kernels(n: int) -> None:
+def _range(rates: list[float]) -> str:
+    lo, hi = min(rates), max(rates)
+    return f"{lo:.1f}" if f"{lo:.1f}" == f"{hi:.1f}" else f"{lo:.1f}–{hi:.1f}"
+
+
+def kernels(n: int, repeat: int = 1) -> None:
+    print(f"kernels from {_core.__file__}")
     rng = np.random.default_rng(1)
     t = np.arange(n) / 75.0
     a = np.ascontiguousarray(rng.normal(size=(n, 3)) * 0.1)
@@ -40,13 +47,17 @@ def kernels(n: int) -> None:
     x = [1.0, 1.0, 1.0, 0, 0, 0, 0, 0, 0, 0, 0, 0]
     cov = np.eye(12) * 1e-4
     for label, att in (("parallel board", None), ("free-moving board", q)):
-        t0 = time.perf_counter()
-        _core.double_integration_rows(t, a, att, fixes_t)
-        t1 = time.perf_counter()
-        _core.double_integration_path(t, a, att, x, cov, [0.0, 0.0, -9.80665], 3)
-        t2 = time.perf_counter()
-        print(f"linear kernel, {label}, {n} samples: rows at 50 fixes {n / (t1 - t0) / 1e6:.1f} M samples/s, "
-              f"path + sigma {n / (t2 - t1) / 1e6:.1f} M samples/s")
+        rows, paths = [], []
+        for _ in range(repeat):
+            t0 = time.perf_counter()
+            _core.double_integration_rows(t, a, att, fixes_t)
+            t1 = time.perf_counter()
+            _core.double_integration_path(t, a, att, x, cov, [0.0, 0.0, -9.80665], 3)
+            t2 = time.perf_counter()
+            rows.append(n / (t1 - t0) / 1e6)
+            paths.append(n / (t2 - t1) / 1e6)
+        print(f"linear kernel, {label}, {n} samples: rows at 50 fixes {_range(rows)} M samples/s, "
+              f"path + sigma {_range(paths)} M samples/s")
 
 
 def pipeline(n: int) -> None:
@@ -84,9 +95,12 @@ def pipeline(n: int) -> None:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--samples", type=int, default=10_000_000)
+    ap.add_argument("--repeat", type=int, default=1, help="runs of each kernel (min–max shown)")
+    ap.add_argument("--kernels-only", action="store_true", help="skip the end-to-end part")
     args = ap.parse_args()
-    kernels(args.samples)
-    pipeline(args.samples)
+    kernels(args.samples, max(1, args.repeat))
+    if not args.kernels_only:
+        pipeline(args.samples)
 
 
 if __name__ == "__main__":
