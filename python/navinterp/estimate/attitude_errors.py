@@ -21,7 +21,7 @@ caller re-integrates the gyro with the corrections and re-linearises (Gauss–Ne
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from itertools import pairwise
 
 import numpy as np
@@ -106,6 +106,9 @@ class AttitudeErrors:
     misalignment: bool = True
     compass: Compass | None = None
     offset_knots: np.ndarray | None = None  # s; the offset may change linearly between these (`ramps`)
+    # ψ per unknown at the compass samples, kept by the pass over the recording that `columns` makes
+    # (the compass equations need the same integrals: one pass, not two)
+    _compass_psi: np.ndarray | None = field(default=None, init=False, repr=False)
 
     @property
     def gyro_terms(self) -> list[tuple[int, int]]:
@@ -163,13 +166,17 @@ class AttitudeErrors:
         t = self.t
         n, p = len(times), len(self.names)
         P, V = np.zeros((n, 3, p)), np.zeros((n, 3, p))
+        at_compass = None if self.compass is None else np.empty((len(self.compass.samples), 3, self.n_attitude))
         for k, psi in enumerate(self._psi()):
+            if at_compass is not None:
+                at_compass[:, :, k] = psi if psi.ndim == 1 else psi[self.compass.samples]
             leak = np.cross(np.broadcast_to(psi, self.specific_force.shape), self.specific_force)
             v = cumulative(t, leak)
             pos = cumulative(t, v)
             for a in range(3):
                 V[:, a, k] = np.interp(times, t, v[:, a])
                 P[:, a, k] = np.interp(times, t, pos[:, a])
+        self._compass_psi = at_compass
         return P, V
 
     def columns(self, t: np.ndarray, axis: np.ndarray, velocity: np.ndarray) -> np.ndarray:
@@ -194,9 +201,11 @@ class AttitudeErrors:
         C = self.rotation[k]
         field = np.einsum("nij,nj->ni", C, c.field[k] - c.hard_iron)
         east = c.magnetic_east
-        psi = np.empty((len(k), 3, self.n_attitude))
-        for u, basis in enumerate(self._psi()):
-            psi[:, :, u] = basis if basis.ndim == 1 else basis[k]
+        psi = self._compass_psi
+        if psi is None:
+            psi = np.empty((len(k), 3, self.n_attitude))
+            for u, basis in enumerate(self._psi()):
+                psi[:, :, u] = basis if basis.ndim == 1 else basis[k]
         A = np.hstack([np.einsum("ni,niu->nu", np.cross(field, east), psi), -np.einsum("nji,j->ni", C, east)])
         horizontal = np.linalg.norm(field[:, :2], axis=1)
         return A, -field @ east, c.heading_sigma_rad * horizontal, self.t[k]

@@ -439,9 +439,12 @@ def _block_variance(t, centered, attitude, cov, blocks: tuple[Block, ...], axes,
     rows_p, _, _ = _core.double_integration_rows(t, centered, attitude, te)  # (M, 3, 12)
     out = np.zeros((len(t), 3))
     c12s, css = cov[:12, 12:], cov[12:, 12:]
-    no_velocity = np.zeros(len(te), bool)
-    for a in axes:
-        S = np.hstack([b.unknowns.columns(te, np.full(len(te), a), no_velocity) for b in blocks])
+    # every axis's rows in one call per block (a block may integrate the whole recording per call)
+    axes = list(axes)
+    stacked = np.hstack([b.unknowns.columns(np.tile(te, len(axes)), np.repeat(axes, len(te)),
+                                            np.zeros(len(te) * len(axes), bool)) for b in blocks])
+    for n, a in enumerate(axes):
+        S = stacked[n * len(te):(n + 1) * len(te)]
         extra = np.einsum("ik,kl,il->i", S, css, S) + 2.0 * np.einsum("ik,kl,il->i", rows_p[:, a, :], c12s, S)
         out[:, a] = np.interp(t, te, extra)
     return out

@@ -113,40 +113,39 @@ class StrapdownFit:
             corrected = np.ascontiguousarray(rate - rate @ M.T)  # ω = (I + M)⁻¹(ω_m − b) to first order
             q = _core.strapdown(t, corrected, np.zeros_like(corrected), r0.as_quat()[[3, 0, 1, 2]].tolist(),
                                 [0.0, 0.0, 0.0], [0.0, 0.0, 0.0])[0]
-            return q, rate
+            return q, Rotation.from_quat(q[:, [1, 2, 3, 0]]).as_matrix(), rate
 
-        def cost(theta, q):
+        def cost(theta, q, C):
             """min over the linear unknowns of the fix misfit and priors, plus θ's prior."""
             est = di.estimate(recording, fixes, q)
             J = est.fit.chi2 + float(np.sum((theta / sigma) ** 2))
             if compass is not None:
-                J += compass.misfit(Rotation.from_quat(q[:, [1, 2, 3, 0]]).as_matrix(), theta[n_att:])
+                J += compass.misfit(C, theta[n_att:])
             return J, est
 
-        def linearised(q, rate, base, theta):
-            C = Rotation.from_quat(q[:, [1, 2, 3, 0]]).as_matrix()
+        def linearised(C, rate, base, theta):
             accel = base.x[:3] * (a - base.setup[3]) - base.x[3:6]  # calibrated, to linearise about
             here = None if compass is None else replace(compass, hard_iron=theta[n_att:])
             return AttitudeErrors(t, C, np.einsum("nij,nj->ni", C, accel), rate, o.misalignment, here, knots)
 
-        q, rate = attitude(theta)
-        J, base = cost(theta, q)
+        q, C, rate = attitude(theta)
+        J, base = cost(theta, q, C)
         lam, history = 0.0, []
         for _ in range(o.iterations):
-            errors = linearised(q, rate, base, theta)
+            errors = linearised(C, rate, base, theta)
             accepted = False
             for _ in range(12):  # Levenberg–Marquardt: damp towards the current θ until the cost falls
                 block = Block(errors, -theta / (1 + lam), sigma / np.sqrt(1 + lam))
                 dx = di.estimate(recording, fixes, q, extra=(block,)).x[-len(theta):]  # the block is last
-                q_trial, rate_trial = attitude(theta + dx)
-                J_trial, est_trial = cost(theta + dx, q_trial)
+                q_trial, C_trial, rate_trial = attitude(theta + dx)
+                J_trial, est_trial = cost(theta + dx, q_trial, C_trial)
                 if J_trial < J:
                     accepted = True
                     break
                 lam = max(10 * lam, 1e-2)
             if not accepted:
                 break
-            theta, q, rate, J, base = theta + dx, q_trial, rate_trial, J_trial, est_trial
+            theta, q, C, rate, J, base = theta + dx, q_trial, C_trial, rate_trial, J_trial, est_trial
             lam = lam / 10 if lam > 1e-3 else 0.0
             step = max(np.abs(dx[:3]).max(), np.abs(dx[3:6]).max() * span,
                        np.abs(dx[6:n_fixed]).max() * rates * span, np.abs(dx[n_fixed:n_att]).max(initial=0.0) * span)
@@ -154,7 +153,7 @@ class StrapdownFit:
             if step < o.tolerance_rad:
                 break
         # the final linearisation, undamped: the covariance and a first-order last correction
-        errors = linearised(q, rate, base, theta)
+        errors = linearised(C, rate, base, theta)
         est = di.estimate(recording, fixes, q, extra=(Block(errors, -theta, sigma),))
         dx = est.x[est.slices[-1]]
         sol = di.solution(recording, fixes, est)
