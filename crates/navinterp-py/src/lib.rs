@@ -7,13 +7,13 @@ use std::path::PathBuf;
 use navinterp_core::attitude::filter as att_filter;
 use navinterp_core::attitude::smoother as att_smoother;
 use navinterp_core::corrections::{block_average as blocks, counts as triad, temperature};
-use navinterp_core::estimate::double_integration;
+use navinterp_core::estimate::{attitude_errors, double_integration};
 use navinterp_core::nav::quaternion::Quaternion;
 use navinterp_core::nav::strapdown::{NavState, Strapdown};
 use navinterp_core::readers::board_log::{self, BadLine, Edge, Mode, ParseError, ParseOptions};
 use numpy::{
-    IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyReadwriteArray2,
-    PyUntypedArrayMethods,
+    IntoPyArray, PyArray1, PyArray2, PyArray3, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyReadonlyArray3,
+    PyReadwriteArray2, PyUntypedArrayMethods,
 };
 use pyo3::exceptions::{PyOSError, PyValueError};
 use pyo3::prelude::*;
@@ -308,6 +308,57 @@ fn double_integration_rows<'py>(
     ))
 }
 
+/// (position, velocity, ψ) columns of the attitude errors.
+type ErrorColumns<'py> = (Bound<'py, PyArray3<f64>>, Bound<'py, PyArray3<f64>>, Bound<'py, PyArray3<f64>>);
+
+/// Columns of small attitude errors (see `navinterp.estimate.attitude_errors`): per unknown, its
+/// position and velocity effect at sorted `times` ((M, 3, P) each) and its ψ at sorted sample
+/// indices `samples` ((K, 3, P)). `rotation` (N, 3, 3) body → navigation, `force` (N, 3) navigation
+/// frame (m/s²), `rate` (N, 3) body (rad/s). Each unknown is (kind, axis, rate_axis, start, end):
+/// kind 0 initial error about navigation `axis`, 1 gyro offset on body `axis`, 2 its sensitivity to
+/// the rate about `rate_axis`, 3 an offset change ramping from `start` to `end` (s).
+#[pyfunction]
+#[pyo3(signature = (t, rotation, force, rate, bases, times, samples))]
+#[allow(clippy::too_many_arguments)]
+fn attitude_error_columns<'py>(
+    py: Python<'py>,
+    t: PyReadonlyArray1<'py, f64>,
+    rotation: PyReadonlyArray3<'py, f64>,
+    force: PyReadonlyArray2<'py, f64>,
+    rate: PyReadonlyArray2<'py, f64>,
+    bases: Vec<(u8, usize, usize, f64, f64)>,
+    times: PyReadonlyArray1<'py, f64>,
+    samples: Vec<usize>,
+) -> PyResult<ErrorColumns<'py>> {
+    if rotation.shape()[1..] != [3, 3] || force.shape()[1] != 3 || rate.shape()[1] != 3 {
+        return Err(PyValueError::new_err("rotation must be (N, 3, 3), force and rate (N, 3)"));
+    }
+    let bases = bases
+        .into_iter()
+        .map(|(kind, axis, rate_axis, start, end)| match kind {
+            0 => Ok(attitude_errors::Basis::Initial { axis }),
+            1 => Ok(attitude_errors::Basis::Offset { axis }),
+            2 => Ok(attitude_errors::Basis::Rate { axis, rate_axis }),
+            3 => Ok(attitude_errors::Basis::Ramp { axis, start, end }),
+            _ => Err(PyValueError::new_err(format!("unknown attitude-error kind {kind}"))),
+        })
+        .collect::<PyResult<Vec<_>>>()?;
+    let inputs = attitude_errors::Inputs {
+        t: contiguous(&t, "t")?,
+        rotation: contiguous(&rotation, "rotation")?,
+        force: contiguous(&force, "force")?,
+        rate: contiguous(&rate, "rate")?,
+    };
+    let q = contiguous(&times, "times")?;
+    let out = py.detach(|| attitude_errors::columns(&inputs, &bases, q, &samples)).map_err(PyValueError::new_err)?;
+    let p = bases.len();
+    Ok((
+        PyArray1::from_vec(py, out.position).reshape([q.len(), 3, p])?,
+        PyArray1::from_vec(py, out.velocity).reshape([q.len(), 3, p])?,
+        PyArray1::from_vec(py, out.psi).reshape([samples.len(), 3, p])?,
+    ))
+}
+
 /// The path of the linear double-integration model for unknowns `x` (12) at every sample:
 /// (position 3×N m, velocity 3×N m/s, position σ N×3 m from `covariance` (12×12), NaN without it;
 /// axis-major: each axis contiguous; propagated every `sigma_stride` samples and interpolated
@@ -578,6 +629,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(convert_triad, m)?)?;
     m.add_function(wrap_pyfunction!(strapdown, m)?)?;
     m.add_function(wrap_pyfunction!(double_integration_rows, m)?)?;
+    m.add_function(wrap_pyfunction!(attitude_error_columns, m)?)?;
     m.add_function(wrap_pyfunction!(double_integration_path, m)?)?;
     m.add_function(wrap_pyfunction!(attitude_filter, m)?)?;
     m.add_function(wrap_pyfunction!(still_masks, m)?)?;

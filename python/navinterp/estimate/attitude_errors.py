@@ -26,6 +26,8 @@ from itertools import pairwise
 
 import numpy as np
 
+from .. import _core
+
 AXES = "xyz"
 
 
@@ -160,23 +162,28 @@ class AttitudeErrors:
             for i in range(3):
                 yield -cumulative(self.t, C[:, :, i] * ramp[:, None])
 
+    def _bases(self) -> list[tuple[int, int, int, float, float]]:
+        """The unknowns moving the attitude, in column order, as the Rust kernel takes them:
+        (kind, axis, rate axis, ramp start, ramp end); kinds 0 initial, 1 offset, 2 rate, 3 ramp."""
+        out = [(0, a, 0, 0.0, 0.0) for a in range(3)] + [(1, i, 0, 0.0, 0.0) for i in range(3)]
+        out += [(2, i, j, 0.0, 0.0) for i, j in self.gyro_terms]
+        if self.offset_knots is not None:
+            out += [(3, i, 0, float(a), float(b)) for a, b in pairwise(self.offset_knots) for i in range(3)]
+        return out
+
     def _at(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Position and velocity per unit of each unknown at `times`: (n, 3, p) each (zero for
-        the hard iron, which only the compass equations see)."""
-        t = self.t
-        n, p = len(times), len(self.names)
-        P, V = np.zeros((n, 3, p)), np.zeros((n, 3, p))
-        at_compass = None if self.compass is None else np.empty((len(self.compass.samples), 3, self.n_attitude))
-        for k, psi in enumerate(self._psi()):
-            if at_compass is not None:
-                at_compass[:, :, k] = psi if psi.ndim == 1 else psi[self.compass.samples]
-            leak = np.cross(np.broadcast_to(psi, self.specific_force.shape), self.specific_force)
-            v = cumulative(t, leak)
-            pos = cumulative(t, v)
-            for a in range(3):
-                V[:, a, k] = np.interp(times, t, v[:, a])
-                P[:, a, k] = np.interp(times, t, pos[:, a])
-        self._compass_psi = at_compass
+        """Position and velocity per unit of each unknown at sorted `times`: (n, 3, p) each (zero
+        for the hard iron, which only the compass equations see). One pass of the Rust kernel over
+        the recording, which also keeps ψ at the compass samples for `equations`."""
+        samples = [] if self.compass is None else self.compass.samples.tolist()
+        P, V, psi = _core.attitude_error_columns(
+            self.t, np.ascontiguousarray(self.rotation), np.ascontiguousarray(self.specific_force),
+            np.ascontiguousarray(self.rate), self._bases(), np.ascontiguousarray(times, dtype=float), samples)
+        self._compass_psi = psi if self.compass is not None else None
+        extra = len(self.names) - self.n_attitude
+        if extra:
+            pad = ((0, 0), (0, 0), (0, extra))
+            P, V = np.pad(P, pad), np.pad(V, pad)
         return P, V
 
     def columns(self, t: np.ndarray, axis: np.ndarray, velocity: np.ndarray) -> np.ndarray:
@@ -201,11 +208,9 @@ class AttitudeErrors:
         C = self.rotation[k]
         field = np.einsum("nij,nj->ni", C, c.field[k] - c.hard_iron)
         east = c.magnetic_east
+        if self._compass_psi is None:
+            self._at(np.zeros(0))
         psi = self._compass_psi
-        if psi is None:
-            psi = np.empty((len(k), 3, self.n_attitude))
-            for u, basis in enumerate(self._psi()):
-                psi[:, :, u] = basis if basis.ndim == 1 else basis[k]
         A = np.hstack([np.einsum("ni,niu->nu", np.cross(field, east), psi), -np.einsum("nji,j->ni", C, east)])
         horizontal = np.linalg.norm(field[:, :2], axis=1)
         return A, -field @ east, c.heading_sigma_rad * horizontal, self.t[k]
