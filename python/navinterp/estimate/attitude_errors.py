@@ -31,6 +31,11 @@ from .. import _core
 AXES = "xyz"
 
 
+def rotate(C: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """C[n] @ v[n] for stacks of 3×3 matrices and 3-vectors (matmul: einsum is slower here)."""
+    return np.matmul(C, v[:, :, None])[:, :, 0]
+
+
 def gyro_terms(misalignment: bool) -> list[tuple[int, int]]:
     """(body axis i, rate axis j) of each estimated δM element: δω_i = δM_ij·ω_j; all nine with
     `misalignment`, else the diagonal (scale errors)."""
@@ -58,7 +63,7 @@ class Compass:
     def misfit(self, rotation: np.ndarray, hard_iron: np.ndarray) -> float:
         """Σ (east component / its std)² for an attitude and hard iron: the compass part of the cost."""
         k = self.samples
-        field = np.einsum("nij,nj->ni", rotation[k], self.field[k] - hard_iron)
+        field = rotate(rotation[k], self.field[k] - hard_iron)
         sigma = self.heading_sigma_rad * np.linalg.norm(field[:, :2], axis=1)
         return float(np.sum((field @ self.magnetic_east / sigma) ** 2))
 
@@ -172,18 +177,14 @@ class AttitudeErrors:
         return out
 
     def _at(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Position and velocity per unit of each unknown at sorted `times`: (n, 3, p) each (zero
-        for the hard iron, which only the compass equations see). One pass of the Rust kernel over
-        the recording, which also keeps ψ at the compass samples for `equations`."""
+        """Position and velocity per unit of each unknown moving the attitude at sorted `times`:
+        (n, 3, n_attitude) each. One pass of the Rust kernel over the recording, which also keeps ψ
+        at the compass samples for `equations`."""
         samples = [] if self.compass is None else self.compass.samples.tolist()
         P, V, psi = _core.attitude_error_columns(
             self.t, np.ascontiguousarray(self.rotation), np.ascontiguousarray(self.specific_force),
             np.ascontiguousarray(self.rate), self._bases(), np.ascontiguousarray(times, dtype=float), samples)
         self._compass_psi = psi if self.compass is not None else None
-        extra = len(self.names) - self.n_attitude
-        if extra:
-            pad = ((0, 0), (0, 0), (0, extra))
-            P, V = np.pad(P, pad), np.pad(V, pad)
         return P, V
 
     def columns(self, t: np.ndarray, axis: np.ndarray, velocity: np.ndarray) -> np.ndarray:
@@ -192,7 +193,9 @@ class AttitudeErrors:
         times, inverse = np.unique(np.asarray(t, dtype=float), return_inverse=True)
         P, V = self._at(times)
         axis = np.asarray(axis, dtype=int)
-        return np.where(np.asarray(velocity)[:, None], V[inverse, axis], P[inverse, axis])
+        out = np.where(np.asarray(velocity)[:, None], V[inverse, axis], P[inverse, axis])
+        # the hard iron, if any, moves no position: only the compass equations see it
+        return np.pad(out, ((0, 0), (0, len(self.names) - self.n_attitude)))
 
     def equations(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """The compass equations (rows, p), right-hand sides, std and times; none without a compass.
@@ -206,7 +209,7 @@ class AttitudeErrors:
             return np.zeros((0, len(self.names))), np.zeros(0), np.zeros(0), np.zeros(0)
         k = c.samples
         C = self.rotation[k]
-        field = np.einsum("nij,nj->ni", C, c.field[k] - c.hard_iron)
+        field = rotate(C, c.field[k] - c.hard_iron)
         east = c.magnetic_east
         if self._compass_psi is None:
             self._at(np.zeros(0))

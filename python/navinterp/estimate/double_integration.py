@@ -434,6 +434,8 @@ def _block_variance(t, centered, attitude, cov, blocks: tuple[Block, ...], axes,
     """The position variance (N, 3) the blocks add to the 12-unknown part's: their own and twice
     their covariance with the model's unknowns — often negative (a fix constrains the sum), so it
     is not clipped here. Evaluated every `stride` samples and interpolated between."""
+    # at most ~20 000 points: the blocks' columns cost (points × unknowns) and σ is smooth
+    stride = max(stride, -(-len(t) // 20000))
     idx = np.unique(np.append(np.arange(0, len(t), stride), len(t) - 1))
     te = np.ascontiguousarray(t[idx])
     rows_p, _, _ = _core.double_integration_rows(t, centered, attitude, te)  # (M, 3, 12)
@@ -445,7 +447,7 @@ def _block_variance(t, centered, attitude, cov, blocks: tuple[Block, ...], axes,
                                             np.zeros(len(te) * len(axes), bool)) for b in blocks])
     for n, a in enumerate(axes):
         S = stacked[n * len(te):(n + 1) * len(te)]
-        extra = np.einsum("ik,kl,il->i", S, css, S) + 2.0 * np.einsum("ik,kl,il->i", rows_p[:, a, :], c12s, S)
+        extra = np.sum((S @ css) * S, axis=1) + 2.0 * np.sum((rows_p[:, a, :] @ c12s) * S, axis=1)
         out[:, a] = np.interp(t, te, extra)
     return out
 

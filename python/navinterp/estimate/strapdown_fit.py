@@ -25,7 +25,7 @@ from scipy.spatial.transform import Rotation
 from .. import _core
 from ..errors import NavinterpError
 from ..model import Fixes, Recording
-from .attitude_errors import AttitudeErrors, Compass, gyro_terms, offset_knots, ramps
+from .attitude_errors import AttitudeErrors, Compass, gyro_terms, offset_knots, rotate
 from .double_integration import Block, DoubleIntegration, Options
 from .solution import Parameter, Solution
 
@@ -107,8 +107,9 @@ class StrapdownFit:
             M = np.zeros((3, 3))
             for k, (i, j) in enumerate(terms):
                 M[i, j] = theta[6 + k]
-            for k, ramp in enumerate(ramps(t, knots)):
-                b = b + np.outer(ramp, theta[n_fixed + 3 * k:n_fixed + 3 * k + 3])
+            if knots is not None:  # the offset's changes, piecewise linear between the knots
+                at_knots = np.vstack([np.zeros(3), np.cumsum(theta[n_fixed:n_att].reshape(-1, 3), axis=0)])
+                b = b + np.column_stack([np.interp(t, knots, at_knots[:, i]) for i in range(3)])
             rate = w - b
             corrected = np.ascontiguousarray(rate - rate @ M.T)  # ω = (I + M)⁻¹(ω_m − b) to first order
             q = _core.strapdown(t, corrected, np.zeros_like(corrected), r0.as_quat()[[3, 0, 1, 2]].tolist(),
@@ -126,7 +127,7 @@ class StrapdownFit:
         def linearised(C, rate, base, theta):
             accel = base.x[:3] * (a - base.setup[3]) - base.x[3:6]  # calibrated, to linearise about
             here = None if compass is None else replace(compass, hard_iron=theta[n_att:])
-            return AttitudeErrors(t, C, np.einsum("nij,nj->ni", C, accel), rate, o.misalignment, here, knots)
+            return AttitudeErrors(t, C, rotate(C, accel), rate, o.misalignment, here, knots)
 
         q, C, rate = attitude(theta)
         J, base = cost(theta, q, C)

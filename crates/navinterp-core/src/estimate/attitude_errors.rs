@@ -79,8 +79,12 @@ fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
 }
 
-/// The running state of one unknown: ψ, its leak ψ × f, V, P and ψ's derivative at the current sample.
-#[derive(Clone, Copy)]
+/// ψ, V, P of one unknown.
+type Values = ([f64; 3], [f64; 3], [f64; 3]);
+
+/// The running state of one unknown: ψ, its derivative and its leak ψ × f at the current sample,
+/// and V, P.
+#[derive(Clone, Copy, Default)]
 struct State {
     psi: [f64; 3],
     dpsi: [f64; 3],
@@ -89,7 +93,102 @@ struct State {
     p: [f64; 3],
 }
 
+impl State {
+    fn start(basis: &Basis, c: &[f64], w: &[f64], t: f64, f: [f64; 3]) -> State {
+        let psi = basis.initial_psi();
+        State { psi, dpsi: basis.rate_of_psi(c, w, t), leak: cross(psi, f), v: [0.0; 3], p: [0.0; 3] }
+    }
+
+    /// One trapezoidal step of length h to the next sample (ψ' there `dpsi`, force `f`).
+    fn step(&self, h: f64, dpsi: [f64; 3], f: [f64; 3]) -> State {
+        let mut next = State { dpsi, ..*self };
+        for ((x, d0), d1) in next.psi.iter_mut().zip(self.dpsi).zip(dpsi) {
+            *x += 0.5 * h * (d0 + d1);
+        }
+        next.leak = cross(next.psi, f);
+        for a in 0..3 {
+            next.v[a] += 0.5 * h * (self.leak[a] + next.leak[a]);
+            next.p[a] += 0.5 * h * (self.v[a] + next.v[a]);
+        }
+        next
+    }
+}
+
+/// The six reference unknowns every other is built from once it stops changing shape: the
+/// initial errors about x, y, z and the offsets on x, y, z.
+const REFERENCES: [Basis; 6] = [
+    Basis::Initial { axis: 0 },
+    Basis::Initial { axis: 1 },
+    Basis::Initial { axis: 2 },
+    Basis::Offset { axis: 0 },
+    Basis::Offset { axis: 1 },
+    Basis::Offset { axis: 2 },
+];
+
+/// How an unknown's values are had at a sample.
+#[derive(Clone, Copy)]
+enum Track {
+    /// It is reference number i.
+    Reference(usize),
+    /// Integrated itself (a rate term throughout, a ramp across its interval).
+    Own,
+    /// A ramp before its interval: zero.
+    Pending,
+    /// A ramp after its interval, where ψ' = −C·e_axis as for the offset: ψ = ψ_offset + c with c
+    /// constant, so its values follow from the references' (`finish`), not from a pass of its own;
+    /// the index of its `Finished` record.
+    Done(usize),
+}
+
+#[derive(Clone, Copy)]
+struct Finished {
+    t: f64,
+    offset: usize,
+    c: [f64; 3],
+    own: State,
+    references: [State; 6],
+}
+
+fn finish(t: f64, axis: usize, own: State, references: &[State; 6]) -> Finished {
+    let off = references[3 + axis];
+    let c = [own.psi[0] - off.psi[0], own.psi[1] - off.psi[1], own.psi[2] - off.psi[2]];
+    Finished { t, offset: 3 + axis, c, own, references: *references }
+}
+
+impl Finished {
+    /// ψ, V, P at time `t` from the references' values there (exact: the same trapezoid steps).
+    fn at(&self, t: f64, now: &[State; 6]) -> Values {
+        let dt = t - self.t;
+        let (o, o0) = (now[self.offset], self.references[self.offset]);
+        let mut psi = [0.0; 3];
+        let mut v = [0.0; 3];
+        let mut p = [0.0; 3];
+        for a in 0..3 {
+            psi[a] = o.psi[a] + self.c[a];
+            v[a] = self.own.v[a] + (o.v[a] - o0.v[a]);
+            p[a] = self.own.p[a] + self.own.v[a] * dt + (o.p[a] - o0.p[a] - o0.v[a] * dt);
+            for (j, cj) in self.c.iter().enumerate() {
+                let (r, r0) = (now[j], self.references[j]);
+                v[a] += cj * (r.v[a] - r0.v[a]);
+                p[a] += cj * (r.p[a] - r0.p[a] - r0.v[a] * dt);
+            }
+        }
+        (psi, v, p)
+    }
+}
+
+/// ψ, V, P of an unknown at a sample (time t) from its track, its own state and the references'.
+fn values(track: Track, own: &State, references: &[State; 6], done: &[Finished], t: f64) -> Values {
+    match track {
+        Track::Reference(i) => (references[i].psi, references[i].v, references[i].p),
+        Track::Own => (own.psi, own.v, own.p),
+        Track::Pending => ([0.0; 3], [0.0; 3], [0.0; 3]),
+        Track::Done(i) => done[i].at(t, references),
+    }
+}
+
 /// The columns for `bases` at sorted `times` (inside the recording) and ψ at sorted sample indices.
+/// Cost: the six references and the rate terms at every sample, a ramp only across its interval.
 pub fn columns(inp: &Inputs<'_>, bases: &[Basis], times: &[f64], at_samples: &[usize]) -> Result<Columns, String> {
     let n = samples::check_time(inp.t).map_err(|e: SampleError| e.to_string())?;
     samples::check_len("rotation", inp.rotation.len(), 9 * n).map_err(|e| e.to_string())?;
@@ -107,73 +206,114 @@ pub fn columns(inp: &Inputs<'_>, bases: &[Basis], times: &[f64], at_samples: &[u
         return Err(format!("sample indices must be sorted and below {n}"));
     }
     let p = bases.len();
-    let sample =
-        |k: usize| (&inp.rotation[9 * k..9 * k + 9], &inp.force[3 * k..3 * k + 3], &inp.rate[3 * k..3 * k + 3]);
+    let t = inp.t;
+    let sample = |k: usize| {
+        let f = &inp.force[3 * k..3 * k + 3];
+        (&inp.rotation[9 * k..9 * k + 9], [f[0], f[1], f[2]], &inp.rate[3 * k..3 * k + 3])
+    };
     let (c, f, w) = sample(0);
-    let f0 = [f[0], f[1], f[2]];
-    let mut state: Vec<State> = bases
+    let mut refs: [State; 6] = std::array::from_fn(|i| State::start(&REFERENCES[i], c, w, t[0], f));
+    let mut tracks: Vec<Track> = bases
         .iter()
-        .map(|b| {
-            let psi = b.initial_psi();
-            State { psi, dpsi: b.rate_of_psi(c, w, inp.t[0]), leak: cross(psi, f0), v: [0.0; 3], p: [0.0; 3] }
+        .map(|b| match *b {
+            Basis::Initial { axis } => Track::Reference(axis),
+            Basis::Offset { axis } => Track::Reference(3 + axis),
+            Basis::Rate { .. } => Track::Own,
+            Basis::Ramp { start, .. } => {
+                if t[0] >= start {
+                    Track::Own
+                } else {
+                    Track::Pending
+                }
+            }
         })
         .collect();
-    let mut next = state.clone();
+    let mut own: Vec<State> = bases.iter().map(|b| State::start(b, c, w, t[0], f)).collect();
     let mut position = vec![0.0; times.len() * 3 * p];
     let mut velocity = vec![0.0; times.len() * 3 * p];
     let mut psi_out = vec![0.0; at_samples.len() * 3 * p];
+    let mut next_own = own.clone();
+    let mut done: Vec<Finished> = Vec::new();
+    // the unknowns still integrated on their own (rate terms; ramps before and across their interval)
+    let mut live: Vec<usize> = (0..p).filter(|&u| !matches!(tracks[u], Track::Reference(_))).collect();
     let (mut qi, mut si) = (0, 0);
     for k in 0..n {
+        // ramps reaching their end at this sample continue through the references
+        live.retain(|&u| match (bases[u], tracks[u]) {
+            (Basis::Ramp { axis, end, .. }, Track::Own) if t[k] >= end => {
+                done.push(finish(t[k], axis, own[u], &refs));
+                tracks[u] = Track::Done(done.len() - 1);
+                false
+            }
+            _ => true,
+        });
         while si < at_samples.len() && at_samples[si] == k {
-            for (u, s) in state.iter().enumerate() {
+            for u in 0..p {
+                let (psi, _, _) = values(tracks[u], &own[u], &refs, &done, t[k]);
                 for a in 0..3 {
-                    psi_out[(si * 3 + a) * p + u] = s.psi[a];
+                    psi_out[(si * 3 + a) * p + u] = psi[a];
                 }
             }
             si += 1;
         }
-        // query times in [t_k, t_{k+1}): linear between the two samples (the last sample ends it)
         if k + 1 == n {
             while qi < times.len() {
-                write_query(&mut position, &mut velocity, qi, p, &state, &state, 0.0);
+                let at_k = |u: usize| values(tracks[u], &own[u], &refs, &done, t[k]);
+                write_query(&mut position, &mut velocity, qi, p, &at_k, &at_k, 0.0);
                 qi += 1;
             }
             break;
         }
-        let h = inp.t[k + 1] - inp.t[k];
+        let h = t[k + 1] - t[k];
         let (c, f, w) = sample(k + 1);
-        let f1 = [f[0], f[1], f[2]];
-        for (s, (b, nx)) in state.iter().zip(bases.iter().zip(next.iter_mut())) {
-            let dpsi = b.rate_of_psi(c, w, inp.t[k + 1]);
-            let mut psi = s.psi;
-            for a in 0..3 {
-                psi[a] += 0.5 * h * (s.dpsi[a] + dpsi[a]);
+        let next_refs: [State; 6] =
+            std::array::from_fn(|i| refs[i].step(h, REFERENCES[i].rate_of_psi(c, w, t[k + 1]), f));
+        for &u in &live {
+            let b = &bases[u];
+            match (b, tracks[u]) {
+                (_, Track::Own) => next_own[u] = own[u].step(h, b.rate_of_psi(c, w, t[k + 1]), f),
+                (Basis::Ramp { start, .. }, Track::Pending) if t[k + 1] > *start => {
+                    // the ramp starts inside this interval: ψ' was 0 at t_k
+                    next_own[u] = State { leak: [0.0; 3], dpsi: [0.0; 3], ..State::default() }.step(
+                        h,
+                        b.rate_of_psi(c, w, t[k + 1]),
+                        f,
+                    );
+                    tracks[u] = Track::Own;
+                }
+                _ => {}
             }
-            let leak = cross(psi, f1);
-            let mut v = s.v;
-            let mut pp = s.p;
-            for a in 0..3 {
-                v[a] += 0.5 * h * (s.leak[a] + leak[a]);
-                pp[a] += 0.5 * h * (s.v[a] + v[a]);
-            }
-            *nx = State { psi, dpsi, leak, v, p: pp };
         }
-        while qi < times.len() && times[qi] < inp.t[k + 1] {
-            let frac = (times[qi] - inp.t[k]) / h;
-            write_query(&mut position, &mut velocity, qi, p, &state, &next, frac);
+        while qi < times.len() && times[qi] < t[k + 1] {
+            let frac = (times[qi] - t[k]) / h;
+            let at_k = |u: usize| values(tracks[u], &own[u], &refs, &done, t[k]);
+            let at_next = |u: usize| values(tracks[u], &next_own[u], &next_refs, &done, t[k + 1]);
+            write_query(&mut position, &mut velocity, qi, p, &at_k, &at_next, frac);
             qi += 1;
         }
-        std::mem::swap(&mut state, &mut next);
+        refs = next_refs;
+        std::mem::swap(&mut own, &mut next_own);
     }
     Ok(Columns { position, velocity, psi: psi_out })
 }
 
-fn write_query(position: &mut [f64], velocity: &mut [f64], q: usize, p: usize, a: &[State], b: &[State], frac: f64) {
-    for (u, (sa, sb)) in a.iter().zip(b.iter()).enumerate() {
+/// Query q's position and velocity per unknown, a fraction `frac` of the way from the values
+/// `at` one sample to those `next` at the following.
+fn write_query<A: Fn(usize) -> Values, B: Fn(usize) -> Values>(
+    position: &mut [f64],
+    velocity: &mut [f64],
+    q: usize,
+    p: usize,
+    at: &A,
+    next: &B,
+    frac: f64,
+) {
+    for u in 0..p {
+        let ((_, va, pa), (_, vb, pb)) = (at(u), next(u));
         for ax in 0..3 {
             let i = (q * 3 + ax) * p + u;
-            position[i] = sa.p[ax] + frac * (sb.p[ax] - sa.p[ax]);
-            velocity[i] = sa.v[ax] + frac * (sb.v[ax] - sa.v[ax]);
+            position[i] = pa[ax] + frac * (pb[ax] - pa[ax]);
+            velocity[i] = va[ax] + frac * (vb[ax] - va[ax]);
         }
     }
 }
@@ -214,6 +354,72 @@ mod tests {
         // the initial error about y: leak = e_y × g e_z = g e_x, position g t²/2
         let got = out.position[1]; // query 0 (t = 10), axis x, basis 1
         assert!((got - g * 50.0).abs() < 1e-6);
+    }
+
+    /// Every unknown integrated on its own over every sample (what the references save).
+    fn brute_force(inp: &Inputs<'_>, bases: &[Basis], times: &[f64]) -> (Vec<f64>, Vec<f64>) {
+        let n = inp.t.len();
+        let p = bases.len();
+        let (mut pos, mut vel) = (vec![0.0; times.len() * 3 * p], vec![0.0; times.len() * 3 * p]);
+        for (u, b) in bases.iter().enumerate() {
+            let f = |k: usize| [inp.force[3 * k], inp.force[3 * k + 1], inp.force[3 * k + 2]];
+            let c = |k: usize| &inp.rotation[9 * k..9 * k + 9];
+            let w = |k: usize| &inp.rate[3 * k..3 * k + 3];
+            let mut states = vec![State::start(b, c(0), w(0), inp.t[0], f(0))];
+            for k in 0..n - 1 {
+                let next =
+                    states[k].step(inp.t[k + 1] - inp.t[k], b.rate_of_psi(c(k + 1), w(k + 1), inp.t[k + 1]), f(k + 1));
+                states.push(next);
+            }
+            for (q, &tq) in times.iter().enumerate() {
+                let k = inp.t.partition_point(|&x| x <= tq).clamp(1, n - 1) - 1;
+                let frac = (tq - inp.t[k]) / (inp.t[k + 1] - inp.t[k]);
+                for a in 0..3 {
+                    let i = (q * 3 + a) * p + u;
+                    pos[i] = states[k].p[a] + frac * (states[k + 1].p[a] - states[k].p[a]);
+                    vel[i] = states[k].v[a] + frac * (states[k + 1].v[a] - states[k].v[a]);
+                }
+            }
+        }
+        (pos, vel)
+    }
+
+    #[test]
+    fn ramps_through_the_references_equal_their_own_integration() {
+        let n = 5000;
+        let t: Vec<f64> = (0..n).map(|k| k as f64 * 0.01 + 0.003 * (k as f64 * 0.7).sin()).collect();
+        let mut rotation = Vec::with_capacity(9 * n);
+        let mut force = Vec::with_capacity(3 * n);
+        let mut rate = Vec::with_capacity(3 * n);
+        for &ti in &t {
+            let (s, c) = (0.4 * ti + 0.2 * (1.3 * ti).sin()).sin_cos();
+            let (st, ct) = (0.05 * (2.0 * ti).sin()).sin_cos(); // a wobbling tilt about x
+                                                                // R_z(yaw) · R_x(tilt), row-major
+            rotation.extend_from_slice(&[c, -s * ct, s * st, s, c * ct, -c * st, 0.0, st, ct]);
+            force.extend_from_slice(&[0.3 * (3.0 * ti).cos(), 0.2 * (2.2 * ti).sin(), 9.81 + 0.5 * (11.0 * ti).sin()]);
+            rate.extend_from_slice(&[0.1 * (2.0 * ti).cos(), 0.02, 0.4 + 0.26 * (1.3 * ti).cos()]);
+        }
+        let inp = Inputs { t: &t, rotation: &rotation, force: &force, rate: &rate };
+        let bases = [
+            Basis::Initial { axis: 2 },
+            Basis::Offset { axis: 1 },
+            Basis::Rate { axis: 2, rate_axis: 2 },
+            Basis::Ramp { axis: 0, start: -1.0, end: 7.005 }, // already running at the start
+            Basis::Ramp { axis: 1, start: 7.005, end: 21.0 },
+            Basis::Ramp { axis: 2, start: 21.0, end: t[n - 1] },
+            Basis::Ramp { axis: 2, start: 10.0, end: 10.004 }, // inside one sample interval
+        ];
+        let times = [0.0, 3.3333, 7.005, 12.0, 21.0, 33.21, t[n - 1]];
+        let out = columns(&inp, &bases, &times, &[]).unwrap();
+        let (pos, vel) = brute_force(&inp, &bases, &times);
+        let scale = pos.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        for (i, (a, b)) in out.position.iter().zip(&pos).enumerate() {
+            assert!((a - b).abs() <= 1e-10 * scale, "position {i}: {a} vs {b}");
+        }
+        let vscale = vel.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        for (i, (a, b)) in out.velocity.iter().zip(&vel).enumerate() {
+            assert!((a - b).abs() <= 1e-10 * vscale, "velocity {i}: {a} vs {b}");
+        }
     }
 
     #[test]
