@@ -77,7 +77,8 @@ def test_compass_equations_recover_a_heading_error_and_a_hard_iron(tmp_path):
     compass = Compass(res.mag + hard, np.arange(0, len(t), 50), np.zeros(3), np.radians(1.0), decl)
     errors = AttitudeErrors(t, C, np.zeros((len(t), 3)), rec["gyroscope"].data, misalignment=False, compass=compass)
     A, y, s, _ = errors.equations()
-    use = [2, len(errors.names) - 3, len(errors.names) - 2, len(errors.names) - 1]
+    n = len(errors.names)
+    use = [2, n - 4, n - 3, n - 2]  # heading, hard iron (the declination correction would duplicate the heading)
     x, *_ = np.linalg.lstsq(A[:, use] / s[:, None], y / s, rcond=None)
     assert np.degrees(x[0]) == pytest.approx(-4.0, abs=0.1)  # ψ_z undoes the turn
     assert np.abs(x[1:] - hard).max() < 0.5  # µT
@@ -121,3 +122,22 @@ def test_a_wandering_gyro_offset_on_a_five_minute_walk(tmp_path):
         sol = interpolate(rec, fixes, "free-strapdown", declination_deg=3.0, gyro_offset_walk_rad_s_sqrt_s=walk)
         errs[walk] = np.linalg.norm((sol.position - res.truth.p)[:, :2], axis=1).max()
     assert errs[5e-5] < 0.6 * errs[0.0] and errs[5e-5] < 5.0
+
+
+def test_fixes_in_a_local_frame_turned_70_degrees(tmp_path):
+    """A floor plan's y axis is not north: the circle with its fixes (and truth) turned 70° about
+    up into a local frame, a fix every 10 s. The start heading is searched (8 starts), the compass
+    tells only heading changes (its declination is free), and the path fits (0.02 m measured; with
+    a fix only every 30 s the circle's heading is barely determined in a local frame)."""
+    from dataclasses import replace as dc_replace
+
+    sc, res, rec, fixes = _sim("circle", tmp_path, seed=0, fix_every=10.0)
+    turn = Rotation.from_rotvec([0.0, 0.0, np.radians(70.0)])
+    local = dc_replace(fixes, position=turn.apply(fixes.position), frame_name="floor plan")
+    sol = interpolate(rec, local, "free-strapdown", declination_deg=sc.magnetometer.earth.declination_deg)
+    err = np.linalg.norm((sol.position - turn.apply(res.truth.p))[:, :2], axis=1)
+    assert err.max() < 0.2
+    note = next(n for n in sol.notes if "local frame" in n)
+    found = float(note.split("turned by ")[1].split("°")[0])
+    assert abs((found - 70.0 + 180.0) % 360.0 - 180.0) <= 22.5  # the nearest of the 45° starts
+    assert abs(np.degrees(sol.parameters["declination_correction"].value) + 70.0) < 5.0  # north turned with it

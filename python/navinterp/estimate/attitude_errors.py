@@ -47,7 +47,9 @@ class Compass:
     """The magnetometer as heading equations: `field` (N, 3) µT body frame, `hard_iron` (µT) the
     current estimate removed from it, equations at sample indices `samples` (undisturbed, about
     two a second), each with std `heading_sigma_rad` as an angle; magnetic north `declination_rad`
-    east of true north."""
+    east of the navigation frame's north (the site's declination, or for a local frame such as a
+    floor plan, wherever its y axis points). Unknowns: the hard iron's correction and a correction
+    of the declination."""
 
     field: np.ndarray
     samples: np.ndarray
@@ -60,10 +62,15 @@ class Compass:
         d = self.declination_rad
         return np.array([np.cos(d), -np.sin(d), 0.0])
 
-    def misfit(self, rotation: np.ndarray, hard_iron: np.ndarray) -> float:
-        """Σ (east component / its std)² for an attitude and hard iron: the compass part of the cost."""
+    @property
+    def magnetic_north(self) -> np.ndarray:
+        d = self.declination_rad
+        return np.array([np.sin(d), np.cos(d), 0.0])
+
+    def misfit(self, rotation: np.ndarray) -> float:
+        """Σ (east component / its std)² for an attitude: the compass part of the cost."""
         k = self.samples
-        field = rotate(rotation[k], self.field[k] - hard_iron)
+        field = rotate(rotation[k], self.field[k] - self.hard_iron)
         sigma = self.heading_sigma_rad * np.linalg.norm(field[:, :2], axis=1)
         return float(np.sum((field @ self.magnetic_east / sigma) ** 2))
 
@@ -136,12 +143,12 @@ class AttitudeErrors:
                 + [f"gyro_scale_{AXES[i]}" if i == j else f"gyro_misalignment_{AXES[i]}{AXES[j]}"
                    for i, j in self.gyro_terms]
                 + [f"gyro_offset_change{k}_{a}" for k in range(1, self.n_changes + 1) for a in AXES]
-                + ([f"hard_iron_{a}" for a in AXES] if self.compass else []))
+                + ([f"hard_iron_{a}" for a in AXES] + ["declination_correction"] if self.compass else []))
 
     @property
     def units(self) -> list[str]:
         return (["rad"] * 3 + ["rad/s"] * 3 + ["1"] * len(self.gyro_terms) + ["rad/s"] * 3 * self.n_changes
-                + (["uT"] * 3 if self.compass else []))
+                + (["uT"] * 3 + ["rad"] if self.compass else []))
 
     @property
     def descriptions(self) -> list[str]:
@@ -152,7 +159,9 @@ class AttitudeErrors:
                    for i, j in self.gyro_terms]
                 + [f"gyroscope offset change from knot {k - 1} to {k}, body {a}" for k in range(1, self.n_changes + 1)
                    for a in AXES]
-                + ([f"magnetometer hard iron, body {a}" for a in AXES] if self.compass else []))
+                + ([f"magnetometer hard iron, body {a}" for a in AXES]
+                   + ["magnetic north's direction: correction of the declination (east positive)"]
+                   if self.compass else []))
 
     def _psi(self):
         """ψ(t) (N, 3) per unit of each unknown, in column order (a constant for ψ0)."""
@@ -202,7 +211,8 @@ class AttitudeErrors:
 
         With the true attitude the field, hard iron removed, has no component along magnetic east
         e (horizontal, perpendicular to magnetic north): e·(I + [ψ×])·C·(m − h − δh) = 0, i.e.
-        (C(m − h) × e)·ψ − (Cᵀe)·δh = −e·C(m − h), linear in the unknowns; a tilt error enters
+        (C(m − h) × e)·ψ − (Cᵀe)·δh − (n·C(m − h))·δD = −e·C(m − h) with n magnetic north (the
+        declination D turned by δD moves e by −n·δD), linear in the unknowns; a tilt error enters
         too, through the field's vertical component."""
         c = self.compass
         if c is None:
@@ -214,7 +224,8 @@ class AttitudeErrors:
         if self._compass_psi is None:
             self._at(np.zeros(0))
         psi = self._compass_psi
-        A = np.hstack([np.einsum("ni,niu->nu", np.cross(field, east), psi), -np.einsum("nji,j->ni", C, east)])
+        A = np.hstack([np.einsum("ni,niu->nu", np.cross(field, east), psi), -np.einsum("nji,j->ni", C, east),
+                       -(field @ c.magnetic_north)[:, None]])
         horizontal = np.linalg.norm(field[:, :2], axis=1)
         return A, -field @ east, c.heading_sigma_rad * horizontal, self.t[k]
 

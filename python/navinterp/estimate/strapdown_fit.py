@@ -48,12 +48,18 @@ class StrapdownOptions:
     compass_rate_hz: float = 2.0
     hard_iron_sigma_ut: float = 50.0  # prior std of the hard iron left in the field (µT)
     declination_deg: float = 0.0  # magnetic north, ° east of true north
+    # prior std of the declination's correction (°); None: 3° when the fixes are ENU (a geographic
+    # frame: the site's declination is known), free in a local frame (a floor plan's y axis points
+    # anywhere: the compass then gives heading changes only, and the start heading is searched)
+    declination_sigma_deg: float | None = None
     # a gyro offset that wanders (rate random walk): piecewise linear between knots at fixes at least
     # `offset_knot_spacing_s` apart, each change with prior std walk·√(interval)
     gyro_offset_walk_rad_s_sqrt_s: float = 5e-5  # 0.003 °/s/√s
     offset_knot_spacing_s: float = 20.0
     offset_knots_most: int = 40
     iterations: int = 12
+    heading_starts: int = 8  # in a local frame, start headings tried (45° apart)
+    start_iterations: int = 3  # iterations from each before the best goes on
     tolerance_rad: float = 1e-6
 
 
@@ -82,101 +88,44 @@ class StrapdownFit:
             raise NavinterpError(f"{self.name} needs a gyroscope channel in rad/s; the recording has "
                                  f"{sorted(recording.channels)}")
         o = self.strapdown
-        t = recording.t
-        w = np.asarray(recording["gyroscope"].data, dtype=float)
-        a = np.asarray(recording["accelerometer"].data, dtype=float)
-        di = DoubleIntegration(self.name, self.options)
-        b0 = np.asarray(gyro_offset, dtype=float)
-        terms = gyro_terms(o.misalignment)
-        compass = self._compass(recording, magnetic_disturbance)
-        knots = (offset_knots(t, fixes.t, o.offset_knot_spacing_s, o.offset_knots_most)
-                 if o.gyro_offset_walk_rad_s_sqrt_s > 0 else None)
-        sigma = self._prior_sigma(terms, compass is not None, knots)
-        n_att = len(sigma) - (3 if compass is not None else 0)
-        n_fixed = 6 + len(terms)
-        # θ: the initial attitude correction (rad), the gyro offset minus b0 (rad/s), the δM terms,
-        # the hard iron (µT, with a compass); prior N(0, σ) on each
-        theta = np.zeros(len(sigma))
         r_start = Rotation.from_quat(np.asarray(q0, dtype=float)[[1, 2, 3, 0]])
-        rates = np.abs(w).mean(axis=0).max()  # for judging a δM step as an angle
-        span = t[-1] - t[0]
-
-        def attitude(theta):
-            r0 = Rotation.from_rotvec(theta[:3]) * r_start
-            b = b0 + theta[3:6]
-            M = np.zeros((3, 3))
-            for k, (i, j) in enumerate(terms):
-                M[i, j] = theta[6 + k]
-            if knots is not None:  # the offset's changes, piecewise linear between the knots
-                at_knots = np.vstack([np.zeros(3), np.cumsum(theta[n_fixed:n_att].reshape(-1, 3), axis=0)])
-                b = b + np.column_stack([np.interp(t, knots, at_knots[:, i]) for i in range(3)])
-            rate = w - b
-            corrected = np.ascontiguousarray(rate - rate @ M.T)  # ω = (I + M)⁻¹(ω_m − b) to first order
-            q = _core.strapdown(t, corrected, np.zeros_like(corrected), r0.as_quat()[[3, 0, 1, 2]].tolist(),
-                                [0.0, 0.0, 0.0], [0.0, 0.0, 0.0])[0]
-            return q, Rotation.from_quat(q[:, [1, 2, 3, 0]]).as_matrix(), rate
-
-        def cost(theta, q, C):
-            """min over the linear unknowns of the fix misfit and priors, plus θ's prior."""
-            est = di.estimate(recording, fixes, q)
-            J = est.fit.chi2 + float(np.sum((theta / sigma) ** 2))
-            if compass is not None:
-                J += compass.misfit(C, theta[n_att:])
-            return J, est
-
-        def linearised(C, rate, base, theta):
-            accel = base.x[:3] * (a - base.setup[3]) - base.x[3:6]  # calibrated, to linearise about
-            here = None if compass is None else replace(compass, hard_iron=theta[n_att:])
-            return AttitudeErrors(t, C, rotate(C, accel), rate, o.misalignment, here, knots)
-
-        q, C, rate = attitude(theta)
-        J, base = cost(theta, q, C)
-        lam, history = 0.0, []
-        for _ in range(o.iterations):
-            errors = linearised(C, rate, base, theta)
-            accepted = False
-            for _ in range(12):  # Levenberg–Marquardt: damp towards the current θ until the cost falls
-                block = Block(errors, -theta / (1 + lam), sigma / np.sqrt(1 + lam))
-                dx = di.estimate(recording, fixes, q, extra=(block,)).x[-len(theta):]  # the block is last
-                q_trial, C_trial, rate_trial = attitude(theta + dx)
-                J_trial, est_trial = cost(theta + dx, q_trial, C_trial)
-                if J_trial < J:
-                    accepted = True
-                    break
-                lam = max(10 * lam, 1e-2)
-            if not accepted:
-                break
-            theta, q, C, rate, J, base = theta + dx, q_trial, C_trial, rate_trial, J_trial, est_trial
-            lam = lam / 10 if lam > 1e-3 else 0.0
-            step = max(np.abs(dx[:3]).max(), np.abs(dx[3:6]).max() * span,
-                       np.abs(dx[6:n_fixed]).max() * rates * span, np.abs(dx[n_fixed:n_att]).max(initial=0.0) * span)
-            history.append(float(step))
-            if step < o.tolerance_rad:
-                break
-        # the final linearisation, undamped: the covariance and a first-order last correction
-        errors = linearised(C, rate, base, theta)
-        est = di.estimate(recording, fixes, q, extra=(Block(errors, -theta, sigma),))
-        dx = est.x[est.slices[-1]]
-        sol = di.solution(recording, fixes, est)
-        sol.method = self.name
-        sol.attitude = q
-        prior_means = np.concatenate([np.zeros(3), b0, np.zeros(len(theta) - 6)])
-        self._report_totals(sol, errors, prior_means + theta + dx, prior_means)
-        converged = bool(history) and history[-1] < o.tolerance_rad
-        last = f"{history[-1]:.2g}" if history else "none"
-        sol.notes.append(f"attitude from the gyro integrated once; its errors solved from the fixes in {len(history)} "
-                         f"Levenberg–Marquardt iterations (last correction {last} rad"
+        compass = self._compass(recording, magnetic_disturbance)
+        geographic = fixes.frame_name == "ENU"
+        notes = []
+        if geographic:
+            problem = _Problem(self, recording, fixes, r_start, gyro_offset, compass)
+            state = problem.solve(problem.start(), o.iterations)
+        else:
+            # a local frame: its north is not the compass's. A few iterations from each of
+            # `heading_starts` start headings; the one that fits best goes on.
+            starts = []
+            for turn in np.arange(o.heading_starts) * (2 * np.pi / o.heading_starts):
+                problem = _Problem(self, recording, fixes, r_start, gyro_offset, compass, turn)
+                starts.append((problem.solve(problem.start(), o.start_iterations), problem, turn))
+            state, problem, turn = min(starts, key=lambda s: s[0].cost)
+            state = problem.solve(state, o.iterations)
+            notes.append(f"fixes in a local frame ({fixes.frame_name}): start heading turned by "
+                         f"{np.degrees(turn):.0f}° (best of {o.heading_starts} starts); the compass gives heading "
+                         "changes only")
+        sol, converged = problem.solution(state)
+        last = f"{state.history[-1]:.2g}" if state.history else "none"
+        sol.notes.extend(notes)
+        sol.notes.append(f"attitude from the gyro integrated once; its errors solved from the fixes in "
+                         f"{len(state.history)} Levenberg–Marquardt iterations (last correction {last} rad"
                          f"{'' if converged else ', not converged'})")
-        sol.metadata["iteration_steps_rad"] = history
+        sol.metadata["iteration_steps_rad"] = list(state.history)
         return sol
 
-    def _prior_sigma(self, terms, compass: bool, knots: np.ndarray | None) -> np.ndarray:
+    def _prior_sigma(self, terms, compass: bool, knots: np.ndarray | None, geographic: bool) -> np.ndarray:
         o = self.strapdown
         tilt, heading = np.radians(o.tilt_sigma_deg), np.radians(o.heading_sigma_deg)
         gyro = [o.gyro_scale_sigma if i == j else o.gyro_misalignment_sigma_rad for i, j in terms]
         walk = [] if knots is None else np.repeat(o.gyro_offset_walk_rad_s_sqrt_s * np.sqrt(np.diff(knots)), 3)
-        return np.concatenate([[tilt, tilt, heading], np.full(3, o.gyro_offset_sigma_rad_s), gyro, walk,
-                               np.full(3 if compass else 0, o.hard_iron_sigma_ut)])
+        declination = o.declination_sigma_deg
+        if declination is None:
+            declination = 3.0 if geographic else 180.0
+        magnetic = [o.hard_iron_sigma_ut] * 3 + [np.radians(declination)] if compass else []
+        return np.concatenate([[tilt, tilt, heading], np.full(3, o.gyro_offset_sigma_rad_s), gyro, walk, magnetic])
 
     def _compass(self, recording: Recording, disturbance: np.ndarray | None) -> Compass | None:
         o = self.strapdown
@@ -196,9 +145,129 @@ class StrapdownFit:
         return Compass(field, samples, np.zeros(3), np.radians(o.compass_heading_sigma_deg),
                        np.radians(o.declination_deg))
 
-    def _report_totals(self, sol: Solution, errors: AttitudeErrors, totals, prior_means) -> None:
-        """The block's parameters as totals (all corrections so far) beside the priors' means."""
-        for name, value, mean in zip(errors.names, totals, prior_means, strict=True):
+
+@dataclass
+class _State:
+    """Where the iteration stands: θ, the attitude it gives (quaternions, rotation matrices), the
+    corrected rate, the cost, the linear estimate there, and the steps taken (rad)."""
+
+    theta: np.ndarray
+    q: np.ndarray
+    C: np.ndarray
+    rate: np.ndarray
+    cost: float
+    base: object
+    history: tuple[float, ...] = ()
+
+
+class _Problem:
+    """One free-strapdown least-squares problem: θ ↦ attitude, cost and linearisation, and the
+    Levenberg–Marquardt loop over it. θ: the initial attitude correction (rad), the gyro offset
+    minus b0 (rad/s), the δM terms, the offset's changes at the knots (rad/s); with a compass the
+    hard iron (µT) and the declination's correction (rad); prior N(0, σ) on each."""
+
+    def __init__(self, fit: StrapdownFit, recording: Recording, fixes: Fixes, r_start: Rotation,
+                 gyro_offset: np.ndarray, compass: Compass | None, turn: float = 0.0):
+        """`turn` (rad): the start attitude turned about up first (a local frame's start heading),
+        and magnetic north with it (D' = D − turn)."""
+        o = fit.strapdown
+        self.o, self.recording, self.fixes, self.turn = o, recording, fixes, turn
+        self.r_start = Rotation.from_rotvec([0.0, 0.0, turn]) * r_start
+        self.compass = None if compass is None else replace(compass, declination_rad=compass.declination_rad - turn)
+        self.t = recording.t
+        self.w = np.asarray(recording["gyroscope"].data, dtype=float)
+        self.a = np.asarray(recording["accelerometer"].data, dtype=float)
+        self.di = DoubleIntegration(fit.name, fit.options)
+        self.b0 = np.asarray(gyro_offset, dtype=float)
+        self.terms = gyro_terms(o.misalignment)
+        self.knots = (offset_knots(self.t, fixes.t, o.offset_knot_spacing_s, o.offset_knots_most)
+                      if o.gyro_offset_walk_rad_s_sqrt_s > 0 else None)
+        self.sigma = fit._prior_sigma(self.terms, compass is not None, self.knots, fixes.frame_name == "ENU")
+        self.n_att = len(self.sigma) - (4 if compass is not None else 0)
+        self.n_fixed = 6 + len(self.terms)
+        self.rates = np.abs(self.w).mean(axis=0).max()  # for judging a δM step as an angle
+        self.span = self.t[-1] - self.t[0]
+
+    def attitude(self, theta):
+        r0 = Rotation.from_rotvec(theta[:3]) * self.r_start
+        b = self.b0 + theta[3:6]
+        M = np.zeros((3, 3))
+        for k, (i, j) in enumerate(self.terms):
+            M[i, j] = theta[6 + k]
+        if self.knots is not None:  # the offset's changes, piecewise linear between the knots
+            at_knots = np.vstack([np.zeros(3), np.cumsum(theta[self.n_fixed:self.n_att].reshape(-1, 3), axis=0)])
+            b = b + np.column_stack([np.interp(self.t, self.knots, at_knots[:, i]) for i in range(3)])
+        rate = self.w - b
+        corrected = np.ascontiguousarray(rate - rate @ M.T)  # ω = (I + M)⁻¹(ω_m − b) to first order
+        q = _core.strapdown(self.t, corrected, np.zeros_like(corrected), r0.as_quat()[[3, 0, 1, 2]].tolist(),
+                            [0.0, 0.0, 0.0], [0.0, 0.0, 0.0])[0]
+        return q, Rotation.from_quat(q[:, [1, 2, 3, 0]]).as_matrix(), rate
+
+    def compass_at(self, theta) -> Compass | None:
+        c, n = self.compass, self.n_att
+        if c is None:
+            return None
+        return replace(c, hard_iron=theta[n:n + 3], declination_rad=c.declination_rad + theta[n + 3])
+
+    def state(self, theta) -> _State:
+        """θ's attitude and cost: min over the linear unknowns of the fix misfit and priors, plus
+        θ's prior and the compass misfit."""
+        q, C, rate = self.attitude(theta)
+        est = self.di.estimate(self.recording, self.fixes, q)
+        J = est.fit.chi2 + float(np.sum((theta / self.sigma) ** 2))
+        if self.compass is not None:
+            J += self.compass_at(theta).misfit(C)
+        return _State(theta, q, C, rate, J, est)
+
+    def start(self) -> _State:
+        return self.state(np.zeros(len(self.sigma)))
+
+    def linearised(self, s: _State) -> AttitudeErrors:
+        accel = s.base.x[:3] * (self.a - s.base.setup[3]) - s.base.x[3:6]  # calibrated, to linearise about
+        return AttitudeErrors(self.t, s.C, rotate(s.C, accel), s.rate, self.o.misalignment, self.compass_at(s.theta),
+                              self.knots)
+
+    def solve(self, s: _State, iterations: int) -> _State:
+        """Levenberg–Marquardt from `s`: damp towards the current θ until the cost falls; stop
+        when the correction is below the tolerance (as an angle over the recording)."""
+        lam = 0.0
+        for _ in range(iterations):
+            errors = self.linearised(s)
+            trial = None
+            for _ in range(12):
+                block = Block(errors, -s.theta / (1 + lam), self.sigma / np.sqrt(1 + lam))
+                dx = self.di.estimate(self.recording, self.fixes, s.q, extra=(block,)).x[-len(s.theta):]  # last block
+                candidate = self.state(s.theta + dx)
+                if candidate.cost < s.cost:
+                    trial = candidate
+                    break
+                lam = max(10 * lam, 1e-2)
+            if trial is None:
+                break
+            lam = lam / 10 if lam > 1e-3 else 0.0
+            n, m = self.n_fixed, self.n_att
+            step = max(np.abs(dx[:3]).max(), np.abs(dx[3:6]).max() * self.span,
+                       np.abs(dx[6:n]).max() * self.rates * self.span, np.abs(dx[n:m]).max(initial=0.0) * self.span)
+            s = replace(trial, history=(*s.history, float(step)))
+            if step < self.o.tolerance_rad:
+                break
+        return s
+
+    def solution(self, s: _State) -> tuple[Solution, bool]:
+        """The final linearisation, undamped: the covariance and a first-order last correction."""
+        errors = self.linearised(s)
+        est = self.di.estimate(self.recording, self.fixes, s.q, extra=(Block(errors, -s.theta, self.sigma),))
+        dx = est.x[est.slices[-1]]
+        sol = self.di.solution(self.recording, self.fixes, est)
+        sol.method = self.di.name
+        sol.attitude = s.q
+        prior_means = np.concatenate([np.zeros(3), self.b0, np.zeros(len(s.theta) - 6)])
+        prior_means[2] += self.turn  # relative to the start attitude given, and to the declination given
+        if self.compass is not None:
+            prior_means[-1] -= self.turn
+        totals = prior_means + s.theta + dx
+        for name, value, mean in zip(errors.names, totals, prior_means, strict=True):  # totals beside the priors
             p = sol.parameters[name]
             sol.parameters[name] = Parameter(name, float(value), p.sigma, p.unit, p.source, float(mean),
                                              p.prior_sigma, p.information, p.description)
+        return sol, bool(s.history) and s.history[-1] < self.o.tolerance_rad
