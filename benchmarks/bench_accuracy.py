@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import tempfile
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -30,7 +31,8 @@ DATASETS = Path(__file__).resolve().parents[2] / "shared" / "datasets"
 BASELINE_SPEED = {"fit-tracks": {"speed_m_s": 1.2}, "gundog": {"speed_m_s": 1.2}}
 
 
-def simulate(name: str, seed: int, board: str | None = None, fix_every: float | None = None):
+def simulate(name: str, seed: int, board: str | None = None, fix_every: float | None = None,
+             stops: bool = False):
     sc = presets.scenario(name, board=board)
     res = presets.run(sc, seed=seed)
     with tempfile.TemporaryDirectory() as d:
@@ -43,13 +45,17 @@ def simulate(name: str, seed: int, board: str | None = None, fix_every: float | 
     if fix_every:
         times = np.arange(0.0, rec.t[-1], fix_every)
         fixes, _ = reference_fixes(sc.trajectory, np.append(times, rec.t[-1]))
+    if stops:  # the trolley stops at its marks after the first: a user states v = 0 there
+        velocity = np.full((len(fixes), 3), np.nan)
+        velocity[1:] = 0.0
+        fixes = replace(fixes, velocity=velocity)
     return res, rec, fixes
 
 
-def score_sim(name, methods, seeds, board=None, fix_every=None, attitude_truth=False):
+def score_sim(name, methods, seeds, board=None, fix_every=None, attitude_truth=False, stops=False):
     rows = {m: [] for m in methods}
     for seed in range(seeds):
-        res, rec, fixes = simulate(name, seed, board, fix_every)
+        res, rec, fixes = simulate(name, seed, board, fix_every, stops)
         for m in methods:
             opts = {"attitude": res.truth.q} if (attitude_truth and m == "free-double") else {}
             opts.update(BASELINE_SPEED.get(m, {}))
@@ -103,8 +109,6 @@ def furseal() -> None:
     """Leave each of the 6 GPS fixes inside the recording out in turn (fixes 0 and 5 are then
     extrapolation). The raw magnetometer is calibrated by the ellipsoid fit first; speed for the
     dead-reckoning baselines: 1.5 m/s (a typical fur seal transit speed, assumed)."""
-    from dataclasses import replace
-
     from navinterp.calibration.magnetometer import fit_ellipsoid
 
     ds = navinterp.read(DATASETS / "furseal-trackreconstruction" / "rawdata.csv")
@@ -149,6 +153,8 @@ def main() -> None:
         "thesis-walk (true attitude)": dict(name="thesis-walk", attitude_truth=True, target="(attitude upper bound)"),
         "thesis-walk-mems": dict(name="thesis-walk-mems", target="best <= 0.3 m"),
         "trolley-line": dict(name="trolley-line", target="parallel-double <= 0.2 m"),
+        "trolley-line (stops stated: v = 0 at the 20 s and end fixes)": dict(
+            name="trolley-line", stops=True, target="parallel-double <= 0.2 m"),
     }
     for suite in ("circle", "rectangle", "figure-eight", "stairs"):
         cases[f"{suite} (MEMS, fix every 30 s)"] = dict(name=suite, board="mems", fix_every=30.0,

@@ -21,7 +21,7 @@ scale and offset), 4 when the start velocity is unknown.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
@@ -30,7 +30,7 @@ from .. import _core
 from ..errors import NavinterpError
 from ..model import Fixes, Recording
 from .least_squares import LinearFit, Prior, RecursiveLinear, UndeterminedError, solve
-from .segment_bias import SegmentBias
+from .segment_bias import OffsetDrift, SegmentBias
 from .solution import Parameter, Solution
 
 GRAVITY = np.array([0.0, 0.0, -9.80665])  # m/s², ENU (z up)
@@ -77,6 +77,7 @@ class Estimate:
     zupt: tuple | None
     blocks: tuple[Block, ...]
     names: list[str]
+    velocity_where: list = field(default_factory=list)  # (fix, axis) of the fix-velocity rows
 
     @property
     def slices(self) -> list[slice]:
@@ -98,6 +99,7 @@ class Options:
 
     scale_sigma: float = 0.05  # prior std of each scale factor (1), ADXL320-class sensitivity spread
     fix_sigma_m: float = 0.05  # std of a fix that gives none (m)
+    fix_velocity_sigma_m_s: float = 0.02  # std of a fix velocity that gives none (m/s)
     start_at_rest: bool | None = None  # None: detected from the first second of data
     rest_velocity_sigma_m_s: float = 0.01  # std of v0 when at rest (m/s)
     # v = 0 where the board rests: True, False, or "auto" = when the recording shows walking steps
@@ -112,6 +114,11 @@ class Options:
     # True, False, or "auto" = whenever zero velocity is stated at two or more rests
     segment_bias: bool | str = "auto"
     segment_bias_sigma_m_s2: float = 0.34  # prior std: g · 2°, a 2° tilt error (its rate: that over the segment)
+    # a linear drift of the acceleration offset over the whole recording (bias instability): True,
+    # False, or "auto" = on a parallel board whose fix equations (positions, velocities) outnumber
+    # its unknowns without a prior by two or more on every axis
+    offset_drift: bool | str = "auto"
+    offset_drift_sigma_m_s2: float = 0.03  # prior std of the drift over the recording (m/s², 3 mg)
     accel_noise_density: float = 2.5e-3  # (m/s²)/√Hz, white noise for the path's σ between fixes (ADXL320: 250 µg/√Hz)
 
 
@@ -165,9 +172,12 @@ def check_fixes(fixes: Fixes, recording: Recording, needed: int, method: str, wh
     return axes
 
 
-def _equations(fixes: Fixes, rows_p: np.ndarray, tau: np.ndarray, axes: list[int], fix_sigma: float):
-    """Stack the fix equations: per fix and known axis, P·x = fix − g·τ²/2."""
-    H, y, s, where = [], [], [], []
+def _equations(fixes: Fixes, rows_p: np.ndarray, rows_v: np.ndarray, tau: np.ndarray, axes: list[int],
+               fix_sigma: float, velocity_sigma: float):
+    """Stack the fix equations: per fix and known axis P·x = fix − g·τ²/2; then, where a fix states
+    a velocity (a trolley stopped at the mark: 0), V·x = v − g·τ. Returns the rows and where each
+    came from: (fix, axis) of the position rows, then of the velocity rows."""
+    H, y, s, where, velocity_where = [], [], [], [], []
     for k in range(len(fixes)):
         for a in axes:
             v = fixes.position[k, a]
@@ -177,7 +187,17 @@ def _equations(fixes: Fixes, rows_p: np.ndarray, tau: np.ndarray, axes: list[int
                 sig = fixes.sigma[k, a]
                 s.append(sig if np.isfinite(sig) else fix_sigma)
                 where.append((k, a))
-    return np.array(H), np.array(y), np.array(s), where
+    if fixes.velocity is not None:
+        vs = fixes.velocity_sigma if fixes.velocity_sigma is not None else np.full_like(fixes.velocity, np.nan)
+        for k in range(len(fixes)):
+            for a in axes:
+                v = fixes.velocity[k, a]
+                if np.isfinite(v):
+                    H.append(rows_v[k, a])
+                    y.append(v - GRAVITY[a] * tau[k])
+                    s.append(vs[k, a] if np.isfinite(vs[k, a]) else velocity_sigma)
+                    velocity_where.append((k, a))
+    return np.array(H), np.array(y), np.array(s), where, velocity_where
 
 
 class DoubleIntegration:
@@ -226,26 +246,31 @@ class DoubleIntegration:
         Blocks of further unknowns (the segment biases, a caller's `extra`) add their columns after
         the 12 of the model and extend its prior."""
         t, centered, attitude, _, axes, prior, _, _ = setup
-        rows_p, _, tau = _core.double_integration_rows(t, centered, attitude, np.ascontiguousarray(fixes.t))
-        H, y, s, where = _equations(fixes, rows_p, tau, axes, self.options.fix_sigma_m)
-        row_t = np.array([fixes.t[k] for k, _ in where])
+        rows_p, rows_v, tau = _core.double_integration_rows(t, centered, attitude, np.ascontiguousarray(fixes.t))
+        o = self.options
+        H, y, s, where, velocity_where = _equations(fixes, rows_p, rows_v, tau, axes, o.fix_sigma_m,
+                                                    o.fix_velocity_sigma_m_s)
+        row_t = np.array([fixes.t[k] for k, _ in where + velocity_where])
+        row_axis = np.array([a for _, a in where + velocity_where], dtype=int)
+        is_velocity = np.arange(len(y)) >= len(where)
         zupt, blocks = None, []
         use, turning = self._zero_velocity_mode(recording)
         if use:
             H, y, s, zt, zupt = self._zero_velocity(recording, t, centered, attitude, axes, H, y, s, turning)
             row_t = np.concatenate([row_t, zt])
+            row_axis = np.concatenate([row_axis, np.tile(axes, len(zt) // len(axes))])
+            is_velocity = np.concatenate([is_velocity, np.ones(len(zt), bool)])
             rests = zupt[0]
-            o = self.options
             if (o.segment_bias == "auto" and len(rests) >= 2) or o.segment_bias is True:
                 seg = SegmentBias.between(rests)
                 seg = SegmentBias(seg.segments, tuple(a for a in seg.axes if a in axes), seg.order)
                 if len(seg):
                     blocks.append(Block(seg, np.zeros(len(seg)), seg.prior_sigma(o.segment_bias_sigma_m_s2)))
+        if self._drift(attitude, setup, where + velocity_where, blocks):
+            drift = OffsetDrift.over(t[0], t[-1], tuple(axes))
+            blocks.append(Block(drift, np.zeros(len(drift)), drift.prior_sigma(o.offset_drift_sigma_m_s2)))
         blocks.extend(extra)
         if blocks:
-            n_fix = len(where)
-            row_axis = np.concatenate([[a for _, a in where], np.tile(axes, (len(y) - n_fix) // len(axes))])
-            is_velocity = np.arange(len(y)) >= n_fix
             H = np.hstack([H, *(b.unknowns.columns(row_t, row_axis, is_velocity) for b in blocks)])
             prior = Prior(np.concatenate([prior.mean, *(b.mean for b in blocks)]),
                           np.concatenate([prior.sigma, *(b.sigma for b in blocks)]))
@@ -259,14 +284,14 @@ class DoubleIntegration:
                     H, y, s, row_t = np.vstack([H, rows]), np.concatenate([y, yb]), np.concatenate([s, sb]), \
                         np.concatenate([row_t, tb])
                 start += p
-        return H, y, s, where, row_t, zupt, tuple(blocks), prior
+        return H, y, s, where, row_t, zupt, tuple(blocks), prior, velocity_where
 
     def estimate(self, recording: Recording, fixes: Fixes, attitude: np.ndarray | None = None,
                  extra: tuple[Block, ...] = ()) -> Estimate:
         """The least-squares solution without the per-sample path (what an iterating caller needs)."""
         setup = self._setup(recording, fixes, attitude)
         unused = setup[6]
-        H, y, s, where, _, zupt, blocks, prior = self._system(recording, fixes, setup, extra)
+        H, y, s, where, _, zupt, blocks, prior, velocity_where = self._system(recording, fixes, setup, extra)
         names_all = list(NAMES) + [n for b in blocks for n in b.unknowns.names]
         keep = _estimated(H, prior, unused)
         names = [n for n, k in zip(names_all, keep, strict=True) if k]
@@ -279,7 +304,7 @@ class DoubleIntegration:
         x[keep] = fit.x
         cov = np.zeros((p, p))
         cov[np.ix_(keep, keep)] = fit.covariance
-        return Estimate(setup, x, cov, fit, keep, prior, where, zupt, blocks, names_all)
+        return Estimate(setup, x, cov, fit, keep, prior, where, zupt, blocks, names_all, velocity_where)
 
     def fit(self, recording: Recording, fixes: Fixes, attitude: np.ndarray | None = None,
             extra: tuple[Block, ...] = ()) -> Solution:
@@ -295,7 +320,10 @@ class DoubleIntegration:
             sol.notes.append(f"zero velocity stated at {n} times in {len(intervals)} still periods ({spans}){why}")
             sol.metadata["still_intervals"] = intervals
         for b in est.blocks:
-            if isinstance(b.unknowns, SegmentBias):
+            if isinstance(b.unknowns, OffsetDrift):
+                sol.notes.append("acceleration offset drift (linear over the recording) estimated: the fix equations "
+                                 "outnumber the other unknowns")
+            elif isinstance(b.unknowns, SegmentBias):
                 sol.notes.append(f"navigation-frame acceleration bias estimated on {len(b.unknowns.segments)} moving "
                                  "segments between rests (absorbs the attitude's gravity leak)")
         return sol
@@ -323,6 +351,12 @@ class DoubleIntegration:
         residuals = np.full((len(fixes), 3), np.nan)
         for (k, a), r in zip(where, fit.residuals[:len(where)], strict=True):
             residuals[k, a] = r
+        velocity_residuals = None
+        if est.velocity_where:
+            velocity_residuals = np.full((len(fixes), 3), np.nan)
+            rows = fit.residuals[len(where):len(where) + len(est.velocity_where)]
+            for (k, a), r in zip(est.velocity_where, rows, strict=True):
+                velocity_residuals[k, a] = r
         params = _parameters(x, cov, center, keep, prior, fit)
         info = np.ones(len(x))
         info[keep] = fit.information_from_fixes
@@ -339,11 +373,30 @@ class DoubleIntegration:
         missing = [AXES[a] for a in range(3) if a not in axes]
         if missing:
             notes.append(f"axes without any fix coordinate are not estimated (NaN): {', '.join(missing)}")
+        metadata = {"chi2": fit.chi2, "dof": fit.dof, "center_m_s2": center.tolist(), "x": x.tolist(),
+                    "start_at_rest": at_rest}
+        if velocity_residuals is not None:
+            notes.append(f"fix velocities used: {len(est.velocity_where)} equations "
+                         f"(largest residual {np.nanmax(np.abs(velocity_residuals)):.3g} m/s)")
+            metadata["velocity_residuals"] = velocity_residuals
         return Solution(method=self.name, t=recording.t, position=pos, velocity=vel, position_sigma=sig,
                         fixes=fixes, residuals=residuals, parameters=params, covariance=cov,
                         parameter_names=tuple(est.names), attitude=attitude, frame_name=fixes.frame_name, notes=notes,
-                        metadata={"chi2": fit.chi2, "dof": fit.dof, "center_m_s2": center.tolist(),
-                                  "x": x.tolist(), "start_at_rest": at_rest})
+                        metadata=metadata)
+
+    def _drift(self, attitude, setup, rows, blocks) -> bool:
+        """Whether to estimate the offset's drift (see `Options.offset_drift`)."""
+        o = self.options
+        if o.offset_drift != "auto":
+            return bool(o.offset_drift)
+        if attitude is not None or blocks:
+            return False
+        axes, prior = setup[4], setup[5]
+        for a in axes:
+            free = sum(not prior.has[i] for i in (3 + a, 6 + a, 9 + a))  # c, s0, v0 of the axis
+            if sum(1 for _, b in rows if b == a) < free + 2:
+                return False
+        return True
 
     def _zero_velocity_mode(self, recording) -> tuple[bool, bool]:
         from .stillness import walking
@@ -380,7 +433,7 @@ class DoubleIntegration:
         a forgetting factor for old fixes. Zero-velocity pseudo-fixes enter at their own times."""
         setup = self._setup(recording, fixes, attitude)
         unused = setup[6]
-        H, y, s, _, row_t, _, blocks, prior = self._system(recording, fixes, setup)
+        H, y, s, _, row_t, _, blocks, prior, _ = self._system(recording, fixes, setup)
         keep = _estimated(H, prior, unused)
         names_all = list(NAMES) + [n for b in blocks for n in b.unknowns.names]
         names = [n for n, k in zip(names_all, keep, strict=True) if k]

@@ -244,9 +244,25 @@ def interpolate(recording: Recording, fixes: Fixes, method: str = "auto", **opti
         sol = _fit_variant(recording, fixes, name, spec)
         sol.method = name
         sol.notes.insert(0, f"method auto chose {name}: {reason}")
+        _say_unused_velocities(sol, fixes)
         return sol
     if method not in METHODS:
         raise NavinterpError(f"unknown method {method!r}; methods are auto, {', '.join(METHODS)}")
     sol = METHODS[method].fit(recording, fixes, **options)
     sol.method = method
+    _say_unused_velocities(sol, fixes)
     return sol
+
+
+# the methods whose model takes a fix's velocity as an equation
+USES_FIX_VELOCITY = ("parallel-double", "free-double", "free-strapdown")
+
+
+def _say_unused_velocities(sol: Solution, fixes: Fixes) -> None:
+    """Nothing silently dropped: fix velocities a method's model has no place for are named."""
+    if fixes.velocity is None or sol.method.split(" (")[0] in USES_FIX_VELOCITY:
+        return
+    n = int(np.isfinite(fixes.velocity).any(axis=1).sum())
+    if n:
+        sol.notes.append(f"{n} fixes state a velocity; {sol.method} does not use fix velocities "
+                         f"(the double-integration methods do: {', '.join(USES_FIX_VELOCITY)})")

@@ -29,6 +29,7 @@ class SegmentBias:
     segments: tuple[tuple[float, float], ...]  # (start, end) s of each moving segment
     axes: tuple[int, ...] = HORIZONTAL
     order: int = 1  # 0: a constant per segment; 1: a constant and a rate
+    lowest: int = 0  # 1: the rate only (where a constant offset is an unknown already)
 
     @classmethod
     def between(cls, rests: list[tuple[float, float]], order: int = 1) -> SegmentBias:
@@ -38,7 +39,7 @@ class SegmentBias:
     @property
     def terms(self) -> list[tuple[int, int]]:
         """(segment, degree) of each basis function, in column order."""
-        return [(k, d) for k in range(len(self.segments)) for d in range(self.order + 1)]
+        return [(k, d) for k in range(len(self.segments)) for d in range(self.lowest, self.order + 1)]
 
     @property
     def names(self) -> list[str]:
@@ -95,3 +96,21 @@ class SegmentBias:
         for j, a in enumerate(self.axes):
             position[:, a] += P @ b[j::na]
             velocity[:, a] += V @ b[j::na]
+
+
+class OffsetDrift(SegmentBias):
+    """A linear drift of the acceleration offset over the whole recording (the rate term of one
+    segment spanning it; the constant is the model's offset already). On a parallel board the
+    navigation axes are the body's, so it is the accelerometer's own drift (bias instability)."""
+
+    @classmethod
+    def over(cls, t0: float, t1: float, axes: tuple[int, ...]) -> OffsetDrift:
+        return cls(((t0, t1),), axes, order=1, lowest=1)
+
+    @property
+    def names(self) -> list[str]:
+        return [f"accel_offset_drift_{'xyz'[a]}" for a in self.axes]
+
+    @property
+    def descriptions(self) -> list[str]:
+        return [f"drift of the acceleration offset over the recording, navigation {'xyz'[a]}" for a in self.axes]
