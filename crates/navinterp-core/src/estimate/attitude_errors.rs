@@ -99,17 +99,26 @@ impl State {
         State { psi, dpsi: basis.rate_of_psi(c, w, t), leak: cross(psi, f), v: [0.0; 3], p: [0.0; 3] }
     }
 
-    /// One trapezoidal step of length h to the next sample (ψ' there `dpsi`, force `f`).
-    fn step(&self, h: f64, dpsi: [f64; 3], f: [f64; 3]) -> State {
-        let mut next = State { dpsi, ..*self };
-        for ((x, d0), d1) in next.psi.iter_mut().zip(self.dpsi).zip(dpsi) {
-            *x += 0.5 * h * (d0 + d1);
-        }
-        next.leak = cross(next.psi, f);
+    /// One trapezoidal step of length h to the next sample (ψ' there `dpsi`, force `f`), in place.
+    #[allow(clippy::needless_range_loop)] // three axes, indexed alike in five arrays
+    fn advance(&mut self, h: f64, dpsi: [f64; 3], f: [f64; 3]) {
         for a in 0..3 {
-            next.v[a] += 0.5 * h * (self.leak[a] + next.leak[a]);
-            next.p[a] += 0.5 * h * (self.v[a] + next.v[a]);
+            self.psi[a] += 0.5 * h * (self.dpsi[a] + dpsi[a]);
         }
+        self.dpsi = dpsi;
+        let leak = cross(self.psi, f);
+        for a in 0..3 {
+            let v = self.v[a] + 0.5 * h * (self.leak[a] + leak[a]);
+            self.p[a] += 0.5 * h * (self.v[a] + v);
+            self.v[a] = v;
+        }
+        self.leak = leak;
+    }
+
+    #[cfg(test)]
+    fn step(&self, h: f64, dpsi: [f64; 3], f: [f64; 3]) -> State {
+        let mut next = *self;
+        next.advance(h, dpsi, f);
         next
     }
 }
@@ -232,15 +241,21 @@ pub fn columns(inp: &Inputs<'_>, bases: &[Basis], times: &[f64], at_samples: &[u
     let mut position = vec![0.0; times.len() * 3 * p];
     let mut velocity = vec![0.0; times.len() * 3 * p];
     let mut psi_out = vec![0.0; at_samples.len() * 3 * p];
-    let mut next_own = own.clone();
     let mut done: Vec<Finished> = Vec::new();
-    // the unknowns still integrated on their own (rate terms; ramps before and across their interval)
-    let mut live: Vec<usize> = (0..p).filter(|&u| !matches!(tracks[u], Track::Reference(_))).collect();
+    // the unknowns integrated on their own now (rate terms, ramps across their interval), and the
+    // ramps still to come, the next to start last
+    let mut live: Vec<usize> = (0..p).filter(|&u| matches!(tracks[u], Track::Own)).collect();
+    let start_of = |u: usize| match bases[u] {
+        Basis::Ramp { start, .. } => start,
+        _ => f64::NEG_INFINITY,
+    };
+    let mut pending: Vec<usize> = (0..p).filter(|&u| matches!(tracks[u], Track::Pending)).collect();
+    pending.sort_by(|&a, &b| start_of(b).total_cmp(&start_of(a)));
     let (mut qi, mut si) = (0, 0);
     for k in 0..n {
         // ramps reaching their end at this sample continue through the references
-        live.retain(|&u| match (bases[u], tracks[u]) {
-            (Basis::Ramp { axis, end, .. }, Track::Own) if t[k] >= end => {
+        live.retain(|&u| match bases[u] {
+            Basis::Ramp { axis, end, .. } if t[k] >= end => {
                 done.push(finish(t[k], axis, own[u], &refs));
                 tracks[u] = Track::Done(done.len() - 1);
                 false
@@ -266,33 +281,34 @@ pub fn columns(inp: &Inputs<'_>, bases: &[Basis], times: &[f64], at_samples: &[u
         }
         let h = t[k + 1] - t[k];
         let (c, f, w) = sample(k + 1);
-        let next_refs: [State; 6] =
-            std::array::from_fn(|i| refs[i].step(h, REFERENCES[i].rate_of_psi(c, w, t[k + 1]), f));
+        // queries inside this interval need the states at both its ends (rare: keep a copy then)
+        let before = (qi < times.len() && times[qi] < t[k + 1]).then(|| (refs, own.clone()));
+        for (r, basis) in refs.iter_mut().zip(REFERENCES.iter()) {
+            r.advance(h, basis.rate_of_psi(c, w, t[k + 1]), f);
+        }
         for &u in &live {
-            let b = &bases[u];
-            match (b, tracks[u]) {
-                (_, Track::Own) => next_own[u] = own[u].step(h, b.rate_of_psi(c, w, t[k + 1]), f),
-                (Basis::Ramp { start, .. }, Track::Pending) if t[k + 1] > *start => {
-                    // the ramp starts inside this interval: ψ' was 0 at t_k
-                    next_own[u] = State { leak: [0.0; 3], dpsi: [0.0; 3], ..State::default() }.step(
-                        h,
-                        b.rate_of_psi(c, w, t[k + 1]),
-                        f,
-                    );
-                    tracks[u] = Track::Own;
-                }
-                _ => {}
+            own[u].advance(h, bases[u].rate_of_psi(c, w, t[k + 1]), f);
+        }
+        while let Some(&u) = pending.last() {
+            if t[k + 1] <= start_of(u) {
+                break;
+            }
+            // the ramp starts inside this interval: zero at t_k, ψ' = 0 there
+            own[u] = State::default();
+            own[u].advance(h, bases[u].rate_of_psi(c, w, t[k + 1]), f);
+            tracks[u] = Track::Own;
+            live.push(u);
+            pending.pop();
+        }
+        if let Some((refs_k, own_k)) = before {
+            while qi < times.len() && times[qi] < t[k + 1] {
+                let frac = (times[qi] - t[k]) / h;
+                let at_k = |u: usize| values(tracks[u], &own_k[u], &refs_k, &done, t[k]);
+                let at_next = |u: usize| values(tracks[u], &own[u], &refs, &done, t[k + 1]);
+                write_query(&mut position, &mut velocity, qi, p, &at_k, &at_next, frac);
+                qi += 1;
             }
         }
-        while qi < times.len() && times[qi] < t[k + 1] {
-            let frac = (times[qi] - t[k]) / h;
-            let at_k = |u: usize| values(tracks[u], &own[u], &refs, &done, t[k]);
-            let at_next = |u: usize| values(tracks[u], &next_own[u], &next_refs, &done, t[k + 1]);
-            write_query(&mut position, &mut velocity, qi, p, &at_k, &at_next, frac);
-            qi += 1;
-        }
-        refs = next_refs;
-        std::mem::swap(&mut own, &mut next_own);
     }
     Ok(Columns { position, velocity, psi: psi_out })
 }
