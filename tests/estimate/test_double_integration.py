@@ -97,9 +97,9 @@ def test_too_few_fixes_say_what_is_missing(thesis_walk):
 def test_fixes_at_one_instant_are_refused(thesis_walk):
     _, rec, _ = thesis_walk
     same = Fixes(t=[10.0, 10.0 + 1e-9, 10.0 + 2e-9], position=np.zeros((3, 3)))
-    # (without the walker's zero-velocity pseudo-fixes, which would determine the offsets)
+    # (without the walker's zero-velocity pseudo-fixes and the rest at the end, which would determine the offsets)
     with pytest.raises(TooFewFixesError, match="do not determine"):
-        DoubleIntegration("parallel-double", Options(zero_velocity=False)).fit(rec, same)
+        DoubleIntegration("parallel-double", Options(zero_velocity=False, end_at_rest=False)).fit(rec, same)
     outside = Fixes(t=[0.0, 16.0, 50.0], position=np.zeros((3, 3)))
     with pytest.raises(navinterp.NavinterpError, match=r"1 fixes lie outside the recording .*50\.000 s"):
         DoubleIntegration("parallel-double").fit(rec, outside)
@@ -122,7 +122,8 @@ def test_raw_count_sized_offsets_over_37_hours_lose_no_precision():
     ft = np.array([0.0, 9.3 * 3600, 17.1 * 3600, 26.0 * 3600, t[-1]])
     pos = np.column_stack([100.0 * np.sin(w * ft), np.full(5, np.nan), np.full(5, np.nan)])
     fixes = Fixes(t=ft, position=pos, sigma=np.full((5, 3), 1e-3))
-    sol = DoubleIntegration("parallel-double", Options(start_at_rest=False)).fit(rec, fixes)
+    # moving at both ends, however still its smooth last second looks
+    sol = DoubleIntegration("parallel-double", Options(start_at_rest=False, end_at_rest=False)).fit(rec, fixes)
     assert sol.parameters["offset_x"].value == pytest.approx(offset, abs=1e-9)
     assert sol.parameters["scale_x"].value == pytest.approx(scale, rel=1e-6)
     err = np.abs(sol.position[:, 0] - truth_x)

@@ -249,6 +249,39 @@ fn strapdown<'py>(
     ))
 }
 
+type AttitudeAlone<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray3<f64>>);
+
+/// The attitude alone from body angular rate `gyro` (N×3, rad/s) from `q0` (w, x, y, z; body → ENU),
+/// the quaternion part of `strapdown`: (q N×4, rotation matrices N×3×3 body → ENU).
+#[pyfunction]
+#[pyo3(signature = (t, gyro, q0, window=6))]
+fn strapdown_attitude<'py>(
+    py: Python<'py>,
+    t: PyReadonlyArray1<'py, f64>,
+    gyro: PyReadonlyArray2<'py, f64>,
+    q0: Vec<f64>,
+    window: usize,
+) -> PyResult<AttitudeAlone<'py>> {
+    if gyro.shape()[1] != 3 {
+        return Err(PyValueError::new_err("gyro must be (N, 3)"));
+    }
+    let tv = contiguous(&t, "t")?;
+    let (g, _) = contiguous(&gyro, "gyro")?.as_chunks::<3>();
+    let q = vec_n::<4>(&q0, "q0")?;
+    let integrator = Strapdown { window, ..Strapdown::default() };
+    let qs = py
+        .detach(|| integrator.integrate_attitude(tv, g, Quaternion::new(q[0], q[1], q[2], q[3])))
+        .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let n = qs.len();
+    let mut flat = Vec::with_capacity(4 * n);
+    let mut matrices = Vec::with_capacity(9 * n);
+    for q in &qs {
+        flat.extend_from_slice(&[q.w, q.x, q.y, q.z]);
+        matrices.extend(q.to_matrix().as_flattened());
+    }
+    Ok((PyArray1::from_vec(py, flat).reshape([n, 4])?, PyArray1::from_vec(py, matrices).reshape([n, 3, 3])?))
+}
+
 fn contiguous<'a, T: numpy::Element, D: numpy::ndarray::Dimension>(
     a: &'a numpy::PyReadonlyArray<'_, T, D>,
     what: &str,
@@ -630,6 +663,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(strapdown, m)?)?;
     m.add_function(wrap_pyfunction!(double_integration_rows, m)?)?;
     m.add_function(wrap_pyfunction!(attitude_error_columns, m)?)?;
+    m.add_function(wrap_pyfunction!(strapdown_attitude, m)?)?;
     m.add_function(wrap_pyfunction!(double_integration_path, m)?)?;
     m.add_function(wrap_pyfunction!(attitude_filter, m)?)?;
     m.add_function(wrap_pyfunction!(still_masks, m)?)?;

@@ -163,19 +163,6 @@ class AttitudeErrors:
                    + ["magnetic north's direction: correction of the declination (east positive)"]
                    if self.compass else []))
 
-    def _psi(self):
-        """ψ(t) (N, 3) per unit of each unknown, in column order (a constant for ψ0)."""
-        for a in range(3):
-            yield np.eye(3)[a]
-        C, w = self.rotation, self.rate
-        for i in range(3):
-            yield -cumulative(self.t, np.ascontiguousarray(C[:, :, i]))
-        for i, j in self.gyro_terms:
-            yield -cumulative(self.t, C[:, :, i] * w[:, j:j + 1])
-        for ramp in ramps(self.t, self.offset_knots):
-            for i in range(3):
-                yield -cumulative(self.t, C[:, :, i] * ramp[:, None])
-
     def _bases(self) -> list[tuple[int, int, int, float, float]]:
         """The unknowns moving the attitude, in column order, as the Rust kernel takes them:
         (kind, axis, rate axis, ramp start, ramp end); kinds 0 initial, 1 offset, 2 rate, 3 ramp."""
@@ -230,12 +217,16 @@ class AttitudeErrors:
         return A, -field @ east, c.heading_sigma_rad * horizontal, self.t[k]
 
     def psi(self, x: np.ndarray) -> np.ndarray:
-        """The attitude error ψ(t) (N, 3, rad) for unknowns `x`."""
-        out = np.zeros((len(self.t), 3))
-        for k, psi in enumerate(self._psi()):
-            if x[k]:
-                out += x[k] * psi
-        return out
+        """The attitude error ψ(t) (N, 3, rad) for unknowns `x`: ψ0 − ∫ C·δω with the rate error
+        δω = δb + δM·ω + the offset's changes (body, rad/s), one integral for all unknowns."""
+        n_rate = len(self.gyro_terms)
+        d_rate = np.broadcast_to(np.asarray(x[3:6], dtype=float), self.rate.shape).copy()
+        for (i, j), value in zip(self.gyro_terms, x[6:6 + n_rate], strict=True):
+            d_rate[:, i] += value * self.rate[:, j]
+        changes = np.asarray(x[6 + n_rate:self.n_attitude], dtype=float).reshape(-1, 3)
+        for ramp, change in zip(ramps(self.t, self.offset_knots), changes, strict=True):
+            d_rate += ramp[:, None] * change
+        return np.asarray(x[:3], dtype=float) - cumulative(self.t, rotate(self.rotation, d_rate))
 
     def add_to(self, t: np.ndarray, x: np.ndarray, position: np.ndarray, velocity: np.ndarray) -> None:
         """Add the correction for unknowns `x` to (N, 3) position and velocity at the samples `t`."""

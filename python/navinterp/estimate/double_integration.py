@@ -29,7 +29,7 @@ import numpy as np
 from .. import _core
 from ..errors import NavinterpError
 from ..model import Fixes, Recording
-from .least_squares import LinearFit, Prior, RecursiveLinear, UndeterminedError, solve
+from .least_squares import LinearFit, Prior, RecursiveLinear, Reduced, UndeterminedError, solve
 from .segment_bias import OffsetDrift, SegmentBias
 from .solution import Parameter, Solution
 
@@ -64,10 +64,57 @@ class Block:
 
 
 @dataclass
+class Prepared:
+    """What the model takes from a recording and its fixes before any attitude: times (s), the raw
+    specific force (body, m/s²), the navigation axes the fixes constrain, the rests at the ends, and
+    the still periods with their zero-velocity times (None when zero velocity is not used)."""
+
+    t: np.ndarray
+    accel: np.ndarray
+    axes: list[int]
+    at_rest: bool
+    end_at_rest: bool
+    still: tuple | None
+
+
+@dataclass
+class Setup:
+    """The model for one attitude (None: a parallel board): the first offset estimate (body, m/s²)
+    and the specific force centered on it, the prior of the 12 unknowns, those not estimated."""
+
+    prepared: Prepared
+    attitude: np.ndarray | None
+    center: np.ndarray
+    centered: np.ndarray
+    prior: Prior
+    unused: list[int]
+
+
+@dataclass
+class System:
+    """The equations H·x = y (σ s) of one attitude, each row's time, where the fix rows came from,
+    the blocks of further unknowns, the prior, which unknowns are estimated and all their names."""
+
+    setup: Setup
+    H: np.ndarray
+    y: np.ndarray
+    s: np.ndarray
+    row_t: np.ndarray
+    where: list
+    velocity_where: list
+    zupt: tuple | None
+    blocks: tuple[Block, ...]
+    prior: Prior
+    keep: np.ndarray
+    names: list[str]
+    reduced: Reduced | None = None  # the equations' triangle, once solved (re-solving with other priors)
+
+
+@dataclass
 class Estimate:
     """A least-squares solution of the double-integration model before the path is computed."""
 
-    setup: tuple
+    setup: Setup
     x: np.ndarray
     covariance: np.ndarray
     fit: LinearFit
@@ -101,7 +148,8 @@ class Options:
     fix_sigma_m: float = 0.05  # std of a fix that gives none (m)
     fix_velocity_sigma_m_s: float = 0.02  # std of a fix velocity that gives none (m/s)
     start_at_rest: bool | None = None  # None: detected from the first second of data
-    rest_velocity_sigma_m_s: float = 0.01  # std of v0 when at rest (m/s)
+    end_at_rest: bool | None = None  # v = 0 at the last sample; None: detected from the last second
+    rest_velocity_sigma_m_s: float = 0.01  # std of v0 (and of the end's velocity) at rest (m/s)
     # v = 0 where the board rests: True, False, or "auto" = when the recording shows walking steps
     # (a smooth trolley or car would look at rest to the accelerometer while it rolls)
     zero_velocity: bool | str = "auto"
@@ -122,15 +170,23 @@ class Options:
     accel_noise_density: float = 2.5e-3  # (m/s²)/√Hz, white noise for the path's σ between fixes (ADXL320: 250 µg/√Hz)
 
 
-def detect_rest(recording: Recording, seconds: float = 1.0) -> bool:
-    """True when the first `seconds` look static: the accelerometer norm varies by less than
-    0.6 m/s² and (if there is a gyro) the angular rate varies by less than 0.02 rad/s (std per axis;
-    the rate itself may carry an uncalibrated offset)."""
-    n = max(2, int(np.searchsorted(recording.t, recording.t[0] + seconds)))
-    a = recording["accelerometer"].data[:n]
+def detect_rest(recording: Recording, seconds: float = 1.0, at: str = "start") -> bool:
+    """True when the first (`at="start"`) or last (`at="end"`) `seconds` look static: the
+    accelerometer norm varies by less than 0.6 m/s² and (if there is a gyro) the angular rate
+    varies by less than 0.02 rad/s (std per axis; the rate itself may carry an uncalibrated offset).
+    A board moving smoothly at constant velocity looks the same: `Options.start_at_rest` and
+    `end_at_rest` say otherwise."""
+    t = recording.t
+    if at == "start":
+        part = slice(0, max(2, int(np.searchsorted(t, t[0] + seconds))))
+    elif at == "end":
+        part = slice(min(len(t) - 2, int(np.searchsorted(t, t[-1] - seconds, side="right"))), len(t))
+    else:
+        raise ValueError(f"at must be 'start' or 'end', got {at!r}")
+    a = recording["accelerometer"].data[part]
     still = np.ptp(np.linalg.norm(a, axis=1)) < 0.6
     if "gyroscope" in recording:
-        still &= bool(np.all(recording["gyroscope"].data[:n].std(axis=0) < 0.02))
+        still &= bool(np.all(recording["gyroscope"].data[part].std(axis=0) < 0.02))
     return bool(still)
 
 
@@ -141,9 +197,11 @@ def first_offset(accel: np.ndarray, attitude: np.ndarray | None) -> np.ndarray:
     up = -GRAVITY
     if attitude is None:
         return accel.mean(axis=0) - up
-    from scipy.spatial.transform import Rotation
-
-    return accel.mean(axis=0) - Rotation.from_quat(attitude[:, [1, 2, 3, 0]]).inv().apply(up).mean(axis=0)
+    # up seen in the body frame: Cᵀ·e_z, the last row of C(q) (q = w, x, y, z; body → navigation)
+    w, x, y, z = (attitude[:, i] for i in range(4))
+    n2 = w * w + x * x + y * y + z * z
+    body_up = np.column_stack([2 * (x * z - w * y), 2 * (y * z + w * x), w * w - x * x - y * y + z * z]) / n2[:, None]
+    return accel.mean(axis=0) - up[2] * body_up.mean(axis=0)
 
 
 def check_fixes(fixes: Fixes, recording: Recording, needed: int, method: str, why: str) -> list[int]:
@@ -208,55 +266,82 @@ class DoubleIntegration:
         self.name = name
         self.options = options or Options()
 
-    def _setup(self, recording: Recording, fixes: Fixes, attitude: np.ndarray | None):
+    def prepare(self, recording: Recording, fixes: Fixes) -> Prepared:
+        """The checks and detections that do not depend on the attitude (an iterating caller such as
+        free-strapdown computes them once)."""
         if "accelerometer" not in recording:
             raise NavinterpError(f"{self.name} needs an accelerometer channel; the recording has "
                                  f"{sorted(recording.channels)}")
         acc = recording["accelerometer"]
         if acc.unit != "m/s^2":
             raise NavinterpError(f"{self.name} needs the accelerometer in m/s^2, got {acc.unit}")
-        at_rest = self.options.start_at_rest
-        if at_rest is None:
-            at_rest = detect_rest(recording)
+        o = self.options
+        at_rest = detect_rest(recording) if o.start_at_rest is None else bool(o.start_at_rest)
+        end_at_rest = detect_rest(recording, at="end") if o.end_at_rest is None else bool(o.end_at_rest)
         needed = 3 if at_rest else 4
         why = ("unknowns per axis: start position, scale, offset; start velocity 0 as the recording starts at rest"
                if at_rest else "unknowns per axis: start position, start velocity, scale, offset")
         axes = check_fixes(fixes, recording, needed, self.name, why)
-        a = np.asarray(acc.data, dtype=float)
+        still = None
+        use, turning = self._zero_velocity_mode(recording)
+        if use:
+            from .stillness import still_intervals, zero_velocity_times
+
+            intervals = still_intervals(recording, **({"gyro_std_rad_s": None} if turning else {}))
+            still = (intervals, zero_velocity_times(intervals))
+        return Prepared(np.ascontiguousarray(recording.t), np.asarray(acc.data, dtype=float), axes, at_rest,
+                        end_at_rest, still)
+
+    def _setup(self, prepared: Prepared, attitude: np.ndarray | None, center: np.ndarray | None = None) -> Setup:
         if attitude is not None:
             attitude = np.ascontiguousarray(attitude, dtype=float)
-            if attitude.shape != (len(recording), 4):
-                raise NavinterpError(f"attitude must have shape ({len(recording)}, 4), got {attitude.shape}")
-        center = first_offset(a, attitude)
-        centered = np.ascontiguousarray(a - center)
-        t = np.ascontiguousarray(recording.t)
+            if attitude.shape != (len(prepared.t), 4):
+                raise NavinterpError(f"attitude must have shape ({len(prepared.t)}, 4), got {attitude.shape}")
+        if center is None:
+            center = first_offset(prepared.accel, attitude)
+        centered = np.ascontiguousarray(prepared.accel - center)
         o = self.options
         mean = np.zeros(12)
         mean[:3] = 1.0
         sigma = np.full(12, np.inf)
         sigma[:3] = o.scale_sigma
-        if at_rest:
+        if prepared.at_rest:
             sigma[9:] = o.rest_velocity_sigma_m_s
         # navigation axes no fix constrains are not estimated (their s0, v0 columns are zero)
+        axes = prepared.axes
         unused = [6 + a for a in range(3) if a not in axes] + [9 + a for a in range(3) if a not in axes]
-        return t, centered, attitude, center, axes, Prior(mean, sigma), unused, at_rest
+        return Setup(prepared, attitude, center, centered, Prior(mean, sigma), unused)
 
-    def _system(self, recording: Recording, fixes: Fixes, setup, extra: tuple[Block, ...] = ()):
-        """All equations: the fixes, then the zero-velocity pseudo-fixes; with each row's time.
-        Blocks of further unknowns (the segment biases, a caller's `extra`) add their columns after
-        the 12 of the model and extend its prior."""
-        t, centered, attitude, _, axes, prior, _, _ = setup
-        rows_p, rows_v, tau = _core.double_integration_rows(t, centered, attitude, np.ascontiguousarray(fixes.t))
+    def system(self, recording: Recording, fixes: Fixes, attitude: np.ndarray | None = None,
+               extra: tuple[Block, ...] = (), prepared: Prepared | None = None,
+               center: np.ndarray | None = None) -> System:
+        """All equations: the fixes (positions, then velocities), the end's rest, the zero-velocity
+        pseudo-fixes; with each row's time. Blocks of further unknowns (the segment biases, a
+        caller's `extra`) add their columns after the 12 of the model and extend its prior; a block's
+        own equations (the compass's) come last. `center`: the first offset estimate to center the
+        sums on (body, m/s²; default `first_offset`); an iterating caller keeps one, so that c means
+        the same throughout (the fit itself does not depend on it)."""
+        prepared = prepared or self.prepare(recording, fixes)
+        setup = self._setup(prepared, attitude, center)
+        t, centered, attitude, axes = prepared.t, setup.centered, setup.attitude, prepared.axes
+        prior = setup.prior
         o = self.options
-        H, y, s, where, velocity_where = _equations(fixes, rows_p, rows_v, tau, axes, o.fix_sigma_m,
+        times = np.ascontiguousarray(np.append(fixes.t, t[-1]))  # the fixes, then the end
+        rows_p, rows_v, tau = _core.double_integration_rows(t, centered, attitude, times)
+        H, y, s, where, velocity_where = _equations(fixes, rows_p[:-1], rows_v[:-1], tau[:-1], axes, o.fix_sigma_m,
                                                     o.fix_velocity_sigma_m_s)
         row_t = np.array([fixes.t[k] for k, _ in where + velocity_where])
         row_axis = np.array([a for _, a in where + velocity_where], dtype=int)
+        if prepared.end_at_rest:  # v(t_end) = 0: velocity rows −g·τ, as a zero-velocity pseudo-fix
+            H = np.vstack([H, rows_v[-1, axes]])
+            y = np.concatenate([y, -GRAVITY[axes] * tau[-1]])
+            s = np.concatenate([s, np.full(len(axes), o.rest_velocity_sigma_m_s)])
+            row_t = np.concatenate([row_t, np.full(len(axes), t[-1])])
+            row_axis = np.concatenate([row_axis, axes])
         is_velocity = np.arange(len(y)) >= len(where)
         zupt, blocks = None, []
-        use, turning = self._zero_velocity_mode(recording)
-        if use:
-            H, y, s, zt, zupt = self._zero_velocity(recording, t, centered, attitude, axes, H, y, s, turning)
+        if prepared.still is not None:
+            H, y, s, zt, zupt = self._zero_velocity(prepared, centered, attitude, H, y, s)
             row_t = np.concatenate([row_t, zt])
             row_axis = np.concatenate([row_axis, np.tile(axes, len(zt) // len(axes))])
             is_velocity = np.concatenate([is_velocity, np.ones(len(zt), bool)])
@@ -266,7 +351,8 @@ class DoubleIntegration:
                 seg = SegmentBias(seg.segments, tuple(a for a in seg.axes if a in axes), seg.order)
                 if len(seg):
                     blocks.append(Block(seg, np.zeros(len(seg)), seg.prior_sigma(o.segment_bias_sigma_m_s2)))
-        if self._drift(attitude, setup, where + velocity_where, blocks):
+        n_fix_rows = len(where) + len(velocity_where) + (len(axes) if prepared.end_at_rest else 0)
+        if self._drift(attitude, setup, row_axis[:n_fix_rows], blocks):
             drift = OffsetDrift.over(t[0], t[-1], tuple(axes))
             blocks.append(Block(drift, np.zeros(len(drift)), drift.prior_sigma(o.offset_drift_sigma_m_s2)))
         blocks.extend(extra)
@@ -284,27 +370,36 @@ class DoubleIntegration:
                     H, y, s, row_t = np.vstack([H, rows]), np.concatenate([y, yb]), np.concatenate([s, sb]), \
                         np.concatenate([row_t, tb])
                 start += p
-        return H, y, s, where, row_t, zupt, tuple(blocks), prior, velocity_where
-
-    def estimate(self, recording: Recording, fixes: Fixes, attitude: np.ndarray | None = None,
-                 extra: tuple[Block, ...] = ()) -> Estimate:
-        """The least-squares solution without the per-sample path (what an iterating caller needs)."""
-        setup = self._setup(recording, fixes, attitude)
-        unused = setup[6]
-        H, y, s, where, _, zupt, blocks, prior, velocity_where = self._system(recording, fixes, setup, extra)
         names_all = list(NAMES) + [n for b in blocks for n in b.unknowns.names]
-        keep = _estimated(H, prior, unused)
-        names = [n for n, k in zip(names_all, keep, strict=True) if k]
+        return System(setup, H, y, s, row_t, where, velocity_where, zupt, tuple(blocks), prior,
+                      _estimated(H, prior, setup.unused), names_all)
+
+    def solve(self, system: System, prior: Prior | None = None, check: bool = True) -> Estimate:
+        """The least-squares solution of a `system`, optionally with another prior (a damped
+        Levenberg–Marquardt trial); `check=False` skips the geometry check a caller has had done."""
+        prior = prior or system.prior
+        keep = system.keep
+        names = [n for n, k in zip(system.names, keep, strict=True) if k]
+        H = system.H[:, keep]
+        if system.reduced is None:
+            system.reduced = Reduced.of(H / system.s[:, None], system.y / system.s)
         try:
-            fit = solve(H[:, keep], y, s, Prior(prior.mean[keep], prior.sigma[keep]), names)
+            fit = solve(H, system.y, system.s, Prior(prior.mean[keep], prior.sigma[keep]), names, check=check,
+                        reduced=system.reduced)
         except UndeterminedError as e:
             raise TooFewFixesError(f"{self.name}: {e}") from None
-        p = len(names_all)
+        p = len(system.names)
         x = np.zeros(p)
         x[keep] = fit.x
         cov = np.zeros((p, p))
         cov[np.ix_(keep, keep)] = fit.covariance
-        return Estimate(setup, x, cov, fit, keep, prior, where, zupt, blocks, names_all, velocity_where)
+        return Estimate(system.setup, x, cov, fit, keep, prior, system.where, system.zupt, system.blocks,
+                        system.names, system.velocity_where)
+
+    def estimate(self, recording: Recording, fixes: Fixes, attitude: np.ndarray | None = None,
+                 extra: tuple[Block, ...] = (), prepared: Prepared | None = None) -> Estimate:
+        """The least-squares solution without the per-sample path (what an iterating caller needs)."""
+        return self.solve(self.system(recording, fixes, attitude, extra, prepared))
 
     def fit(self, recording: Recording, fixes: Fixes, attitude: np.ndarray | None = None,
             extra: tuple[Block, ...] = ()) -> Solution:
@@ -329,7 +424,9 @@ class DoubleIntegration:
         return sol
 
     def _solution(self, recording, fixes, est: Estimate) -> Solution:
-        t, centered, attitude, center, axes, _, _, at_rest = est.setup
+        setup = est.setup
+        t, centered, attitude, center = setup.prepared.t, setup.centered, setup.attitude, setup.center
+        axes, at_rest, end_at_rest = setup.prepared.axes, setup.prepared.at_rest, setup.prepared.end_at_rest
         x, cov, fit, keep, prior, where = est.x, est.covariance, est.fit, est.keep, est.prior, est.where
         # σ changes slowly: propagate it at about 25 Hz and interpolate (the quadratic form is most of the cost)
         rate = (len(t) - 1) / (t[-1] - t[0])
@@ -370,11 +467,15 @@ class DoubleIntegration:
         if from_prior:
             notes.append("not determined by the fixes, taken from the prior (nominal value): " + ", ".join(from_prior))
         notes.append("start at rest: v0 = 0" if at_rest else "start velocity estimated")
+        if end_at_rest:
+            notes.append(f"the recording ends at rest (its last second is still): v = 0 at {t[-1]:.3f} s "
+                         f"(± {self.options.rest_velocity_sigma_m_s:g} m/s; Options.end_at_rest=False if it "
+                         "ends rolling at constant speed)")
         missing = [AXES[a] for a in range(3) if a not in axes]
         if missing:
             notes.append(f"axes without any fix coordinate are not estimated (NaN): {', '.join(missing)}")
         metadata = {"chi2": fit.chi2, "dof": fit.dof, "center_m_s2": center.tolist(), "x": x.tolist(),
-                    "start_at_rest": at_rest}
+                    "start_at_rest": at_rest, "end_at_rest": end_at_rest}
         if velocity_residuals is not None:
             notes.append(f"fix velocities used: {len(est.velocity_where)} equations "
                          f"(largest residual {np.nanmax(np.abs(velocity_residuals)):.3g} m/s)")
@@ -384,17 +485,17 @@ class DoubleIntegration:
                         parameter_names=tuple(est.names), attitude=attitude, frame_name=fixes.frame_name, notes=notes,
                         metadata=metadata)
 
-    def _drift(self, attitude, setup, rows, blocks) -> bool:
-        """Whether to estimate the offset's drift (see `Options.offset_drift`)."""
+    def _drift(self, attitude, setup: Setup, row_axis: np.ndarray, blocks) -> bool:
+        """Whether to estimate the offset's drift (see `Options.offset_drift`); `row_axis`: the axis
+        of each fix equation (positions, velocities, the end's rest)."""
         o = self.options
         if o.offset_drift != "auto":
             return bool(o.offset_drift)
         if attitude is not None or blocks:
             return False
-        axes, prior = setup[4], setup[5]
-        for a in axes:
-            free = sum(not prior.has[i] for i in (3 + a, 6 + a, 9 + a))  # c, s0, v0 of the axis
-            if sum(1 for _, b in rows if b == a) < free + 2:
+        for a in setup.prepared.axes:
+            free = sum(not setup.prior.has[i] for i in (3 + a, 6 + a, 9 + a))  # c, s0, v0 of the axis
+            if int(np.sum(row_axis == a)) < free + 2:
                 return False
         return True
 
@@ -409,16 +510,13 @@ class DoubleIntegration:
         turning = walks if o.zero_velocity_while_turning == "auto" else bool(o.zero_velocity_while_turning)
         return use, turning
 
-    def _zero_velocity(self, recording, t, centered, attitude, axes, H, y, s, turning: bool):
+    def _zero_velocity(self, prepared: Prepared, centered, attitude, H, y, s):
         """Append v = 0 equations (velocity rows = −g·τ) at times inside still periods."""
-        from .stillness import still_intervals, zero_velocity_times
-
-        kw = {"gyro_std_rad_s": None} if turning else {}
-        intervals = still_intervals(recording, **kw)
-        times = zero_velocity_times(intervals)
+        intervals, times = prepared.still
         if not len(times):
             return H, y, s, np.zeros(0), (intervals, 0)
-        _, rows_v, tau = _core.double_integration_rows(t, centered, attitude, np.ascontiguousarray(times))
+        axes = prepared.axes
+        _, rows_v, tau = _core.double_integration_rows(prepared.t, centered, attitude, np.ascontiguousarray(times))
         Hz = rows_v[:, axes].reshape(-1, 12)
         yz = (-GRAVITY[axes][None, :] * tau[:, None]).ravel()
         sz = np.full(len(yz), self.options.zero_velocity_sigma_m_s)
@@ -431,12 +529,9 @@ class DoubleIntegration:
         """The calibration refreshed at every fix (the thesis's "ongoing calibration", 7.3): for each
         fix in time order, the estimate from the fixes up to it (None until they determine it), with
         a forgetting factor for old fixes. Zero-velocity pseudo-fixes enter at their own times."""
-        setup = self._setup(recording, fixes, attitude)
-        unused = setup[6]
-        H, y, s, _, row_t, _, blocks, prior, _ = self._system(recording, fixes, setup)
-        keep = _estimated(H, prior, unused)
-        names_all = list(NAMES) + [n for b in blocks for n in b.unknowns.names]
-        names = [n for n, k in zip(names_all, keep, strict=True) if k]
+        system = self.system(recording, fixes, attitude)
+        H, y, s, row_t, prior, keep = system.H, system.y, system.s, system.row_t, system.prior, system.keep
+        names = [n for n, k in zip(system.names, keep, strict=True) if k]
         rls = RecursiveLinear(Prior(prior.mean[keep], prior.sigma[keep]), names, forgetting)
         order = np.argsort(row_t, kind="stable")
         history, done = [], 0

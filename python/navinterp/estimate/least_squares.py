@@ -61,21 +61,51 @@ class LinearFit:
     dof: int
 
 
-def solve(H: np.ndarray, y: np.ndarray, sigma: np.ndarray, prior: Prior, names: Sequence[str]) -> LinearFit:
+@dataclass
+class Reduced:
+    """The fix equations reduced to a square triangle: R·diag(1/scale) of QR([H·W | y·W]) with the
+    columns scaled to unit norm first; ‖R·x̃ − r_y‖ differs from ‖W(H·x − y)‖ by a constant only,
+    so that a problem re-solved with other priors (a damped Levenberg–Marquardt trial) need not
+    factor its thousands of rows again."""
+
+    R: np.ndarray  # (≤ p + 1, p) triangle of the scaled columns
+    r_y: np.ndarray  # its right-hand side
+    scale: np.ndarray  # (p,) the columns' norms before scaling (1 where a column is zero)
+
+    @classmethod
+    def of(cls, Hw: np.ndarray, yw: np.ndarray) -> Reduced:
+        scale = np.linalg.norm(Hw, axis=0)
+        scale = np.where(scale > 0, scale, 1.0)
+        rows = np.column_stack([Hw / scale, yw])
+        if rows.shape[0] > rows.shape[1]:  # Householder QR, the triangle only: the rows' information
+            rows = np.linalg.qr(rows, mode="r")
+        return cls(rows[:, :-1], rows[:, -1], scale)
+
+
+def solve(H: np.ndarray, y: np.ndarray, sigma: np.ndarray, prior: Prior, names: Sequence[str],
+          check: bool = True, reduced: Reduced | None = None) -> LinearFit:
     """Minimise Σ((H·x − y)/σ)² + Σ_prior((x − μ)/σ_p)². Columns are scaled to unit norm before the
-    SVD so that parameters of different units (m, m/s, 1, m/s²) are judged alike."""
+    SVD so that parameters of different units (m, m/s, 1, m/s²) are judged alike; many equations
+    are first reduced to their triangle (`Reduced`: pass one to re-solve with other priors).
+    `check=False` skips the check that the fixes alone determine the unknowns without a prior (a
+    caller that re-solves one geometry with other priors has had it done once)."""
     H = np.asarray(H, dtype=float)
     y = np.asarray(y, dtype=float)
     w = 1.0 / np.asarray(sigma, dtype=float)
     p = H.shape[1]
     has = prior.has
-    A = np.vstack([H * w[:, None], np.eye(p)[has] / prior.sigma[has, None]])
-    b = np.concatenate([y * w, prior.mean[has] / prior.sigma[has]])
+    if reduced is None:
+        reduced = Reduced.of(H * w[:, None], y * w)
+    # the triangle in the original column units again, then the prior rows under it
+    P = np.eye(p)[has] / prior.sigma[has, None]
+    A = np.vstack([reduced.R * reduced.scale, P])
+    b = np.concatenate([reduced.r_y, prior.mean[has] / prior.sigma[has]])
     norms = np.linalg.norm(A, axis=0)
     if np.any(norms == 0):
         missing = [names[i] for i in np.flatnonzero(norms == 0)]
         raise UndeterminedError(f"no fix constrains {', '.join(missing)}", missing)
-    _check_determined(H * w[:, None], ~has, names)
+    if check:
+        _check_determined(H * w[:, None], ~has, names)
     As = A / norms
     u, s, vt = np.linalg.svd(As, full_matrices=False)
     if s[-1] < 1e-15 * s[0]:  # beyond what float64 can resolve, priors or not

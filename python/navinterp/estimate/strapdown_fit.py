@@ -27,6 +27,7 @@ from ..errors import NavinterpError
 from ..model import Fixes, Recording
 from .attitude_errors import AttitudeErrors, Compass, gyro_terms, offset_knots, rotate
 from .double_integration import Block, DoubleIntegration, Options
+from .least_squares import Prior
 from .solution import Parameter, Solution
 
 
@@ -178,6 +179,8 @@ class _Problem:
         self.w = np.asarray(recording["gyroscope"].data, dtype=float)
         self.a = np.asarray(recording["accelerometer"].data, dtype=float)
         self.di = DoubleIntegration(fit.name, fit.options)
+        self.prepared = self.di.prepare(recording, fixes)  # rests, still periods, fix checks: once
+        self.center: np.ndarray | None = None  # the first offset estimate, from the start's attitude
         self.b0 = np.asarray(gyro_offset, dtype=float)
         self.terms = gyro_terms(o.misalignment)
         self.knots = (offset_knots(self.t, fixes.t, o.offset_knot_spacing_s, o.offset_knots_most)
@@ -199,9 +202,8 @@ class _Problem:
             b = b + np.column_stack([np.interp(self.t, self.knots, at_knots[:, i]) for i in range(3)])
         rate = self.w - b
         corrected = np.ascontiguousarray(rate - rate @ M.T)  # ω = (I + M)⁻¹(ω_m − b) to first order
-        q = _core.strapdown(self.t, corrected, np.zeros_like(corrected), r0.as_quat()[[3, 0, 1, 2]].tolist(),
-                            [0.0, 0.0, 0.0], [0.0, 0.0, 0.0])[0]
-        return q, Rotation.from_quat(q[:, [1, 2, 3, 0]]).as_matrix(), rate
+        q, C = _core.strapdown_attitude(self.t, corrected, r0.as_quat()[[3, 0, 1, 2]].tolist())
+        return q, C, rate
 
     def compass_at(self, theta) -> Compass | None:
         c, n = self.compass, self.n_att
@@ -213,7 +215,10 @@ class _Problem:
         """θ's attitude and cost: min over the linear unknowns of the fix misfit and priors, plus
         θ's prior and the compass misfit."""
         q, C, rate = self.attitude(theta)
-        est = self.di.estimate(self.recording, self.fixes, q)
+        # the fixes' geometry does not depend on θ: checked at the start only
+        est = self.di.solve(self.di.system(self.recording, self.fixes, q, prepared=self.prepared, center=self.center),
+                            check=self.center is None)
+        self.center = est.setup.center  # the sums' centering, kept: the same unknowns throughout
         J = est.fit.chi2 + float(np.sum((theta / self.sigma) ** 2))
         if self.compass is not None:
             J += self.compass_at(theta).misfit(C)
@@ -223,20 +228,23 @@ class _Problem:
         return self.state(np.zeros(len(self.sigma)))
 
     def linearised(self, s: _State) -> AttitudeErrors:
-        accel = s.base.x[:3] * (self.a - s.base.setup[3]) - s.base.x[3:6]  # calibrated, to linearise about
+        accel = s.base.x[:3] * (self.a - s.base.setup.center) - s.base.x[3:6]  # calibrated, to linearise about
         return AttitudeErrors(self.t, s.C, rotate(s.C, accel), s.rate, self.o.misalignment, self.compass_at(s.theta),
                               self.knots)
 
     def solve(self, s: _State, iterations: int) -> _State:
         """Levenberg–Marquardt from `s`: damp towards the current θ until the cost falls; stop
         when the correction is below the tolerance (as an angle over the recording)."""
-        lam = 0.0
+        lam, p = 0.0, len(s.theta)
         for _ in range(iterations):
-            errors = self.linearised(s)
+            # the linearised system once; each damping only changes the prior of θ's correction
+            system = self.di.system(self.recording, self.fixes, s.q, (Block(self.linearised(s), -s.theta, self.sigma),),
+                                    self.prepared, self.center)
             trial = None
             for _ in range(12):
-                block = Block(errors, -s.theta / (1 + lam), self.sigma / np.sqrt(1 + lam))
-                dx = self.di.estimate(self.recording, self.fixes, s.q, extra=(block,)).x[-len(s.theta):]  # last block
+                mean, sigma = system.prior.mean.copy(), system.prior.sigma.copy()
+                mean[-p:], sigma[-p:] = -s.theta / (1 + lam), self.sigma / np.sqrt(1 + lam)
+                dx = self.di.solve(system, Prior(mean, sigma), check=False).x[-p:]  # θ's block comes last
                 candidate = self.state(s.theta + dx)
                 if candidate.cost < s.cost:
                     trial = candidate
@@ -256,7 +264,8 @@ class _Problem:
     def solution(self, s: _State) -> tuple[Solution, bool]:
         """The final linearisation, undamped: the covariance and a first-order last correction."""
         errors = self.linearised(s)
-        est = self.di.estimate(self.recording, self.fixes, s.q, extra=(Block(errors, -s.theta, self.sigma),))
+        est = self.di.solve(self.di.system(self.recording, self.fixes, s.q, (Block(errors, -s.theta, self.sigma),),
+                                           self.prepared, self.center))
         dx = est.x[est.slices[-1]]
         sol = self.di.solution(self.recording, self.fixes, est)
         sol.method = self.di.name

@@ -123,23 +123,113 @@ impl State {
     }
 }
 
-/// The six reference unknowns every other is built from once it stops changing shape: the
-/// initial errors about x, y, z and the offsets on x, y, z.
-const REFERENCES: [Basis; 6] = [
-    Basis::Initial { axis: 0 },
-    Basis::Initial { axis: 1 },
-    Basis::Initial { axis: 2 },
-    Basis::Offset { axis: 0 },
-    Basis::Offset { axis: 1 },
-    Basis::Offset { axis: 2 },
-];
+/// Slots of the grid: per body axis i, ψ' = −C·e_i·weight with weight 0 (an initial error, ψ =
+/// e_i), 1 (the offset) or ω_x, ω_y, ω_z (the rate terms): slot 5·i + j.
+const SLOTS: usize = 15;
+
+fn slot(basis: &Basis) -> Option<usize> {
+    match *basis {
+        Basis::Initial { axis } => Some(5 * axis),
+        Basis::Offset { axis } => Some(5 * axis + 1),
+        Basis::Rate { axis, rate_axis } => Some(5 * axis + 2 + rate_axis),
+        Basis::Ramp { .. } => None,
+    }
+}
+
+/// Every initial error, offset and rate term at once, component-major (`[a][slot]`) so that the
+/// step is a few short loops without branches: the six references (the initial errors and the
+/// offsets) every ramp is finished through, and the rate terms, integrated at every sample.
+#[derive(Clone, Copy)]
+struct Grid {
+    psi: [[f64; SLOTS]; 3],
+    dpsi: [[f64; SLOTS]; 3],
+    leak: [[f64; SLOTS]; 3],
+    v: [[f64; SLOTS]; 3],
+    p: [[f64; SLOTS]; 3],
+}
+
+#[allow(clippy::needless_range_loop)] // three components × fifteen slots, indexed alike in several arrays
+impl Grid {
+    /// ψ' of every slot at a sample: −C[a][i]·weight_j.
+    fn rates(c: &[f64], w: &[f64]) -> [[f64; SLOTS]; 3] {
+        let weight = [0.0, 1.0, w[0], w[1], w[2]];
+        let mut out = [[0.0; SLOTS]; 3];
+        for (a, row) in out.iter_mut().enumerate() {
+            for i in 0..3 {
+                for j in 0..5 {
+                    row[5 * i + j] = -c[3 * a + i] * weight[j];
+                }
+            }
+        }
+        out
+    }
+
+    fn leak(psi: &[[f64; SLOTS]; 3], f: [f64; 3]) -> [[f64; SLOTS]; 3] {
+        let mut out = [[0.0; SLOTS]; 3];
+        for s in 0..SLOTS {
+            out[0][s] = psi[1][s] * f[2] - psi[2][s] * f[1];
+            out[1][s] = psi[2][s] * f[0] - psi[0][s] * f[2];
+            out[2][s] = psi[0][s] * f[1] - psi[1][s] * f[0];
+        }
+        out
+    }
+
+    fn start(c: &[f64], w: &[f64], f: [f64; 3]) -> Grid {
+        let mut psi = [[0.0; SLOTS]; 3];
+        for (i, row) in psi.iter_mut().enumerate() {
+            row[5 * i] = 1.0;
+        }
+        let zero = [[0.0; SLOTS]; 3];
+        Grid { psi, dpsi: Grid::rates(c, w), leak: Grid::leak(&psi, f), v: zero, p: zero }
+    }
+
+    /// The trapezoid step of `State::advance` for every slot, in one pass over the slots.
+    fn advance(&mut self, h: f64, c: &[f64], w: &[f64], f: [f64; 3]) {
+        let weight = [0.0, 1.0, w[0], w[1], w[2]];
+        let half = 0.5 * h;
+        for s in 0..SLOTS {
+            let (i, wt) = (s / 5, weight[s % 5]);
+            let d = [-c[i] * wt, -c[3 + i] * wt, -c[6 + i] * wt];
+            let psi = [
+                self.psi[0][s] + half * (self.dpsi[0][s] + d[0]),
+                self.psi[1][s] + half * (self.dpsi[1][s] + d[1]),
+                self.psi[2][s] + half * (self.dpsi[2][s] + d[2]),
+            ];
+            let leak = cross(psi, f);
+            for a in 0..3 {
+                let v = self.v[a][s] + half * (self.leak[a][s] + leak[a]);
+                self.p[a][s] += half * (self.v[a][s] + v);
+                self.v[a][s] = v;
+                self.psi[a][s] = psi[a];
+                self.dpsi[a][s] = d[a];
+                self.leak[a][s] = leak[a];
+            }
+        }
+    }
+
+    fn state(&self, s: usize) -> State {
+        let pick = |x: &[[f64; SLOTS]; 3]| [x[0][s], x[1][s], x[2][s]];
+        State {
+            psi: pick(&self.psi),
+            dpsi: pick(&self.dpsi),
+            leak: pick(&self.leak),
+            v: pick(&self.v),
+            p: pick(&self.p),
+        }
+    }
+
+    /// The six references: the initial errors about x, y, z, then the offsets on x, y, z.
+    fn references(&self) -> [State; 6] {
+        std::array::from_fn(|r| self.state(5 * (r % 3) + r / 3))
+    }
+}
 
 /// How an unknown's values are had at a sample.
 #[derive(Clone, Copy)]
 enum Track {
-    /// It is reference number i.
-    Reference(usize),
-    /// Integrated itself (a rate term throughout, a ramp across its interval).
+    /// Its slot of the grid (an initial error, offset or rate term).
+    Slot(usize),
+    /// A ramp across its interval, integrated itself.
     Own,
     /// A ramp before its interval: zero.
     Pending,
@@ -186,18 +276,27 @@ impl Finished {
     }
 }
 
-/// ψ, V, P of an unknown at a sample (time t) from its track, its own state and the references'.
-fn values(track: Track, own: &State, references: &[State; 6], done: &[Finished], t: f64) -> Values {
-    match track {
-        Track::Reference(i) => (references[i].psi, references[i].v, references[i].p),
-        Track::Own => (own.psi, own.v, own.p),
-        Track::Pending => ([0.0; 3], [0.0; 3], [0.0; 3]),
-        Track::Done(i) => done[i].at(t, references),
-    }
+/// Every unknown's ψ, V, P at one sample (time t): from the grid, a ramp's own state, or its
+/// finish through the references.
+fn values_at(tracks: &[Track], own: &[State], grid: &Grid, done: &[Finished], t: f64) -> Vec<Values> {
+    let refs = grid.references();
+    tracks
+        .iter()
+        .zip(own)
+        .map(|(track, own)| match *track {
+            Track::Slot(s) => {
+                let st = grid.state(s);
+                (st.psi, st.v, st.p)
+            }
+            Track::Own => (own.psi, own.v, own.p),
+            Track::Pending => ([0.0; 3], [0.0; 3], [0.0; 3]),
+            Track::Done(i) => done[i].at(t, &refs),
+        })
+        .collect()
 }
 
 /// The columns for `bases` at sorted `times` (inside the recording) and ψ at sorted sample indices.
-/// Cost: the six references and the rate terms at every sample, a ramp only across its interval.
+/// Cost: the grid (fifteen slots) at every sample, a ramp only across its interval.
 pub fn columns(inp: &Inputs<'_>, bases: &[Basis], times: &[f64], at_samples: &[usize]) -> Result<Columns, String> {
     let n = samples::check_time(inp.t).map_err(|e: SampleError| e.to_string())?;
     samples::check_len("rotation", inp.rotation.len(), 9 * n).map_err(|e| e.to_string())?;
@@ -221,20 +320,13 @@ pub fn columns(inp: &Inputs<'_>, bases: &[Basis], times: &[f64], at_samples: &[u
         (&inp.rotation[9 * k..9 * k + 9], [f[0], f[1], f[2]], &inp.rate[3 * k..3 * k + 3])
     };
     let (c, f, w) = sample(0);
-    let mut refs: [State; 6] = std::array::from_fn(|i| State::start(&REFERENCES[i], c, w, t[0], f));
+    let mut grid = Grid::start(c, w, f);
     let mut tracks: Vec<Track> = bases
         .iter()
-        .map(|b| match *b {
-            Basis::Initial { axis } => Track::Reference(axis),
-            Basis::Offset { axis } => Track::Reference(3 + axis),
-            Basis::Rate { .. } => Track::Own,
-            Basis::Ramp { start, .. } => {
-                if t[0] >= start {
-                    Track::Own
-                } else {
-                    Track::Pending
-                }
-            }
+        .map(|b| match (slot(b), *b) {
+            (Some(s), _) => Track::Slot(s),
+            (None, Basis::Ramp { start, .. }) if t[0] >= start => Track::Own,
+            _ => Track::Pending,
         })
         .collect();
     let mut own: Vec<State> = bases.iter().map(|b| State::start(b, c, w, t[0], f)).collect();
@@ -242,8 +334,7 @@ pub fn columns(inp: &Inputs<'_>, bases: &[Basis], times: &[f64], at_samples: &[u
     let mut velocity = vec![0.0; times.len() * 3 * p];
     let mut psi_out = vec![0.0; at_samples.len() * 3 * p];
     let mut done: Vec<Finished> = Vec::new();
-    // the unknowns integrated on their own now (rate terms, ramps across their interval), and the
-    // ramps still to come, the next to start last
+    // the ramps across their interval now, and those still to come, the next to start last
     let mut live: Vec<usize> = (0..p).filter(|&u| matches!(tracks[u], Track::Own)).collect();
     let start_of = |u: usize| match bases[u] {
         Basis::Ramp { start, .. } => start,
@@ -254,17 +345,19 @@ pub fn columns(inp: &Inputs<'_>, bases: &[Basis], times: &[f64], at_samples: &[u
     let (mut qi, mut si) = (0, 0);
     for k in 0..n {
         // ramps reaching their end at this sample continue through the references
-        live.retain(|&u| match bases[u] {
-            Basis::Ramp { axis, end, .. } if t[k] >= end => {
-                done.push(finish(t[k], axis, own[u], &refs));
-                tracks[u] = Track::Done(done.len() - 1);
-                false
-            }
-            _ => true,
-        });
+        if live.iter().any(|&u| matches!(bases[u], Basis::Ramp { end, .. } if t[k] >= end)) {
+            let refs = grid.references();
+            live.retain(|&u| match bases[u] {
+                Basis::Ramp { axis, end, .. } if t[k] >= end => {
+                    done.push(finish(t[k], axis, own[u], &refs));
+                    tracks[u] = Track::Done(done.len() - 1);
+                    false
+                }
+                _ => true,
+            });
+        }
         while si < at_samples.len() && at_samples[si] == k {
-            for u in 0..p {
-                let (psi, _, _) = values(tracks[u], &own[u], &refs, &done, t[k]);
+            for (u, (psi, _, _)) in values_at(&tracks, &own, &grid, &done, t[k]).into_iter().enumerate() {
                 for a in 0..3 {
                     psi_out[(si * 3 + a) * p + u] = psi[a];
                 }
@@ -272,8 +365,8 @@ pub fn columns(inp: &Inputs<'_>, bases: &[Basis], times: &[f64], at_samples: &[u
             si += 1;
         }
         if k + 1 == n {
+            let at_k = values_at(&tracks, &own, &grid, &done, t[k]);
             while qi < times.len() {
-                let at_k = |u: usize| values(tracks[u], &own[u], &refs, &done, t[k]);
                 write_query(&mut position, &mut velocity, qi, p, &at_k, &at_k, 0.0);
                 qi += 1;
             }
@@ -281,11 +374,9 @@ pub fn columns(inp: &Inputs<'_>, bases: &[Basis], times: &[f64], at_samples: &[u
         }
         let h = t[k + 1] - t[k];
         let (c, f, w) = sample(k + 1);
-        // queries inside this interval need the states at both its ends (rare: keep a copy then)
-        let before = (qi < times.len() && times[qi] < t[k + 1]).then(|| (refs, own.clone()));
-        for (r, basis) in refs.iter_mut().zip(REFERENCES.iter()) {
-            r.advance(h, basis.rate_of_psi(c, w, t[k + 1]), f);
-        }
+        // queries inside this interval need the values at both its ends (rare)
+        let before = (qi < times.len() && times[qi] < t[k + 1]).then(|| values_at(&tracks, &own, &grid, &done, t[k]));
+        grid.advance(h, c, w, f);
         for &u in &live {
             own[u].advance(h, bases[u].rate_of_psi(c, w, t[k + 1]), f);
         }
@@ -300,11 +391,10 @@ pub fn columns(inp: &Inputs<'_>, bases: &[Basis], times: &[f64], at_samples: &[u
             live.push(u);
             pending.pop();
         }
-        if let Some((refs_k, own_k)) = before {
+        if let Some(at_k) = before {
+            let at_next = values_at(&tracks, &own, &grid, &done, t[k + 1]);
             while qi < times.len() && times[qi] < t[k + 1] {
                 let frac = (times[qi] - t[k]) / h;
-                let at_k = |u: usize| values(tracks[u], &own_k[u], &refs_k, &done, t[k]);
-                let at_next = |u: usize| values(tracks[u], &own[u], &refs, &done, t[k + 1]);
                 write_query(&mut position, &mut velocity, qi, p, &at_k, &at_next, frac);
                 qi += 1;
             }
@@ -315,17 +405,17 @@ pub fn columns(inp: &Inputs<'_>, bases: &[Basis], times: &[f64], at_samples: &[u
 
 /// Query q's position and velocity per unknown, a fraction `frac` of the way from the values
 /// `at` one sample to those `next` at the following.
-fn write_query<A: Fn(usize) -> Values, B: Fn(usize) -> Values>(
+fn write_query(
     position: &mut [f64],
     velocity: &mut [f64],
     q: usize,
     p: usize,
-    at: &A,
-    next: &B,
+    at: &[Values],
+    next: &[Values],
     frac: f64,
 ) {
     for u in 0..p {
-        let ((_, va, pa), (_, vb, pb)) = (at(u), next(u));
+        let ((_, va, pa), (_, vb, pb)) = (at[u], next[u]);
         for ax in 0..3 {
             let i = (q * 3 + ax) * p + u;
             position[i] = pa[ax] + frac * (pb[ax] - pa[ax]);

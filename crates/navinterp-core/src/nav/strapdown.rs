@@ -129,22 +129,13 @@ impl Strapdown {
         out.push(NavState { q: q0, ..initial });
         for k in 0..n - 1 {
             let h = t[k + 1] - t[k];
-            let tm = t[k] + 0.5 * h;
-            // window of m samples around the interval, shifted inside the record at its ends
-            let start = (k + 1).saturating_sub(m / 2).min(n - m);
-            let nodes = &t[start..start + m];
+            let (start, l) = midpoint_weights(t, k, m);
             let mut wm = [0.0; 3];
             let mut fm = [0.0; 3];
-            for (j, &tj) in nodes.iter().enumerate() {
-                let mut l = 1.0;
-                for (i, &ti) in nodes.iter().enumerate() {
-                    if i != j {
-                        l *= (tm - ti) / (tj - ti);
-                    }
-                }
+            for (j, lj) in l[..m].iter().enumerate() {
                 for c in 0..3 {
-                    wm[c] += l * gyro[start + j][c];
-                    fm[c] += l * accel[start + j][c];
+                    wm[c] += lj * gyro[start + j][c];
+                    fm[c] += lj * accel[start + j][c];
                 }
             }
             let k1 = self.derivative(&y, gyro[k], accel[k]);
@@ -160,6 +151,79 @@ impl Strapdown {
         }
         Ok(out)
     }
+
+    /// The attitude alone (body → ENU) from the angular rate, from `q0` at t[0]: the quaternion
+    /// part of `integrate`, step for step the same numbers, without the specific force's rotation
+    /// that the velocity needs (what an attitude iterated many times over, as free-strapdown's, costs).
+    pub fn integrate_attitude(
+        &self,
+        t: &[f64],
+        gyro: &[[f64; 3]],
+        q0: Quaternion,
+    ) -> Result<Vec<Quaternion>, StrapdownError> {
+        let n = t.len();
+        samples::check_len("gyro", gyro.len(), n)?;
+        samples::check_time(t)?;
+        if !(2..=8).contains(&self.window) {
+            return Err(StrapdownError::BadWindow { window: self.window });
+        }
+        samples::check_finite("angular rate", gyro.as_flattened(), 3)?;
+        let qn = q0.norm();
+        if !qn.is_finite() || qn == 0.0 {
+            return Err(StrapdownError::ZeroQuaternion);
+        }
+        let m = self.window.min(n);
+        let rate_of = |q: [f64; 4], w: [f64; 3]| {
+            let dq = Quaternion::new(q[0], q[1], q[2], q[3]) * Quaternion::new(0.0, w[0], w[1], w[2]);
+            [0.5 * dq.w, 0.5 * dq.x, 0.5 * dq.y, 0.5 * dq.z]
+        };
+        let step = |y: [f64; 4], k: [f64; 4], h: f64| std::array::from_fn::<f64, 4, _>(|i| y[i] + h * k[i]);
+        let q0 = q0.normalized();
+        let mut y = [q0.w, q0.x, q0.y, q0.z];
+        let mut out = Vec::with_capacity(n);
+        out.push(q0);
+        for k in 0..n - 1 {
+            let h = t[k + 1] - t[k];
+            let (start, l) = midpoint_weights(t, k, m);
+            let mut wm = [0.0; 3];
+            for (j, lj) in l[..m].iter().enumerate() {
+                for c in 0..3 {
+                    wm[c] += lj * gyro[start + j][c];
+                }
+            }
+            let k1 = rate_of(y, gyro[k]);
+            let k2 = rate_of(step(y, k1, 0.5 * h), wm);
+            let k3 = rate_of(step(y, k2, 0.5 * h), wm);
+            let k4 = rate_of(step(y, k3, h), gyro[k + 1]);
+            for i in 0..4 {
+                y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+            }
+            let q = Quaternion::new(y[0], y[1], y[2], y[3]).normalized();
+            y = [q.w, q.x, q.y, q.z];
+            out.push(q);
+        }
+        Ok(out)
+    }
+}
+
+/// Lagrange weights at the midpoint of interval k through the m samples around it (shifted inside
+/// the record at its ends): (first sample, weights; the first m are used).
+fn midpoint_weights(t: &[f64], k: usize, m: usize) -> (usize, [f64; 8]) {
+    let n = t.len();
+    let tm = t[k] + 0.5 * (t[k + 1] - t[k]);
+    let start = (k + 1).saturating_sub(m / 2).min(n - m);
+    let nodes = &t[start..start + m];
+    let mut out = [0.0; 8];
+    for (j, &tj) in nodes.iter().enumerate() {
+        let mut l = 1.0;
+        for (i, &ti) in nodes.iter().enumerate() {
+            if i != j {
+                l *= (tm - ti) / (tj - ti);
+            }
+        }
+        out[j] = l;
+    }
+    (start, out)
 }
 
 #[cfg(test)]
@@ -230,6 +294,26 @@ mod tests {
         assert!(e < 1e-9, "attitude error {e} rad");
         // free fall with zero specific force: p_z = -g t²/2
         assert!((out[n - 1].p[2] + 0.5 * STANDARD_GRAVITY).abs() < 1e-12);
+    }
+
+    /// The attitude-only pass gives the full integrator's quaternions, bit for bit.
+    #[test]
+    fn attitude_alone_equals_the_full_integration() {
+        let n = 3000;
+        let t: Vec<f64> = (0..n).map(|i| i as f64 * 0.01 + 0.002 * ((i * 7) % 5) as f64).collect();
+        let gyro: Vec<[f64; 3]> =
+            t.iter().map(|&x| [0.3 * (1.1 * x).sin(), 0.2 * (0.7 * x).cos(), 0.5 + 0.4 * (2.3 * x).sin()]).collect();
+        let acc: Vec<[f64; 3]> = t.iter().map(|&x| [0.5 * x.sin(), 0.1, STANDARD_GRAVITY]).collect();
+        let q0 = Quaternion::new(0.9, 0.1, -0.2, 0.3);
+        let s = Strapdown::default();
+        let full = s.integrate(&t, &gyro, &acc, NavState { q: q0, v: [0.0; 3], p: [0.0; 3] }).unwrap();
+        let alone = s.integrate_attitude(&t, &gyro, q0).unwrap();
+        assert_eq!(full.len(), alone.len());
+        for (a, b) in full.iter().zip(&alone) {
+            assert_eq!((a.q.w, a.q.x, a.q.y, a.q.z), (b.w, b.x, b.y, b.z));
+        }
+        assert!(s.integrate_attitude(&t, &gyro, Quaternion::new(0.0, 0.0, 0.0, 0.0)).is_err());
+        assert!(s.integrate_attitude(&t[..10], &gyro, q0).is_err());
     }
 
     #[test]
