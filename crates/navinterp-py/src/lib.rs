@@ -252,25 +252,35 @@ fn strapdown<'py>(
 type AttitudeAlone<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray3<f64>>);
 
 /// The attitude alone from body angular rate `gyro` (N×3, rad/s) from `q0` (w, x, y, z; body → ENU),
-/// the quaternion part of `strapdown`: (q N×4, rotation matrices N×3×3 body → ENU).
+/// the quaternion part of `strapdown`: (q N×4, rotation matrices N×3×3 body → ENU). `midpoints`
+/// ((N−1)×3): the rates at the interval midpoints, if had already (`midpoint_values`).
 #[pyfunction]
-#[pyo3(signature = (t, gyro, q0, window=6))]
+#[pyo3(signature = (t, gyro, q0, window=6, midpoints=None))]
 fn strapdown_attitude<'py>(
     py: Python<'py>,
     t: PyReadonlyArray1<'py, f64>,
     gyro: PyReadonlyArray2<'py, f64>,
     q0: Vec<f64>,
     window: usize,
+    midpoints: Option<PyReadonlyArray2<'py, f64>>,
 ) -> PyResult<AttitudeAlone<'py>> {
-    if gyro.shape()[1] != 3 {
-        return Err(PyValueError::new_err("gyro must be (N, 3)"));
+    if gyro.shape()[1] != 3 || midpoints.as_ref().is_some_and(|m| m.shape()[1] != 3) {
+        return Err(PyValueError::new_err("gyro and midpoints must be (N, 3) and (N - 1, 3)"));
     }
     let tv = contiguous(&t, "t")?;
     let (g, _) = contiguous(&gyro, "gyro")?.as_chunks::<3>();
+    let mid = match &midpoints {
+        Some(m) => Some(contiguous(m, "midpoints")?.as_chunks::<3>().0),
+        None => None,
+    };
     let q = vec_n::<4>(&q0, "q0")?;
+    let q0 = Quaternion::new(q[0], q[1], q[2], q[3]);
     let integrator = Strapdown { window, ..Strapdown::default() };
     let qs = py
-        .detach(|| integrator.integrate_attitude(tv, g, Quaternion::new(q[0], q[1], q[2], q[3])))
+        .detach(|| match mid {
+            Some(m) => integrator.integrate_attitude_with(tv, g, m, q0),
+            None => integrator.integrate_attitude(tv, g, q0),
+        })
         .map_err(|e| PyValueError::new_err(e.to_string()))?;
     let n = qs.len();
     let mut flat = Vec::with_capacity(4 * n);
@@ -280,6 +290,27 @@ fn strapdown_attitude<'py>(
         matrices.extend(q.to_matrix().as_flattened());
     }
     Ok((PyArray1::from_vec(py, flat).reshape([n, 4])?, PyArray1::from_vec(py, matrices).reshape([n, 3, 3])?))
+}
+
+/// The values of `x` (N×3) at the midpoints of the sample intervals ((N−1)×3), by the Lagrange
+/// interpolation through `window` samples that the strapdown integration uses.
+#[pyfunction]
+#[pyo3(signature = (t, x, window=6))]
+fn midpoint_values<'py>(
+    py: Python<'py>,
+    t: PyReadonlyArray1<'py, f64>,
+    x: PyReadonlyArray2<'py, f64>,
+    window: usize,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    if x.shape()[1] != 3 {
+        return Err(PyValueError::new_err("x must be (N, 3)"));
+    }
+    let tv = contiguous(&t, "t")?;
+    let (xv, _) = contiguous(&x, "x")?.as_chunks::<3>();
+    let integrator = Strapdown { window, ..Strapdown::default() };
+    let mid = py.detach(|| integrator.midpoints(tv, xv)).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let n = mid.len();
+    PyArray1::from_vec(py, mid.into_flattened()).reshape([n, 3])
 }
 
 fn contiguous<'a, T: numpy::Element, D: numpy::ndarray::Dimension>(
@@ -664,6 +695,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(double_integration_rows, m)?)?;
     m.add_function(wrap_pyfunction!(attitude_error_columns, m)?)?;
     m.add_function(wrap_pyfunction!(strapdown_attitude, m)?)?;
+    m.add_function(wrap_pyfunction!(midpoint_values, m)?)?;
     m.add_function(wrap_pyfunction!(double_integration_path, m)?)?;
     m.add_function(wrap_pyfunction!(attitude_filter, m)?)?;
     m.add_function(wrap_pyfunction!(still_masks, m)?)?;

@@ -326,8 +326,17 @@ class DoubleIntegration:
         t, centered, attitude, axes = prepared.t, setup.centered, setup.attitude, prepared.axes
         prior = setup.prior
         o = self.options
-        times = np.ascontiguousarray(np.append(fixes.t, t[-1]))  # the fixes, then the end
-        rows_p, rows_v, tau = _core.double_integration_rows(t, centered, attitude, times)
+        # one pass over the recording for every row: the fixes, the end, the zero-velocity times
+        zero_t = prepared.still[1] if prepared.still is not None else np.zeros(0)
+        times = np.concatenate([fixes.t, [t[-1]], zero_t])
+        order = np.argsort(times, kind="stable")
+        rows = _core.double_integration_rows(t, centered, attitude, np.ascontiguousarray(times[order]))
+        rows_p, rows_v, tau = (np.empty_like(x) for x in rows)
+        for x, sorted_x in zip((rows_p, rows_v, tau), rows, strict=True):
+            x[order] = sorted_x
+        n_fix = len(fixes) + 1  # with the end
+        zero_rows = (rows_v[n_fix:], tau[n_fix:])
+        rows_p, rows_v, tau = rows_p[:n_fix], rows_v[:n_fix], tau[:n_fix]
         H, y, s, where, velocity_where = _equations(fixes, rows_p[:-1], rows_v[:-1], tau[:-1], axes, o.fix_sigma_m,
                                                     o.fix_velocity_sigma_m_s)
         row_t = np.array([fixes.t[k] for k, _ in where + velocity_where])
@@ -341,7 +350,7 @@ class DoubleIntegration:
         is_velocity = np.arange(len(y)) >= len(where)
         zupt, blocks = None, []
         if prepared.still is not None:
-            H, y, s, zt, zupt = self._zero_velocity(prepared, centered, attitude, H, y, s)
+            H, y, s, zt, zupt = self._zero_velocity(prepared, zero_rows, H, y, s)
             row_t = np.concatenate([row_t, zt])
             row_axis = np.concatenate([row_axis, np.tile(axes, len(zt) // len(axes))])
             is_velocity = np.concatenate([is_velocity, np.ones(len(zt), bool)])
@@ -440,8 +449,8 @@ class DoubleIntegration:
             for b, sl in zip(est.blocks, est.slices, strict=True):
                 b.unknowns.add_to(t, x[sl], pos, vel)
             # the blocks' own variance and their (negative) covariance with the other unknowns
-            sig[:] = np.sqrt(np.maximum(sig**2 + _block_variance(t, centered, attitude, cov, est.blocks, axes, stride),
-                                        0.0))
+            extra = _block_variance(t, centered, attitude, cov, est.blocks, axes, fixes.t)
+            sig[:] = np.sqrt(np.maximum(sig**2 + extra, 0.0))
         for a in range(3):
             if a not in axes:
                 pos[:, a] = vel[:, a] = sig[:, a] = np.nan
@@ -510,13 +519,14 @@ class DoubleIntegration:
         turning = walks if o.zero_velocity_while_turning == "auto" else bool(o.zero_velocity_while_turning)
         return use, turning
 
-    def _zero_velocity(self, prepared: Prepared, centered, attitude, H, y, s):
-        """Append v = 0 equations (velocity rows = −g·τ) at times inside still periods."""
+    def _zero_velocity(self, prepared: Prepared, rows, H, y, s):
+        """Append v = 0 equations (velocity rows = −g·τ) at times inside still periods; `rows`:
+        the velocity rows and τ at those times."""
         intervals, times = prepared.still
         if not len(times):
             return H, y, s, np.zeros(0), (intervals, 0)
         axes = prepared.axes
-        _, rows_v, tau = _core.double_integration_rows(prepared.t, centered, attitude, np.ascontiguousarray(times))
+        rows_v, tau = rows
         Hz = rows_v[:, axes].reshape(-1, 12)
         yz = (-GRAVITY[axes][None, :] * tau[:, None]).ravel()
         sz = np.full(len(yz), self.options.zero_velocity_sigma_m_s)
@@ -578,13 +588,16 @@ def parameter_history(history: list[dict], center: np.ndarray) -> dict:
     return out
 
 
-def _block_variance(t, centered, attitude, cov, blocks: tuple[Block, ...], axes, stride: int) -> np.ndarray:
+def _block_variance(t, centered, attitude, cov, blocks: tuple[Block, ...], axes, fix_times) -> np.ndarray:
     """The position variance (N, 3) the blocks add to the 12-unknown part's: their own and twice
     their covariance with the model's unknowns — often negative (a fix constrains the sum), so it
-    is not clipped here. Evaluated every `stride` samples and interpolated between."""
-    # at most ~20 000 points: the blocks' columns cost (points × unknowns) and σ is smooth
-    stride = max(stride, -(-len(t) // 20000))
-    idx = np.unique(np.append(np.arange(0, len(t), stride), len(t) - 1))
+    is not clipped here. Evaluated at about 5 Hz (at most ~20 000 points) and at the fixes, where σ
+    dips, and interpolated between: the blocks' columns cost points × unknowns, and between the
+    fixes their variance changes over seconds."""
+    rate = (len(t) - 1) / (t[-1] - t[0]) if t[-1] > t[0] else 1.0
+    stride = max(1, int(rate / 5.0), -(-len(t) // 20000))
+    at_fixes = np.searchsorted(t, np.asarray(fix_times, dtype=float)).clip(0, len(t) - 1)
+    idx = np.unique(np.concatenate([np.arange(0, len(t), stride), [len(t) - 1], at_fixes, (at_fixes - 1).clip(0)]))
     te = np.ascontiguousarray(t[idx])
     rows_p, _, _ = _core.double_integration_rows(t, centered, attitude, te)  # (M, 3, 12)
     out = np.zeros((len(t), 3))

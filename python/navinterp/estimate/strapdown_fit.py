@@ -178,6 +178,8 @@ class _Problem:
         self.t = recording.t
         self.w = np.asarray(recording["gyroscope"].data, dtype=float)
         self.a = np.asarray(recording["accelerometer"].data, dtype=float)
+        self.t_mid = 0.5 * (self.t[1:] + self.t[:-1])
+        self.w_mid = _core.midpoint_values(self.t, np.ascontiguousarray(self.w))  # RK4's midpoint rates
         self.di = DoubleIntegration(fit.name, fit.options)
         self.prepared = self.di.prepare(recording, fixes)  # rests, still periods, fix checks: once
         self.center: np.ndarray | None = None  # the first offset estimate, from the start's attitude
@@ -192,17 +194,21 @@ class _Problem:
         self.span = self.t[-1] - self.t[0]
 
     def attitude(self, theta):
+        """θ's attitude: quaternions, rotation matrices and the offset-corrected rate (rad/s)."""
         r0 = Rotation.from_rotvec(theta[:3]) * self.r_start
-        b = self.b0 + theta[3:6]
         M = np.zeros((3, 3))
         for k, (i, j) in enumerate(self.terms):
             M[i, j] = theta[6 + k]
+        b, b_mid = self.b0 + theta[3:6], self.b0 + theta[3:6]
         if self.knots is not None:  # the offset's changes, piecewise linear between the knots
             at_knots = np.vstack([np.zeros(3), np.cumsum(theta[self.n_fixed:self.n_att].reshape(-1, 3), axis=0)])
             b = b + np.column_stack([np.interp(self.t, self.knots, at_knots[:, i]) for i in range(3)])
-        rate = self.w - b
-        corrected = np.ascontiguousarray(rate - rate @ M.T)  # ω = (I + M)⁻¹(ω_m − b) to first order
-        q, C = _core.strapdown_attitude(self.t, corrected, r0.as_quat()[[3, 0, 1, 2]].tolist())
+            b_mid = b_mid + np.column_stack([np.interp(self.t_mid, self.knots, at_knots[:, i]) for i in range(3)])
+        # ω = (I + M)⁻¹(ω_m − b) to first order, at the samples and the RK4 midpoints (raw ones interpolated once)
+        rate, rate_mid = self.w - b, self.w_mid - b_mid
+        corrected = np.ascontiguousarray(rate - rate @ M.T)
+        corrected_mid = np.ascontiguousarray(rate_mid - rate_mid @ M.T)
+        q, C = _core.strapdown_attitude(self.t, corrected, r0.as_quat()[[3, 0, 1, 2]].tolist(), midpoints=corrected_mid)
         return q, C, rate
 
     def compass_at(self, theta) -> Compass | None:

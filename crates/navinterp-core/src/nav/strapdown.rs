@@ -161,18 +161,52 @@ impl Strapdown {
         gyro: &[[f64; 3]],
         q0: Quaternion,
     ) -> Result<Vec<Quaternion>, StrapdownError> {
+        let mid = self.midpoints(t, gyro)?;
+        self.integrate_attitude_with(t, gyro, &mid, q0)
+    }
+
+    /// The values at each interval's midpoint (n − 1 of them) by the Lagrange interpolation RK4 uses.
+    pub fn midpoints(&self, t: &[f64], x: &[[f64; 3]]) -> Result<Vec<[f64; 3]>, StrapdownError> {
         let n = t.len();
-        samples::check_len("gyro", gyro.len(), n)?;
+        samples::check_len("values", x.len(), n)?;
         samples::check_time(t)?;
         if !(2..=8).contains(&self.window) {
             return Err(StrapdownError::BadWindow { window: self.window });
         }
+        let m = self.window.min(n);
+        Ok((0..n - 1)
+            .map(|k| {
+                let (start, l) = midpoint_weights(t, k, m);
+                let mut out = [0.0; 3];
+                for (j, lj) in l[..m].iter().enumerate() {
+                    for c in 0..3 {
+                        out[c] += lj * x[start + j][c];
+                    }
+                }
+                out
+            })
+            .collect())
+    }
+
+    /// `integrate_attitude` with the rates at the interval midpoints given (`midpoints`, e.g. of
+    /// the raw rates once, corrected as the samples are: the corrections are linear).
+    pub fn integrate_attitude_with(
+        &self,
+        t: &[f64],
+        gyro: &[[f64; 3]],
+        midpoints: &[[f64; 3]],
+        q0: Quaternion,
+    ) -> Result<Vec<Quaternion>, StrapdownError> {
+        let n = t.len();
+        samples::check_len("gyro", gyro.len(), n)?;
+        samples::check_len("midpoints", midpoints.len(), n.saturating_sub(1))?;
+        samples::check_time(t)?;
         samples::check_finite("angular rate", gyro.as_flattened(), 3)?;
+        samples::check_finite("midpoint angular rate", midpoints.as_flattened(), 3)?;
         let qn = q0.norm();
         if !qn.is_finite() || qn == 0.0 {
             return Err(StrapdownError::ZeroQuaternion);
         }
-        let m = self.window.min(n);
         let rate_of = |q: [f64; 4], w: [f64; 3]| {
             let dq = Quaternion::new(q[0], q[1], q[2], q[3]) * Quaternion::new(0.0, w[0], w[1], w[2]);
             [0.5 * dq.w, 0.5 * dq.x, 0.5 * dq.y, 0.5 * dq.z]
@@ -184,13 +218,7 @@ impl Strapdown {
         out.push(q0);
         for k in 0..n - 1 {
             let h = t[k + 1] - t[k];
-            let (start, l) = midpoint_weights(t, k, m);
-            let mut wm = [0.0; 3];
-            for (j, lj) in l[..m].iter().enumerate() {
-                for c in 0..3 {
-                    wm[c] += lj * gyro[start + j][c];
-                }
-            }
+            let wm = midpoints[k];
             let k1 = rate_of(y, gyro[k]);
             let k2 = rate_of(step(y, k1, 0.5 * h), wm);
             let k3 = rate_of(step(y, k2, 0.5 * h), wm);
