@@ -141,3 +141,22 @@ def test_fixes_in_a_local_frame_turned_70_degrees(tmp_path):
     found = float(note.split("turned by ")[1].split("°")[0])
     assert abs((found - 70.0 + 180.0) % 360.0 - 180.0) <= 22.5  # the nearest of the 45° starts
     assert abs(np.degrees(sol.parameters["declination_correction"].value) + 70.0) < 5.0  # north turned with it
+
+
+def test_a_fit_that_leaves_its_priors_far_behind_says_so(tmp_path):
+    """A 300 s circle with the gyro offset held constant (no wandering offset) cannot be fitted:
+    the accelerometer scales run to 0.2–0.8 (prior 1 ± 0.05) and the path is metres off. The
+    solution names those parameters in a warning; the default fit (offset wandering) stays
+    within its priors."""
+    sc = presets.scenario("circle", board="mems", duration=300.0)
+    res = presets.run(sc, seed=0)
+    presets.write(res, tmp_path)
+    rec = navinterp.read(tmp_path / "imu.csv").recording
+    fixes, _ = reference_fixes(sc.trajectory, np.append(np.arange(0.0, rec.t[-1], 30.0), rec.t[-1]))
+    decl = sc.magnetometer.earth.declination_deg
+    bent = interpolate(rec, fixes, "free-strapdown", declination_deg=decl, gyro_offset_walk_rad_s_sqrt_s=0.0)
+    far = bent.metadata["far_from_prior"]
+    assert any(name.startswith("scale_") for name in far) and min(far.values()) > 5
+    assert any(n.startswith("warning:") and "not to be trusted" in n for n in bent.notes)
+    good = interpolate(rec, fixes, "free-strapdown", declination_deg=decl)
+    assert "far_from_prior" not in good.metadata

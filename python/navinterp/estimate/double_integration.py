@@ -15,8 +15,12 @@ times and the path at every sample in one pass each.
 Unknowns and priors: σ has a prior N(1, `scale_sigma`) — a level walk cannot determine the vertical
 scale, and the report says which scales came from the prior. c, s0 have no prior: the fixes must
 determine them. v0 is 0 (± `rest_velocity_sigma`) when the recording starts at rest, otherwise
-unknown. Hence the minimum: fixes at 3 distinct times on every estimated axis (start position,
-scale and offset), 4 when the start velocity is unknown.
+unknown. When the recording ends at rest (its last second still, or `Options.end_at_rest`), the
+velocity at its last sample is 0 (± the same std) — one more equation per axis, which on a parallel
+board also lets the offset's drift be estimated. Hence the minimum: fixes at 3 distinct times on
+every estimated axis (start position, scale and offset), 4 when the start velocity is unknown.
+A board moving smoothly at constant velocity looks still too: say `start_at_rest=False`,
+`end_at_rest=False` for a recording cut out of a drive.
 """
 
 from __future__ import annotations

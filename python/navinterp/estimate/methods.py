@@ -245,13 +245,39 @@ def interpolate(recording: Recording, fixes: Fixes, method: str = "auto", **opti
         sol.method = name
         sol.notes.insert(0, f"method auto chose {name}: {reason}")
         _say_unused_velocities(sol, fixes)
+        _say_far_from_priors(sol)
         return sol
     if method not in METHODS:
         raise NavinterpError(f"unknown method {method!r}; methods are auto, {', '.join(METHODS)}")
     sol = METHODS[method].fit(recording, fixes, **options)
     sol.method = method
     _say_unused_velocities(sol, fixes)
+    _say_far_from_priors(sol)
     return sol
+
+
+# a parameter this many prior standard deviations from its prior's mean is not believable
+FAR_FROM_PRIOR = 5.0
+
+
+def _say_far_from_priors(sol: Solution) -> None:
+    """A fit whose parameters left their priors far behind (an accelerometer scale of 0.2 where the
+    board says 1 ± 0.05) has bent the model to the fixes: the path is not to be trusted, and the
+    note says so, naming them (`metadata["far_from_prior"]`: name → prior standard deviations)."""
+    far = {}
+    for p in sol.parameters.values():
+        if p.prior_sigma and p.prior_mean is not None and np.isfinite(p.prior_sigma):
+            z = abs(p.value - p.prior_mean) / p.prior_sigma
+            if z > FAR_FROM_PRIOR:
+                far[p.name] = float(z)
+    if far:
+        worst = sorted(far, key=far.get, reverse=True)
+        named = ", ".join(f"{n} = {sol.parameters[n].value:.4g} (prior {sol.parameters[n].prior_mean:.4g} ± "
+                          f"{sol.parameters[n].prior_sigma:.3g}, {far[n]:.0f}σ)" for n in worst[:4])
+        sol.notes.append(f"warning: {len(far)} parameters lie more than {FAR_FROM_PRIOR:g} prior standard deviations "
+                         f"from their priors ({named}{' …' if len(far) > 4 else ''}): the model does not hold for "
+                         "this recording and its path is not to be trusted; compare another method or add fixes")
+        sol.metadata["far_from_prior"] = far
 
 
 # the methods whose model takes a fix's velocity as an equation
