@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
-from navinterp.estimate.segment_bias import SegmentBias
+from navinterp.estimate.segment_bias import AccelerationError, OffsetDrift, SegmentBias
 
 
 def test_basis_is_the_double_integral_of_a_unit_step_on_each_segment():
@@ -32,3 +33,27 @@ def test_the_rate_term_is_the_double_integral_of_a_ramp():
     t = np.array([2.0, 5.0, 12.0])
     np.testing.assert_allclose(seg.basis(t)[:, 1], [0.0, 8 / 6, 343 / 6 + 49 / 2 * 2])
     np.testing.assert_allclose(seg.basis(t, velocity=True)[:, 1], [0.0, 2.0, 24.5])
+
+
+@pytest.mark.parametrize("block", [
+    SegmentBias(((2.0, 30.0), (35.0, 60.0), (61.0, 99.0)), (0, 1), order=1),
+    SegmentBias(((2.0, 30.0), (35.0, 60.0)), (0, 1, 2), order=0),
+    OffsetDrift.over(0.0, 100.0, (0, 2)),
+    AccelerationError.between_knots(np.array([0.0, 20.0, 50.0, 100.0]), (0, 1, 2)),
+])
+def test_the_path_contribution_equals_the_design_columns(block):
+    """add_to's prefix sums (O(N), for a path of 10⁵ samples and dozens of segments) give what the
+    design columns give at every sample: before, inside, between and after the segments."""
+    rng = np.random.default_rng(1)
+    t = np.sort(rng.uniform(0.0, 100.0, 3000))
+    t[0], t[-1] = 0.0, 100.0
+    b = rng.standard_normal(len(block))
+    pos, vel = np.zeros((len(t), 3)), np.zeros((len(t), 3))
+    block.add_to(t, b, pos, vel)
+    for a in range(3):
+        axis = np.full(len(t), a)
+        want_p = block.columns(t, axis, np.zeros(len(t), bool)) @ b
+        want_v = block.columns(t, axis, np.ones(len(t), bool)) @ b
+        assert np.allclose(pos[:, a], want_p, rtol=0, atol=1e-12 * max(1.0, np.abs(want_p).max()))
+        assert np.allclose(vel[:, a], want_v, rtol=0, atol=1e-12 * max(1.0, np.abs(want_v).max()))
+    assert np.abs(pos).max() > 1.0  # the case is not trivial

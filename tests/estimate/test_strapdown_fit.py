@@ -110,18 +110,26 @@ def test_needs_a_gyroscope(tmp_path):
 
 def test_a_wandering_gyro_offset_on_a_five_minute_walk(tmp_path):
     """300 s of circling without rests, fixes every 30 s: the gyro offset's rate random walk
-    (0.001 °/s/√s simulated) bends a constant-offset fit (7.7 m); piecewise linear between knots at
-    the fixes it halves (3.8 m measured)."""
+    (0.001 °/s/√s simulated) bends a constant-offset fit (10.1 m measured); piecewise linear
+    between knots at the fixes it halves (4.5 m), and a navigation-frame acceleration error
+    between the knots — what the model leaves out, the tilt's random walk leaking gravity — takes
+    it to 1.5 m: without it the fixes are met by bending the calibration."""
     sc = presets.scenario("circle", board="mems", duration=300.0)
     res = presets.run(sc, seed=0)
     presets.write(res, tmp_path)
     rec = navinterp.read(tmp_path / "imu.csv").recording
     fixes, _ = reference_fixes(sc.trajectory, np.append(np.arange(0.0, rec.t[-1], 30.0), rec.t[-1]))
-    errs = {}
-    for walk in (5e-5, 0.0):
-        sol = interpolate(rec, fixes, "free-strapdown", declination_deg=3.0, gyro_offset_walk_rad_s_sqrt_s=walk)
-        errs[walk] = np.linalg.norm((sol.position - res.truth.p)[:, :2], axis=1).max()
-    assert errs[5e-5] < 0.6 * errs[0.0] and errs[5e-5] < 5.0
+    variants = {"constant offset": dict(gyro_offset_walk_rad_s_sqrt_s=0.0, acceleration_error_sigma_m_s2=0.0),
+                "wandering offset": dict(acceleration_error_sigma_m_s2=0.0), "default": {}}
+    errs, sols = {}, {}
+    for name, options in variants.items():
+        sols[name] = interpolate(rec, fixes, "free-strapdown", declination_deg=3.0, **options)
+        errs[name] = np.linalg.norm((sols[name].position - res.truth.p)[:, :2], axis=1).max()
+    assert errs["wandering offset"] < 0.6 * errs["constant offset"]
+    assert errs["default"] < 0.5 * errs["wandering offset"] and errs["default"] < 2.0
+    names = sols["default"].parameters
+    assert sum(n.startswith("accel_error_seg") for n in names) == 3 * 10  # 10 intervals, x y z
+    assert not any(n.startswith("accel_error_seg") for n in sols["wandering offset"].parameters)
 
 
 def test_fixes_in_a_local_frame_turned_70_degrees(tmp_path):

@@ -18,6 +18,7 @@ acceleration error b_k + r_k·(t − a) inside the segment, entering the positio
 from __future__ import annotations
 
 from dataclasses import dataclass
+from itertools import pairwise
 
 import numpy as np
 
@@ -90,7 +91,43 @@ class SegmentBias:
         return out
 
     def add_to(self, t: np.ndarray, b: np.ndarray, position: np.ndarray, velocity: np.ndarray) -> None:
-        """Add the segments' contribution for unknowns `b` (len(self)) to (N, 3) position/velocity."""
+        """Add the segments' contribution for unknowns `b` (len(self)) to (N, 3) position/velocity.
+        O(N·(axes + order)), not O(N·segments): the segments a sample is past enter through prefix
+        sums of their end values (the segments do not overlap and are sorted)."""
+        t = np.asarray(t, dtype=float)
+        starts = np.array([a for a, _ in self.segments])
+        ends = np.array([e for _, e in self.segments])
+        if np.any(starts[1:] < ends[:-1]):  # overlapping segments: the general form
+            self._add_to_dense(t, b, position, velocity)
+            return
+        t0 = t[0]
+        rel_a, rel_b = starts - t0, ends - t0  # relative times keep the sums' terms small
+        tt = t - t0
+        past = np.searchsorted(ends, t, side="right")  # segments the sample is past
+        current = np.minimum(past, len(self.segments) - 1)
+        inside = (past < len(self.segments)) & (t >= starts[current])
+        na = len(self.axes)
+        L = ends - starts
+        for j, a in enumerate(self.axes):
+            coef = b[j::na].reshape(len(self.segments), -1)  # (segment, degree from `lowest`)
+            p_end = np.zeros(len(self.segments))
+            v_end = np.zeros(len(self.segments))
+            for col, d in enumerate(range(self.lowest, self.order + 1)):
+                p_end += coef[:, col] * L ** (d + 2) / ((d + 1) * (d + 2))
+                v_end += coef[:, col] * L ** (d + 1) / (d + 1)
+            s1 = np.concatenate([[0.0], np.cumsum(p_end - v_end * rel_b)])
+            s2 = np.concatenate([[0.0], np.cumsum(v_end)])
+            pos = s1[past] + tt * s2[past]
+            vel = s2[past].copy()
+            u = np.where(inside, tt - rel_a[current], 0.0)
+            for col, d in enumerate(range(self.lowest, self.order + 1)):
+                c = np.where(inside, coef[current, col], 0.0)
+                pos += c * u ** (d + 2) / ((d + 1) * (d + 2))
+                vel += c * u ** (d + 1) / (d + 1)
+            position[:, a] += pos
+            velocity[:, a] += vel
+
+    def _add_to_dense(self, t, b, position, velocity) -> None:
         P, V = self.basis(t), self.basis(t, velocity=True)
         na = len(self.axes)
         for j, a in enumerate(self.axes):
@@ -114,3 +151,24 @@ class OffsetDrift(SegmentBias):
     @property
     def descriptions(self) -> list[str]:
         return [f"drift of the acceleration offset over the recording, navigation {'xyz'[a]}" for a in self.axes]
+
+
+class AccelerationError(SegmentBias):
+    """What a strapdown model leaves out — the tilt's random walk leaking gravity, the
+    accelerometer's bias instability — as a navigation-frame acceleration error held constant
+    between knots (those of the wandering gyro offset), each with a prior of a few mm/s². Without
+    it a long walk's fixes are met by bending the calibration instead (accelerometer scales of
+    0.9, a heading turned by degrees)."""
+
+    @classmethod
+    def between_knots(cls, knots: np.ndarray, axes: tuple[int, ...]) -> AccelerationError:
+        return cls(tuple((float(a), float(b)) for a, b in pairwise(knots)), axes, order=0)
+
+    @property
+    def names(self) -> list[str]:
+        return [f"accel_error_seg{k}_{'xyz'[a]}" for k, _ in self.terms for a in self.axes]
+
+    @property
+    def descriptions(self) -> list[str]:
+        return [f"navigation-frame acceleration error between knots {k} and {k + 1}, {'xyz'[a]} (not modelled "
+                "otherwise)" for k, _ in self.terms for a in self.axes]

@@ -28,6 +28,7 @@ from ..model import Fixes, Recording
 from .attitude_errors import AttitudeErrors, Compass, gyro_terms, offset_knots, rotate
 from .double_integration import Block, DoubleIntegration, Options
 from .least_squares import Prior
+from .segment_bias import AccelerationError
 from .solution import Parameter, Solution
 
 
@@ -57,7 +58,11 @@ class StrapdownOptions:
     # `offset_knot_spacing_s` apart, each change with prior std walk·√(interval)
     gyro_offset_walk_rad_s_sqrt_s: float = 5e-5  # 0.003 °/s/√s
     offset_knot_spacing_s: float = 20.0
-    offset_knots_most: int = 40
+    offset_knots_most: int = 100
+    # what the model leaves out on a long walk (the tilt's random walk leaking gravity, the
+    # accelerometer's bias instability): a navigation-frame acceleration error, constant between
+    # those knots, each with this prior std (m/s²); 0: none
+    acceleration_error_sigma_m_s2: float = 0.01
     iterations: int = 12
     heading_starts: int = 8  # in a local frame, start headings tried (45° apart)
     start_iterations: int = 3  # iterations from each before the best goes on
@@ -159,6 +164,7 @@ class _State:
     cost: float
     base: object
     history: tuple[float, ...] = ()
+    converged: bool = False  # the last step below the tolerance, or no damped step lowers the cost
 
 
 class _Problem:
@@ -188,6 +194,10 @@ class _Problem:
         self.knots = (offset_knots(self.t, fixes.t, o.offset_knot_spacing_s, o.offset_knots_most)
                       if o.gyro_offset_walk_rad_s_sqrt_s > 0 else None)
         self.sigma = fit._prior_sigma(self.terms, compass is not None, self.knots, fixes.frame_name == "ENU")
+        self.blocks: tuple[Block, ...] = ()  # further unknowns the attitude's do not move
+        if o.acceleration_error_sigma_m_s2 > 0 and self.knots is not None:  # a walk long enough for knots
+            error = AccelerationError.between_knots(self.knots, tuple(self.prepared.axes))
+            self.blocks = (Block(error, np.zeros(len(error)), np.full(len(error), o.acceleration_error_sigma_m_s2)),)
         self.n_att = len(self.sigma) - (4 if compass is not None else 0)
         self.n_fixed = 6 + len(self.terms)
         self.rates = np.abs(self.w).mean(axis=0).max()  # for judging a δM step as an angle
@@ -222,7 +232,7 @@ class _Problem:
         θ's prior and the compass misfit."""
         q, C, rate = self.attitude(theta)
         # the fixes' geometry does not depend on θ: checked at the start only
-        est = self.di.solve(self.di.system(self.recording, self.fixes, q, prepared=self.prepared, center=self.center),
+        est = self.di.solve(self.di.system(self.recording, self.fixes, q, self.blocks, self.prepared, self.center),
                             check=self.center is None)
         self.center = est.setup.center  # the sums' centering, kept: the same unknowns throughout
         J = est.fit.chi2 + float(np.sum((theta / self.sigma) ** 2))
@@ -244,8 +254,9 @@ class _Problem:
         lam, p = 0.0, len(s.theta)
         for _ in range(iterations):
             # the linearised system once; each damping only changes the prior of θ's correction
-            system = self.di.system(self.recording, self.fixes, s.q, (Block(self.linearised(s), -s.theta, self.sigma),),
-                                    self.prepared, self.center)
+            system = self.di.system(self.recording, self.fixes, s.q,
+                                    (*self.blocks, Block(self.linearised(s), -s.theta, self.sigma)), self.prepared,
+                                    self.center)
             trial = None
             for _ in range(12):
                 mean, sigma = system.prior.mean.copy(), system.prior.sigma.copy()
@@ -256,7 +267,8 @@ class _Problem:
                     trial = candidate
                     break
                 lam = max(10 * lam, 1e-2)
-            if trial is None:
+            if trial is None:  # not even a tiny step lowers the cost: a minimum, to the cost's precision
+                s = replace(s, converged=True)
                 break
             lam = lam / 10 if lam > 1e-3 else 0.0
             n, m = self.n_fixed, self.n_att
@@ -264,14 +276,16 @@ class _Problem:
                        np.abs(dx[6:n]).max() * self.rates * self.span, np.abs(dx[n:m]).max(initial=0.0) * self.span)
             s = replace(trial, history=(*s.history, float(step)))
             if step < self.o.tolerance_rad:
+                s = replace(s, converged=True)
                 break
         return s
 
     def solution(self, s: _State) -> tuple[Solution, bool]:
         """The final linearisation, undamped: the covariance and a first-order last correction."""
         errors = self.linearised(s)
-        est = self.di.solve(self.di.system(self.recording, self.fixes, s.q, (Block(errors, -s.theta, self.sigma),),
-                                           self.prepared, self.center))
+        est = self.di.solve(self.di.system(self.recording, self.fixes, s.q,
+                                           (*self.blocks, Block(errors, -s.theta, self.sigma)), self.prepared,
+                                           self.center))
         dx = est.x[est.slices[-1]]
         sol = self.di.solution(self.recording, self.fixes, est)
         sol.method = self.di.name
@@ -285,4 +299,4 @@ class _Problem:
             p = sol.parameters[name]
             sol.parameters[name] = Parameter(name, float(value), p.sigma, p.unit, p.source, float(mean),
                                              p.prior_sigma, p.information, p.description)
-        return sol, bool(s.history) and s.history[-1] < self.o.tolerance_rad
+        return sol, s.converged
