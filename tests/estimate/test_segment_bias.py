@@ -38,6 +38,7 @@ def test_the_rate_term_is_the_double_integral_of_a_ramp():
 @pytest.mark.parametrize("block", [
     SegmentBias(((2.0, 30.0), (35.0, 60.0), (61.0, 99.0)), (0, 1), order=1),
     SegmentBias(((2.0, 30.0), (35.0, 60.0)), (0, 1, 2), order=0),
+    SegmentBias(tuple((5.0 * k, 5.0 * k + 4.0) for k in range(12)), (0, 1), order=1),  # many: prefix sums
     OffsetDrift.over(0.0, 100.0, (0, 2)),
     AccelerationError.between_knots(np.array([0.0, 20.0, 50.0, 100.0]), (0, 1, 2)),
 ])

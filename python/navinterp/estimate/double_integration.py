@@ -454,7 +454,8 @@ class DoubleIntegration:
                 b.unknowns.add_to(t, x[sl], pos, vel)
             # the blocks' own variance and their (negative) covariance with the other unknowns
             extra = _block_variance(t, centered, attitude, cov, est.blocks, axes, fixes.t)
-            sig[:] = np.sqrt(np.maximum(sig**2 + extra, 0.0))
+            for a in axes:  # per axis: each a contiguous row of the kernel's (3, N) output
+                sig[:, a] = np.sqrt(np.maximum(sig[:, a] ** 2 + extra[a], 0.0))
         for a in range(3):
             if a not in axes:
                 pos[:, a] = vel[:, a] = sig[:, a] = np.nan
@@ -593,7 +594,7 @@ def parameter_history(history: list[dict], center: np.ndarray) -> dict:
 
 
 def _block_variance(t, centered, attitude, cov, blocks: tuple[Block, ...], axes, fix_times) -> np.ndarray:
-    """The position variance (N, 3) the blocks add to the 12-unknown part's: their own and twice
+    """The position variance (3, N) the blocks add to the 12-unknown part's: their own and twice
     their covariance with the model's unknowns — often negative (a fix constrains the sum), so it
     is not clipped here. Evaluated at about 5 Hz (at most ~20 000 points) and at the fixes, where σ
     dips, and interpolated between: the blocks' columns cost points × unknowns, and between the
@@ -604,7 +605,7 @@ def _block_variance(t, centered, attitude, cov, blocks: tuple[Block, ...], axes,
     idx = np.unique(np.concatenate([np.arange(0, len(t), stride), [len(t) - 1], at_fixes, (at_fixes - 1).clip(0)]))
     te = np.ascontiguousarray(t[idx])
     rows_p, _, _ = _core.double_integration_rows(t, centered, attitude, te)  # (M, 3, 12)
-    out = np.zeros((len(t), 3))
+    out = np.zeros((3, len(t)))
     c12s, css = cov[:12, 12:], cov[12:, 12:]
     # every axis's rows in one call per block (a block may integrate the whole recording per call)
     axes = list(axes)
@@ -613,7 +614,7 @@ def _block_variance(t, centered, attitude, cov, blocks: tuple[Block, ...], axes,
     for n, a in enumerate(axes):
         S = stacked[n * len(te):(n + 1) * len(te)]
         extra = np.sum((S @ css) * S, axis=1) + 2.0 * np.sum((rows_p[:, a, :] @ c12s) * S, axis=1)
-        out[:, a] = np.interp(t, te, extra)
+        out[a] = np.interp(t, te, extra)
     return out
 
 

@@ -92,12 +92,12 @@ class SegmentBias:
 
     def add_to(self, t: np.ndarray, b: np.ndarray, position: np.ndarray, velocity: np.ndarray) -> None:
         """Add the segments' contribution for unknowns `b` (len(self)) to (N, 3) position/velocity.
-        O(N·(axes + order)), not O(N·segments): the segments a sample is past enter through prefix
-        sums of their end values (the segments do not overlap and are sorted)."""
+        O(N·(axes + order)), not O(N·segments), for many segments: those a sample is past enter
+        through prefix sums of their end values (the segments do not overlap and are sorted)."""
         t = np.asarray(t, dtype=float)
         starts = np.array([a for a, _ in self.segments])
         ends = np.array([e for _, e in self.segments])
-        if np.any(starts[1:] < ends[:-1]):  # overlapping segments: the general form
+        if len(self.segments) <= 4 or np.any(starts[1:] < ends[:-1]):  # few (or overlapping): the columns
             self._add_to_dense(t, b, position, velocity)
             return
         t0 = t[0]
@@ -128,11 +128,20 @@ class SegmentBias:
             velocity[:, a] += vel
 
     def _add_to_dense(self, t, b, position, velocity) -> None:
-        P, V = self.basis(t), self.basis(t, velocity=True)
+        """The same term by term (few segments): a handful of passes over the samples per term."""
         na = len(self.axes)
-        for j, a in enumerate(self.axes):
-            position[:, a] += P @ b[j::na]
-            velocity[:, a] += V @ b[j::na]
+        for i, (k, d) in enumerate(self.terms):
+            a, e = self.segments[k]
+            inside = np.clip(t - a, 0.0, e - a)
+            after = np.maximum(t - e, 0.0)
+            L = e - a
+            p = inside ** (d + 2) / ((d + 1) * (d + 2)) + L ** (d + 1) / (d + 1) * after
+            v = inside ** (d + 1) / (d + 1)
+            for j, ax in enumerate(self.axes):
+                c = b[i * na + j]
+                if c:
+                    position[:, ax] += c * p
+                    velocity[:, ax] += c * v
 
 
 class OffsetDrift(SegmentBias):
