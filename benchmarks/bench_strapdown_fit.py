@@ -8,8 +8,9 @@ A simulated walk in circles (MEMS IMU, 100 Hz, no rests but the ends, a fix ever
 through the generic CSV reader, fitted with `interpolate(..., "free-strapdown")`. Printed per
 duration: samples, unknowns moving the attitude, iterations (accepted Levenberg–Marquardt steps;
 each also re-integrates the gyro and evaluates the cost once or more), whole-fit time, the rates
-samples / fit time and samples × iterations / fit time ("per iteration"), and the attitude-error
-column kernel alone (one call over the recording with every unknown).
+samples / fit time and samples × iterations / fit time ("per iteration", whole fit) and / the time of the iterations
+alone (`metadata["iterations_s"]`: without the attitude filter before and the path after), and the
+attitude-error column kernel alone (one call over the recording with every unknown).
 """
 
 from __future__ import annotations
@@ -61,9 +62,10 @@ def main() -> None:
     ap.add_argument("--durations", type=float, nargs="*", default=[600.0, 1800.0])
     ap.add_argument("--repeat", type=int, default=1)
     args = ap.parse_args()
-    print("| samples | attitude unknowns | iterations | fit (s) | samples/s | samples x iterations/s "
-          "| column kernel (s) | kernel samples/s | max error (m) |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("| samples | attitude unknowns | iterations (attitudes integrated) | fit (s) | iterating (s) | samples/s "
+          "| samples x iterations/s, whole fit | samples x iterations/s, iterating | column kernel (s) "
+          "| kernel samples/s | max error (m) |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     for duration in args.durations:
         sc, res, rec, fixes = case(duration)
         decl = sc.magnetometer.earth.declination_deg
@@ -76,7 +78,9 @@ def main() -> None:
         iters = len(sol.metadata["iteration_steps_rad"])
         k, p = kernel_time(rec, fixes, max(args.repeat, 3))
         err = np.linalg.norm((sol.position - res.truth.p)[:, :2], axis=1).max()
-        print(f"| {n} | {p} | {iters} | {best:.2f} | {n / best / 1e6:.2f} M | {n * iters / best / 1e6:.2f} M "
+        loop = sol.metadata["iterations_s"]
+        print(f"| {n} | {p} | {iters} ({sol.metadata['attitudes_integrated']}) | {best:.2f} | {loop:.2f} "
+              f"| {n / best / 1e6:.2f} M | {n * iters / best / 1e6:.2f} M | {n * iters / loop / 1e6:.2f} M "
               f"| {k:.3f} | {n / k / 1e6:.1f} M | {err:.2f} |")
 
 

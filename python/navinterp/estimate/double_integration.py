@@ -387,9 +387,11 @@ class DoubleIntegration:
         return System(setup, H, y, s, row_t, where, velocity_where, zupt, tuple(blocks), prior,
                       _estimated(H, prior, setup.unused), names_all)
 
-    def solve(self, system: System, prior: Prior | None = None, check: bool = True) -> Estimate:
+    def solve(self, system: System, prior: Prior | None = None, check: bool = True,
+              covariance: bool = True) -> Estimate:
         """The least-squares solution of a `system`, optionally with another prior (a damped
-        Levenberg–Marquardt trial); `check=False` skips the geometry check a caller has had done."""
+        Levenberg–Marquardt trial); `check=False` skips the geometry check a caller has had done,
+        `covariance=False` the covariance (NaN then: x and the cost only, for an iterating caller)."""
         prior = prior or system.prior
         keep = system.keep
         names = [n for n, k in zip(system.names, keep, strict=True) if k]
@@ -398,7 +400,7 @@ class DoubleIntegration:
             system.reduced = Reduced.of(H / system.s[:, None], system.y / system.s)
         try:
             fit = solve(H, system.y, system.s, Prior(prior.mean[keep], prior.sigma[keep]), names, check=check,
-                        reduced=system.reduced)
+                        reduced=system.reduced, covariance=covariance)
         except UndeterminedError as e:
             raise TooFewFixesError(f"{self.name}: {e}") from None
         p = len(system.names)

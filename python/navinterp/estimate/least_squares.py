@@ -83,12 +83,15 @@ class Reduced:
 
 
 def solve(H: np.ndarray, y: np.ndarray, sigma: np.ndarray, prior: Prior, names: Sequence[str],
-          check: bool = True, reduced: Reduced | None = None) -> LinearFit:
+          check: bool = True, reduced: Reduced | None = None, covariance: bool = True) -> LinearFit:
     """Minimise Σ((H·x − y)/σ)² + Σ_prior((x − μ)/σ_p)². Columns are scaled to unit norm before the
     SVD so that parameters of different units (m, m/s, 1, m/s²) are judged alike; many equations
     are first reduced to their triangle (`Reduced`: pass one to re-solve with other priors).
     `check=False` skips the check that the fixes alone determine the unknowns without a prior (a
-    caller that re-solves one geometry with other priors has had it done once)."""
+    caller that re-solves one geometry with other priors has had it done once); `covariance=False`
+    (an iterating caller's trial: x and the cost only) solves by QR instead of the SVD, leaving
+    `covariance` and `information_from_fixes` NaN, and falls back to the SVD when the triangle is
+    near singular."""
     H = np.asarray(H, dtype=float)
     y = np.asarray(y, dtype=float)
     w = 1.0 / np.asarray(sigma, dtype=float)
@@ -107,6 +110,15 @@ def solve(H: np.ndarray, y: np.ndarray, sigma: np.ndarray, prior: Prior, names: 
     if check:
         _check_determined(H * w[:, None], ~has, names)
     As = A / norms
+    if not covariance:
+        q, r = np.linalg.qr(As)
+        d = np.abs(np.diag(r))
+        if d.min() > 1e-10 * d.max():
+            x = np.linalg.solve(r, q.T @ b) / norms  # r upper triangular, well conditioned here
+            residuals = y - H @ x
+            chi2 = float(np.sum((residuals * w) ** 2) + np.sum(((x - prior.mean)[has] / prior.sigma[has]) ** 2))
+            nan = np.full(p, np.nan)
+            return LinearFit(x, np.full((p, p), np.nan), residuals, nan, chi2, int(len(y) + has.sum() - p))
     u, s, vt = np.linalg.svd(As, full_matrices=False)
     if s[-1] < 1e-15 * s[0]:  # beyond what float64 can resolve, priors or not
         null = vt[-1]

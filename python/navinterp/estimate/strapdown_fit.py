@@ -17,6 +17,7 @@ recording) and reports the totals with their standard errors.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, fields, replace
 
 import numpy as np
@@ -98,6 +99,7 @@ class StrapdownFit:
         compass = self._compass(recording, magnetic_disturbance)
         geographic = fixes.frame_name == "ENU"
         notes = []
+        started = time.perf_counter()
         if geographic:
             problem = _Problem(self, recording, fixes, r_start, gyro_offset, compass)
             state = problem.solve(problem.start(), o.iterations)
@@ -113,6 +115,7 @@ class StrapdownFit:
             notes.append(f"fixes in a local frame ({fixes.frame_name}): start heading turned by "
                          f"{np.degrees(turn):.0f}° (best of {o.heading_starts} starts); the compass gives heading "
                          "changes only")
+        iterating = time.perf_counter() - started
         sol, converged = problem.solution(state)
         last = f"{state.history[-1]:.2g}" if state.history else "none"
         sol.notes.extend(notes)
@@ -120,6 +123,10 @@ class StrapdownFit:
                          f"{len(state.history)} Levenberg–Marquardt iterations (last correction {last} rad"
                          f"{'' if converged else ', not converged'})")
         sol.metadata["iteration_steps_rad"] = list(state.history)
+        # for the speed benchmark: the iterations' time (set-up, linearisations, trials; not the filter
+        # before or the path after) and the attitudes integrated in it
+        sol.metadata["iterations_s"] = iterating
+        sol.metadata["attitudes_integrated"] = problem.integrations
         return sol
 
     def _prior_sigma(self, terms, compass: bool, knots: np.ndarray | None, geographic: bool) -> np.ndarray:
@@ -189,6 +196,7 @@ class _Problem:
         self.di = DoubleIntegration(fit.name, fit.options)
         self.prepared = self.di.prepare(recording, fixes)  # rests, still periods, fix checks: once
         self.center: np.ndarray | None = None  # the first offset estimate, from the start's attitude
+        self.integrations = 0  # attitudes integrated (states evaluated)
         self.b0 = np.asarray(gyro_offset, dtype=float)
         self.terms = gyro_terms(o.misalignment)
         self.knots = (offset_knots(self.t, fixes.t, o.offset_knot_spacing_s, o.offset_knots_most)
@@ -205,6 +213,7 @@ class _Problem:
 
     def attitude(self, theta):
         """θ's attitude: quaternions, rotation matrices and the offset-corrected rate (rad/s)."""
+        self.integrations += 1
         r0 = Rotation.from_rotvec(theta[:3]) * self.r_start
         M = np.zeros((3, 3))
         for k, (i, j) in enumerate(self.terms):
@@ -233,7 +242,7 @@ class _Problem:
         q, C, rate = self.attitude(theta)
         # the fixes' geometry does not depend on θ: checked at the start only
         est = self.di.solve(self.di.system(self.recording, self.fixes, q, self.blocks, self.prepared, self.center),
-                            check=self.center is None)
+                            check=self.center is None, covariance=False)
         self.center = est.setup.center  # the sums' centering, kept: the same unknowns throughout
         J = est.fit.chi2 + float(np.sum((theta / self.sigma) ** 2))
         if self.compass is not None:
@@ -261,7 +270,7 @@ class _Problem:
             for _ in range(12):
                 mean, sigma = system.prior.mean.copy(), system.prior.sigma.copy()
                 mean[-p:], sigma[-p:] = -s.theta / (1 + lam), self.sigma / np.sqrt(1 + lam)
-                dx = self.di.solve(system, Prior(mean, sigma), check=False).x[-p:]  # θ's block comes last
+                dx = self.di.solve(system, Prior(mean, sigma), check=False, covariance=False).x[-p:]  # θ's comes last
                 candidate = self.state(s.theta + dx)
                 if candidate.cost < s.cost:
                     trial = candidate
