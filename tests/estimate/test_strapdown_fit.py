@@ -10,6 +10,7 @@ from scipy.spatial.transform import Rotation
 import navinterp
 from navinterp import _core
 from navinterp.estimate.attitude_errors import AttitudeErrors, Compass
+from navinterp.estimate.attitude_errors import rotate as rotate_all
 from navinterp.estimate.methods import interpolate
 from navinterp.sim import presets
 from navinterp.sim.fixes import reference_fixes
@@ -82,6 +83,40 @@ def test_compass_equations_recover_a_heading_error_and_a_hard_iron(tmp_path):
     x, *_ = np.linalg.lstsq(A[:, use] / s[:, None], y / s, rcond=None)
     assert np.degrees(x[0]) == pytest.approx(-4.0, abs=0.1)  # ψ_z undoes the turn
     assert np.abs(x[1:] - hard).max() < 0.5  # µT
+
+
+def test_many_compass_equations_folded_into_their_triangle_solve_alike(tmp_path):
+    """A compass at 2 Hz gives thousands of equations on a few unknowns: the system keeps their
+    weighted QR triangle instead (factored once, not in every solve). The estimate, its covariance,
+    χ² and the degrees of freedom equal those from the equations themselves."""
+    from navinterp.estimate.double_integration import Block, DoubleIntegration
+    from navinterp.estimate.least_squares import Prior, solve
+
+    sc, res, rec, fixes = _sim("circle", tmp_path, fix_every=30.0)
+    t = rec.t
+    C = Rotation.from_quat(res.truth.q[:, [1, 2, 3, 0]]).as_matrix()
+    compass = Compass(res.mag, np.arange(0, len(t), 50), np.zeros(3), np.radians(5.0),
+                      np.radians(sc.magnetometer.earth.declination_deg))
+    errors = AttitudeErrors(t, C, rotate_all(C, rec["accelerometer"].data), rec["gyroscope"].data, compass=compass)
+    n = len(errors.names)
+    block = Block(errors, np.zeros(n), np.full(n, 0.01))
+    di = DoubleIntegration("free-strapdown")
+    system = di.system(rec, fixes, res.truth.q, (block,))
+    A, y, s, _ = errors.equations()
+    assert system.folded == len(y) - (n + 1) > 0
+    est = di.solve(system)
+    # the same equations unfolded: the other rows, then the compass's in full
+    other = len(system.y) - (n + 1)
+    H = np.vstack([system.H[:other], np.pad(A, ((0, 0), (system.H.shape[1] - n, 0)))])
+    keep = system.keep
+    names = [m for m, k in zip(system.names, keep, strict=True) if k]
+    ref = solve(H[:, keep], np.concatenate([system.y[:other], y]), np.concatenate([system.s[:other], s]),
+                Prior(system.prior.mean[keep], system.prior.sigma[keep]), names)
+    sd = np.sqrt(np.diag(ref.covariance))  # alike to rounding, each unknown on the scale of its σ
+    assert np.all(np.abs(est.x[keep] - ref.x) < 1e-6 * sd)
+    cov = est.covariance[np.ix_(keep, keep)]
+    assert np.all(np.abs(cov - ref.covariance) < 1e-6 * np.outer(sd, sd))
+    assert est.fit.chi2 == pytest.approx(ref.chi2, rel=1e-9) and est.fit.dof == ref.dof
 
 
 def test_circle_with_fixes_every_30_s_within_a_metre(tmp_path):

@@ -25,7 +25,7 @@ A board moving smoothly at constant velocity looks still too: say `start_at_rest
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Protocol
 
 import numpy as np
@@ -111,6 +111,7 @@ class System:
     prior: Prior
     keep: np.ndarray
     names: list[str]
+    folded: int = 0  # a block's equations folded into their triangle: rows fewer than equations
     reduced: Reduced | None = None  # the equations' triangle, once solved (re-solving with other priors)
 
 
@@ -352,7 +353,7 @@ class DoubleIntegration:
             row_t = np.concatenate([row_t, np.full(len(axes), t[-1])])
             row_axis = np.concatenate([row_axis, axes])
         is_velocity = np.arange(len(y)) >= len(where)
-        zupt, blocks = None, []
+        zupt, blocks, folded = None, [], 0
         if prepared.still is not None:
             H, y, s, zt, zupt = self._zero_velocity(prepared, zero_rows, H, y, s)
             row_t = np.concatenate([row_t, zt])
@@ -378,6 +379,12 @@ class DoubleIntegration:
                 p = len(b.unknowns.names)
                 if hasattr(b.unknowns, "equations"):
                     A, yb, sb, tb = b.unknowns.equations()
+                    if len(yb) > 2 * (p + 1):
+                        # many (a compass at 2 Hz): their weighted triangle instead, the same cost for any x
+                        # (its last row holds the misfit no x removes); times: the last equation's
+                        tri = np.linalg.qr(np.column_stack([A / sb[:, None], yb / sb]), mode="r")
+                        folded += len(yb) - len(tri)
+                        A, yb, sb, tb = tri[:, :-1], tri[:, -1], np.ones(len(tri)), np.full(len(tri), tb.max())
                     rows = np.zeros((len(yb), H.shape[1]))
                     rows[:, start:start + p] = A
                     H, y, s, row_t = np.vstack([H, rows]), np.concatenate([y, yb]), np.concatenate([s, sb]), \
@@ -385,7 +392,7 @@ class DoubleIntegration:
                 start += p
         names_all = list(NAMES) + [n for b in blocks for n in b.unknowns.names]
         return System(setup, H, y, s, row_t, where, velocity_where, zupt, tuple(blocks), prior,
-                      _estimated(H, prior, setup.unused), names_all)
+                      _estimated(H, prior, setup.unused), names_all, folded=folded)
 
     def solve(self, system: System, prior: Prior | None = None, check: bool = True,
               covariance: bool = True) -> Estimate:
@@ -403,6 +410,8 @@ class DoubleIntegration:
                         reduced=system.reduced, covariance=covariance)
         except UndeterminedError as e:
             raise TooFewFixesError(f"{self.name}: {e}") from None
+        if system.folded:  # the degrees of freedom count equations, not the rows they were folded into
+            fit = replace(fit, dof=fit.dof + system.folded)
         p = len(system.names)
         x = np.zeros(p)
         x[keep] = fit.x
