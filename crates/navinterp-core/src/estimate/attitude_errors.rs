@@ -357,7 +357,17 @@ pub fn columns(inp: &Inputs<'_>, bases: &[Basis], times: &[f64], at_samples: &[u
             });
         }
         while si < at_samples.len() && at_samples[si] == k {
-            for (u, (psi, _, _)) in values_at(&tracks, &own, &grid, &done, t[k]).into_iter().enumerate() {
+            // ψ alone (the compass equations' columns): no velocities, positions or references needed
+            for (u, track) in tracks.iter().enumerate() {
+                let psi = match *track {
+                    Track::Slot(s) => [grid.psi[0][s], grid.psi[1][s], grid.psi[2][s]],
+                    Track::Own => own[u].psi,
+                    Track::Pending => [0.0; 3],
+                    Track::Done(i) => {
+                        let (d, s) = (&done[i], 5 * (done[i].offset - 3) + 1);
+                        [grid.psi[0][s] + d.c[0], grid.psi[1][s] + d.c[1], grid.psi[2][s] + d.c[2]]
+                    }
+                };
                 for a in 0..3 {
                     psi_out[(si * 3 + a) * p + u] = psi[a];
                 }
@@ -462,11 +472,13 @@ mod tests {
         assert!((got - g * 50.0).abs() < 1e-6);
     }
 
-    /// Every unknown integrated on its own over every sample (what the references save).
-    fn brute_force(inp: &Inputs<'_>, bases: &[Basis], times: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    /// Every unknown integrated on its own over every sample (what the references save): positions
+    /// and velocities at `times`, ψ at the sample indices `at`.
+    fn brute_force(inp: &Inputs<'_>, bases: &[Basis], times: &[f64], at: &[usize]) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
         let n = inp.t.len();
         let p = bases.len();
         let (mut pos, mut vel) = (vec![0.0; times.len() * 3 * p], vec![0.0; times.len() * 3 * p]);
+        let mut psi = vec![0.0; at.len() * 3 * p];
         for (u, b) in bases.iter().enumerate() {
             let f = |k: usize| [inp.force[3 * k], inp.force[3 * k + 1], inp.force[3 * k + 2]];
             let c = |k: usize| &inp.rotation[9 * k..9 * k + 9];
@@ -476,6 +488,11 @@ mod tests {
                 let next =
                     states[k].step(inp.t[k + 1] - inp.t[k], b.rate_of_psi(c(k + 1), w(k + 1), inp.t[k + 1]), f(k + 1));
                 states.push(next);
+            }
+            for (j, &k) in at.iter().enumerate() {
+                for a in 0..3 {
+                    psi[(j * 3 + a) * p + u] = states[k].psi[a];
+                }
             }
             for (q, &tq) in times.iter().enumerate() {
                 let k = inp.t.partition_point(|&x| x <= tq).clamp(1, n - 1) - 1;
@@ -487,7 +504,7 @@ mod tests {
                 }
             }
         }
-        (pos, vel)
+        (pos, vel, psi)
     }
 
     #[test]
@@ -516,8 +533,12 @@ mod tests {
             Basis::Ramp { axis: 2, start: 10.0, end: 10.004 }, // inside one sample interval
         ];
         let times = [0.0, 3.3333, 7.005, 12.0, 21.0, 33.21, t[n - 1]];
-        let out = columns(&inp, &bases, &times, &[]).unwrap();
-        let (pos, vel) = brute_force(&inp, &bases, &times);
+        let at = [0, 700, 1000, 2100, 3500, n - 1]; // before, inside and after the ramps
+        let out = columns(&inp, &bases, &times, &at).unwrap();
+        let (pos, vel, psi) = brute_force(&inp, &bases, &times, &at);
+        for (i, (a, b)) in out.psi.iter().zip(&psi).enumerate() {
+            assert!((a - b).abs() <= 1e-12 * (1.0 + b.abs()), "psi {i}: {a} vs {b}");
+        }
         let scale = pos.iter().fold(0.0f64, |m, x| m.max(x.abs()));
         for (i, (a, b)) in out.position.iter().zip(&pos).enumerate() {
             assert!((a - b).abs() <= 1e-10 * scale, "position {i}: {a} vs {b}");
