@@ -128,3 +128,18 @@ def test_thesis_walk_with_a_modern_mems_imu_within_30_cm(tmp_path, seed):
     sol = interpolate(rec, fixes, "auto")
     err = np.linalg.norm((sol.position - res.truth.p)[:, :2], axis=1)
     assert err.max() < 0.15  # free-strapdown: 0.06 m median (benchmarks/bench_accuracy.py); free-double 0.27
+
+
+def test_auto_leaves_a_costly_candidate_out_of_long_cross_validations(walk, monkeypatch):
+    """free-strapdown costs ~10 µs per sample and fit: beyond samples × folds of
+    MAX_CV_SAMPLE_FOLDS it sits out the leave-one-out, and the reason says so."""
+    from navinterp.estimate import methods
+
+    rec, fixes = walk
+    use = fixes.select(slice(0, None, 2))
+    monkeypatch.setitem(methods.MAX_CV_SAMPLE_FOLDS, "free-strapdown", 1000.0)  # this walk: 3000 samples
+    sol = interpolate(rec, use, "auto")
+    reason = sol.notes[0]
+    assert "free-strapdown sat out (3000 samples × " in reason and "--method free-strapdown" in reason
+    assert "free-strapdown " not in reason.split("median horizontal error: ")[1].split(";")[0]
+    assert sol.method != "free-strapdown"

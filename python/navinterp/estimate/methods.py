@@ -198,6 +198,9 @@ def _fit_variant(recording: Recording, fixes: Fixes, name: str, spec: dict) -> S
 
 
 MAX_CV_WORK = 3e8  # samples × folds × candidates beyond which auto decides by rules alone
+# samples × folds beyond which a costly candidate sits out the cross-validation (free-strapdown: ~10 µs
+# per sample and fit — 2·10⁶ is about half a minute of fits)
+MAX_CV_SAMPLE_FOLDS = {"free-strapdown": 2e6}
 
 
 def choose(recording: Recording, fixes: Fixes) -> tuple[str, dict, str]:
@@ -209,6 +212,11 @@ def choose(recording: Recording, fixes: Fixes) -> tuple[str, dict, str]:
     interior = np.flatnonzero(known)[1:-1]
     folds = interior if len(interior) <= 10 else interior[np.linspace(0, len(interior) - 1, 10).astype(int)]
     if len(fixes) >= 5 and len(folds) and len(recording) * len(folds) * len(cands) <= MAX_CV_WORK:
+        costly = [n for n, cap in MAX_CV_SAMPLE_FOLDS.items() if n in cands and len(recording) * len(folds) > cap]
+        for name in costly:
+            del cands[name]
+        skipped = "".join(f"; {n} sat out ({len(recording)} samples × {len(folds)} folds: its fits would take "
+                          f"minutes; run it with --method {n})" for n in costly)
         scores = {}
         for name, spec in cands.items():
             errs = []
@@ -227,7 +235,7 @@ def choose(recording: Recording, fixes: Fixes) -> tuple[str, dict, str]:
             best = min(scores, key=scores.get)
             table = ", ".join(f"{n} {v:.3g} m" for n, v in sorted(scores.items(), key=lambda kv: kv[1]))
             return best, cands[best], (f"leave-one-out over {len(folds)} withheld fixes, median horizontal error: "
-                                       f"{table}")
+                                       f"{table}{skipped}")
     if not _turning(recording):
         why = ("no gyroscope" if "gyroscope" not in recording
                else "the gyroscope shows no turning (95th percentile of the rate about its median < 0.2 rad/s)")
