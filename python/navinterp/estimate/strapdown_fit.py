@@ -124,7 +124,8 @@ class StrapdownFit:
                          f"{'' if converged else ', not converged'})")
         sol.metadata["iteration_steps_rad"] = list(state.history)
         # for the speed benchmark: the iterations' time (set-up, linearisations, trials; not the filter
-        # before or the path after) and the attitudes integrated in it
+        # before or the path after) and the attitudes integrated in them (in a local frame: by the
+        # start that went on)
         sol.metadata["iterations_s"] = iterating
         sol.metadata["attitudes_integrated"] = problem.integrations
         return sol
