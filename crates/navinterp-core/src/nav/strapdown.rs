@@ -80,6 +80,14 @@ fn add_scaled(a: &[f64; 10], k: &[f64; 10], h: f64) -> [f64; 10] {
 }
 
 impl Strapdown {
+    fn check_window(&self) -> Result<(), StrapdownError> {
+        if (2..=8).contains(&self.window) {
+            Ok(())
+        } else {
+            Err(StrapdownError::BadWindow { window: self.window })
+        }
+    }
+
     /// State derivative of y = (q, v, p) for inputs ω_b, f_b.
     fn derivative(&self, y: &[f64; 10], w: [f64; 3], f: [f64; 3]) -> [f64; 10] {
         let q = Quaternion::new(y[0], y[1], y[2], y[3]);
@@ -102,9 +110,7 @@ impl Strapdown {
         samples::check_len("gyro", gyro.len(), n)?;
         samples::check_len("accel", accel.len(), n)?;
         samples::check_time(t)?;
-        if !(2..=8).contains(&self.window) {
-            return Err(StrapdownError::BadWindow { window: self.window });
-        }
+        self.check_window()?;
         samples::check_finite("angular rate", gyro.as_flattened(), 3)?;
         samples::check_finite("specific force", accel.as_flattened(), 3)?;
         let qn = initial.q.norm();
@@ -170,9 +176,8 @@ impl Strapdown {
         let n = t.len();
         samples::check_len("values", x.len(), n)?;
         samples::check_time(t)?;
-        if !(2..=8).contains(&self.window) {
-            return Err(StrapdownError::BadWindow { window: self.window });
-        }
+        self.check_window()?;
+        samples::check_finite("values", x.as_flattened(), 3)?;
         let m = self.window.min(n);
         Ok((0..n - 1)
             .map(|k| {
