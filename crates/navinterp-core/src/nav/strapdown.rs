@@ -90,11 +90,10 @@ impl Strapdown {
 
     /// State derivative of y = (q, v, p) for inputs ω_b, f_b.
     fn derivative(&self, y: &[f64; 10], w: [f64; 3], f: [f64; 3]) -> [f64; 10] {
-        let q = Quaternion::new(y[0], y[1], y[2], y[3]);
-        let dq = q * Quaternion::new(0.0, w[0], w[1], w[2]);
-        let a = q.rotate(f);
+        let dq = quaternion_rate([y[0], y[1], y[2], y[3]], w);
+        let a = Quaternion::new(y[0], y[1], y[2], y[3]).rotate(f);
         let g = self.gravity;
-        [0.5 * dq.w, 0.5 * dq.x, 0.5 * dq.y, 0.5 * dq.z, a[0] + g[0], a[1] + g[1], a[2] + g[2], y[4], y[5], y[6]]
+        [dq[0], dq[1], dq[2], dq[3], a[0] + g[0], a[1] + g[1], a[2] + g[2], y[4], y[5], y[6]]
     }
 
     /// Integrate from `initial` at t[0]; returns one state per sample (the first is `initial`
@@ -113,12 +112,8 @@ impl Strapdown {
         self.check_window()?;
         samples::check_finite("angular rate", gyro.as_flattened(), 3)?;
         samples::check_finite("specific force", accel.as_flattened(), 3)?;
-        let qn = initial.q.norm();
-        if !qn.is_finite() || qn == 0.0 {
-            return Err(StrapdownError::ZeroQuaternion);
-        }
+        let q0 = unit_start(initial.q)?;
         let m = self.window.min(n);
-        let q0 = initial.q.normalized();
         let mut y = [
             q0.w,
             q0.x,
@@ -208,26 +203,18 @@ impl Strapdown {
         samples::check_time(t)?;
         samples::check_finite("angular rate", gyro.as_flattened(), 3)?;
         samples::check_finite("midpoint angular rate", midpoints.as_flattened(), 3)?;
-        let qn = q0.norm();
-        if !qn.is_finite() || qn == 0.0 {
-            return Err(StrapdownError::ZeroQuaternion);
-        }
-        let rate_of = |q: [f64; 4], w: [f64; 3]| {
-            let dq = Quaternion::new(q[0], q[1], q[2], q[3]) * Quaternion::new(0.0, w[0], w[1], w[2]);
-            [0.5 * dq.w, 0.5 * dq.x, 0.5 * dq.y, 0.5 * dq.z]
-        };
         let step = |y: [f64; 4], k: [f64; 4], h: f64| std::array::from_fn::<f64, 4, _>(|i| y[i] + h * k[i]);
-        let q0 = q0.normalized();
+        let q0 = unit_start(q0)?;
         let mut y = [q0.w, q0.x, q0.y, q0.z];
         let mut out = Vec::with_capacity(n);
         out.push(q0);
         for k in 0..n - 1 {
             let h = t[k + 1] - t[k];
             let wm = midpoints[k];
-            let k1 = rate_of(y, gyro[k]);
-            let k2 = rate_of(step(y, k1, 0.5 * h), wm);
-            let k3 = rate_of(step(y, k2, 0.5 * h), wm);
-            let k4 = rate_of(step(y, k3, h), gyro[k + 1]);
+            let k1 = quaternion_rate(y, gyro[k]);
+            let k2 = quaternion_rate(step(y, k1, 0.5 * h), wm);
+            let k3 = quaternion_rate(step(y, k2, 0.5 * h), wm);
+            let k4 = quaternion_rate(step(y, k3, h), gyro[k + 1]);
             for i in 0..4 {
                 y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
             }
@@ -237,6 +224,21 @@ impl Strapdown {
         }
         Ok(out)
     }
+}
+
+/// q̇ = ½ q ⊗ (0, ω) (q as w, x, y, z).
+fn quaternion_rate(q: [f64; 4], w: [f64; 3]) -> [f64; 4] {
+    let dq = Quaternion::new(q[0], q[1], q[2], q[3]) * Quaternion::new(0.0, w[0], w[1], w[2]);
+    [0.5 * dq.w, 0.5 * dq.x, 0.5 * dq.y, 0.5 * dq.z]
+}
+
+/// The start quaternion normalized, or the error for a zero (or non-finite) one.
+fn unit_start(q: Quaternion) -> Result<Quaternion, StrapdownError> {
+    let n = q.norm();
+    if !n.is_finite() || n == 0.0 {
+        return Err(StrapdownError::ZeroQuaternion);
+    }
+    Ok(q.normalized())
 }
 
 /// Lagrange weights at the midpoint of interval k through the m samples around it (shifted inside
