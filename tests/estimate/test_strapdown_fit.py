@@ -203,3 +203,49 @@ def test_a_fit_that_leaves_its_priors_far_behind_says_so(tmp_path):
     assert any(n.startswith("warning:") and "not to be trusted" in n for n in bent.notes)
     good = interpolate(rec, fixes, "free-strapdown", declination_deg=decl)
     assert "far_from_prior" not in good.metadata
+
+
+def test_the_gyro_calibration_applied_in_the_integration_equals_correcting_first():
+    """strapdown_attitude with a calibration (offset piecewise linear between knots, M) gives the
+    attitude of the rates corrected beforehand in numpy, (I − M)(ω_m − b(t)) at the samples and at
+    the RK4 midpoints."""
+    rng = np.random.default_rng(3)
+    t = np.cumsum(rng.uniform(0.009, 0.011, 3000))
+    w = np.column_stack([0.3 * np.sin(1.1 * t), 0.2 * np.cos(0.7 * t), 0.5 + 0.4 * np.sin(2.3 * t)])
+    knots = np.array([t[0], 9.0, 21.0, t[-1]])
+    offsets = rng.normal(0, 0.01, (4, 3))
+    M = rng.normal(0, 0.01, (3, 3))
+    w_mid = _core.midpoint_values(t, w)
+    t_mid = 0.5 * (t[1:] + t[:-1])
+
+    def corrected(tt, ww):
+        r = ww - np.column_stack([np.interp(tt, knots, offsets[:, i]) for i in range(3)])
+        return r - r @ M.T
+
+    q0 = [0.9, 0.1, -0.2, 0.3]
+    want, C_want = _core.strapdown_attitude(t, np.ascontiguousarray(corrected(t, w)), q0,
+                                            midpoints=np.ascontiguousarray(corrected(t_mid, w_mid)))
+    got, C = _core.strapdown_attitude(t, w, q0, midpoints=w_mid, offset_knots=knots, offsets=offsets, misalignment=M)
+    assert np.abs(got - want).max() < 1e-12
+    assert np.abs(C - C_want).max() < 1e-12
+    plain, _ = _core.strapdown_attitude(t, w, q0, midpoints=w_mid)
+    assert np.abs(plain - want).max() > 1e-2  # the calibration matters at this size
+    # the offset-corrected rate alone (what the attitude errors' rate terms take)
+    r = _core.gyro_rate_corrected(t, w, knots, offsets)
+    assert np.abs(r - (w - np.column_stack([np.interp(t, knots, offsets[:, i]) for i in range(3)]))).max() < 1e-15
+    # body to navigation: the rotation matrices applied to vectors
+    v = rng.normal(0, 1, (len(t), 3))
+    assert np.abs(rotate_all(C, v) - np.matmul(C, v[:, :, None])[:, :, 0]).max() < 1e-15
+
+
+@pytest.mark.parametrize("kwargs, message", [
+    ({"offset_knots": np.array([0.0, 1.0])}, "go together"),
+    ({"offset_knots": np.array([0.0, 1.0]), "offsets": np.zeros((3, 3))}, "2 offset knots but 3 offsets"),
+    ({"offset_knots": np.array([0.0, 0.0]), "offsets": np.zeros((2, 3))}, "strictly increasing"),
+    ({"offset_knots": np.array([0.0]), "offsets": np.full((1, 3), np.nan)}, "offsets not finite"),
+    ({"misalignment": np.zeros((2, 3))}, "3×3"),
+])
+def test_a_bad_gyro_calibration_is_an_error_that_says_what(kwargs, message):
+    t = np.arange(10) * 0.01
+    with pytest.raises(ValueError, match=message):
+        _core.strapdown_attitude(t, np.zeros((10, 3)), [1.0, 0.0, 0.0, 0.0], **kwargs)

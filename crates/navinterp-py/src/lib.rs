@@ -6,9 +6,11 @@ use std::path::PathBuf;
 
 use navinterp_core::attitude::filter as att_filter;
 use navinterp_core::attitude::smoother as att_smoother;
+use navinterp_core::corrections::gyro_rate::GyroRate;
 use navinterp_core::corrections::{block_average as blocks, counts as triad, temperature};
 use navinterp_core::estimate::{attitude_errors, double_integration};
 use navinterp_core::nav::quaternion::Quaternion;
+use navinterp_core::nav::rotation;
 use navinterp_core::nav::strapdown::{NavState, Strapdown};
 use navinterp_core::readers::board_log::{self, BadLine, Edge, Mode, ParseError, ParseOptions};
 use numpy::{
@@ -253,9 +255,12 @@ type AttitudeAlone<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray3<f64>>)
 
 /// The attitude alone from body angular rate `gyro` (N×3, rad/s) from `q0` (w, x, y, z; body → ENU),
 /// the quaternion part of `strapdown`: (q N×4, rotation matrices N×3×3 body → ENU). `midpoints`
-/// ((N−1)×3): the rates at the interval midpoints, if had already (`midpoint_values`).
+/// ((N−1)×3): the rates at the interval midpoints, if had already (`midpoint_values`). A gyro
+/// calibration, if given, is applied to the samples and midpoints first: ω = (I − M)(ω_m − b(t)),
+/// b linear between `offset_knots` (K, s) with values `offsets` (K×3, rad/s), M `misalignment` (3×3).
 #[pyfunction]
-#[pyo3(signature = (t, gyro, q0, window=6, midpoints=None))]
+#[pyo3(signature = (t, gyro, q0, window=6, midpoints=None, offset_knots=None, offsets=None, misalignment=None))]
+#[allow(clippy::too_many_arguments)] // the integration's inputs and the calibration's three parts
 fn strapdown_attitude<'py>(
     py: Python<'py>,
     t: PyReadonlyArray1<'py, f64>,
@@ -263,23 +268,37 @@ fn strapdown_attitude<'py>(
     q0: Vec<f64>,
     window: usize,
     midpoints: Option<PyReadonlyArray2<'py, f64>>,
+    offset_knots: Option<PyReadonlyArray1<'py, f64>>,
+    offsets: Option<PyReadonlyArray2<'py, f64>>,
+    misalignment: Option<PyReadonlyArray2<'py, f64>>,
 ) -> PyResult<AttitudeAlone<'py>> {
     if gyro.shape()[1] != 3 || midpoints.as_ref().is_some_and(|m| m.shape()[1] != 3) {
         return Err(PyValueError::new_err("gyro and midpoints must be (N, 3) and (N - 1, 3)"));
     }
     let tv = contiguous(&t, "t")?;
     let (g, _) = contiguous(&gyro, "gyro")?.as_chunks::<3>();
+    let q = vec_n::<4>(&q0, "q0")?;
+    let q0 = Quaternion::new(q[0], q[1], q[2], q[3]);
+    let integrator = Strapdown { window, ..Strapdown::default() };
+    let calibration = gyro_rate(offset_knots.as_ref(), offsets.as_ref(), misalignment.as_ref())?;
     let mid = match &midpoints {
         Some(m) => Some(contiguous(m, "midpoints")?.as_chunks::<3>().0),
         None => None,
     };
-    let q = vec_n::<4>(&q0, "q0")?;
-    let q0 = Quaternion::new(q[0], q[1], q[2], q[3]);
-    let integrator = Strapdown { window, ..Strapdown::default() };
     let qs = py
-        .detach(|| match mid {
-            Some(m) => integrator.integrate_attitude_with(tv, g, m, q0),
-            None => integrator.integrate_attitude(tv, g, q0),
+        .detach(|| {
+            let computed;
+            let mid = match mid {
+                Some(m) => m,
+                None => {
+                    computed = integrator.midpoints(tv, g)?;
+                    &computed
+                }
+            };
+            match &calibration {
+                Some(c) => integrator.integrate_attitude_corrected(tv, g, mid, q0, c),
+                None => integrator.integrate_attitude_with(tv, g, mid, q0),
+            }
         })
         .map_err(|e| PyValueError::new_err(e.to_string()))?;
     let n = qs.len();
@@ -290,6 +309,78 @@ fn strapdown_attitude<'py>(
         matrices.extend(q.to_matrix().as_flattened());
     }
     Ok((PyArray1::from_vec(py, flat).reshape([n, 4])?, PyArray1::from_vec(py, matrices).reshape([n, 3, 3])?))
+}
+
+/// The gyro calibration of `strapdown_attitude`, checked; None when none of its parts is given
+/// (a part left out: no offset, or M = 0).
+fn gyro_rate(
+    knots: Option<&PyReadonlyArray1<'_, f64>>,
+    offsets: Option<&PyReadonlyArray2<'_, f64>>,
+    misalignment: Option<&PyReadonlyArray2<'_, f64>>,
+) -> PyResult<Option<GyroRate>> {
+    if knots.is_none() && offsets.is_none() && misalignment.is_none() {
+        return Ok(None);
+    }
+    let (knots, offsets) = match (knots, offsets) {
+        (Some(k), Some(o)) => {
+            if o.shape()[1] != 3 {
+                return Err(PyValueError::new_err("offsets must be (K, 3): one offset (rad/s) per knot"));
+            }
+            (contiguous(k, "offset_knots")?.to_vec(), contiguous(o, "offsets")?.as_chunks::<3>().0.to_vec())
+        }
+        (None, None) => (vec![0.0], vec![[0.0; 3]]),
+        _ => return Err(PyValueError::new_err("offset_knots and offsets go together")),
+    };
+    let m = match misalignment {
+        Some(m) if m.shape() == [3, 3] => {
+            let (rows, _) = contiguous(m, "misalignment")?.as_chunks::<3>();
+            [rows[0], rows[1], rows[2]]
+        }
+        Some(_) => return Err(PyValueError::new_err("misalignment must be 3×3")),
+        None => [[0.0; 3]; 3],
+    };
+    GyroRate::new(knots, offsets, m).map(Some).map_err(|e| PyValueError::new_err(e.to_string()))
+}
+
+/// A gyro calibration applied to the samples (rad/s): (I − M)(ω_m − b(t)), b linear between
+/// `offset_knots` (K, s) with values `offsets` (K×3, rad/s), M `misalignment` (3×3, none: 0).
+#[pyfunction]
+#[pyo3(signature = (t, gyro, offset_knots, offsets, misalignment=None))]
+fn gyro_rate_corrected<'py>(
+    py: Python<'py>,
+    t: PyReadonlyArray1<'py, f64>,
+    gyro: PyReadonlyArray2<'py, f64>,
+    offset_knots: PyReadonlyArray1<'py, f64>,
+    offsets: PyReadonlyArray2<'py, f64>,
+    misalignment: Option<PyReadonlyArray2<'py, f64>>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    if gyro.shape()[1] != 3 {
+        return Err(PyValueError::new_err("gyro must be (N, 3)"));
+    }
+    let tv = contiguous(&t, "t")?;
+    let (g, _) = contiguous(&gyro, "gyro")?.as_chunks::<3>();
+    let calibration = gyro_rate(Some(&offset_knots), Some(&offsets), misalignment.as_ref())?
+        .ok_or_else(|| PyValueError::new_err("no gyro calibration"))?;
+    let out = py.detach(|| calibration.apply_all(tv, g)).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let n = out.len();
+    PyArray1::from_vec(py, out.into_flattened()).reshape([n, 3])
+}
+
+/// C_k·v_k for rotation matrices `rotation` (N×3×3) and vectors `v` (N×3).
+#[pyfunction]
+fn rotate_vectors<'py>(
+    py: Python<'py>,
+    rotation: PyReadonlyArray3<'py, f64>,
+    v: PyReadonlyArray2<'py, f64>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    if rotation.shape()[1..] != [3, 3] || v.shape()[1] != 3 {
+        return Err(PyValueError::new_err("rotation must be (N, 3, 3) and v (N, 3)"));
+    }
+    let c = contiguous(&rotation, "rotation")?;
+    let (x, _) = contiguous(&v, "v")?.as_chunks::<3>();
+    let out = py.detach(|| rotation::rotate_each(c, x)).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let n = out.len();
+    PyArray1::from_vec(py, out.into_flattened()).reshape([n, 3])
 }
 
 /// The values of `x` (N×3) at the midpoints of the sample intervals ((N−1)×3), by the Lagrange
@@ -696,6 +787,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(attitude_error_columns, m)?)?;
     m.add_function(wrap_pyfunction!(strapdown_attitude, m)?)?;
     m.add_function(wrap_pyfunction!(midpoint_values, m)?)?;
+    m.add_function(wrap_pyfunction!(gyro_rate_corrected, m)?)?;
+    m.add_function(wrap_pyfunction!(rotate_vectors, m)?)?;
     m.add_function(wrap_pyfunction!(double_integration_path, m)?)?;
     m.add_function(wrap_pyfunction!(attitude_filter, m)?)?;
     m.add_function(wrap_pyfunction!(still_masks, m)?)?;

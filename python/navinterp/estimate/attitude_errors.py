@@ -32,8 +32,9 @@ AXES = "xyz"
 
 
 def rotate(C: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """C[n] @ v[n] for stacks of 3×3 matrices and 3-vectors (matmul: einsum is slower here)."""
-    return np.matmul(C, v[:, :, None])[:, :, 0]
+    """C[n] @ v[n] for stacks of 3×3 matrices and 3-vectors (in the Rust core: numpy's stacked
+    matmul costs 6× more on a recording's 10⁵ samples)."""
+    return _core.rotate_vectors(np.ascontiguousarray(C, dtype=float), np.ascontiguousarray(v, dtype=float))
 
 
 def gyro_terms(misalignment: bool) -> list[tuple[int, int]]:

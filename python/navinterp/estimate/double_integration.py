@@ -111,8 +111,15 @@ class System:
     prior: Prior
     keep: np.ndarray
     names: list[str]
+    row_axis: np.ndarray  # the model rows' navigation axis (0 x … 2 z) …
+    is_velocity: np.ndarray  # … and kind (velocity, else position): what a block's columns depend on
     folded: int = 0  # a block's equations folded into their triangle: rows fewer than equations
     reduced: Reduced | None = None  # the equations' triangle, once solved (re-solving with other priors)
+
+    @property
+    def n_model(self) -> int:
+        """Rows of the model's equations (the fixes, the end, zero velocity); the blocks' own follow."""
+        return len(self.row_axis)
 
 
 @dataclass
@@ -353,7 +360,7 @@ class DoubleIntegration:
             row_t = np.concatenate([row_t, np.full(len(axes), t[-1])])
             row_axis = np.concatenate([row_axis, axes])
         is_velocity = np.arange(len(y)) >= len(where)
-        zupt, blocks, folded = None, [], 0
+        zupt, blocks = None, []
         if prepared.still is not None:
             H, y, s, zt, zupt = self._zero_velocity(prepared, zero_rows, H, y, s)
             row_t = np.concatenate([row_t, zt])
@@ -370,29 +377,40 @@ class DoubleIntegration:
             drift = OffsetDrift.over(t[0], t[-1], tuple(axes))
             blocks.append(Block(drift, np.zeros(len(drift)), drift.prior_sigma(o.offset_drift_sigma_m_s2)))
         blocks.extend(extra)
-        if blocks:
-            H = np.hstack([H, *(b.unknowns.columns(row_t, row_axis, is_velocity) for b in blocks)])
-            prior = Prior(np.concatenate([prior.mean, *(b.mean for b in blocks)]),
-                          np.concatenate([prior.sigma, *(b.sigma for b in blocks)]))
-            start = 12
-            for b in blocks:  # a block's own equations (the compass's), zero in every other column
-                p = len(b.unknowns.names)
-                if hasattr(b.unknowns, "equations"):
-                    A, yb, sb, tb = b.unknowns.equations()
-                    if len(yb) > 2 * (p + 1):
-                        # many (a compass at 2 Hz): their weighted triangle instead, the same cost for any x
-                        # (its last row holds the misfit no x removes); times: the last equation's
-                        tri = np.linalg.qr(np.column_stack([A / sb[:, None], yb / sb]), mode="r")
-                        folded += len(yb) - len(tri)
-                        A, yb, sb, tb = tri[:, :-1], tri[:, -1], np.ones(len(tri)), np.full(len(tri), tb.max())
-                    rows = np.zeros((len(yb), H.shape[1]))
-                    rows[:, start:start + p] = A
-                    H, y, s, row_t = np.vstack([H, rows]), np.concatenate([y, yb]), np.concatenate([s, sb]), \
-                        np.concatenate([row_t, tb])
-                start += p
-        names_all = list(NAMES) + [n for b in blocks for n in b.unknowns.names]
-        return System(setup, H, y, s, row_t, where, velocity_where, zupt, tuple(blocks), prior,
-                      _estimated(H, prior, setup.unused), names_all, folded=folded)
+        system = System(setup, H, y, s, row_t, where, velocity_where, zupt, (), prior,
+                        _estimated(H, prior, setup.unused), list(NAMES), row_axis, is_velocity)
+        for b in blocks:
+            system = self.extended(system, b)
+        return system
+
+    def extended(self, system: System, block: Block) -> System:
+        """`system` with one more block of unknowns after its own: its columns in the model rows
+        and its own equations (the compass's) as rows of their own. The same system as one built
+        with the block among the blocks, without another pass over the recording (an iterating
+        caller's linearisation at the attitude its cost was had for)."""
+        n, p_old = system.n_model, system.H.shape[1]
+        p = len(block.unknowns.names)
+        H = np.zeros((len(system.y), p_old + p))
+        H[:, :p_old] = system.H
+        H[:n, p_old:] = block.unknowns.columns(system.row_t[:n], system.row_axis, system.is_velocity)
+        y, s, row_t, folded = system.y, system.s, system.row_t, system.folded
+        if hasattr(block.unknowns, "equations"):  # its own equations, zero in every other column
+            A, yb, sb, tb = block.unknowns.equations()
+            if len(yb) > 2 * (p + 1):
+                # many (a compass at 2 Hz): their weighted triangle instead, the same cost for any x
+                # (its last row holds the misfit no x removes); times: the last equation's
+                tri = np.linalg.qr(np.column_stack([A / sb[:, None], yb / sb]), mode="r")
+                folded += len(yb) - len(tri)
+                A, yb, sb, tb = tri[:, :-1], tri[:, -1], np.ones(len(tri)), np.full(len(tri), tb.max())
+            rows = np.zeros((len(yb), p_old + p))
+            rows[:, p_old:] = A
+            H, y, s, row_t = np.vstack([H, rows]), np.concatenate([y, yb]), np.concatenate([s, sb]), \
+                np.concatenate([row_t, tb])
+        prior = Prior(np.concatenate([system.prior.mean, block.mean]),
+                      np.concatenate([system.prior.sigma, block.sigma]))
+        return replace(system, H=H, y=y, s=s, row_t=row_t, blocks=(*system.blocks, block), prior=prior,
+                       keep=_estimated(H, prior, system.setup.unused), names=system.names + list(block.unknowns.names),
+                       folded=folded, reduced=None)
 
     def solve(self, system: System, prior: Prior | None = None, check: bool = True,
               covariance: bool = True) -> Estimate:

@@ -18,6 +18,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.linalg import solve_triangular
 
 from ..errors import NavinterpError
 
@@ -110,11 +111,13 @@ def solve(H: np.ndarray, y: np.ndarray, sigma: np.ndarray, prior: Prior, names: 
     if check:
         _check_determined(H * w[:, None], ~has, names)
     As = A / norms
-    if not covariance:
-        q, r = np.linalg.qr(As)
+    if not covariance and As.shape[0] >= p:
+        # the triangle of [As | b] holds R and Qᵀb: Q itself is never formed
+        rb = np.linalg.qr(np.column_stack([As, b]), mode="r")
+        r, qtb = rb[:p, :p], rb[:p, p]
         d = np.abs(np.diag(r))
         if d.min() > 1e-10 * d.max():
-            x = np.linalg.solve(r, q.T @ b) / norms  # r upper triangular, well conditioned here
+            x = solve_triangular(r, qtb) / norms  # well conditioned here
             residuals = y - H @ x
             chi2 = float(np.sum((residuals * w) ** 2) + np.sum(((x - prior.mean)[has] / prior.sigma[has]) ** 2))
             nan = np.full(p, np.nan)

@@ -163,14 +163,14 @@ class StrapdownFit:
 @dataclass
 class _State:
     """Where the iteration stands: θ, the attitude it gives (quaternions, rotation matrices), the
-    corrected rate, the cost, the linear estimate there, and the steps taken (rad)."""
+    cost, the linear estimate there and its equations, and the steps taken (rad)."""
 
     theta: np.ndarray
     q: np.ndarray
     C: np.ndarray
-    rate: np.ndarray
     cost: float
-    base: object
+    base: object  # the linear estimate at this attitude (double_integration.Estimate) …
+    system: object  # … and its equations (System), which the linearisation extends
     history: tuple[float, ...] = ()
     converged: bool = False  # the last step below the tolerance, or no damped step lowers the cost
 
@@ -190,10 +190,9 @@ class _Problem:
         self.r_start = Rotation.from_rotvec([0.0, 0.0, turn]) * r_start
         self.compass = None if compass is None else replace(compass, declination_rad=compass.declination_rad - turn)
         self.t = recording.t
-        self.w = np.asarray(recording["gyroscope"].data, dtype=float)
+        self.w = np.ascontiguousarray(recording["gyroscope"].data, dtype=float)
         self.a = np.asarray(recording["accelerometer"].data, dtype=float)
-        self.t_mid = 0.5 * (self.t[1:] + self.t[:-1])
-        self.w_mid = _core.midpoint_values(self.t, np.ascontiguousarray(self.w))  # RK4's midpoint rates
+        self.w_mid = _core.midpoint_values(self.t, self.w)  # RK4's midpoint rates, raw
         self.di = DoubleIntegration(fit.name, fit.options)
         self.prepared = self.di.prepare(recording, fixes)  # rests, still periods, fix checks: once
         self.center: np.ndarray | None = None  # the first offset estimate, from the start's attitude
@@ -212,24 +211,32 @@ class _Problem:
         self.rates = np.abs(self.w).mean(axis=0).max()  # for judging a δM step as an angle
         self.span = self.t[-1] - self.t[0]
 
-    def attitude(self, theta):
-        """θ's attitude: quaternions, rotation matrices and the offset-corrected rate (rad/s)."""
-        self.integrations += 1
-        r0 = Rotation.from_rotvec(theta[:3]) * self.r_start
+    def calibration(self, theta) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """θ's gyro calibration: the offset's knot times (s) and values there (rad/s; piecewise
+        linear between them) and M (ω = (I + M)⁻¹(ω_m − b) to first order)."""
         M = np.zeros((3, 3))
         for k, (i, j) in enumerate(self.terms):
             M[i, j] = theta[6 + k]
-        b, b_mid = self.b0 + theta[3:6], self.b0 + theta[3:6]
-        if self.knots is not None:  # the offset's changes, piecewise linear between the knots
-            at_knots = np.vstack([np.zeros(3), np.cumsum(theta[self.n_fixed:self.n_att].reshape(-1, 3), axis=0)])
-            b = b + np.column_stack([np.interp(self.t, self.knots, at_knots[:, i]) for i in range(3)])
-            b_mid = b_mid + np.column_stack([np.interp(self.t_mid, self.knots, at_knots[:, i]) for i in range(3)])
-        # ω = (I + M)⁻¹(ω_m − b) to first order, at the samples and the RK4 midpoints (raw ones interpolated once)
-        rate, rate_mid = self.w - b, self.w_mid - b_mid
-        corrected = np.ascontiguousarray(rate - rate @ M.T)
-        corrected_mid = np.ascontiguousarray(rate_mid - rate_mid @ M.T)
-        q, C = _core.strapdown_attitude(self.t, corrected, r0.as_quat()[[3, 0, 1, 2]].tolist(), midpoints=corrected_mid)
-        return q, C, rate
+        b = self.b0 + theta[3:6]
+        if self.knots is None:
+            return np.array([self.t[0]]), b[None, :], M
+        changes = np.cumsum(theta[self.n_fixed:self.n_att].reshape(-1, 3), axis=0)
+        return self.knots, b + np.vstack([np.zeros(3), changes]), M
+
+    def offset_corrected_rate(self, theta) -> np.ndarray:
+        """ω_m − b(t) at the samples (rad/s), what the attitude errors' rate terms are linear in."""
+        knots, offsets, _ = self.calibration(theta)
+        return _core.gyro_rate_corrected(self.t, self.w, np.ascontiguousarray(knots), np.ascontiguousarray(offsets))
+
+    def attitude(self, theta):
+        """θ's attitude: quaternions and rotation matrices (the calibration applied in the Rust
+        integration's loop, to the samples and to the RK4 midpoint rates interpolated once)."""
+        self.integrations += 1
+        r0 = Rotation.from_rotvec(theta[:3]) * self.r_start
+        knots, offsets, M = self.calibration(theta)
+        return _core.strapdown_attitude(self.t, self.w, r0.as_quat()[[3, 0, 1, 2]].tolist(), midpoints=self.w_mid,
+                                        offset_knots=np.ascontiguousarray(knots), offsets=np.ascontiguousarray(offsets),
+                                        misalignment=M)
 
     def compass_at(self, theta) -> Compass | None:
         c, n = self.compass, self.n_att
@@ -240,23 +247,23 @@ class _Problem:
     def state(self, theta) -> _State:
         """θ's attitude and cost: min over the linear unknowns of the fix misfit and priors, plus
         θ's prior and the compass misfit."""
-        q, C, rate = self.attitude(theta)
+        q, C = self.attitude(theta)
         # the fixes' geometry does not depend on θ: checked at the start only
-        est = self.di.solve(self.di.system(self.recording, self.fixes, q, self.blocks, self.prepared, self.center),
-                            check=self.center is None, covariance=False)
+        system = self.di.system(self.recording, self.fixes, q, self.blocks, self.prepared, self.center)
+        est = self.di.solve(system, check=self.center is None, covariance=False)
         self.center = est.setup.center  # the sums' centering, kept: the same unknowns throughout
         J = est.fit.chi2 + float(np.sum((theta / self.sigma) ** 2))
         if self.compass is not None:
             J += self.compass_at(theta).misfit(C)
-        return _State(theta, q, C, rate, J, est)
+        return _State(theta, q, C, J, est, system)
 
     def start(self) -> _State:
         return self.state(np.zeros(len(self.sigma)))
 
     def linearised(self, s: _State) -> AttitudeErrors:
         accel = s.base.x[:3] * (self.a - s.base.setup.center) - s.base.x[3:6]  # calibrated, to linearise about
-        return AttitudeErrors(self.t, s.C, rotate(s.C, accel), s.rate, self.o.misalignment, self.compass_at(s.theta),
-                              self.knots)
+        return AttitudeErrors(self.t, s.C, rotate(s.C, accel), self.offset_corrected_rate(s.theta),
+                              self.o.misalignment, self.compass_at(s.theta), self.knots)
 
     def solve(self, s: _State, iterations: int) -> _State:
         """Levenberg–Marquardt from `s`: damp towards the current θ until the cost falls; stop
@@ -264,9 +271,7 @@ class _Problem:
         lam, p = 0.0, len(s.theta)
         for _ in range(iterations):
             # the linearised system once; each damping only changes the prior of θ's correction
-            system = self.di.system(self.recording, self.fixes, s.q,
-                                    (*self.blocks, Block(self.linearised(s), -s.theta, self.sigma)), self.prepared,
-                                    self.center)
+            system = self.di.extended(s.system, Block(self.linearised(s), -s.theta, self.sigma))
             trial = None
             for _ in range(12):
                 mean, sigma = system.prior.mean.copy(), system.prior.sigma.copy()
@@ -293,9 +298,7 @@ class _Problem:
     def solution(self, s: _State) -> tuple[Solution, bool]:
         """The final linearisation, undamped: the covariance and a first-order last correction."""
         errors = self.linearised(s)
-        est = self.di.solve(self.di.system(self.recording, self.fixes, s.q,
-                                           (*self.blocks, Block(errors, -s.theta, self.sigma)), self.prepared,
-                                           self.center))
+        est = self.di.solve(self.di.extended(s.system, Block(errors, -s.theta, self.sigma)))
         dx = est.x[est.slices[-1]]
         sol = self.di.solution(self.recording, self.fixes, est)
         sol.method = self.di.name

@@ -56,6 +56,7 @@ impl Basis {
     }
 
     /// The derivative of ψ at sample k (zero for an initial error).
+    #[inline(always)]
     fn rate_of_psi(&self, c: &[f64], w: &[f64], t: f64) -> [f64; 3] {
         let (axis, weight) = match *self {
             Basis::Initial { .. } => return [0.0; 3],
@@ -75,6 +76,7 @@ impl Basis {
     }
 }
 
+#[inline(always)]
 fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
     [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
 }
@@ -101,6 +103,7 @@ impl State {
 
     /// One trapezoidal step of length h to the next sample (ψ' there `dpsi`, force `f`), in place.
     #[allow(clippy::needless_range_loop)] // three axes, indexed alike in five arrays
+    #[inline(always)]
     fn advance(&mut self, h: f64, dpsi: [f64; 3], f: [f64; 3]) {
         for a in 0..3 {
             self.psi[a] += 0.5 * h * (self.dpsi[a] + dpsi[a]);
@@ -151,6 +154,7 @@ struct Grid {
 #[allow(clippy::needless_range_loop)] // three components × fifteen slots, indexed alike in several arrays
 impl Grid {
     /// ψ' of every slot at a sample: −C[a][i]·weight_j.
+    #[inline(always)]
     fn rates(c: &[f64], w: &[f64]) -> [[f64; SLOTS]; 3] {
         let weight = [0.0, 1.0, w[0], w[1], w[2]];
         let mut out = [[0.0; SLOTS]; 3];
@@ -164,6 +168,7 @@ impl Grid {
         out
     }
 
+    #[inline(always)]
     fn leak(psi: &[[f64; SLOTS]; 3], f: [f64; 3]) -> [[f64; SLOTS]; 3] {
         let mut out = [[0.0; SLOTS]; 3];
         for s in 0..SLOTS {
@@ -183,28 +188,26 @@ impl Grid {
         Grid { psi, dpsi: Grid::rates(c, w), leak: Grid::leak(&psi, f), v: zero, p: zero }
     }
 
-    /// The trapezoid step of `State::advance` for every slot, in one pass over the slots.
+    /// The trapezoid step of `State::advance` for every slot: the same operations, slot-contiguous
+    /// loops the compiler vectorises.
     fn advance(&mut self, h: f64, c: &[f64], w: &[f64], f: [f64; 3]) {
-        let weight = [0.0, 1.0, w[0], w[1], w[2]];
         let half = 0.5 * h;
-        for s in 0..SLOTS {
-            let (i, wt) = (s / 5, weight[s % 5]);
-            let d = [-c[i] * wt, -c[3 + i] * wt, -c[6 + i] * wt];
-            let psi = [
-                self.psi[0][s] + half * (self.dpsi[0][s] + d[0]),
-                self.psi[1][s] + half * (self.dpsi[1][s] + d[1]),
-                self.psi[2][s] + half * (self.dpsi[2][s] + d[2]),
-            ];
-            let leak = cross(psi, f);
-            for a in 0..3 {
-                let v = self.v[a][s] + half * (self.leak[a][s] + leak[a]);
-                self.p[a][s] += half * (self.v[a][s] + v);
-                self.v[a][s] = v;
-                self.psi[a][s] = psi[a];
-                self.dpsi[a][s] = d[a];
-                self.leak[a][s] = leak[a];
+        let d = Grid::rates(c, w);
+        for a in 0..3 {
+            for s in 0..SLOTS {
+                self.psi[a][s] += half * (self.dpsi[a][s] + d[a][s]);
             }
         }
+        let leak = Grid::leak(&self.psi, f);
+        for a in 0..3 {
+            for s in 0..SLOTS {
+                let v = self.v[a][s] + half * (self.leak[a][s] + leak[a][s]);
+                self.p[a][s] += half * (self.v[a][s] + v);
+                self.v[a][s] = v;
+            }
+        }
+        self.dpsi = d;
+        self.leak = leak;
     }
 
     fn state(&self, s: usize) -> State {

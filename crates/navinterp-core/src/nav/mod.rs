@@ -6,4 +6,5 @@
 //! curvature are neglected: indoor paths of minutes and hundreds of metres).
 
 pub mod quaternion;
+pub mod rotation;
 pub mod strapdown;

@@ -15,6 +15,7 @@
 use std::fmt;
 
 use super::quaternion::Quaternion;
+use crate::corrections::gyro_rate::GyroRate;
 use crate::samples::{self, SampleError};
 
 /// Standard gravity (m/s², CGPM 1901), the default magnitude of g_n.
@@ -197,33 +198,72 @@ impl Strapdown {
         midpoints: &[[f64; 3]],
         q0: Quaternion,
     ) -> Result<Vec<Quaternion>, StrapdownError> {
-        let n = t.len();
-        samples::check_len("gyro", gyro.len(), n)?;
-        samples::check_len("midpoints", midpoints.len(), n.saturating_sub(1))?;
-        samples::check_time(t)?;
-        samples::check_finite("angular rate", gyro.as_flattened(), 3)?;
-        samples::check_finite("midpoint angular rate", midpoints.as_flattened(), 3)?;
-        let step = |y: [f64; 4], k: [f64; 4], h: f64| std::array::from_fn::<f64, 4, _>(|i| y[i] + h * k[i]);
-        let q0 = unit_start(q0)?;
-        let mut y = [q0.w, q0.x, q0.y, q0.z];
-        let mut out = Vec::with_capacity(n);
-        out.push(q0);
-        for k in 0..n - 1 {
-            let h = t[k + 1] - t[k];
-            let wm = midpoints[k];
-            let k1 = quaternion_rate(y, gyro[k]);
-            let k2 = quaternion_rate(step(y, k1, 0.5 * h), wm);
-            let k3 = quaternion_rate(step(y, k2, 0.5 * h), wm);
-            let k4 = quaternion_rate(step(y, k3, h), gyro[k + 1]);
-            for i in 0..4 {
-                y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
-            }
-            let q = Quaternion::new(y[0], y[1], y[2], y[3]).normalized();
-            y = [q.w, q.x, q.y, q.z];
-            out.push(q);
-        }
-        Ok(out)
+        check_rates(t, gyro, midpoints)?;
+        attitude_steps(t, |k| gyro[k], |k| midpoints[k], q0)
     }
+
+    /// `integrate_attitude_with` of the raw rates under a gyro calibration, applied at each sample
+    /// and midpoint (t_k + t_k+1)/2 as the integration reaches it.
+    pub fn integrate_attitude_corrected(
+        &self,
+        t: &[f64],
+        gyro: &[[f64; 3]],
+        midpoints: &[[f64; 3]],
+        q0: Quaternion,
+        calibration: &GyroRate,
+    ) -> Result<Vec<Quaternion>, StrapdownError> {
+        check_rates(t, gyro, midpoints)?;
+        let (mut at_sample, mut at_mid) = (0, 0);
+        attitude_steps(
+            t,
+            |k| calibration.apply(t[k], gyro[k], &mut at_sample),
+            |k| calibration.apply(0.5 * (t[k + 1] + t[k]), midpoints[k], &mut at_mid),
+            q0,
+        )
+    }
+}
+
+fn check_rates(t: &[f64], gyro: &[[f64; 3]], midpoints: &[[f64; 3]]) -> Result<(), StrapdownError> {
+    let n = t.len();
+    samples::check_len("gyro", gyro.len(), n)?;
+    samples::check_len("midpoints", midpoints.len(), n.saturating_sub(1))?;
+    samples::check_time(t)?;
+    samples::check_finite("angular rate", gyro.as_flattened(), 3)?;
+    samples::check_finite("midpoint angular rate", midpoints.as_flattened(), 3)?;
+    Ok(())
+}
+
+/// The RK4 attitude steps from `q0` at t[0], with the rate at sample k and at the midpoint of
+/// interval k (k to k + 1) from the two closures, asked in increasing k.
+fn attitude_steps(
+    t: &[f64],
+    mut rate: impl FnMut(usize) -> [f64; 3],
+    mut midpoint: impl FnMut(usize) -> [f64; 3],
+    q0: Quaternion,
+) -> Result<Vec<Quaternion>, StrapdownError> {
+    let n = t.len();
+    let step = |y: [f64; 4], k: [f64; 4], h: f64| std::array::from_fn::<f64, 4, _>(|i| y[i] + h * k[i]);
+    let q0 = unit_start(q0)?;
+    let mut y = [q0.w, q0.x, q0.y, q0.z];
+    let mut out = Vec::with_capacity(n);
+    out.push(q0);
+    let mut w_now = rate(0);
+    for k in 0..n - 1 {
+        let h = t[k + 1] - t[k];
+        let (wm, w_next) = (midpoint(k), rate(k + 1));
+        let k1 = quaternion_rate(y, w_now);
+        let k2 = quaternion_rate(step(y, k1, 0.5 * h), wm);
+        let k3 = quaternion_rate(step(y, k2, 0.5 * h), wm);
+        let k4 = quaternion_rate(step(y, k3, h), w_next);
+        for i in 0..4 {
+            y[i] += h / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i]);
+        }
+        let q = Quaternion::new(y[0], y[1], y[2], y[3]).normalized();
+        y = [q.w, q.x, q.y, q.z];
+        out.push(q);
+        w_now = w_next;
+    }
+    Ok(out)
 }
 
 /// q̇ = ½ q ⊗ (0, ω) (q as w, x, y, z).
@@ -349,6 +389,46 @@ mod tests {
         }
         assert!(s.integrate_attitude(&t, &gyro, Quaternion::new(0.0, 0.0, 0.0, 0.0)).is_err());
         assert!(s.integrate_attitude(&t[..10], &gyro, q0).is_err());
+    }
+
+    /// A gyro with a scale error, cross-axis terms and an offset that wanders, integrated under its
+    /// own calibration: the true attitude back to second order in M (|M|² ~ 1e-6 of 0.9 rad/s over
+    /// 20 s: 2e-5 rad; a wrong sign of M would leave 2·|M|·ω·t ≈ 0.04 rad), where the raw rates miss
+    /// it by 0.2 rad.
+    #[test]
+    fn a_miscalibrated_gyro_under_its_calibration_gives_the_true_attitude() {
+        let n = 2001;
+        let t: Vec<f64> = (0..n).map(|i| i as f64 * 0.01).collect();
+        let truth: Vec<[f64; 3]> =
+            t.iter().map(|&x| [0.3 * (1.1 * x).sin(), 0.2 * (0.7 * x).cos(), 0.5 + 0.4 * (2.3 * x).sin()]).collect();
+        let mut m = [[0.0; 3]; 3];
+        m[0][0] = 0.001;
+        m[2][2] = -0.001;
+        m[1][0] = 0.0005;
+        let (knots, offsets) =
+            (vec![0.0, 8.0, 20.0], vec![[0.01, -0.02, 0.005], [0.012, -0.01, 0.0], [0.0, -0.01, 0.01]]);
+        let mut hint = 0;
+        let probe = GyroRate::new(knots.clone(), offsets.clone(), [[0.0; 3]; 3]).unwrap();
+        // measured: (I + M)·ω + b(t)
+        let raw = |k: usize, w: [f64; 3], hint: &mut usize| {
+            let b = probe.offset(t[k], hint);
+            std::array::from_fn::<f64, 3, _>(|i| w[i] + m[i][0] * w[0] + m[i][1] * w[1] + m[i][2] * w[2] + b[i])
+        };
+        let gyro: Vec<[f64; 3]> = truth.iter().enumerate().map(|(k, &w)| raw(k, w, &mut hint)).collect();
+        let s = Strapdown::default();
+        let q0 = Quaternion::new(0.9, 0.1, -0.2, 0.3);
+        let want = s.integrate_attitude(&t, &truth, q0).unwrap();
+        let mid = s.midpoints(&t, &gyro).unwrap();
+        let calibration = GyroRate::new(knots, offsets, m).unwrap();
+        let got = s.integrate_attitude_corrected(&t, &gyro, &mid, q0, &calibration).unwrap();
+        let raw_only = s.integrate_attitude(&t, &gyro, q0).unwrap();
+        let worst = |a: &[Quaternion]| a.iter().zip(&want).map(|(x, y)| x.angle_to(*y)).fold(0.0, f64::max);
+        assert!(worst(&got) < 1e-4, "calibrated: {} rad", worst(&got));
+        assert!(worst(&raw_only) > 0.05, "uncalibrated: {} rad", worst(&raw_only));
+        // no calibration: the plain integration, bit for bit
+        let none = GyroRate::new(vec![0.0], vec![[0.0; 3]], [[0.0; 3]; 3]).unwrap();
+        let same = s.integrate_attitude_corrected(&t, &gyro, &mid, q0, &none).unwrap();
+        assert_eq!(same, s.integrate_attitude_with(&t, &gyro, &mid, q0).unwrap());
     }
 
     #[test]
