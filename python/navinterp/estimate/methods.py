@@ -9,6 +9,7 @@ from dataclasses import dataclass
 from itertools import pairwise
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 from ..errors import NavinterpError
 from ..model import Fixes, Recording
@@ -245,7 +246,17 @@ def choose(recording: Recording, fixes: Fixes) -> tuple[str, dict, str]:
 
 
 def interpolate(recording: Recording, fixes: Fixes, method: str = "auto", **options) -> Solution:
-    """Reconstruct the path with `method` (a name in METHODS, or "auto")."""
+    """Reconstruct the path with `method` (a name in METHODS, or "auto").
+
+    BLAS runs single-threaded meanwhile: the least-squares problems here are small (thousands of
+    rows × hundreds of unknowns at most), and on them BLAS's threads cost more than they give — on
+    a 2-core machine QR and SVD of 3600 × 200 are 1.25× faster on one thread, and the free-strapdown
+    fit of a 10-minute walk is 1.5–2× faster (benchmarks/README.md). The caller's setting is restored after."""
+    with threadpool_limits(limits=1, user_api="blas"):
+        return _interpolate(recording, fixes, method, **options)
+
+
+def _interpolate(recording: Recording, fixes: Fixes, method: str, **options) -> Solution:
     if method == "auto":
         name, spec, reason = choose(recording, fixes)
         spec = dict(spec, options={**spec.get("options", {}), **options})

@@ -173,6 +173,7 @@ class _State:
     system: object  # … and its equations (System), which the linearisation extends
     history: tuple[float, ...] = ()
     converged: bool = False  # the last step below the tolerance, or no damped step lowers the cost
+    linearised: object = None  # the system linearised at this θ (System), once had
 
 
 class _Problem:
@@ -267,38 +268,45 @@ class _Problem:
 
     def solve(self, s: _State, iterations: int) -> _State:
         """Levenberg–Marquardt from `s`: damp towards the current θ until the cost falls; stop
-        when the correction is below the tolerance (as an angle over the recording)."""
+        when an undamped correction is below the tolerance (as an angle over the recording: then
+        not taken here, but to first order by `solution` from the same linearisation, kept)."""
         lam, p = 0.0, len(s.theta)
         for _ in range(iterations):
             # the linearised system once; each damping only changes the prior of θ's correction
             system = self.di.extended(s.system, Block(self.linearised(s), -s.theta, self.sigma))
+            s = replace(s, linearised=system)
             trial = None
             for _ in range(12):
                 mean, sigma = system.prior.mean.copy(), system.prior.sigma.copy()
                 mean[-p:], sigma[-p:] = -s.theta / (1 + lam), self.sigma / np.sqrt(1 + lam)
                 dx = self.di.solve(system, Prior(mean, sigma), check=False, covariance=False).x[-p:]  # θ's comes last
+                step = self._step(dx)
+                if lam == 0.0 and step < self.o.tolerance_rad:  # Gauss–Newton's own step is below it: converged
+                    return replace(s, history=(*s.history, step), converged=True)
                 candidate = self.state(s.theta + dx)
                 if candidate.cost < s.cost:
                     trial = candidate
                     break
                 lam = max(10 * lam, 1e-2)
             if trial is None:  # not even a tiny step lowers the cost: a minimum, to the cost's precision
-                s = replace(s, converged=True)
-                break
+                return replace(s, converged=True)
             lam = lam / 10 if lam > 1e-3 else 0.0
-            n, m = self.n_fixed, self.n_att
-            step = max(np.abs(dx[:3]).max(), np.abs(dx[3:6]).max() * self.span,
-                       np.abs(dx[6:n]).max() * self.rates * self.span, np.abs(dx[n:m]).max(initial=0.0) * self.span)
-            s = replace(trial, history=(*s.history, float(step)))
+            s = replace(trial, history=(*s.history, step))
             if step < self.o.tolerance_rad:
-                s = replace(s, converged=True)
-                break
+                return replace(s, converged=True)
         return s
+
+    def _step(self, dx: np.ndarray) -> float:
+        """A correction of θ as the largest angle it makes over the recording (rad)."""
+        n, m = self.n_fixed, self.n_att
+        return float(max(np.abs(dx[:3]).max(), np.abs(dx[3:6]).max() * self.span,
+                         np.abs(dx[6:n]).max() * self.rates * self.span, np.abs(dx[n:m]).max(initial=0.0) * self.span))
 
     def solution(self, s: _State) -> tuple[Solution, bool]:
         """The final linearisation, undamped: the covariance and a first-order last correction."""
-        errors = self.linearised(s)
-        est = self.di.solve(self.di.extended(s.system, Block(errors, -s.theta, self.sigma)))
+        system = s.linearised or self.di.extended(s.system, Block(self.linearised(s), -s.theta, self.sigma))
+        errors = system.blocks[-1].unknowns
+        est = self.di.solve(system)
         dx = est.x[est.slices[-1]]
         sol = self.di.solution(self.recording, self.fixes, est)
         sol.method = self.di.name

@@ -127,8 +127,26 @@ impl State {
 }
 
 /// Slots of the grid: per body axis i, ψ' = −C·e_i·weight with weight 0 (an initial error, ψ =
-/// e_i), 1 (the offset) or ω_x, ω_y, ω_z (the rate terms): slot 5·i + j.
-const SLOTS: usize = 15;
+/// e_i), 1 (the offset) or ω_x, ω_y, ω_z (the rate terms): slot 5·i + j; the sixteenth is zero
+/// throughout (rows of whole vectors: a remainder's scalar stores would stall the next sample's
+/// vector loads).
+const SLOTS: usize = 16;
+
+/// Per slot 5·i + j: 1 where the body axis is i (`AXIS_MASK[i]`), and where the weight is j
+/// (`WEIGHT_MASK[j]`: 0, 1, ω_x, ω_y, ω_z); the unused sixteenth slot 0 in both.
+const AXIS_MASK: [[f64; SLOTS]; 3] = mask(5, 0);
+const WEIGHT_MASK: [[f64; SLOTS]; 5] = mask(1, 5);
+
+const fn mask<const K: usize>(stride: usize, modulo: usize) -> [[f64; SLOTS]; K] {
+    let mut out = [[0.0; SLOTS]; K];
+    let mut s = 0;
+    while s < 15 {
+        let k = if modulo == 0 { s / stride } else { s % modulo };
+        out[k][s] = 1.0;
+        s += 1;
+    }
+    out
+}
 
 fn slot(basis: &Basis) -> Option<usize> {
     match *basis {
@@ -153,16 +171,21 @@ struct Grid {
 
 #[allow(clippy::needless_range_loop)] // three components × fifteen slots, indexed alike in several arrays
 impl Grid {
-    /// ψ' of every slot at a sample: −C[a][i]·weight_j.
+    /// ψ' of every slot at a sample: −C[a][i]·weight_j, as whole-row products with constant 0/1
+    /// masks (exact: the other terms add zeros) rather than fifteen scattered stores, which vector
+    /// loads of the row would then wait for.
     #[inline(always)]
     fn rates(c: &[f64], w: &[f64]) -> [[f64; SLOTS]; 3] {
-        let weight = [0.0, 1.0, w[0], w[1], w[2]];
+        let (wm, am) = (&WEIGHT_MASK, &AXIS_MASK);
+        let mut weight = [0.0; SLOTS];
+        for s in 0..SLOTS {
+            weight[s] = wm[1][s] + wm[2][s] * w[0] + wm[3][s] * w[1] + wm[4][s] * w[2];
+        }
         let mut out = [[0.0; SLOTS]; 3];
         for (a, row) in out.iter_mut().enumerate() {
-            for i in 0..3 {
-                for j in 0..5 {
-                    row[5 * i + j] = -c[3 * a + i] * weight[j];
-                }
+            let (c0, c1, c2) = (c[3 * a], c[3 * a + 1], c[3 * a + 2]);
+            for s in 0..SLOTS {
+                row[s] = -(c0 * am[0][s] + c1 * am[1][s] + c2 * am[2][s]) * weight[s];
             }
         }
         out
@@ -189,7 +212,8 @@ impl Grid {
     }
 
     /// The trapezoid step of `State::advance` for every slot: the same operations, slot-contiguous
-    /// loops the compiler vectorises.
+    /// loops the compiler vectorises (inlined into `columns_avx2` to be compiled for it).
+    #[inline(always)]
     fn advance(&mut self, h: f64, c: &[f64], w: &[f64], f: [f64; 3]) {
         let half = 0.5 * h;
         let d = Grid::rates(c, w);
@@ -301,6 +325,31 @@ fn values_at(tracks: &[Track], own: &[State], grid: &Grid, done: &[Finished], t:
 /// The columns for `bases` at sorted `times` (inside the recording) and ψ at sorted sample indices.
 /// Cost: the grid (fifteen slots) at every sample, a ramp only across its interval.
 pub fn columns(inp: &Inputs<'_>, bases: &[Basis], times: &[f64], at_samples: &[usize]) -> Result<Columns, String> {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (detected just now); the body is the same safe code.
+            return unsafe { columns_avx2(inp, bases, times, at_samples) };
+        }
+    }
+    columns_body(inp, bases, times, at_samples)
+}
+
+/// `columns_body` compiled for AVX2: the grid's slot loops four wide instead of two. Without fused
+/// multiply-add, each operation rounds as before: the same numbers, bit for bit.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn columns_avx2(
+    inp: &Inputs<'_>,
+    bases: &[Basis],
+    times: &[f64],
+    at_samples: &[usize],
+) -> Result<Columns, String> {
+    columns_body(inp, bases, times, at_samples)
+}
+
+#[inline(always)]
+fn columns_body(inp: &Inputs<'_>, bases: &[Basis], times: &[f64], at_samples: &[usize]) -> Result<Columns, String> {
     let n = samples::check_time(inp.t).map_err(|e: SampleError| e.to_string())?;
     samples::check_len("rotation", inp.rotation.len(), 9 * n).map_err(|e| e.to_string())?;
     samples::check_len("force", inp.force.len(), 3 * n).map_err(|e| e.to_string())?;
@@ -318,11 +367,7 @@ pub fn columns(inp: &Inputs<'_>, bases: &[Basis], times: &[f64], at_samples: &[u
     }
     let p = bases.len();
     let t = inp.t;
-    let sample = |k: usize| {
-        let f = &inp.force[3 * k..3 * k + 3];
-        (&inp.rotation[9 * k..9 * k + 9], [f[0], f[1], f[2]], &inp.rate[3 * k..3 * k + 3])
-    };
-    let (c, f, w) = sample(0);
+    let (c, f, w) = sample(inp, 0);
     let mut grid = Grid::start(c, w, f);
     let mut tracks: Vec<Track> = bases
         .iter()
@@ -386,7 +431,7 @@ pub fn columns(inp: &Inputs<'_>, bases: &[Basis], times: &[f64], at_samples: &[u
             break;
         }
         let h = t[k + 1] - t[k];
-        let (c, f, w) = sample(k + 1);
+        let (c, f, w) = sample(inp, k + 1);
         // queries inside this interval need the values at both its ends (rare)
         let before = (qi < times.len() && times[qi] < t[k + 1]).then(|| values_at(&tracks, &own, &grid, &done, t[k]));
         grid.advance(h, c, w, f);
@@ -414,6 +459,14 @@ pub fn columns(inp: &Inputs<'_>, bases: &[Basis], times: &[f64], at_samples: &[u
         }
     }
     Ok(Columns { position, velocity, psi: psi_out })
+}
+
+/// Sample k's rotation (9, row-major), specific force and rate (inlined: returned through memory,
+/// the three cost a store-forwarding stall per sample).
+#[inline(always)]
+fn sample<'a>(inp: &Inputs<'a>, k: usize) -> (&'a [f64], [f64; 3], &'a [f64]) {
+    let f = &inp.force[3 * k..3 * k + 3];
+    (&inp.rotation[9 * k..9 * k + 9], [f[0], f[1], f[2]], &inp.rate[3 * k..3 * k + 3])
 }
 
 /// Query q's position and velocity per unknown, a fraction `frac` of the way from the values
@@ -550,6 +603,9 @@ mod tests {
         for (i, (a, b)) in out.velocity.iter().zip(&vel).enumerate() {
             assert!((a - b).abs() <= 1e-10 * vscale, "velocity {i}: {a} vs {b}");
         }
+        // the AVX2 build of the pass (taken where the CPU has it) and the plain one: bit for bit
+        let plain = columns_body(&inp, &bases, &times, &at).unwrap();
+        assert_eq!((&plain.position, &plain.velocity, &plain.psi), (&out.position, &out.velocity, &out.psi));
     }
 
     #[test]
