@@ -65,6 +65,26 @@ def test_position_columns_match_reintegration(tmp_path):
         assert np.abs(cols[:, :, k] - numeric).max() < 2e-3 * scale, name
 
 
+def test_the_path_correction_equals_the_design_columns(tmp_path):
+    """add_to (ψ(t) for all unknowns in one integral, the wandering offset as a piecewise-linear
+    rate through its knots) moves the path at each time by what the kernel's columns say: the two
+    are the same trapezoid integrals, computed apart."""
+    _, res, rec, _ = _sim("circle", tmp_path)
+    t, w = rec.t, rec["gyroscope"].data
+    C = Rotation.from_quat(res.truth.q[:, [1, 2, 3, 0]]).as_matrix()
+    knots = np.array([t[0], 15.0, 31.0, t[-1]])
+    errors = AttitudeErrors(t, C, rotate_all(C, rec["accelerometer"].data), w, offset_knots=knots)
+    x = np.random.default_rng(5).normal(0, 1, len(errors.names)) * 1e-3
+    pos, vel = np.zeros((len(t), 3)), np.zeros((len(t), 3))
+    errors.add_to(t, x, pos, vel)
+    k = np.arange(0, len(t), 350)
+    for ax in range(3):
+        for velocity, got in ((False, pos), (True, vel)):
+            want = errors.columns(t[k], np.full(len(k), ax), np.full(len(k), velocity)) @ x
+            assert np.abs(want).max() > 1e-3  # the unknowns move this path
+            assert np.abs(got[k, ax] - want).max() < 1e-9 * np.abs(want).max()
+
+
 def test_compass_equations_recover_a_heading_error_and_a_hard_iron(tmp_path):
     """With the true attitude turned by 4° about up and a hard iron added to the field, the compass
     equations alone (initial heading error and hard iron as unknowns) give both back. (The tilt

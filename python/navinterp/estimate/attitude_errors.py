@@ -76,15 +76,6 @@ class Compass:
         return float(np.sum((field @ self.magnetic_east / sigma) ** 2))
 
 
-def ramps(t: np.ndarray, knots: np.ndarray | None):
-    """Per interval k of `knots`, 0 before it, rising linearly to 1 across it, 1 after: the offset
-    Σ d_k·ramp_k(t) is piecewise linear and continuous, d_k its change over interval k."""
-    if knots is None:
-        return
-    for a, b in pairwise(knots):
-        yield np.clip((t - a) / (b - a), 0.0, 1.0)
-
-
 def offset_knots(t: np.ndarray, fix_times: np.ndarray, spacing_s: float, most: int) -> np.ndarray | None:
     """Knots for a wandering gyro offset: the start, fix times at least `spacing_s` apart, the end;
     at most `most` (wider spacing for long recordings). None when only the two ends remain."""
@@ -173,15 +164,17 @@ class AttitudeErrors:
             out += [(3, i, 0, float(a), float(b)) for a, b in pairwise(self.offset_knots) for i in range(3)]
         return out
 
-    def _at(self, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def _at(self, times: np.ndarray, compass: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """Position and velocity per unit of each unknown moving the attitude at sorted `times`:
         (n, 3, n_attitude) each. One pass of the Rust kernel over the recording, which also keeps ψ
-        at the compass samples for `equations`."""
-        samples = [] if self.compass is None else self.compass.samples.tolist()
+        at the compass samples for `equations` (unless `compass` is False)."""
+        keep = compass and self.compass is not None
+        samples = self.compass.samples.tolist() if keep else []
         P, V, psi = _core.attitude_error_columns(
             self.t, np.ascontiguousarray(self.rotation), np.ascontiguousarray(self.specific_force),
             np.ascontiguousarray(self.rate), self._bases(), np.ascontiguousarray(times, dtype=float), samples)
-        self._compass_psi = psi if self.compass is not None else None
+        if keep:
+            self._compass_psi = psi
         return P, V
 
     def columns(self, t: np.ndarray, axis: np.ndarray, velocity: np.ndarray) -> np.ndarray:
@@ -189,10 +182,21 @@ class AttitudeErrors:
         or (where `velocity`) velocity rows."""
         times, inverse = np.unique(np.asarray(t, dtype=float), return_inverse=True)
         P, V = self._at(times)
-        axis = np.asarray(axis, dtype=int)
-        out = np.where(np.asarray(velocity)[:, None], V[inverse, axis], P[inverse, axis])
-        # the hard iron, if any, moves no position: only the compass equations see it
-        return np.pad(out, ((0, 0), (0, len(self.names) - self.n_attitude)))
+        axis, velocity = np.asarray(axis, dtype=int), np.asarray(velocity, dtype=bool)
+        # filled in place (a path's σ asks 10⁴–10⁵ rows × hundreds of unknowns); the hard iron, if
+        # any, moves no position: only the compass equations see it
+        out = np.zeros((len(inverse), len(self.names)))
+        out[:, :self.n_attitude] = P[inverse, axis]
+        if velocity.any():
+            out[velocity, :self.n_attitude] = V[inverse[velocity], axis[velocity]]
+        return out
+
+    def position_columns(self, t: np.ndarray) -> np.ndarray:
+        """The position columns on every navigation axis at sorted `t`: (3, len(t), unknowns)."""
+        P, _ = self._at(np.asarray(t, dtype=float), compass=False)
+        out = np.zeros((3, len(t), len(self.names)))
+        out[:, :, :self.n_attitude] = P.transpose(1, 0, 2)
+        return out
 
     def equations(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """The compass equations (rows, p), right-hand sides, std and times; none without a compass.
@@ -220,14 +224,21 @@ class AttitudeErrors:
     def psi(self, x: np.ndarray) -> np.ndarray:
         """The attitude error ψ(t) (N, 3, rad) for unknowns `x`: ψ0 − ∫ C·δω with the rate error
         δω = δb + δM·ω + the offset's changes (body, rad/s), one integral for all unknowns."""
+        x = np.asarray(x, dtype=float)
         n_rate = len(self.gyro_terms)
-        d_rate = np.broadcast_to(np.asarray(x[3:6], dtype=float), self.rate.shape).copy()
+        M = np.zeros((3, 3))
         for (i, j), value in zip(self.gyro_terms, x[6:6 + n_rate], strict=True):
-            d_rate[:, i] += value * self.rate[:, j]
-        changes = np.asarray(x[6 + n_rate:self.n_attitude], dtype=float).reshape(-1, 3)
-        for ramp, change in zip(ramps(self.t, self.offset_knots), changes, strict=True):
-            d_rate += ramp[:, None] * change
-        return np.asarray(x[:3], dtype=float) - cumulative(self.t, rotate(self.rotation, d_rate))
+            M[i, j] = value
+        # δb(t): the ramps' changes summed are piecewise linear through the knots
+        if self.offset_knots is None:
+            knots, at_knots = np.array([self.t[0]]), x[None, 3:6]
+        else:
+            changes = x[6 + n_rate:self.n_attitude].reshape(-1, 3)
+            knots, at_knots = self.offset_knots, x[3:6] + np.vstack([np.zeros(3), np.cumsum(changes, axis=0)])
+        rate = np.ascontiguousarray(self.rate, dtype=float)
+        offset = rate - _core.gyro_rate_corrected(self.t, rate, np.ascontiguousarray(knots, dtype=float),
+                                                  np.ascontiguousarray(at_knots))
+        return x[:3] - cumulative(self.t, rotate(self.rotation, offset + rate @ M.T))
 
     def add_to(self, t: np.ndarray, x: np.ndarray, position: np.ndarray, velocity: np.ndarray) -> None:
         """Add the correction for unknowns `x` to (N, 3) position and velocity at the samples `t`."""

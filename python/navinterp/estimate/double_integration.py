@@ -53,6 +53,9 @@ class Unknowns(Protocol):
 
     def columns(self, t: np.ndarray, axis: np.ndarray, velocity: np.ndarray) -> np.ndarray: ...
 
+    # the position columns on every navigation axis at sorted times t: (3, len(t), len(names))
+    def position_columns(self, t: np.ndarray) -> np.ndarray: ...
+
     def add_to(self, t: np.ndarray, x: np.ndarray, position: np.ndarray, velocity: np.ndarray) -> None: ...
 
     # optionally, equations of their own: equations() -> (A (rows, len(names)), y, sigma, times)
@@ -636,13 +639,15 @@ def _block_variance(t, centered, attitude, cov, blocks: tuple[Block, ...], axes,
     rows_p, _, _ = _core.double_integration_rows(t, centered, attitude, te)  # (M, 3, 12)
     out = np.zeros((3, len(t)))
     c12s, css = cov[:12, 12:], cov[12:, 12:]
-    # every axis's rows in one call per block (a block may integrate the whole recording per call)
-    axes = list(axes)
-    stacked = np.hstack([b.unknowns.columns(np.tile(te, len(axes)), np.repeat(axes, len(te)),
-                                            np.zeros(len(te) * len(axes), bool)) for b in blocks])
-    for n, a in enumerate(axes):
-        S = stacked[n * len(te):(n + 1) * len(te)]
-        extra = np.sum((S @ css) * S, axis=1) + 2.0 * np.sum((rows_p[:, a, :] @ c12s) * S, axis=1)
+    # every axis's columns in one call per block (a block may integrate the whole recording per call)
+    S = np.zeros((3, len(te), css.shape[0]))
+    start = 0
+    for b in blocks:
+        p = len(b.unknowns.names)
+        S[:, :, start:start + p] = b.unknowns.position_columns(te)
+        start += p
+    for a in axes:
+        extra = np.einsum("ij,ij->i", S[a] @ css, S[a]) + 2.0 * np.einsum("ij,ij->i", rows_p[:, a, :] @ c12s, S[a])
         out[a] = np.interp(t, te, extra)
     return out
 

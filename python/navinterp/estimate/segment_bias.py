@@ -90,6 +90,16 @@ class SegmentBias:
             out[:, j::na] = np.where((np.asarray(axis) == a)[:, None], B, 0.0)
         return out
 
+    def position_columns(self, t: np.ndarray) -> np.ndarray:
+        """The position columns on every navigation axis at `t`: (3, len(t), len(self)), zero on
+        the axes the block has none of."""
+        P = self.basis(t)
+        out = np.zeros((3, len(P), len(self)))
+        na = len(self.axes)
+        for j, a in enumerate(self.axes):
+            out[a][:, j::na] = P
+        return out
+
     def add_to(self, t: np.ndarray, b: np.ndarray, position: np.ndarray, velocity: np.ndarray) -> None:
         """Add the segments' contribution for unknowns `b` (len(self)) to (N, 3) position/velocity.
         O(N·(axes + order)), not O(N·segments), for many segments: those a sample is past enter

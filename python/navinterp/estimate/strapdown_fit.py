@@ -160,6 +160,11 @@ class StrapdownFit:
                        np.radians(o.declination_deg))
 
 
+# relative change of the cost below which a step's promised decrease is rounding (the cost, a χ² of
+# hundreds, sums thousands of terms)
+COST_PRECISION = 1e-12
+
+
 @dataclass
 class _State:
     """Where the iteration stands: θ, the attitude it gives (quaternions, rotation matrices), the
@@ -279,9 +284,13 @@ class _Problem:
             for _ in range(12):
                 mean, sigma = system.prior.mean.copy(), system.prior.sigma.copy()
                 mean[-p:], sigma[-p:] = -s.theta / (1 + lam), self.sigma / np.sqrt(1 + lam)
-                dx = self.di.solve(system, Prior(mean, sigma), check=False, covariance=False).x[-p:]  # θ's comes last
+                linear = self.di.solve(system, Prior(mean, sigma), check=False, covariance=False)
+                dx = linear.x[-p:]  # θ's comes last
                 step = self._step(dx)
                 if lam == 0.0 and step < self.o.tolerance_rad:  # Gauss–Newton's own step is below it: converged
+                    return replace(s, history=(*s.history, step), converged=True)
+                if s.cost - linear.fit.chi2 <= COST_PRECISION * s.cost:
+                    # the linearisation promises no decrease the cost could show: a minimum, to its precision
                     return replace(s, history=(*s.history, step), converged=True)
                 candidate = self.state(s.theta + dx)
                 if candidate.cost < s.cost:

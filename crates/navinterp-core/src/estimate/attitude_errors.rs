@@ -450,10 +450,18 @@ fn columns_body(inp: &Inputs<'_>, bases: &[Basis], times: &[f64], at_samples: &[
             pending.pop();
         }
         if let Some(at_k) = before {
-            let at_next = values_at(&tracks, &own, &grid, &done, t[k + 1]);
+            // queries at the sample itself (a path's σ at every 20th sample) need no values at the next
+            let on_sample = times[qi..].iter().take_while(|&&x| x < t[k + 1]).all(|&x| x == t[k]);
+            let computed;
+            let at_next = if on_sample {
+                &at_k
+            } else {
+                computed = values_at(&tracks, &own, &grid, &done, t[k + 1]);
+                &computed
+            };
             while qi < times.len() && times[qi] < t[k + 1] {
                 let frac = (times[qi] - t[k]) / h;
-                write_query(&mut position, &mut velocity, qi, p, &at_k, &at_next, frac);
+                write_query(&mut position, &mut velocity, qi, p, &at_k, at_next, frac);
                 qi += 1;
             }
         }
