@@ -269,3 +269,25 @@ def test_a_bad_gyro_calibration_is_an_error_that_says_what(kwargs, message):
     t = np.arange(10) * 0.01
     with pytest.raises(ValueError, match=message):
         _core.strapdown_attitude(t, np.zeros((10, 3)), [1.0, 0.0, 0.0, 0.0], **kwargs)
+
+
+def test_folded_rows_keep_every_misfit_of_a_staircase():
+    """fold_rows turns 3000 equations whose later columns start late (a wandering offset's
+    changes, zero before their knots) into at most p + 1 rows with the same misfit for every x,
+    factored chunk by chunk as the columns come in."""
+    from navinterp.estimate.least_squares import fold_rows
+
+    rng = np.random.default_rng(11)
+    m, p = 3000, 60
+    A = rng.normal(size=(m, p))
+    starts = np.concatenate([np.zeros(12, int), np.sort(rng.integers(0, m, p - 13)), [m]])  # the last column unused
+    A[np.arange(m)[:, None] < starts[None, :]] = 0.0
+    y = rng.normal(size=m)
+    T, t = fold_rows(A, y)
+    assert T.shape[1] == p and len(T) <= p + 1 and np.all(T[:, -1] == 0)
+    for x in rng.normal(size=(5, p)):
+        assert np.sum((T @ x - t) ** 2) == pytest.approx(np.sum((A @ x - y) ** 2), rel=1e-11)
+    # the least-squares solution itself, against numpy's on the equations
+    x_ref = np.linalg.lstsq(A[:, :-1], y, rcond=None)[0]
+    x = np.linalg.lstsq(T[:, :-1], t, rcond=None)[0]
+    assert np.abs(x - x_ref).max() < 1e-10 * np.abs(x_ref).max()

@@ -33,7 +33,7 @@ import numpy as np
 from .. import _core
 from ..errors import NavinterpError
 from ..model import Fixes, Recording
-from .least_squares import LinearFit, Prior, RecursiveLinear, Reduced, UndeterminedError, solve
+from .least_squares import LinearFit, Prior, RecursiveLinear, Reduced, UndeterminedError, fold_rows, solve
 from .segment_bias import OffsetDrift, SegmentBias
 from .solution import Parameter, Solution
 
@@ -402,9 +402,9 @@ class DoubleIntegration:
             if len(yb) > 2 * (p + 1):
                 # many (a compass at 2 Hz): their weighted triangle instead, the same cost for any x
                 # (its last row holds the misfit no x removes); times: the last equation's
-                tri = np.linalg.qr(np.column_stack([A / sb[:, None], yb / sb]), mode="r")
-                folded += len(yb) - len(tri)
-                A, yb, sb, tb = tri[:, :-1], tri[:, -1], np.ones(len(tri)), np.full(len(tri), tb.max())
+                A, yb = fold_rows(A / sb[:, None], yb / sb)
+                folded += len(sb) - len(yb)
+                sb, tb = np.ones(len(yb)), np.full(len(yb), tb.max())
             rows = np.zeros((len(yb), p_old + p))
             rows[:, p_old:] = A
             H, y, s, row_t = np.vstack([H, rows]), np.concatenate([y, yb]), np.concatenate([s, sb]), \
