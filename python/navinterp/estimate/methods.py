@@ -199,8 +199,9 @@ def _fit_variant(recording: Recording, fixes: Fixes, name: str, spec: dict) -> S
 
 
 MAX_CV_WORK = 3e8  # samples × folds × candidates beyond which auto decides by rules alone
-# samples × folds beyond which a costly candidate sits out the cross-validation (free-strapdown: ~10 µs
-# per sample and fit — 2·10⁶ is about half a minute of fits)
+# samples × folds beyond which a costly candidate sits out the cross-validation (free-strapdown: 4–7 µs
+# per sample and fit at 10⁵ samples, more on a walk in a local frame's eight start headings — 2·10⁶
+# is 10–30 s of fits)
 MAX_CV_SAMPLE_FOLDS = {"free-strapdown": 2e6}
 
 
@@ -217,7 +218,7 @@ def choose(recording: Recording, fixes: Fixes) -> tuple[str, dict, str]:
         for name in costly:
             del cands[name]
         skipped = "".join(f"; {n} sat out ({len(recording)} samples × {len(folds)} folds: its fits would take "
-                          f"minutes; run it with --method {n})" for n in costly)
+                          f"half a minute or more; run it with --method {n})" for n in costly)
         scores = {}
         for name, spec in cands.items():
             errs = []
