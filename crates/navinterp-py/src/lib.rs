@@ -468,12 +468,12 @@ type ErrorColumns<'py> = (Bound<'py, PyArray3<f64>>, Bound<'py, PyArray3<f64>>, 
 
 /// Columns of small attitude errors (see `navinterp.estimate.attitude_errors`): per unknown, its
 /// position and velocity effect at sorted `times` ((M, 3, P) each) and its ψ at sorted sample
-/// indices `samples` ((K, 3, P)). `rotation` (N, 3, 3) body → navigation, `force` (N, 3) navigation
-/// frame (m/s²), `rate` (N, 3) body (rad/s). Each unknown is (kind, axis, rate_axis, start, end):
+/// indices `samples` ((K, 3, P); with `directions` (K, 3), ψ along each: (K, 1, P)). `rotation`
+/// (N, 3, 3) body → navigation, `force` (N, 3) navigation frame (m/s²), `rate` (N, 3) body (rad/s). Each unknown is (kind, axis, rate_axis, start, end):
 /// kind 0 initial error about navigation `axis`, 1 gyro offset on body `axis`, 2 its sensitivity to
 /// the rate about `rate_axis`, 3 an offset change ramping from `start` to `end` (s).
 #[pyfunction]
-#[pyo3(signature = (t, rotation, force, rate, bases, times, samples))]
+#[pyo3(signature = (t, rotation, force, rate, bases, times, samples, directions=None))]
 #[allow(clippy::too_many_arguments)]
 fn attitude_error_columns<'py>(
     py: Python<'py>,
@@ -484,6 +484,7 @@ fn attitude_error_columns<'py>(
     bases: Vec<(u8, usize, usize, f64, f64)>,
     times: PyReadonlyArray1<'py, f64>,
     samples: Vec<usize>,
+    directions: Option<PyReadonlyArray2<'py, f64>>,
 ) -> PyResult<ErrorColumns<'py>> {
     if rotation.shape()[1..] != [3, 3] || force.shape()[1] != 3 || rate.shape()[1] != 3 {
         return Err(PyValueError::new_err("rotation must be (N, 3, 3), force and rate (N, 3)"));
@@ -505,12 +506,19 @@ fn attitude_error_columns<'py>(
         rate: contiguous(&rate, "rate")?,
     };
     let q = contiguous(&times, "times")?;
-    let out = py.detach(|| attitude_errors::columns(&inputs, &bases, q, &samples)).map_err(PyValueError::new_err)?;
+    let along = match &directions {
+        Some(d) if d.shape()[1] == 3 => Some(contiguous(d, "directions")?.as_chunks::<3>().0),
+        Some(_) => return Err(PyValueError::new_err("directions must be (K, 3): one per sample index")),
+        None => None,
+    };
+    let out =
+        py.detach(|| attitude_errors::columns(&inputs, &bases, q, &samples, along)).map_err(PyValueError::new_err)?;
     let p = bases.len();
+    let width = if along.is_some() { 1 } else { 3 };
     Ok((
         PyArray1::from_vec(py, out.position).reshape([q.len(), 3, p])?,
         PyArray1::from_vec(py, out.velocity).reshape([q.len(), 3, p])?,
-        PyArray1::from_vec(py, out.psi).reshape([samples.len(), 3, p])?,
+        PyArray1::from_vec(py, out.psi).reshape([samples.len(), width, p])?,
     ))
 }
 

@@ -114,7 +114,7 @@ class AttitudeErrors:
     offset_knots: np.ndarray | None = None  # s; the offset may change linearly between these (`ramps`)
     # ψ per unknown at the compass samples, kept by the pass over the recording that `columns` makes
     # (the compass equations need the same integrals: one pass, not two)
-    _compass_psi: np.ndarray | None = field(default=None, init=False, repr=False)
+    _compass_psi: np.ndarray | None = field(default=None, init=False, repr=False)  # (C(m − h) × e)·ψ
 
     @property
     def gyro_terms(self) -> list[tuple[int, int]]:
@@ -170,12 +170,20 @@ class AttitudeErrors:
         at the compass samples for `equations` (unless `compass` is False)."""
         keep = compass and self.compass is not None
         samples = self.compass.samples.tolist() if keep else []
+        # a compass equation takes ψ along C(m − h) × e only: the kernel projects it
+        directions = np.ascontiguousarray(np.cross(self._compass_field(), self.compass.magnetic_east)) if keep else None
         P, V, psi = _core.attitude_error_columns(
             self.t, np.ascontiguousarray(self.rotation), np.ascontiguousarray(self.specific_force),
-            np.ascontiguousarray(self.rate), self._bases(), np.ascontiguousarray(times, dtype=float), samples)
+            np.ascontiguousarray(self.rate), self._bases(), np.ascontiguousarray(times, dtype=float), samples,
+            directions)
         if keep:
-            self._compass_psi = psi
+            self._compass_psi = psi[:, 0, :]
         return P, V
+
+    def _compass_field(self) -> np.ndarray:
+        """The field at the compass samples in the navigation frame, hard iron removed: C(m − h)."""
+        c = self.compass
+        return rotate(self.rotation[c.samples], c.field[c.samples] - c.hard_iron)
 
     def columns(self, t: np.ndarray, axis: np.ndarray, velocity: np.ndarray) -> np.ndarray:
         """Design columns (rows, p) for equations at times `t` on navigation `axis`, position rows
@@ -211,13 +219,11 @@ class AttitudeErrors:
             return np.zeros((0, len(self.names))), np.zeros(0), np.zeros(0), np.zeros(0)
         k = c.samples
         C = self.rotation[k]
-        field = rotate(C, c.field[k] - c.hard_iron)
+        field = self._compass_field()
         east = c.magnetic_east
         if self._compass_psi is None:
             self._at(np.zeros(0))
-        psi = self._compass_psi
-        A = np.hstack([np.einsum("ni,niu->nu", np.cross(field, east), psi), -np.einsum("nji,j->ni", C, east),
-                       -(field @ c.magnetic_north)[:, None]])
+        A = np.hstack([self._compass_psi, -np.einsum("nji,j->ni", C, east), -(field @ c.magnetic_north)[:, None]])
         horizontal = np.linalg.norm(field[:, :2], axis=1)
         return A, -field @ east, c.heading_sigma_rad * horizontal, self.t[k]
 

@@ -34,7 +34,8 @@ pub struct Inputs<'a> {
 }
 
 /// Position and velocity per unit of each unknown at the query times ((times, 3, unknowns),
-/// row-major), and ψ at the requested samples ((samples, 3, unknowns)).
+/// row-major), and ψ at the requested samples ((samples, 3, unknowns); along the directions given,
+/// (samples, unknowns)).
 pub struct Columns {
     pub position: Vec<f64>,
     pub velocity: Vec<f64>,
@@ -322,17 +323,25 @@ fn values_at(tracks: &[Track], own: &[State], grid: &Grid, done: &[Finished], t:
         .collect()
 }
 
-/// The columns for `bases` at sorted `times` (inside the recording) and ψ at sorted sample indices.
-/// Cost: the grid (fifteen slots) at every sample, a ramp only across its interval.
-pub fn columns(inp: &Inputs<'_>, bases: &[Basis], times: &[f64], at_samples: &[usize]) -> Result<Columns, String> {
+/// The columns for `bases` at sorted `times` (inside the recording) and ψ at sorted sample indices
+/// (with `directions`, one per such sample: ψ's component along it, d·ψ — what a compass equation
+/// takes, a third of the output). Cost: the grid (fifteen slots) at every sample, a ramp only
+/// across its interval.
+pub fn columns(
+    inp: &Inputs<'_>,
+    bases: &[Basis],
+    times: &[f64],
+    at_samples: &[usize],
+    directions: Option<&[[f64; 3]]>,
+) -> Result<Columns, String> {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU has AVX2 (detected just now); the body is the same safe code.
-            return unsafe { columns_avx2(inp, bases, times, at_samples) };
+            return unsafe { columns_avx2(inp, bases, times, at_samples, directions) };
         }
     }
-    columns_body(inp, bases, times, at_samples)
+    columns_body(inp, bases, times, at_samples, directions)
 }
 
 /// `columns_body` compiled for AVX2: the grid's slot loops four wide instead of two. Without fused
@@ -344,12 +353,19 @@ unsafe fn columns_avx2(
     bases: &[Basis],
     times: &[f64],
     at_samples: &[usize],
+    directions: Option<&[[f64; 3]]>,
 ) -> Result<Columns, String> {
-    columns_body(inp, bases, times, at_samples)
+    columns_body(inp, bases, times, at_samples, directions)
 }
 
 #[inline(always)]
-fn columns_body(inp: &Inputs<'_>, bases: &[Basis], times: &[f64], at_samples: &[usize]) -> Result<Columns, String> {
+fn columns_body(
+    inp: &Inputs<'_>,
+    bases: &[Basis],
+    times: &[f64],
+    at_samples: &[usize],
+    directions: Option<&[[f64; 3]]>,
+) -> Result<Columns, String> {
     let n = samples::check_time(inp.t).map_err(|e: SampleError| e.to_string())?;
     samples::check_len("rotation", inp.rotation.len(), 9 * n).map_err(|e| e.to_string())?;
     samples::check_len("force", inp.force.len(), 3 * n).map_err(|e| e.to_string())?;
@@ -365,6 +381,16 @@ fn columns_body(inp: &Inputs<'_>, bases: &[Basis], times: &[f64], at_samples: &[
     if at_samples.iter().any(|&k| k >= n) || at_samples.windows(2).any(|w| w[1] < w[0]) {
         return Err(format!("sample indices must be sorted and below {n}"));
     }
+    if let Some(d) = directions {
+        if d.len() != at_samples.len() || !d.as_flattened().iter().all(|v| v.is_finite()) {
+            return Err(format!(
+                "directions: one finite 3-vector per sample index ({}), got {}",
+                at_samples.len(),
+                d.len()
+            ));
+        }
+    }
+    let width = if directions.is_some() { 1 } else { 3 }; // ψ's rows per sample in the output
     let p = bases.len();
     let t = inp.t;
     let (c, f, w) = sample(inp, 0);
@@ -380,7 +406,7 @@ fn columns_body(inp: &Inputs<'_>, bases: &[Basis], times: &[f64], at_samples: &[
     let mut own: Vec<State> = bases.iter().map(|b| State::start(b, c, w, t[0], f)).collect();
     let mut position = vec![0.0; times.len() * 3 * p];
     let mut velocity = vec![0.0; times.len() * 3 * p];
-    let mut psi_out = vec![0.0; at_samples.len() * 3 * p];
+    let mut psi_out = vec![0.0; at_samples.len() * width * p];
     let mut done: Vec<Finished> = Vec::new();
     // the ramps across their interval now, and those still to come, the next to start last
     let mut live: Vec<usize> = (0..p).filter(|&u| matches!(tracks[u], Track::Own)).collect();
@@ -416,8 +442,16 @@ fn columns_body(inp: &Inputs<'_>, bases: &[Basis], times: &[f64], at_samples: &[
                         [grid.psi[0][s] + d.c[0], grid.psi[1][s] + d.c[1], grid.psi[2][s] + d.c[2]]
                     }
                 };
-                for a in 0..3 {
-                    psi_out[(si * 3 + a) * p + u] = psi[a];
+                match directions {
+                    Some(d) => {
+                        let d = d[si];
+                        psi_out[si * p + u] = d[0] * psi[0] + d[1] * psi[1] + d[2] * psi[2];
+                    }
+                    None => {
+                        for a in 0..3 {
+                            psi_out[(si * 3 + a) * p + u] = psi[a];
+                        }
+                    }
                 }
             }
             si += 1;
@@ -519,7 +553,7 @@ mod tests {
         let inp = Inputs { t: &t, rotation: &rotation, force: &force, rate: &rate };
         let bases = [Basis::Offset { axis: 0 }, Basis::Initial { axis: 1 }];
         let times = [10.0, 20.0];
-        let out = columns(&inp, &bases, &times, &[0, n - 1]).unwrap();
+        let out = columns(&inp, &bases, &times, &[0, n - 1], None).unwrap();
         // ψ(t) = −∫ (cos wτ, sin wτ, 0) dτ = (−sin wt / w, (cos wt − 1)/w, 0)
         let tt: f64 = 20.0;
         let psi_x = out.psi[6]; // sample 1, axis x, basis 0 of 2
@@ -598,7 +632,7 @@ mod tests {
         ];
         let times = [0.0, 3.3333, 7.005, 12.0, 21.0, 33.21, t[n - 1]];
         let at = [0, 700, 1000, 2100, 3500, n - 1]; // before, inside and after the ramps
-        let out = columns(&inp, &bases, &times, &at).unwrap();
+        let out = columns(&inp, &bases, &times, &at, None).unwrap();
         let (pos, vel, psi) = brute_force(&inp, &bases, &times, &at);
         for (i, (a, b)) in out.psi.iter().zip(&psi).enumerate() {
             assert!((a - b).abs() <= 1e-12 * (1.0 + b.abs()), "psi {i}: {a} vs {b}");
@@ -612,8 +646,20 @@ mod tests {
             assert!((a - b).abs() <= 1e-10 * vscale, "velocity {i}: {a} vs {b}");
         }
         // the AVX2 build of the pass (taken where the CPU has it) and the plain one: bit for bit
-        let plain = columns_body(&inp, &bases, &times, &at).unwrap();
+        let plain = columns_body(&inp, &bases, &times, &at, None).unwrap();
         assert_eq!((&plain.position, &plain.velocity, &plain.psi), (&out.position, &out.velocity, &out.psi));
+        // ψ along a direction per sample (a compass equation's): d·ψ of the full ψ
+        let directions: Vec<[f64; 3]> = at.iter().map(|&k| [0.3, -1.0 + k as f64 * 1e-4, 2.0]).collect();
+        let along = columns(&inp, &bases, &times, &at, Some(&directions)).unwrap();
+        let p = bases.len();
+        for (si, d) in directions.iter().enumerate() {
+            for u in 0..p {
+                let want: f64 = (0..3).map(|a| d[a] * out.psi[(si * 3 + a) * p + u]).sum();
+                assert!((along.psi[si * p + u] - want).abs() <= 1e-15 * (1.0 + want.abs()), "sample {si}, unknown {u}");
+            }
+        }
+        assert_eq!((&along.position, &along.velocity), (&out.position, &out.velocity));
+        assert!(columns(&inp, &bases, &times, &at, Some(&directions[1..])).is_err());
     }
 
     #[test]
@@ -622,10 +668,10 @@ mod tests {
         let r = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0].repeat(2);
         let z = [0.0; 6];
         let inp = Inputs { t: &t, rotation: &r, force: &z, rate: &z };
-        assert!(columns(&inp, &[Basis::Offset { axis: 3 }], &[], &[]).is_err());
-        assert!(columns(&inp, &[Basis::Offset { axis: 0 }], &[2.0], &[]).is_err());
-        assert!(columns(&inp, &[Basis::Ramp { axis: 0, start: 1.0, end: 1.0 }], &[], &[]).is_err());
-        assert!(columns(&inp, &[Basis::Offset { axis: 0 }], &[0.5], &[2]).is_err());
-        assert!(columns(&inp, &[Basis::Offset { axis: 0 }], &[0.5, 1.0], &[0, 1]).is_ok());
+        assert!(columns(&inp, &[Basis::Offset { axis: 3 }], &[], &[], None).is_err());
+        assert!(columns(&inp, &[Basis::Offset { axis: 0 }], &[2.0], &[], None).is_err());
+        assert!(columns(&inp, &[Basis::Ramp { axis: 0, start: 1.0, end: 1.0 }], &[], &[], None).is_err());
+        assert!(columns(&inp, &[Basis::Offset { axis: 0 }], &[0.5], &[2], None).is_err());
+        assert!(columns(&inp, &[Basis::Offset { axis: 0 }], &[0.5, 1.0], &[0, 1], None).is_ok());
     }
 }
