@@ -129,7 +129,7 @@ def detect_magnetic_disturbance(t, mag, q_gyro, *, expected_norm: float | None =
 def _angle_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """The rotation angle (rad) from unit quaternions a to b (N × 4 each, w x y z): 2·atan2(‖v‖, |w|)
     of conj(a) ⊗ b, its vector part v = a_w·b_v − b_w·a_v − a_v × b_v written out (accurate for
-    small angles, unlike an arccos of the dot product; 10× faster than scipy's Rotation products)."""
+    small angles, unlike an arccos of the dot product; 6× faster than scipy's Rotation products)."""
     w = np.abs(np.sum(a * b, axis=1))
     v = a[:, :1] * b[:, 1:] - b[:, :1] * a[:, 1:] - np.cross(a[:, 1:], b[:, 1:])
     return 2.0 * np.arctan2(np.linalg.norm(v, axis=1), w)

@@ -111,7 +111,7 @@ class AttitudeErrors:
     rate: np.ndarray
     misalignment: bool = True
     compass: Compass | None = None
-    offset_knots: np.ndarray | None = None  # s; the offset may change linearly between these (`ramps`)
+    offset_knots: np.ndarray | None = None  # s; the offset may change linearly between these (ramps: kind 3)
     # ψ per unknown at the compass samples, kept by the pass over the recording that `columns` makes
     # (the compass equations need the same integrals: one pass, not two)
     _compass_psi: np.ndarray | None = field(default=None, init=False, repr=False)  # (C(m − h) × e)·ψ

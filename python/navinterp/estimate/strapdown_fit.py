@@ -177,7 +177,7 @@ class _State:
     base: object  # the linear estimate at this attitude (double_integration.Estimate) …
     system: object  # … and its equations (System), which the linearisation extends
     history: tuple[float, ...] = ()
-    converged: bool = False  # the last step below the tolerance, or no damped step lowers the cost
+    converged: bool = False  # a step below the tolerance or promising no decrease, or no damped step lowers the cost
     linearised: object = None  # the system linearised at this θ (System), once had
 
 
@@ -273,8 +273,9 @@ class _Problem:
 
     def solve(self, s: _State, iterations: int) -> _State:
         """Levenberg–Marquardt from `s`: damp towards the current θ until the cost falls; stop
-        when an undamped correction is below the tolerance (as an angle over the recording: then
-        not taken here, but to first order by `solution` from the same linearisation, kept)."""
+        when an undamped correction is below the tolerance (as an angle over the recording) or
+        its linearised cost is no lower than the cost to `COST_PRECISION` — then not taken here,
+        but to first order by `solution` from the same linearisation, kept."""
         lam, p = 0.0, len(s.theta)
         for _ in range(iterations):
             # the linearised system once; each damping only changes the prior of θ's correction
@@ -287,10 +288,9 @@ class _Problem:
                 linear = self.di.solve(system, Prior(mean, sigma), check=False, covariance=False)
                 dx = linear.x[-p:]  # θ's comes last
                 step = self._step(dx)
-                if lam == 0.0 and step < self.o.tolerance_rad:  # Gauss–Newton's own step is below it: converged
-                    return replace(s, history=(*s.history, step), converged=True)
-                if s.cost - linear.fit.chi2 <= COST_PRECISION * s.cost:
-                    # the linearisation promises no decrease the cost could show: a minimum, to its precision
+                # Gauss–Newton's own step (undamped: its χ² is the linearised cost's) is below the
+                # tolerance, or promises no decrease the cost could show: converged
+                if lam == 0.0 and (step < self.o.tolerance_rad or s.cost - linear.fit.chi2 <= COST_PRECISION * s.cost):
                     return replace(s, history=(*s.history, step), converged=True)
                 candidate = self.state(s.theta + dx)
                 if candidate.cost < s.cost:
