@@ -185,6 +185,13 @@ def test_a_wandering_gyro_offset_on_a_five_minute_walk(tmp_path):
     names = sols["default"].parameters
     assert sum(n.startswith("accel_error_seg") for n in names) == 3 * 10  # 10 intervals, x y z
     assert not any(n.startswith("accel_error_seg") for n in sols["wandering offset"].parameters)
+    # its σ: the fixes' 5 cm at the fixes (never 0 beside them: each point of the one grid it is
+    # interpolated on is a positive quadratic form), and the truth within 3 σ everywhere
+    sol = sols["default"]
+    sigma = sol.position_sigma[:, :2]
+    at_fix = np.searchsorted(sol.t, fixes.t).clip(0, len(sol.t) - 1)
+    assert sigma.min() > 0.04 and np.all(sigma[at_fix] < 0.051)
+    assert np.all(np.abs(sol.position - res.truth.p)[:, :2] < 3 * sigma)
 
 
 def test_fixes_in_a_local_frame_turned_70_degrees(tmp_path):

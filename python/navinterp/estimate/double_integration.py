@@ -473,21 +473,22 @@ class DoubleIntegration:
         t, centered, attitude, center = setup.prepared.t, setup.centered, setup.attitude, setup.center
         axes, at_rest, end_at_rest = setup.prepared.axes, setup.prepared.at_rest, setup.prepared.end_at_rest
         x, cov, fit, keep, prior, where = est.x, est.covariance, est.fit, est.keep, est.prior, est.where
-        # σ changes slowly: propagate it at about 25 Hz and interpolate (the quadratic form is most of the cost)
+        # σ changes slowly: propagate it at about 25 Hz and interpolate (the quadratic form is most of the
+        # cost). With blocks, the kernel gives the white-noise term alone (a zero covariance) and the
+        # unknowns' variance comes from `_variance_with_blocks`
         rate = (len(t) - 1) / (t[-1] - t[0])
         stride = max(1, int(rate / 25.0))
-        pos, vel, sig = _core.double_integration_path(t, centered, attitude, x[:12].tolist(),
-                                                      np.ascontiguousarray(cov[:12, :12]), GRAVITY.tolist(),
-                                                      stride, np.ascontiguousarray(fixes.t),
+        cov12 = np.zeros((12, 12)) if est.blocks else np.ascontiguousarray(cov[:12, :12])
+        pos, vel, sig = _core.double_integration_path(t, centered, attitude, x[:12].tolist(), cov12,
+                                                      GRAVITY.tolist(), stride, np.ascontiguousarray(fixes.t),
                                                       self.options.accel_noise_density)
         pos, vel, sig = pos.T, vel.T, sig.T  # (N, 3) views, each axis contiguous
         if est.blocks:
             for b, sl in zip(est.blocks, est.slices, strict=True):
                 b.unknowns.add_to(t, x[sl], pos, vel)
-            # the blocks' own variance and their (negative) covariance with the other unknowns
-            extra = _block_variance(t, centered, attitude, cov, est.blocks, axes, fixes.t)
+            variance = _variance_with_blocks(t, centered, attitude, cov, est.blocks, axes, fixes.t)
             for a in axes:  # per axis: each a contiguous row of the kernel's (3, N) output
-                sig[:, a] = np.sqrt(np.maximum(sig[:, a] ** 2 + extra[a], 0.0))
+                sig[:, a] = np.sqrt(variance[a] + sig[:, a] ** 2)
         for a in range(3):
             if a not in axes:
                 pos[:, a] = vel[:, a] = sig[:, a] = np.nan
@@ -625,12 +626,13 @@ def parameter_history(history: list[dict], center: np.ndarray) -> dict:
     return out
 
 
-def _block_variance(t, centered, attitude, cov, blocks: tuple[Block, ...], axes, fix_times) -> np.ndarray:
-    """The position variance (3, N) the blocks add to the 12-unknown part's: their own and twice
-    their covariance with the model's unknowns — often negative (a fix constrains the sum), so it
-    is not clipped here. Evaluated at about 5 Hz (at most ~20 000 points) and at the fixes, where σ
-    dips, and interpolated between: the blocks' columns cost points × unknowns, and between the
-    fixes their variance changes over seconds."""
+def _variance_with_blocks(t, centered, attitude, cov, blocks: tuple[Block, ...], axes, fix_times) -> np.ndarray:
+    """The position variance (3, N) of all the unknowns, the model's 12 and the blocks', with their
+    covariances (the blocks' often negative: a fix constrains the sum). Evaluated at about 5 Hz (at
+    most ~20 000 points) and at the fixes and the samples before them, where σ dips, all on the one
+    grid — each point a positive semi-definite quadratic form, so the linear interpolation between
+    them stays ≥ 0 (the parts on grids of their own made σ 0 beside fixes). The blocks' columns cost
+    points × unknowns; between the fixes the variance changes over seconds."""
     rate = (len(t) - 1) / (t[-1] - t[0]) if t[-1] > t[0] else 1.0
     stride = max(1, int(rate / 5.0), -(-len(t) // 20000))
     at_fixes = np.searchsorted(t, np.asarray(fix_times, dtype=float)).clip(0, len(t) - 1)
@@ -638,7 +640,7 @@ def _block_variance(t, centered, attitude, cov, blocks: tuple[Block, ...], axes,
     te = np.ascontiguousarray(t[idx])
     rows_p, _, _ = _core.double_integration_rows(t, centered, attitude, te)  # (M, 3, 12)
     out = np.zeros((3, len(t)))
-    c12s, css = cov[:12, 12:], cov[12:, 12:]
+    c12, c12s, css = cov[:12, :12], cov[:12, 12:], cov[12:, 12:]
     # every axis's columns in one call per block (a block may integrate the whole recording per call)
     S = np.zeros((3, len(te), css.shape[0]))
     start = 0
@@ -647,8 +649,10 @@ def _block_variance(t, centered, attitude, cov, blocks: tuple[Block, ...], axes,
         S[:, :, start:start + p] = b.unknowns.position_columns(te)
         start += p
     for a in axes:
-        extra = np.einsum("ij,ij->i", S[a] @ css, S[a]) + 2.0 * np.einsum("ij,ij->i", rows_p[:, a, :] @ c12s, S[a])
-        out[a] = np.interp(t, te, extra)
+        R, B = rows_p[:, a, :], S[a]
+        var = (np.einsum("ij,ij->i", R @ c12, R) + 2.0 * np.einsum("ij,ij->i", R @ c12s, B)
+               + np.einsum("ij,ij->i", B @ css, B))
+        out[a] = np.interp(t, te, np.maximum(var, 0.0))  # ≥ 0 but for rounding
     return out
 
 
