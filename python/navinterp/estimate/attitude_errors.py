@@ -43,6 +43,22 @@ def gyro_terms(misalignment: bool) -> list[tuple[int, int]]:
     return [(i, j) for i in range(3) for j in range(3) if misalignment or i == j]
 
 
+def gyro_calibration(x: np.ndarray, terms: list[tuple[int, int]], knots: np.ndarray | None, t0: float,
+                     offset: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The gyro calibration an attitude-error vector x holds (ψ0, the offset, the δM `terms`, the
+    offset's changes over the `knots`' intervals, …) as the Rust core applies it: the offset's knot
+    times (s; t0 alone when it is constant) and values there (rad/s: `offset` plus the changes so
+    far; piecewise linear between), and M (3 × 3)."""
+    M = np.zeros((3, 3))
+    for k, (i, j) in enumerate(terms):
+        M[i, j] = x[6 + k]
+    if knots is None:
+        return np.array([t0]), np.asarray(offset, dtype=float)[None, :], M
+    n = 6 + len(terms)
+    changes = np.cumsum(np.asarray(x[n:n + 3 * (len(knots) - 1)], dtype=float).reshape(-1, 3), axis=0)
+    return knots, offset + np.vstack([np.zeros(3), changes]), M
+
+
 @dataclass
 class Compass:
     """The magnetometer as heading equations: `field` (N, 3) µT body frame, `hard_iron` (µT) the
@@ -231,16 +247,8 @@ class AttitudeErrors:
         """The attitude error ψ(t) (N, 3, rad) for unknowns `x`: ψ0 − ∫ C·δω with the rate error
         δω = δb + δM·ω + the offset's changes (body, rad/s), one integral for all unknowns."""
         x = np.asarray(x, dtype=float)
-        n_rate = len(self.gyro_terms)
-        M = np.zeros((3, 3))
-        for (i, j), value in zip(self.gyro_terms, x[6:6 + n_rate], strict=True):
-            M[i, j] = value
         # δb(t): the ramps' changes summed are piecewise linear through the knots
-        if self.offset_knots is None:
-            knots, at_knots = np.array([self.t[0]]), x[None, 3:6]
-        else:
-            changes = x[6 + n_rate:self.n_attitude].reshape(-1, 3)
-            knots, at_knots = self.offset_knots, x[3:6] + np.vstack([np.zeros(3), np.cumsum(changes, axis=0)])
+        knots, at_knots, M = gyro_calibration(x, self.gyro_terms, self.offset_knots, self.t[0], x[3:6])
         rate = np.ascontiguousarray(self.rate, dtype=float)
         offset = rate - _core.gyro_rate_corrected(self.t, rate, np.ascontiguousarray(knots, dtype=float),
                                                   np.ascontiguousarray(at_knots))

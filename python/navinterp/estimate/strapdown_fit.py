@@ -26,7 +26,7 @@ from scipy.spatial.transform import Rotation
 from .. import _core
 from ..errors import NavinterpError
 from ..model import Fixes, Recording
-from .attitude_errors import AttitudeErrors, Compass, gyro_terms, offset_knots, rotate
+from .attitude_errors import AttitudeErrors, Compass, gyro_calibration, gyro_terms, offset_knots, rotate
 from .double_integration import Block, DoubleIntegration, Options
 from .least_squares import Prior
 from .segment_bias import AccelerationError
@@ -220,14 +220,7 @@ class _Problem:
     def calibration(self, theta) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """θ's gyro calibration: the offset's knot times (s) and values there (rad/s; piecewise
         linear between them) and M (ω = (I + M)⁻¹(ω_m − b) to first order)."""
-        M = np.zeros((3, 3))
-        for k, (i, j) in enumerate(self.terms):
-            M[i, j] = theta[6 + k]
-        b = self.b0 + theta[3:6]
-        if self.knots is None:
-            return np.array([self.t[0]]), b[None, :], M
-        changes = np.cumsum(theta[self.n_fixed:self.n_att].reshape(-1, 3), axis=0)
-        return self.knots, b + np.vstack([np.zeros(3), changes]), M
+        return gyro_calibration(theta, self.terms, self.knots, self.t[0], self.b0 + theta[3:6])
 
     def offset_corrected_rate(self, theta) -> np.ndarray:
         """ω_m − b(t) at the samples (rad/s), what the attitude errors' rate terms are linear in."""
