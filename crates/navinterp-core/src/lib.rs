@@ -6,6 +6,7 @@
 pub mod attitude;
 pub mod corrections;
 pub mod estimate;
+pub mod filter;
 pub mod nav;
 pub mod readers;
 pub mod samples;

@@ -1,0 +1,155 @@
+//! Aiding measurements: what is known of the state at an instant, as rows h·δx = ν of the error
+//! state with their variances.
+//!
+//! - a position fix (m, ENU; any axis may be unknown) of an antenna at `lever_arm` (m, body) from
+//!   the IMU, at a time `dt` (s) from the sample it is applied at: p + v·dt + R̂·l;
+//! - a velocity fix (m/s, ENU);
+//! - zero velocity (a stance or a rest) and, at rest, zero angular rate (the gyro then reads its bias);
+//! - the non-holonomic constraint of a wheeled vehicle: no velocity across or normal to the
+//!   vehicle's forward axis, the vehicle's axes given in the body frame.
+
+use super::error_model::{matrix3, skew, Vector, ATT, GYRO_BIAS, POS, VEL};
+use super::mechanization::{mat_vec, NominalState};
+
+/// One scalar measurement row: h·δx = `residual` (measured − predicted) with noise `variance`.
+#[derive(Debug, Clone, Copy)]
+pub struct Row {
+    pub h: Vector,
+    pub residual: f64,
+    pub variance: f64,
+}
+
+/// A position fix: time (s, the fixes' clock), position (m, ENU; NaN = that axis unknown) and
+/// its standard deviation per axis (m).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PositionFix {
+    pub t: f64,
+    pub position: [f64; 3],
+    pub sigma: [f64; 3],
+}
+
+/// A velocity fix (m/s, ENU; NaN = unknown axis) with its standard deviation per axis.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct VelocityFix {
+    pub t: f64,
+    pub velocity: [f64; 3],
+    pub sigma: [f64; 3],
+}
+
+/// Rows of a position fix applied `dt` s after the sample of state `s`.
+pub fn position_rows(s: &NominalState, fix: &PositionFix, dt: f64, lever_arm: [f64; 3], out: &mut Vec<Row>) {
+    let r = s.q.to_matrix();
+    let arm_n = mat_vec(&r, lever_arm);
+    // R_true·l = exp([φ×])·R̂·l ≈ R̂·l − [R̂l×]·φ
+    let arm_jac = -skew(arm_n);
+    for axis in 0..3 {
+        if !fix.position[axis].is_finite() {
+            continue;
+        }
+        let mut h = Vector::zeros();
+        h[POS + axis] = 1.0;
+        h[VEL + axis] = dt;
+        for j in 0..3 {
+            h[ATT + j] = arm_jac[(axis, j)];
+        }
+        let predicted = s.p[axis] + s.v[axis] * dt + arm_n[axis];
+        out.push(Row { h, residual: fix.position[axis] - predicted, variance: fix.sigma[axis].powi(2) });
+    }
+}
+
+/// Rows of a velocity fix.
+pub fn velocity_rows(s: &NominalState, fix: &VelocityFix, out: &mut Vec<Row>) {
+    for axis in 0..3 {
+        if !fix.velocity[axis].is_finite() {
+            continue;
+        }
+        let mut h = Vector::zeros();
+        h[VEL + axis] = 1.0;
+        out.push(Row { h, residual: fix.velocity[axis] - s.v[axis], variance: fix.sigma[axis].powi(2) });
+    }
+}
+
+/// Zero velocity: v = 0 with standard deviation `sigma` (m/s).
+pub fn zero_velocity_rows(s: &NominalState, sigma: f64, out: &mut Vec<Row>) {
+    for axis in 0..3 {
+        let mut h = Vector::zeros();
+        h[VEL + axis] = 1.0;
+        out.push(Row { h, residual: -s.v[axis], variance: sigma * sigma });
+    }
+}
+
+/// Zero angular rate at rest: the gyro sample `w` (rad/s, body) is its bias (plus the Earth's
+/// rotation `earth_rate_body`), to `sigma` rad/s.
+pub fn zero_rate_rows(s: &NominalState, w: [f64; 3], earth_rate_body: [f64; 3], sigma: f64, out: &mut Vec<Row>) {
+    for axis in 0..3 {
+        let mut h = Vector::zeros();
+        h[GYRO_BIAS + axis] = 1.0;
+        let measured = w[axis] - earth_rate_body[axis];
+        out.push(Row { h, residual: measured - s.gyro_bias[axis], variance: sigma * sigma });
+    }
+}
+
+/// The non-holonomic constraint: the velocity along the vehicle's lateral and vertical axes (rows 1
+/// and 2 of `vehicle_axes`, unit vectors in the body frame) is zero, to `sigma` m/s.
+pub fn nonholonomic_rows(s: &NominalState, vehicle_axes: &[[f64; 3]; 3], sigma: f64, out: &mut Vec<Row>) {
+    let r = matrix3(&s.q.to_matrix());
+    let v = nalgebra::Vector3::new(s.v[0], s.v[1], s.v[2]);
+    let v_body = r.transpose() * v;
+    // v_b,true = R_trueᵀ·v_true ≈ R̂ᵀ·(v + δv) + R̂ᵀ·[v×]·φ
+    let att = r.transpose() * skew(s.v);
+    for row in &vehicle_axes[1..] {
+        let a = nalgebra::RowVector3::new(row[0], row[1], row[2]);
+        let hv = a * r.transpose();
+        let ha = a * att;
+        let mut h = Vector::zeros();
+        for j in 0..3 {
+            h[VEL + j] = hv[j];
+            h[ATT + j] = ha[j];
+        }
+        out.push(Row { h, residual: -(a * v_body)[0], variance: sigma * sigma });
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::nav::quaternion::Quaternion;
+
+    fn perturbed(s: &NominalState, dx: &Vector) -> NominalState {
+        let mut t = *s;
+        for i in 0..3 {
+            t.p[i] += dx[POS + i];
+            t.v[i] += dx[VEL + i];
+            t.gyro_bias[i] += dx[GYRO_BIAS + i];
+        }
+        t.q = Quaternion::from_rotation_vector([dx[ATT], dx[ATT + 1], dx[ATT + 2]]) * t.q;
+        t
+    }
+
+    /// Each row's h is the derivative of its prediction: predicted(s ⊕ δx) − predicted(s) ≈ h·δx.
+    #[test]
+    fn jacobians_match_finite_differences() {
+        let q = Quaternion::from_rotation_vector([0.3, -0.2, 1.1]);
+        let s = NominalState::new(q, [3.0, -1.0, 0.5], [10.0, 20.0, 1.0], [0.0; 3], [0.01, -0.02, 0.003]);
+        let fix = PositionFix { t: 0.0, position: [0.0; 3], sigma: [1.0; 3] };
+        let axes = [[0.0, 0.6, 0.8], [1.0, 0.0, 0.0], [0.0, 0.8, -0.6]];
+        let eps = 1e-6;
+        for k in 0..15 {
+            let mut dx = Vector::zeros();
+            dx[k] = eps;
+            let t = perturbed(&s, &dx);
+            let (mut a, mut b) = (Vec::new(), Vec::new());
+            position_rows(&s, &fix, 0.004, [0.2, -0.1, 0.5], &mut a);
+            position_rows(&t, &fix, 0.004, [0.2, -0.1, 0.5], &mut b);
+            nonholonomic_rows(&s, &axes, 0.1, &mut a);
+            nonholonomic_rows(&t, &axes, 0.1, &mut b);
+            zero_rate_rows(&s, [0.0; 3], [0.0; 3], 0.1, &mut a);
+            zero_rate_rows(&t, [0.0; 3], [0.0; 3], 0.1, &mut b);
+            for (ra, rb) in a.iter().zip(&b) {
+                // residual = measured − predicted, so its change is −h·δx
+                let numeric = -(rb.residual - ra.residual) / eps;
+                assert!((numeric - ra.h[k]).abs() < 1e-5, "state {k}: numeric {numeric} vs h {}", ra.h[k]);
+            }
+        }
+    }
+}
