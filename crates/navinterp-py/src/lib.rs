@@ -2,6 +2,8 @@
 //! core with the GIL released. Input checks that the core expresses as asserts are made here first,
 //! so that bad input raises `ValueError` instead of a panic.
 
+mod filter;
+
 use std::path::PathBuf;
 
 use navinterp_core::attitude::filter as att_filter;
@@ -801,5 +803,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(attitude_filter, m)?)?;
     m.add_function(wrap_pyfunction!(still_masks, m)?)?;
     m.add_function(wrap_pyfunction!(attitude_smoother, m)?)?;
+    m.add_function(wrap_pyfunction!(filter::navigation_filter, m)?)?;
     Ok(())
 }

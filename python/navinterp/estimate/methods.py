@@ -133,6 +133,16 @@ def _free_heading(recording: Recording, fixes: Fixes, attitude: np.ndarray | Non
     return _with_attitude(method.fit(recording, fixes, attitude=est.q, speed=speed_values), est)
 
 
+@register("smoother", "navigation filter and smoother: error-state Kalman filter forward, Rauch–Tung–Striebel "
+          "smoother backward, aided by the fixes, zero velocity (stances, rests), the non-holonomic constraint of "
+          "vehicles and fix velocities; needs no magnetometer", "position, velocity, attitude, accelerometer and gyro "
+          "bias per sample (15 error states); heading by hypotheses; IMU-to-fix clock offset", "1 fix")
+def _smoother(recording: Recording, fixes: Fixes, **options) -> Solution:
+    from .navigation_filter import NavigationSmoother, options_from
+
+    return NavigationSmoother(options_from(**options)).fit(recording, fixes)
+
+
 @register("straight-line", "baseline: straight lines between the fixes, linear in time", "none",
           "2 fixes")
 def _straight_line(recording: Recording, fixes: Fixes, **options) -> Solution:
@@ -188,6 +198,8 @@ def candidates(recording: Recording) -> dict[str, dict]:
             # gyro's heading (no magnetic disturbances); rotation and scale solved per segment
             out["gundog (step activity, gyro heading)"] = {"speed_values": steps,
                                                            "options": {"heading_source": "gyro"}}
+    if "gyroscope" in recording and "accelerometer" in recording:
+        out["smoother"] = {}
     out["straight-line"] = {}
     return out
 
@@ -238,12 +250,25 @@ def choose(recording: Recording, fixes: Fixes) -> tuple[str, dict, str]:
             table = ", ".join(f"{n} {v:.3g} m" for n, v in sorted(scores.items(), key=lambda kv: kv[1]))
             return best, cands[best], (f"leave-one-out over {len(folds)} withheld fixes, median horizontal error: "
                                        f"{table}{skipped}")
+    return _rule(recording, fixes)
+
+
+def _rule(recording: Recording, fixes: Fixes) -> tuple[str, dict, str]:
+    """Too few fixes to cross-validate: the method whose model fits what the recording has."""
+    imu = "gyroscope" in recording and "accelerometer" in recording
     if not _turning(recording):
         why = ("no gyroscope" if "gyroscope" not in recording
                else "the gyroscope shows no turning (95th percentile of the rate about its median < 0.2 rad/s)")
         return "parallel-double", {}, f"{why}: the board kept its orientation, so the parallel-board model applies"
-    return "free-strapdown", {}, ("the board turns (gyro rate > 0.2 rad/s): the gyro integrated once, its errors "
-                                  "solved from the fixes and the compass with the accelerometer calibration")
+    times = [len(np.unique(fixes.t[np.isfinite(fixes.position[:, a])])) for a in range(2)]
+    if imu and "magnetometer" in recording and min(times) >= 3:
+        return "free-strapdown", {}, ("the board turns (gyro rate > 0.2 rad/s): the gyro integrated once, its errors "
+                                      "solved from the fixes and the compass with the accelerometer calibration")
+    if imu:
+        why = "no magnetometer" if "magnetometer" not in recording else "fixes at fewer than 3 distinct times"
+        return "smoother", {}, (f"the board turns, {why}: the navigation filter and smoother, aided by the fixes, "
+                                "zero velocity and the recording's other constraints")
+    return "parallel-double", {}, "no gyroscope: the parallel-board model"
 
 
 def interpolate(recording: Recording, fixes: Fixes, method: str = "auto", **options) -> Solution:

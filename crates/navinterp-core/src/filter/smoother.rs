@@ -42,6 +42,9 @@ pub struct Settings {
     pub time_offset: f64,
     /// χ² thresholds of the normalised innovation squared for 1, 2 and 3 rows (∞: no gating).
     pub gate: [f64; 3],
+    /// After this many position fixes in a row rejected by the gate, the next is applied whatever
+    /// its innovation (the filter, not the fixes, has gone astray; 0: never).
+    pub gate_release: usize,
     /// Zero-velocity standard deviation (m/s).
     pub zero_velocity_sigma: f64,
     /// Zero-angular-rate standard deviation at rest (rad/s; ≤ 0: not applied).
@@ -334,6 +337,7 @@ pub fn run(inputs: &Inputs, initial: &Initial, settings: &Settings) -> Result<Ou
     let (mut fi, mut vi) = (0usize, 0usize);
     let mut rows: Vec<Row> = Vec::with_capacity(3);
     let mut last_epoch_t = t[0];
+    let mut rejected_in_a_row = 0usize;
 
     for k in 0..n {
         if k > 0 {
@@ -380,7 +384,10 @@ pub fn run(inputs: &Inputs, initial: &Initial, settings: &Settings) -> Result<Ou
                         r += 1;
                     }
                 }
-                let (nis, logdet, accepted) = update(&mut p, &mut dx, &rows, &settings.gate);
+                let release = settings.gate_release > 0 && rejected_in_a_row >= settings.gate_release;
+                let gate = if release { [f64::INFINITY; 3] } else { settings.gate };
+                let (nis, logdet, accepted) = update(&mut p, &mut dx, &rows, &gate);
+                rejected_in_a_row = if accepted { 0 } else { rejected_in_a_row + 1 };
                 let m = rows.len();
                 out.log_likelihood -= 0.5 * (nis.min(settings.gate[m - 1]) + logdet + m as f64 * LN_2PI);
                 fix_reports[i] = FixReport { sample: Some(k), innovation, nis, rows: m, accepted };
@@ -568,6 +575,7 @@ mod tests {
             lever_arm: [0.0; 3],
             time_offset: 0.0,
             gate: [f64::INFINITY; 3],
+            gate_release: 0,
             zero_velocity_sigma: 0.01,
             zero_rate_sigma: 0.0,
             nonholonomic_sigma: 0.1,

@@ -1,0 +1,89 @@
+"""GNSS outages bridged by the `smoother` method on the rtklib recordings (data navinterp did not
+make): the epochs of one window of L seconds are removed per run (windows starting 60, 120, … s
+after the first epoch, each ending at least 5 s before the last), and the path is scored at the
+removed epochs against the full RTK solution: the maximum horizontal error per window, then the
+median, p90 and worst over the windows, for the smoothed and the forward (real-time) solution.
+
+    python benchmarks/bench_gnss_outages.py [--recording drive_0708|walk_0827] [--lengths 15,30,60]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+
+import navinterp
+from navinterp.estimate.methods import interpolate
+
+DATASETS = Path(os.environ.get("NAVINTERP_DATASETS", Path(__file__).resolve().parents[2] / "shared" / "datasets"))
+FILES = {"drive_0708": ("imu_1934.csv", "gnss_1934_sf.pos"), "walk_0827": ("imu_1730.csv", "gnss_1730_sf.pos")}
+
+
+def windows(fix_t: np.ndarray, length: float, t_end: float) -> list[tuple[float, float]]:
+    out = []
+    start = fix_t[0] + 60.0
+    while start + length <= fix_t[-1] - 5.0 and start + length <= t_end:
+        out.append((start, start + length))
+        start += 60.0
+    return out
+
+
+def run(name: str, lengths: list[float], options: dict) -> list[dict]:
+    imu, pos = FILES[name]
+    folder = DATASETS / "rtklib-gnss-imu" / name
+    ds = navinterp.read(folder / imu)
+    rec = ds.recording
+    full = navinterp.read_fixes(folder / pos, recording=rec)
+    full = full.select((full.t >= rec.t[0]) & (full.t <= rec.t[-1]))
+    rows = []
+    for length in lengths:
+        errs_s, errs_f, offsets, secs = [], [], [], []
+        for a, b in windows(full.t, length, rec.t[-1]):
+            gone = (full.t > a) & (full.t < b)
+            t0 = time.perf_counter()
+            sol = interpolate(rec, full.select(~gone), "smoother", **options)
+            secs.append(time.perf_counter() - t0)
+            at = full.t[gone] - sol.metadata["time_offset_s"]
+            for key, errs in (("position", errs_s), ("forward_position", errs_f)):
+                p = sol.position if key == "position" else sol.metadata["forward_position"]
+                est = np.column_stack([np.interp(at, sol.t, p[:, i]) for i in range(2)])
+                errs.append(float(np.max(np.linalg.norm(est - full.position[gone, :2], axis=1))))
+            offsets.append(sol.metadata["time_offset_s"])
+        s, f = np.array(errs_s), np.array(errs_f)
+        rows.append({"recording": name, "L": length, "windows": len(s),
+                     "smoothed": (np.median(s), np.percentile(s, 90), s.max()),
+                     "forward": (np.median(f), np.percentile(f, 90), f.max()),
+                     "offset_ms": 1000 * np.median(offsets), "fit_s": np.median(secs),
+                     "rate": len(rec) / np.median(secs)})
+    return rows
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--recording", default="drive_0708", choices=sorted(FILES))
+    ap.add_argument("--lengths", default=None)
+    ap.add_argument("--option", action="append", default=[], help="NAME=VALUE (float or text)")
+    a = ap.parse_args()
+    lengths = [float(x) for x in (a.lengths or ("15,30,60" if a.recording == "drive_0708" else "15,30")).split(",")]
+    options = {}
+    for kv in a.option:
+        k, v = kv.split("=", 1)
+        try:
+            options[k] = float(v)
+        except ValueError:
+            options[k] = v
+    print(f"{a.recording}: max horizontal error at the removed epochs per window (m), median / p90 / worst")
+    print("| L (s) | windows | smoothed | forward | clock offset (ms) | fit (s) | samples/s |")
+    print("|---|---|---|---|---|---|---|")
+    for r in run(a.recording, lengths, options):
+        s, f = r["smoothed"], r["forward"]
+        print(f"| {r['L']:.0f} | {r['windows']} | {s[0]:.2f} / {s[1]:.2f} / {s[2]:.2f} | {f[0]:.2f} / {f[1]:.2f} / "
+              f"{f[2]:.2f} | {r['offset_ms']:+.0f} | {r['fit_s']:.2f} | {r['rate'] / 1e6:.2f} M |")
+
+
+if __name__ == "__main__":
+    main()

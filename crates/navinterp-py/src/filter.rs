@@ -1,0 +1,202 @@
+//! Binding of the navigation filter and smoother (`navinterp_core::filter`).
+
+use navinterp_core::filter::aiding::{PositionFix, VelocityFix};
+use navinterp_core::filter::error_model::NoiseModel;
+use navinterp_core::filter::mechanization::{Mechanization, NominalState};
+use navinterp_core::filter::smoother::{self, Counts, FixReport, Initial, Inputs, Settings};
+use navinterp_core::nav::quaternion::Quaternion;
+use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+fn triples<'a>(a: &'a PyReadonlyArray2<'_, f64>, what: &str) -> PyResult<&'a [[f64; 3]]> {
+    if a.shape()[1] != 3 {
+        return Err(PyValueError::new_err(format!("{what} must have shape (N, 3), got {:?}", a.shape())));
+    }
+    let flat = a.as_slice().map_err(|_| PyValueError::new_err(format!("{what} must be a C-contiguous array")))?;
+    Ok(flat.as_chunks::<3>().0)
+}
+
+fn fixed<const K: usize>(a: &[f64], what: &str) -> PyResult<[f64; K]> {
+    a.try_into().map_err(|_| PyValueError::new_err(format!("{what} must have {K} elements, got {}", a.len())))
+}
+
+fn mask<'a>(a: &'a Option<PyReadonlyArray1<'_, bool>>, what: &str) -> PyResult<Option<&'a [bool]>> {
+    a.as_ref()
+        .map(|m| m.as_slice().map_err(|_| PyValueError::new_err(format!("{what} must be a C-contiguous array"))))
+        .transpose()
+}
+
+fn reports<'py>(py: Python<'py>, r: &[FixReport]) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    let n = r.len();
+    d.set_item("sample", PyArray1::from_vec(py, r.iter().map(|f| f.sample.map_or(-1, |k| k as i64)).collect()))?;
+    let inn: Vec<f64> = r.iter().flat_map(|f| f.innovation).collect();
+    d.set_item("innovation", PyArray1::from_vec(py, inn).reshape([n, 3])?)?;
+    d.set_item("nis", PyArray1::from_vec(py, r.iter().map(|f| f.nis).collect()))?;
+    d.set_item("rows", PyArray1::from_vec(py, r.iter().map(|f| f.rows as i64).collect()))?;
+    d.set_item("accepted", PyArray1::from_vec(py, r.iter().map(|f| f.accepted).collect()))?;
+    Ok(d)
+}
+
+fn counts<'py>(py: Python<'py>, c: &Counts) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("applied", c.applied)?;
+    d.set_item("rejected", c.rejected)?;
+    d.set_item("nis_sum", c.nis_sum)?;
+    d.set_item("rows", c.rows)?;
+    Ok(d)
+}
+
+/// The error-state Kalman filter forward and (with `smooth`) the Rauch–Tung–Striebel smoother
+/// backward over IMU samples `t` (N, s), `gyro` (N×3, rad/s) and `accel` (N×3, m/s²), body frame.
+///
+/// Position fixes: `fix_t` (M, s), `fix_position` (M×3, m ENU, NaN = axis unknown), `fix_sigma`
+/// (M×3, m); velocity fixes likewise (m/s). Masks per sample: `zero_velocity`, `at_rest` (zero
+/// angular rate), `nonholonomic`. Initial state: `q0` (w, x, y, z body → ENU), `v0` (m/s), `p0`
+/// (m), biases `accel_bias0` (m/s²) and `gyro_bias0` (rad/s), `sigma0` (15: position m, velocity
+/// m/s, attitude rad, accelerometer bias m/s², gyro bias rad/s). `noise` = (accelerometer m/s²/√Hz,
+/// gyro rad/s/√Hz, accelerometer bias walk m/s²/√s, gyro bias walk rad/s/√s). `gate`: χ² bounds
+/// for 1, 2, 3 rows; `gate_release`: after so many position fixes rejected in a row the next is applied. `vehicle_axes` (3×3): rows forward, lateral, vertical in the body frame.
+///
+/// Returns a dict of arrays: position, velocity, position_sigma (N×3), quaternion (N×4),
+/// forward_position and forward_position_sigma (N×3, with `forward_output`), epoch_t (E),
+/// epoch_sigma (E×15), epoch_accel_bias, epoch_gyro_bias (E×3), fixes / velocities (per fix:
+/// sample (−1 = outside), innovation, nis, rows, accepted), counts of the constraints and the
+/// fixes' log_likelihood.
+#[pyfunction]
+#[pyo3(signature = (t, gyro, accel, fix_t, fix_position, fix_sigma, velocity_t, velocity, velocity_sigma, q0, v0, p0,
+    accel_bias0, gyro_bias0, sigma0, *, zero_velocity=None, at_rest=None, nonholonomic=None,
+    gravity=vec![0.0, 0.0, -9.80665], earth_rate=vec![0.0, 0.0, 0.0], noise=vec![1e-3, 1e-4, 1e-4, 1e-5],
+    epoch_interval=0.05, lever_arm=vec![0.0, 0.0, 0.0], time_offset=0.0, gate=vec![f64::INFINITY; 3], gate_release=0,
+    zero_velocity_sigma=0.01, zero_rate_sigma=0.0, nonholonomic_sigma=0.1, vehicle_axes=None, smooth=true,
+    forward_output=false))]
+#[allow(clippy::too_many_arguments)]
+pub fn navigation_filter<'py>(
+    py: Python<'py>,
+    t: PyReadonlyArray1<'py, f64>,
+    gyro: PyReadonlyArray2<'py, f64>,
+    accel: PyReadonlyArray2<'py, f64>,
+    fix_t: PyReadonlyArray1<'py, f64>,
+    fix_position: PyReadonlyArray2<'py, f64>,
+    fix_sigma: PyReadonlyArray2<'py, f64>,
+    velocity_t: PyReadonlyArray1<'py, f64>,
+    velocity: PyReadonlyArray2<'py, f64>,
+    velocity_sigma: PyReadonlyArray2<'py, f64>,
+    q0: Vec<f64>,
+    v0: Vec<f64>,
+    p0: Vec<f64>,
+    accel_bias0: Vec<f64>,
+    gyro_bias0: Vec<f64>,
+    sigma0: Vec<f64>,
+    zero_velocity: Option<PyReadonlyArray1<'py, bool>>,
+    at_rest: Option<PyReadonlyArray1<'py, bool>>,
+    nonholonomic: Option<PyReadonlyArray1<'py, bool>>,
+    gravity: Vec<f64>,
+    earth_rate: Vec<f64>,
+    noise: Vec<f64>,
+    epoch_interval: f64,
+    lever_arm: Vec<f64>,
+    time_offset: f64,
+    gate: Vec<f64>,
+    gate_release: usize,
+    zero_velocity_sigma: f64,
+    zero_rate_sigma: f64,
+    nonholonomic_sigma: f64,
+    vehicle_axes: Option<PyReadonlyArray2<'py, f64>>,
+    smooth: bool,
+    forward_output: bool,
+) -> PyResult<Bound<'py, PyDict>> {
+    let ts = t.as_slice().map_err(|_| PyValueError::new_err("t must be a C-contiguous array"))?;
+    let gyro = triples(&gyro, "gyro")?;
+    let accel = triples(&accel, "accel")?;
+    let fix_times = fix_t.as_array();
+    let (fp, fs) = (triples(&fix_position, "fix_position")?, triples(&fix_sigma, "fix_sigma")?);
+    if fp.len() != fix_times.len() || fs.len() != fix_times.len() {
+        return Err(PyValueError::new_err("fix_t, fix_position and fix_sigma must have the same length"));
+    }
+    let positions: Vec<PositionFix> =
+        (0..fp.len()).map(|i| PositionFix { t: fix_times[i], position: fp[i], sigma: fs[i] }).collect();
+    let vel_times = velocity_t.as_array();
+    let (vp, vs) = (triples(&velocity, "velocity")?, triples(&velocity_sigma, "velocity_sigma")?);
+    if vp.len() != vel_times.len() || vs.len() != vel_times.len() {
+        return Err(PyValueError::new_err("velocity_t, velocity and velocity_sigma must have the same length"));
+    }
+    let velocities: Vec<VelocityFix> =
+        (0..vp.len()).map(|i| VelocityFix { t: vel_times[i], velocity: vp[i], sigma: vs[i] }).collect();
+    let axes = match &vehicle_axes {
+        Some(a) => {
+            let rows = triples(a, "vehicle_axes")?;
+            if rows.len() != 3 {
+                return Err(PyValueError::new_err("vehicle_axes must have shape (3, 3)"));
+            }
+            [rows[0], rows[1], rows[2]]
+        }
+        None => [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+    };
+    let q = fixed::<4>(&q0, "q0")?;
+    let nz = fixed::<4>(&noise, "noise")?;
+    let initial = Initial {
+        state: NominalState::new(
+            Quaternion::new(q[0], q[1], q[2], q[3]),
+            fixed(&v0, "v0")?,
+            fixed(&p0, "p0")?,
+            fixed(&accel_bias0, "accel_bias0")?,
+            fixed(&gyro_bias0, "gyro_bias0")?,
+        ),
+        sigma: fixed(&sigma0, "sigma0")?,
+    };
+    let settings = Settings {
+        mechanization: Mechanization {
+            gravity_n: fixed(&gravity, "gravity")?,
+            earth_rate_n: fixed(&earth_rate, "earth_rate")?,
+        },
+        noise: NoiseModel { accel_noise: nz[0], gyro_noise: nz[1], accel_bias_walk: nz[2], gyro_bias_walk: nz[3] },
+        epoch_interval,
+        lever_arm: fixed(&lever_arm, "lever_arm")?,
+        time_offset,
+        gate: fixed(&gate, "gate")?,
+        gate_release,
+        zero_velocity_sigma,
+        zero_rate_sigma,
+        nonholonomic_sigma,
+        vehicle_axes: axes,
+        smooth,
+        forward_output,
+    };
+    let inputs = Inputs {
+        t: ts,
+        gyro,
+        accel,
+        positions: &positions,
+        velocities: &velocities,
+        zero_velocity: mask(&zero_velocity, "zero_velocity")?,
+        at_rest: mask(&at_rest, "at_rest")?,
+        nonholonomic: mask(&nonholonomic, "nonholonomic")?,
+    };
+    let out =
+        py.detach(|| smoother::run(&inputs, &initial, &settings)).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let n = ts.len();
+    let ne = out.epoch_t.len();
+    let d = PyDict::new(py);
+    d.set_item("position", PyArray1::from_vec(py, out.position).reshape([n, 3])?)?;
+    d.set_item("velocity", PyArray1::from_vec(py, out.velocity).reshape([n, 3])?)?;
+    d.set_item("quaternion", PyArray1::from_vec(py, out.quaternion).reshape([n, 4])?)?;
+    d.set_item("position_sigma", PyArray1::from_vec(py, out.position_sigma).reshape([n, 3])?)?;
+    if forward_output {
+        d.set_item("forward_position", PyArray1::from_vec(py, out.forward_position).reshape([n, 3])?)?;
+        d.set_item("forward_position_sigma", PyArray1::from_vec(py, out.forward_position_sigma).reshape([n, 3])?)?;
+    }
+    d.set_item("epoch_t", PyArray1::from_vec(py, out.epoch_t))?;
+    d.set_item("epoch_sigma", PyArray1::from_vec(py, out.epoch_sigma).reshape([ne, 15])?)?;
+    d.set_item("epoch_accel_bias", PyArray1::from_vec(py, out.epoch_accel_bias).reshape([ne, 3])?)?;
+    d.set_item("epoch_gyro_bias", PyArray1::from_vec(py, out.epoch_gyro_bias).reshape([ne, 3])?)?;
+    d.set_item("fixes", reports(py, &out.fixes)?)?;
+    d.set_item("velocities", reports(py, &out.velocities)?)?;
+    d.set_item("zero_velocity", counts(py, &out.zero_velocity)?)?;
+    d.set_item("zero_rate", counts(py, &out.zero_rate)?)?;
+    d.set_item("nonholonomic", counts(py, &out.nonholonomic)?)?;
+    d.set_item("log_likelihood", out.log_likelihood)?;
+    Ok(d)
+}

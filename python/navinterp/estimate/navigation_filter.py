@@ -1,0 +1,483 @@
+"""The `smoother` method: an error-state Kalman filter with sensor-error states run forward over
+the IMU samples and a Rauch–Tung–Striebel smoother run backward (Rust core,
+`navinterp_core::filter`), aided by the fixes and by whatever else the recording says: zero
+velocity in the stances of a foot-mounted IMU and at rests (with zero angular rate), the
+non-holonomic constraint of a wheeled vehicle, fix velocities. It needs a gyroscope and an
+accelerometer — no magnetometer, no parallel board, and one fix is enough (dead reckoning from
+it, with a σ that grows honestly).
+
+Frames: body = the IMU's axes; navigation = the fixes' local ENU frame (Earth rate and normal
+gravity by latitude when the fixes are geodetic). Units SI throughout.
+
+The steps, in the order `fit` makes them:
+1. level from the first half second's specific force; the gyro bias from the first rest if the
+   recording starts still;
+2. heading: the fixes decide it — twelve heading hypotheses 30° apart are run forward over the
+   first fixes and the most likely kept (log-likelihood of the fixes' innovations); where the fixes
+   cannot tell them apart the magnetometer (tilt-compensated) decides, else the note says the
+   heading is unobservable;
+3. the IMU-to-fix clock offset (dense fixes only): the most likely by a golden-section search;
+4. vehicles: a first smoothed pass gives the body-frame direction of travel, the second applies
+   the non-holonomic constraint along it;
+5. the smoothed pass, whose path, velocity, attitude, biases and σ make the Solution.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, fields, replace
+
+import numpy as np
+
+from ..errors import NavinterpError
+from ..model import Fixes, Recording
+from ..units import STANDARD_GRAVITY
+from .solution import Parameter, Solution
+
+# χ² quantiles (99.99 %) for 1, 2 and 3 rows: innovations beyond them are outliers
+GATE_9999 = (15.137, 18.421, 21.108)
+# position fixes rejected in a row after which the next is applied anyway: a filter that has gone
+# astray (a wrong heading hypothesis, a long outage) comes back to the fixes
+GATE_RELEASE = 4
+
+
+@dataclass(frozen=True)
+class ImuGrade:
+    """Noise and prior of an IMU class. Densities one-sided per axis; priors 1σ at turn-on.
+    The white-noise densities sit above the data sheets' (×3–10): they also carry what the
+    15-state model leaves out (scale factors, misalignment, vibration)."""
+
+    name: str
+    accel_noise: float  # m/s²/√Hz
+    gyro_noise: float  # rad/s/√Hz
+    accel_bias_walk: float  # m/s²/√s
+    gyro_bias_walk: float  # rad/s/√s
+    accel_bias_sigma: float  # m/s²
+    gyro_bias_sigma: float  # rad/s
+
+
+IMU_GRADES = {g.name: g for g in [
+    # phones, wearables, hobby boards (BMI160, MPU-6050: 150–400 µg/√Hz, 0.007–0.01 °/s/√Hz)
+    ImuGrade("consumer", 5e-3, 5e-4, 3e-4, 3e-5, 0.15, 0.01),
+    # industrial MEMS (ADIS, Xsens, the rtklib drive's IMU: 70 µg/√Hz, 0.0038 °/s/√Hz)
+    ImuGrade("industrial", 2e-3, 2e-4, 1e-4, 1e-5, 0.05, 0.003),
+    # the thesis's 2006 board: 10-bit ADC, analogue gyros with drifting offsets
+    ImuGrade("thesis", 0.03, 3e-3, 2e-3, 2e-4, 0.3, 0.03),
+]}
+
+
+@dataclass(frozen=True)
+class SmootherOptions:
+    """Options of the `smoother` method (SI units; σ are one standard deviation)."""
+
+    imu_grade: str = "auto"  # a name in IMU_GRADES; auto: thesis for the thesis board, else consumer
+    fix_sigma_m: float = 0.05  # for fixes that state none
+    fix_sigma_floor_m: float = 0.01  # no fix is trusted below this (antenna phase centre, sync)
+    zero_velocity: str = "auto"  # auto | stance | rest | off
+    zero_velocity_sigma_m_s: float = 0.02
+    zero_rate_sigma_rad_s: float = 0.002  # at rests
+    vehicle: str = "auto"  # auto | on | off: non-holonomic constraint
+    nonholonomic_sigma_m_s: float = 0.1
+    time_offset_s: float | str = "auto"  # auto: estimated when the fixes are dense (≥ 1 Hz), else 0
+    heading_deg: float | None = None  # initial heading (° counter-clockwise from east, ENU), if known
+    declination_deg: float = 0.0  # for a magnetometer heading
+    lever_arm_m: tuple[float, float, float] = (0.0, 0.0, 0.0)  # fix antenna from the IMU, body frame
+    epoch_interval_s: float = 0.05
+    gate: bool = True  # reject innovations beyond the 99.99 % χ² bound
+    smooth: bool = True  # False: the forward filter alone (real time)
+    extra: dict = field(default_factory=dict)
+
+
+def _grade(recording: Recording, name: str) -> ImuGrade:
+    if name == "auto":
+        fmt = str(recording.metadata.get("format", ""))
+        name = "thesis" if "board" in fmt else "consumer"
+    if name not in IMU_GRADES:
+        raise NavinterpError(f"smoother: unknown imu_grade {name!r}; grades are auto, {', '.join(IMU_GRADES)}")
+    return IMU_GRADES[name]
+
+
+def _local_latitude(fixes: Fixes) -> float | None:
+    o = fixes.geodetic_origin
+    return None if o is None else float(np.radians(o.lat0))
+
+
+@dataclass
+class _Prepared:
+    """What every pass shares."""
+
+    t: np.ndarray
+    gyro: np.ndarray
+    accel: np.ndarray
+    fix_t: np.ndarray
+    fix_position: np.ndarray
+    fix_sigma: np.ndarray
+    vel_t: np.ndarray
+    velocity: np.ndarray
+    velocity_sigma: np.ndarray
+    gravity: np.ndarray
+    earth_rate: np.ndarray
+    grade: ImuGrade
+    zero_velocity: np.ndarray | None
+    at_rest: np.ndarray | None
+    notes: list[str]
+
+
+def _rotation_zyx(yaw: float, pitch: float, roll: float) -> np.ndarray:
+    from scipy.spatial.transform import Rotation
+
+    return Rotation.from_euler("ZYX", [yaw, pitch, roll]).as_quat(scalar_first=True)
+
+
+def _level(accel: np.ndarray) -> tuple[float, float]:
+    """Roll and pitch (rad) from a mean specific force (body)."""
+    f = accel / np.linalg.norm(accel)
+    roll = float(np.arctan2(f[1], f[2]))
+    pitch = float(np.arctan2(-f[0], np.hypot(f[1], f[2])))
+    return roll, pitch
+
+
+class NavigationSmoother:
+    def __init__(self, options: SmootherOptions):
+        self.o = options
+
+    # -- preparation -----------------------------------------------------------------------
+    def _prepare(self, recording: Recording, fixes: Fixes) -> _Prepared:
+        from .stance import foot_mounted, stance_mask
+        from .stillness import still_mask
+
+        missing = [c for c in ("gyroscope", "accelerometer") if c not in recording]
+        if missing:
+            raise NavinterpError(f"smoother needs a gyroscope and an accelerometer; the recording has no "
+                                 f"{' and no '.join(missing)} channel")
+        if len(recording) < 2:
+            raise NavinterpError(f"smoother needs at least 2 samples, the recording has {len(recording)}")
+        o = self.o
+        if not (np.isfinite(o.fix_sigma_m) and o.fix_sigma_m > 0):
+            raise NavinterpError(f"smoother: fix_sigma_m must be finite and > 0, got {o.fix_sigma_m}")
+        notes: list[str] = []
+        t = recording.t
+        gyro = np.ascontiguousarray(recording["gyroscope"].data, dtype=np.float64)
+        accel = np.ascontiguousarray(recording["accelerometer"].data, dtype=np.float64)
+        for name, x in (("gyroscope", gyro), ("accelerometer", accel)):
+            bad = np.flatnonzero(~np.isfinite(x).all(axis=1))
+            if bad.size:
+                raise NavinterpError(f"smoother: the {name} is not finite at sample {bad[0]} (t = {t[bad[0]]:.6g} s; "
+                                     f"{bad.size} samples in all)")
+        known = np.isfinite(fixes.position).any(axis=1)
+        if not known.any():
+            raise NavinterpError("smoother needs at least 1 fix with a position; none has one")
+        sigma = np.where(np.isfinite(fixes.sigma), fixes.sigma, o.fix_sigma_m)
+        sigma = np.maximum(sigma, o.fix_sigma_floor_m)
+        if fixes.velocity is not None:
+            vk = np.isfinite(fixes.velocity).any(axis=1)
+            vs = fixes.velocity_sigma if fixes.velocity_sigma is not None else np.full((len(fixes), 3), np.nan)
+            vs = np.where(np.isfinite(vs) & (vs > 0), vs, 0.05)
+            vel_t, vel, vel_s = fixes.t[vk], fixes.velocity[vk], vs[vk]
+        else:
+            vel_t, vel, vel_s = np.zeros(0), np.zeros((0, 3)), np.zeros((0, 3))
+        lat = _local_latitude(fixes)
+        if lat is not None:
+            from .earth_model import earth_rate_enu, normal_gravity
+
+            g = normal_gravity(lat, fixes.geodetic_origin.h0)
+            gravity, earth = np.array([0.0, 0.0, -g]), earth_rate_enu(lat)
+            notes.append(f"normal gravity {g:.5f} m/s² and Earth rate at latitude {np.degrees(lat):.4f}°")
+        else:
+            gravity, earth = np.array([0.0, 0.0, -STANDARD_GRAVITY]), np.zeros(3)
+        zv = o.zero_velocity
+        if zv not in ("auto", "stance", "rest", "off"):
+            raise NavinterpError(f"smoother: zero_velocity must be auto, stance, rest or off, got {zv!r}")
+        confirm = zv == "auto"
+        if zv == "auto":
+            zv = "stance" if foot_mounted(recording) else "rest"
+        zero_velocity = at_rest = None
+        if zv == "stance":
+            zero_velocity = stance_mask(recording)
+            at_rest = still_mask(recording) & zero_velocity
+            notes.append(f"zero velocity in the stances of a foot-mounted IMU (SHOE detector): "
+                         f"{np.mean(zero_velocity):.0%} of the samples")
+        elif zv == "rest":
+            from .stillness import walking
+
+            at_rest, how = still_mask(recording), "as detected, zero_velocity='rest'"
+            if confirm:
+                at_rest, how = self._rests_the_fixes_allow(t, at_rest, fixes, walking(recording))
+            zero_velocity = at_rest
+            if at_rest.any():
+                notes.append(f"zero velocity and zero angular rate at rests ({how}): "
+                             f"{np.sum(at_rest) / len(t):.0%} of the samples")
+        if at_rest is not None:
+            # zero angular rate only where the board does not turn (a walker turning on the spot has
+            # zero velocity, not zero rate)
+            at_rest = at_rest & (np.linalg.norm(gyro - np.median(gyro, axis=0), axis=1) < 0.05)
+        return _Prepared(t, gyro, accel, fixes.t.copy(), np.ascontiguousarray(fixes.position), np.ascontiguousarray(sigma), vel_t, np.ascontiguousarray(vel),
+                         np.ascontiguousarray(vel_s), gravity, earth, _grade(recording, o.imu_grade),
+                         zero_velocity, at_rest, notes)
+
+    @staticmethod
+    def _rests_the_fixes_allow(t: np.ndarray, still: np.ndarray, fixes: Fixes, walker: bool) -> tuple[np.ndarray, str]:
+        """A steady IMU is not always at rest: a car rolling smoothly looks still to the sensors.
+        So a sensor-detected rest counts only where something confirms it:
+        - dense fixes (median spacing ≤ 1 s): the two fixes around it, less than 2 s apart, agree
+          (less than 0.3 m/s between them) — never inside a gap of the fixes;
+        - a walker (steps in the accelerometer, `stillness.walking`): a steady sensor in the hand
+          is a person standing, unless two fixes less than 2 s apart show motion;
+        - otherwise none (a vehicle accelerating smoothly looks as still as one parked): ask for
+          them with zero_velocity="rest"."""
+        if not still.any():
+            return still, ""
+        if len(fixes) >= 2:
+            p = fixes.position[:, :2]
+            dt = np.diff(fixes.t)
+            ok = np.isfinite(p).all(axis=1)
+            speed = np.linalg.norm(np.diff(p, axis=0), axis=1) / dt
+            close = (dt < 2.0) & ok[1:] & ok[:-1]
+            i = np.searchsorted(fixes.t, t, side="right") - 1  # the fix pair (i, i + 1) around each sample
+            inside = (i >= 0) & (i < len(fixes) - 1)
+            pair = np.clip(i, 0, len(dt) - 1)
+            if np.median(dt) <= 1.0:
+                return still & inside & close[pair] & (speed[pair] < 0.3), "confirmed by the dense fixes"
+            if walker:
+                return still & ~(inside & close[pair] & (speed[pair] > 0.5)), "a walker standing"
+        elif walker:
+            return still, "a walker standing"
+        return np.zeros_like(still), ""
+
+    # -- one pass ----------------------------------------------------------------------------
+    def _initial(self, prep: _Prepared, yaw: float, fixes: Fixes):
+        t = prep.t
+        head = t <= t[0] + 0.5
+        roll, pitch = _level(prep.accel[head].mean(axis=0))
+        q0 = _rotation_zyx(yaw, pitch, roll)
+        g = prep.grade
+        gyro_bias = np.zeros(3)
+        start_rest = prep.at_rest is not None and bool(prep.at_rest[: max(2, int(head.sum()))].all())
+        if start_rest:
+            gyro_bias = prep.gyro[head].mean(axis=0)
+        known = np.flatnonzero(np.isfinite(fixes.position).any(axis=1))
+        first = known[0]
+        p0 = np.where(np.isfinite(fixes.position[first]), fixes.position[first], 0.0)
+        gap = max(0.0, float(fixes.t[first] - t[0]))
+        sp = np.where(np.isfinite(fixes.position[first]), np.maximum(prep.fix_sigma[first], 0.01) + 30.0 * gap, 1e3)
+        sv = 0.05 if start_rest else 10.0
+        sigma0 = np.concatenate([sp, [sv] * 3, [0.03, 0.03, np.pi], [g.accel_bias_sigma] * 3,
+                                 [g.gyro_bias_sigma * (0.1 if start_rest else 1.0)] * 3])
+        return q0, p0, gyro_bias, sigma0
+
+    def _run(self, prep: _Prepared, fixes: Fixes, yaw: float, yaw_sigma: float, time_offset: float, *,
+             smooth: bool, forward: bool = False, nonholonomic: np.ndarray | None = None,
+             vehicle_axes: np.ndarray | None = None, end: int | None = None, gate: bool | None = None) -> dict:
+        from .. import _core
+
+        o = self.o
+        q0, p0, gyro_bias, sigma0 = self._initial(prep, yaw, fixes)
+        sigma0[8] = yaw_sigma
+        sl = slice(0, end)
+        g = prep.grade
+        mask = (lambda m: None if m is None else np.ascontiguousarray(m[sl]))
+        return _core.navigation_filter(
+            prep.t[sl], prep.gyro[sl], prep.accel[sl], prep.fix_t, prep.fix_position, prep.fix_sigma,
+            prep.vel_t, prep.velocity, prep.velocity_sigma, list(q0), [0.0, 0.0, 0.0], list(p0),
+            [0.0, 0.0, 0.0], list(gyro_bias), list(sigma0),
+            zero_velocity=mask(prep.zero_velocity), at_rest=mask(prep.at_rest), nonholonomic=mask(nonholonomic),
+            gravity=list(prep.gravity), earth_rate=list(prep.earth_rate),
+            noise=[g.accel_noise, g.gyro_noise, g.accel_bias_walk, g.gyro_bias_walk],
+            epoch_interval=o.epoch_interval_s, lever_arm=list(o.lever_arm_m), time_offset=time_offset,
+            gate=list(GATE_9999) if (o.gate if gate is None else gate) else [np.inf] * 3, gate_release=GATE_RELEASE, zero_velocity_sigma=o.zero_velocity_sigma_m_s,
+            zero_rate_sigma=o.zero_rate_sigma_rad_s, nonholonomic_sigma=o.nonholonomic_sigma_m_s,
+            vehicle_axes=None if vehicle_axes is None else np.ascontiguousarray(vehicle_axes),
+            smooth=smooth, forward_output=forward)
+
+    # -- heading, clock offset, vehicle axes ---------------------------------------------------
+    def _choose_heading(self, prep: _Prepared, recording: Recording, fixes: Fixes) -> tuple[float, float, str]:
+        o = self.o
+        if o.heading_deg is not None:
+            return float(np.radians(o.heading_deg)), np.radians(2.0), f"initial heading {o.heading_deg:g}° as given"
+        t = prep.t
+        # the hypotheses over the first fixes that show motion: until 15 s after the first fix 20 m
+        # or more from the first (at least 60 s after the first fix, or to its 10th)
+        inside = (fixes.t >= t[0]) & (fixes.t <= t[-1]) & np.isfinite(fixes.position[:, :2]).all(axis=1)
+        ft, fp = fixes.t[inside], fixes.position[inside, :2]
+        if len(ft) == 0:
+            stop = t[-1]
+        else:
+            far = np.flatnonzero(np.linalg.norm(fp - fp[0], axis=1) > 20.0)
+            stop = max(ft[0] + 60.0, ft[min(9, len(ft) - 1)], ft[far[0]] + 15.0 if far.size else t[-1])
+            stop = min(stop, t[-1])
+        end = int(np.searchsorted(t, stop, side="right"))
+        def likelihood(yaw: float, sigma: float) -> float:
+            # ungated: a gate would cap the far-off hypotheses' misfit and make them look alike
+            return self._run(prep, fixes, yaw, sigma, 0.0, smooth=False, end=end, gate=False)["log_likelihood"]
+
+        yaws = np.radians(np.arange(0.0, 360.0, 30.0))
+        ll = np.array([likelihood(y, np.radians(15.0)) for y in yaws])
+        best = int(np.argmax(ll))
+        second = np.max(np.delete(ll, best))
+        if ll[best] - second > 3.0:
+            # refine: 5° steps within ±15° of the best hypothesis
+            fine = yaws[best] + np.radians(np.arange(-15.0, 16.0, 5.0))
+            fl = np.array([likelihood(y, np.radians(5.0)) for y in fine])
+            yaw = float(np.mod(fine[int(np.argmax(fl))], 2 * np.pi))
+            return yaw, np.radians(5.0), (
+                f"initial heading {np.degrees(yaw):.0f}° (ENU, from east): the most likely of 12 hypotheses 30° apart "
+                f"over the first {stop - t[0]:.0f} s (log-likelihood {ll[best] - second:.1f} above the next), refined "
+                "in 5° steps")
+        if "magnetometer" in recording:
+            from ..attitude.tilt import triad
+
+            head = t <= t[0] + 0.5
+            q = triad(prep.accel[head].mean(axis=0)[None], recording["magnetometer"].data[head].mean(axis=0)[None],
+                      o.declination_deg)[0]
+            from scipy.spatial.transform import Rotation
+
+            yaw = float(Rotation.from_quat(q, scalar_first=True).as_euler("ZYX")[0])
+            return yaw, np.radians(10.0), (f"initial heading {np.degrees(yaw):.0f}° from the magnetometer (the fixes "
+                                           "cannot tell the heading hypotheses apart)")
+        return 0.0, np.pi, ("warning: the initial heading is unobservable — no magnetometer, and the fixes cannot tell "
+                            "headings apart (give heading_deg, or fixes at distinct places): the path's orientation "
+                            "about the first fix is arbitrary and its σ says so")
+
+    def _time_offset(self, prep: _Prepared, fixes: Fixes, yaw: float, yaw_sigma: float) -> tuple[float, str | None]:
+        o = self.o
+        if o.time_offset_s != "auto":
+            return float(o.time_offset_s), None
+        inside = fixes.t[(fixes.t >= prep.t[0]) & (fixes.t <= prep.t[-1])]
+        if len(inside) < 20 or np.median(np.diff(inside)) > 1.0:
+            return 0.0, None
+
+        def cost(dt: float) -> float:
+            return -self._run(prep, fixes, yaw, yaw_sigma, dt, smooth=False)["log_likelihood"]
+
+        from scipy.optimize import minimize_scalar
+
+        res = minimize_scalar(cost, bounds=(-0.5, 0.5), method="bounded", options={"xatol": 2e-3})
+        base = cost(0.0)
+        if not (res.fun < base - 2.0):
+            return 0.0, "IMU-to-fix clock offset: none found more likely than 0 s"
+        return float(res.x), (f"IMU-to-fix clock offset estimated {res.x * 1000:+.0f} ms (fixes applied at IMU time "
+                              f"t − offset; log-likelihood {base - res.fun:.0f} above 0 s)")
+
+    @staticmethod
+    def _vehicle_axes(out: dict, accel: np.ndarray, moving: np.ndarray) -> np.ndarray:
+        """Rows forward, lateral, vertical of the vehicle in the body frame: forward the mean
+        body-frame direction of travel, vertical the mean specific force's direction."""
+        from scipy.spatial.transform import Rotation
+
+        r = Rotation.from_quat(out["quaternion"][moving], scalar_first=True)
+        vb = r.inv().apply(out["velocity"][moving])
+        fwd = (vb / np.linalg.norm(vb, axis=1, keepdims=True)).mean(axis=0)
+        up = accel[moving].mean(axis=0)
+        up /= np.linalg.norm(up)
+        fwd -= up * (fwd @ up)
+        fwd /= np.linalg.norm(fwd)
+        return np.array([fwd, np.cross(up, fwd), up])
+
+    # -- the method ------------------------------------------------------------------------------
+    def fit(self, recording: Recording, fixes: Fixes) -> Solution:
+        o = self.o
+        prep = self._prepare(recording, fixes)
+        notes = prep.notes
+        yaw, yaw_sigma, why = self._choose_heading(prep, recording, fixes)
+        notes.append(why)
+        offset, why = self._time_offset(prep, fixes, yaw, yaw_sigma)
+        if why:
+            notes.append(why)
+        vehicle_axes = nonholonomic = None
+        vehicle = o.vehicle
+        if vehicle not in ("auto", "on", "off"):
+            raise NavinterpError(f"smoother: vehicle must be auto, on or off, got {vehicle!r}")
+        if vehicle != "off":
+            first = self._run(prep, fixes, yaw, yaw_sigma, offset, smooth=True)
+            speed = np.linalg.norm(first["velocity"][:, :2], axis=1)
+            moving = speed > 3.0
+            from .stance import foot_mounted
+            from .stillness import walking
+
+            # a vehicle: faster than 3 m/s a fifth of the time, and no steps, no foot swings
+            is_vehicle = vehicle == "on" or (np.mean(moving) > 0.2 and not walking(recording)
+                                             and not foot_mounted(recording))
+            if is_vehicle and moving.sum() > 10:
+                vehicle_axes = self._vehicle_axes(first, prep.accel, moving)
+                nonholonomic = speed > 1.0
+                notes.append("non-holonomic constraint (no sideways or vertical velocity) while faster than 1 m/s, "
+                             f"vehicle forward axis in the body frame {np.round(vehicle_axes[0], 3).tolist()} from "
+                             "the first pass")
+        out = self._run(prep, fixes, yaw, yaw_sigma, offset, smooth=o.smooth, forward=True,
+                        nonholonomic=nonholonomic, vehicle_axes=vehicle_axes)
+        return self._solution(recording, fixes, prep, out, offset, vehicle_axes, notes)
+
+    def _solution(self, recording, fixes, prep, out, offset, vehicle_axes, notes) -> Solution:
+        o = self.o
+        t = recording.t
+        pos = out["position"]
+        sig = out["position_sigma"]
+        has_z = np.isfinite(fixes.position[:, 2]).any()
+        if not has_z:
+            pos = pos.copy()
+            sig = sig.copy()
+            pos[:, 2] = np.nan
+            sig[:, 2] = np.nan
+        rep = out["fixes"]
+        rejected = np.flatnonzero((rep["sample"] >= 0) & (rep["rows"] > 0) & ~rep["accepted"])
+        outside = np.flatnonzero(rep["sample"] < 0)
+        if rejected.size:
+            notes.append(f"{rejected.size} fixes rejected by the innovation gate (99.99 % χ²): "
+                         + ", ".join(f"t = {fixes.t[i]:.3f} s (NIS {rep['nis'][i]:.0f})" for i in rejected[:5])
+                         + (" …" if rejected.size > 5 else ""))
+        if outside.size:
+            notes.append(f"{outside.size} fixes lie outside the recording and were not used")
+        for name in ("zero_velocity", "zero_rate", "nonholonomic"):
+            c = out[name]
+            if c["rejected"]:
+                notes.append(f"{name.replace('_', ' ')}: {c['rejected']} of {c['applied'] + c['rejected']} updates "
+                             "rejected by the gate")
+        # fix times at IMU time: t − offset
+        sol_t = t
+        at = fixes.t - offset
+        residuals = np.full((len(fixes), 3), np.nan)
+        for a in range(3):
+            residuals[:, a] = fixes.position[:, a] - np.interp(at, sol_t, pos[:, a], left=np.nan, right=np.nan)
+        acc_rows = rep["accepted"] & (rep["rows"] > 0)
+        nis = rep["nis"][acc_rows]
+        dof = rep["rows"][acc_rows]
+        es = out["epoch_sigma"]
+        prior = prep.grade
+        params = {}
+        for i, ax in enumerate("xyz"):
+            for kind, col, unit, prior_sigma in (("accel_bias", out["epoch_accel_bias"], "m/s^2", prior.accel_bias_sigma),
+                                                 ("gyro_bias", out["epoch_gyro_bias"], "rad/s", prior.gyro_bias_sigma)):
+                j = (9 if kind == "accel_bias" else 12) + i
+                s = float(es[0, j])
+                info = float(np.clip(1.0 - (s / prior_sigma) ** 2, 0.0, 1.0))
+                params[f"{kind}_{ax}"] = Parameter(
+                    f"{kind}_{ax}", float(col[0, i]), s, unit, "fixes+prior", 0.0, prior_sigma, info,
+                    f"{'accelerometer' if kind == 'accel_bias' else 'gyro'} bias at the start, body {ax} (smoothed)")
+        meta = {
+            "forward_position": out["forward_position"], "forward_position_sigma": out["forward_position_sigma"],
+            "epoch_t": out["epoch_t"], "epoch_sigma": es, "accel_bias": out["epoch_accel_bias"],
+            "gyro_bias": out["epoch_gyro_bias"], "fix_nis": rep["nis"], "fix_accepted": rep["accepted"],
+            "fix_innovation": rep["innovation"], "time_offset_s": offset, "imu_grade": prep.grade.name,
+            "nis_per_row": float(nis.sum() / dof.sum()) if dof.sum() else float("nan"),
+            "zero_velocity_updates": out["zero_velocity"]["applied"], "nonholonomic_updates":
+            out["nonholonomic"]["applied"], "log_likelihood": out["log_likelihood"],
+        }
+        if vehicle_axes is not None:
+            meta["vehicle_axes"] = vehicle_axes
+        if offset:
+            notes.append("path samples are at IMU time; the fixes' clock is t + offset")
+        if np.isfinite(meta["nis_per_row"]):
+            notes.append(f"fix innovations: NIS per row {meta['nis_per_row']:.2f} (1 expected for consistent σ)")
+        return Solution(method="smoother", t=t, position=pos, position_sigma=sig, fixes=fixes, residuals=residuals,
+                        parameters=params, velocity=out["velocity"], attitude=out["quaternion"],
+                        frame_name=fixes.frame_name, notes=notes, metadata=meta)
+
+
+def options_from(**options) -> SmootherOptions:
+    """SmootherOptions from keyword options, unknown names an error that lists the valid ones."""
+    valid = {f.name for f in fields(SmootherOptions)} - {"extra"}
+    unknown = sorted(set(options) - valid)
+    if unknown:
+        raise NavinterpError(f"smoother: unknown option(s) {', '.join(unknown)}; its options are {', '.join(sorted(valid))}")
+    if "lever_arm_m" in options:
+        options["lever_arm_m"] = tuple(float(v) for v in options["lever_arm_m"])
+    return replace(SmootherOptions(), **options)
