@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import sys
 from pathlib import Path
 
@@ -41,14 +42,63 @@ def _unit_pairs(ctx, param, values):
     return out or None
 
 
+# the smallest standard deviation of a position taken seriously: below it the least-squares weights
+# (1/sigma^2) overflow the conditioning of every fit
+MIN_SIGMA_M = 1e-6
+
+
+def check_sigma(value: float | None, name: str) -> float | None:
+    """A standard deviation option: finite, > 0 and not absurdly small (>= 1e-6 m)."""
+    if value is None:
+        return None
+    if not (math.isfinite(value) and value >= MIN_SIGMA_M):
+        raise click.BadParameter(f"{value!r} m: a standard deviation must be finite and at least {MIN_SIGMA_M:g} m",
+                                 param_hint=name)
+    return value
+
+
+def _finite_positive(limit: float, unit: str):
+    """A click callback for a positive finite option up to `limit`."""
+
+    def check(ctx, param, value):
+        if value is not None and not (math.isfinite(value) and 0 < value <= limit):
+            raise click.BadParameter(f"{value!r} {unit}: must be a finite number > 0 and at most {limit:g} {unit}",
+                                     ctx=ctx, param=param)
+        return value
+
+    return check
+
+
+MAX_RATE_HZ = 1e6          # no inertial logger samples faster
+MAX_DURATION_S = 1e8       # three years
+
+
+def parse_origin_option(text: str | None):
+    """`--origin LAT,LON[,H]` as a LocalFrame (degrees in range, finite height), or None."""
+    from .model import LocalFrame
+
+    if text is None:
+        return None
+    try:
+        parts = [float(v) for v in text.split(",")]
+        if len(parts) not in (2, 3) or any("_" in v for v in text.split(",")):
+            raise ValueError
+    except ValueError:
+        raise click.BadParameter(f"{text!r} is not LAT,LON or LAT,LON,H", param_hint="--origin") from None
+    try:
+        return LocalFrame(*parts)
+    except NavinterpError as e:
+        raise click.BadParameter(str(e), param_hint="--origin") from None
+
+
 def reader_options(fn):
     """Options shared by every command that reads a recording."""
     opts = [
         click.option("--format", "fmt", type=click.Choice(sorted(FORMATS)), default=None,
                      help="Input format (default: detected from the file's content)."),
-        click.option("--rate", type=float, default=None,
+        click.option("--rate", type=float, default=None, callback=_finite_positive(MAX_RATE_HZ, "Hz"),
                      help="Sample rate in Hz, for logs without time stamps (board log)."),
-        click.option("--duration", type=float, default=None,
+        click.option("--duration", type=float, default=None, callback=_finite_positive(MAX_DURATION_S, "s"),
                      help="Recording duration in s, for logs without time stamps: dt = duration / samples."),
         click.option("--board", type=click.Path(dir_okay=False, path_type=Path), default=None,
                      help="Board description TOML (default: the thesis board)."),
@@ -172,13 +222,19 @@ def info(file, fmt, **reader_opts):
 def convert(file, output, fixes_output, fmt, **reader_opts):
     """Convert a recording to the generic CSV or Parquet format (SI units, raw counts beside)."""
     from .export import write_fixes, write_recording
+    from .export.atomic import check_output_file
 
+    for target in (output, fixes_output):
+        if target is not None:
+            check_output_file(target)  # before the reading, not after
+    if fixes_output is not None and fixes_output.resolve() == output.resolve():
+        raise click.BadParameter(f"{fixes_output} is also the -o file", param_hint="--fixes-output")
     ds = load(file, fmt, **reader_opts)
+    if fixes_output is not None and ds.fixes is None:
+        raise click.UsageError(f"{file} holds no fixes to write (--fixes-output)")
     write_recording(ds.recording, output)
     click.echo(f"wrote {output}: {len(ds.recording)} samples, {len(ds.recording.channels)} channels")
     if fixes_output is not None:
-        if ds.fixes is None:
-            raise click.UsageError(f"{file} holds no fixes to write")
         write_fixes(ds.fixes, fixes_output)
         click.echo(f"wrote {fixes_output}: {len(ds.fixes)} fixes")
 
@@ -198,18 +254,33 @@ from .sim.cli import simulate  # noqa: E402
 main.add_command(simulate)
 
 
+def error_line(e: BaseException) -> str:
+    """The one line an input error ends in: `navinterp: error: FILE[, line L, field F]: reason`."""
+    if isinstance(e, click.ClickException):
+        text = e.format_message()
+    elif isinstance(e, OSError):
+        name = e.filename if e.filename is not None else "?"
+        text = f"{name}: {e.strerror or e}"
+    else:
+        text = str(e)
+    return "navinterp: error: " + " ".join(text.split())
+
+
 def run(argv: list[str] | None = None) -> int:
-    """Entry point that turns navinterp's input errors into a one-line message and exit code 2."""
+    """Entry point: navinterp's input errors, the OS errors a user can cause (a missing folder, no
+    permission, a full disk) and usage errors end in one line naming the file or option, exit code 2."""
     try:
         main(args=argv, standalone_mode=False)
-    except NavinterpError as e:
-        click.echo(f"navinterp: error: {e}", err=True)
+    except (NavinterpError, OSError, click.UsageError, click.BadParameter, click.FileError) as e:
+        click.echo(error_line(e), err=True)
         return 2
     except click.exceptions.Abort:
         click.echo("aborted", err=True)
         return 1
+    except click.exceptions.Exit as e:
+        return e.exit_code
     except click.ClickException as e:
-        e.show()
+        click.echo(error_line(e), err=True)
         return e.exit_code
     return 0
 

@@ -9,6 +9,7 @@ is the absolute time of t = 0.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -170,6 +171,15 @@ class LocalFrame:
     lat0: float
     lon0: float
     h0: float = 0.0
+
+    def __post_init__(self) -> None:
+        # no silent wrap-around: latitude 100 is not 80, longitude 200 not -160
+        if not (math.isfinite(self.lat0) and -90.0 <= self.lat0 <= 90.0):
+            raise NavinterpError(f"origin latitude {self.lat0!r} deg is not a latitude (-90 .. 90)")
+        if not (math.isfinite(self.lon0) and -180.0 <= self.lon0 <= 180.0):
+            raise NavinterpError(f"origin longitude {self.lon0!r} deg is not a longitude (-180 .. 180)")
+        if not math.isfinite(self.h0):
+            raise NavinterpError(f"origin height {self.h0!r} m is not a finite number")
 
     def to_enu(self, lat: np.ndarray, lon: np.ndarray, h: np.ndarray) -> np.ndarray:
         import pymap3d  # well-kept geodesy: WGS-84 geodetic -> ENU via ECEF

@@ -70,7 +70,8 @@ def test_run_writes_the_path_and_the_report(tmp_path, capsys):
 def test_run_refuses_too_few_fixes_naming_them(tmp_path, capsys):
     fx = tmp_path / "fixes.csv"
     fx.write_text("t[s],x[m],y[m],z[m],sigma[m]\n0.5,0,0,0,0.1\n30,1,1,0,0.1\n")
-    assert run(["run", str(EXAMPLE), "--fixes", str(fx), "--method", "parallel-double", "-o", str(tmp_path)]) == 2
+    assert run(["run", str(EXAMPLE), "--fixes", str(fx), "--method", "parallel-double", "-o",
+                str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err
     # the phone walk does not start at rest: start velocity unknown too, so 4 times are needed
     assert "needs fixes at 4 or more distinct times" in err and "axis x has 2 (0.5 s, 30 s): add 2 more" in err

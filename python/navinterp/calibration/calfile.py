@@ -64,7 +64,9 @@ def write(doc: dict[str, Any], path: str | Path) -> None:
     p = Path(path)
     text = tomli_w.dumps(doc)
     BoardDescription.from_toml_text(text, str(p))
-    p.write_text(text, encoding="utf-8")
+    from ..export.atomic import write_text
+
+    write_text(p, text)
 
 
 def read_calibration(path: str | Path) -> dict[str, dict[str, Any]]:

@@ -7,7 +7,7 @@ from pathlib import Path
 import click
 import numpy as np
 
-from ..cli import load, reader_options
+from ..cli import check_sigma, load, parse_origin_option, reader_options
 from .methods import METHODS
 
 
@@ -18,32 +18,30 @@ from .methods import METHODS
                    "Default: the fixes the recording's own format holds (waypoints, GPS).")
 @click.option("--method", type=click.Choice(["auto", *sorted(METHODS)]), default="auto", show_default=True,
               help="Interpolation method; auto picks the best the data supports and says why.")
-@click.option("--fix-sigma", type=float, default=None,
+@click.option("--fix-sigma", type=float, default=None, callback=lambda c, p, v: check_sigma(v, "--fix-sigma"),
               help="Standard deviation (m) of fixes that state none (default 0.05 m).")
 @click.option("-o", "--output", type=click.Path(file_okay=False, path_type=Path), required=True,
               help="Output folder: path.csv (t[s],x[m],y[m],z[m], velocity m/s, sigma m), residuals, calibration.")
 @click.option("--report", "make_report", is_flag=True, help="Also write report.html (self-contained, offline).")
+@click.option("--overwrite", is_flag=True, help="Write into an output folder that holds files other than a "
+              "previous navinterp output set (those of the same names are replaced).")
 @click.option("--origin", default=None, metavar="LAT,LON[,H]",
               help="Geodetic origin (degrees, m) of local ENU fixes, for path.geojson and path.gpx; fixes "
                    "given as latitude/longitude carry their own.")
 @reader_options
-def run_command(recording, fixes_path, method, fix_sigma, output, make_report, origin, fmt, **reader_opts):
+def run_command(recording, fixes_path, method, fix_sigma, output, make_report, overwrite, origin, fmt,
+                **reader_opts):
     """Reconstruct the path between the fixes with the sensor calibration solved from them, and
     carry it past the last fix. Positions in m in the fixes' frame (ENU unless they say otherwise)."""
     from .. import read_fixes
-    from ..export import write_solution
-    from ..model import LocalFrame
+    from ..export import write_solution_files
+    from ..export.manifest import OutputSet
+    from ..export.results import SOLUTION_FILES
     from .methods import interpolate
 
-    if origin is not None:
-        try:
-            parts = [float(v) for v in origin.split(",")]
-            if len(parts) not in (2, 3):
-                raise ValueError
-        except ValueError:
-            raise click.BadParameter(f"{origin!r} is not LAT,LON or LAT,LON,H", param_hint="--origin") from None
-        origin = LocalFrame(*parts)
-
+    origin = parse_origin_option(origin)
+    inputs = [("recording", recording)] + ([("fixes", fixes_path)] if fixes_path is not None else [])
+    out = OutputSet(output, command="run", inputs=inputs, names=SOLUTION_FILES, overwrite=overwrite)
     ds = load(recording, fmt, **reader_opts)
     if fixes_path is not None:
         fixes = read_fixes(fixes_path, recording=ds.recording)
@@ -66,12 +64,14 @@ def run_command(recording, fixes_path, method, fix_sigma, output, make_report, o
 
         history = DoubleIntegration(sol.method, Options(**options)).ongoing(ds.recording, fixes, attitude=sol.attitude)
         sol.metadata["parameter_history"] = parameter_history(history, np.array(sol.metadata["center_m_s2"]))
-    written = write_solution(sol, output, origin=origin)
-    click.echo(sol.summary())
-    if make_report:
-        from ..report import write_report
+    with out:
+        written = write_solution_files(sol, out, origin=origin)
+        if make_report:
+            from ..report import write_report
 
-        written.append(write_report(sol, output / "report.html", recording=ds.recording,
-                                    reference=ds.reference))
+            written.append(write_report(sol, out.file("report.html"), recording=ds.recording,
+                                        reference=ds.reference))
+    click.echo(sol.summary())
     for p in written:
         click.echo(f"wrote {p}")
+    click.echo(f"wrote {output / 'manifest.json'} (the set's files with their SHA-256)")

@@ -124,6 +124,13 @@ def _write_csv(path: Path, meta: dict[str, str], headers: list[str], columns: li
     """`# key: value` lines, the header, then the rows: numbers at round-trip precision (shortest
     text that reads back as the same float64), NaN as an empty field. All-numeric tables are
     written by Arrow's CSV writer (a 10⁷-row path in seconds), others value by value."""
+    from .atomic import atomic_write
+
+    with atomic_write(path) as tmp:
+        _write_csv_to(tmp, meta, headers, columns)
+
+
+def _write_csv_to(path: Path, meta: dict[str, str], headers: list[str], columns: list[np.ndarray]) -> None:
     numeric = all(np.asarray(c).dtype.kind in "fiub" for c in columns)
     with open(path, "w", encoding="utf-8", newline="\n") as f:
         for k, v in meta.items():
@@ -155,7 +162,10 @@ def _write_parquet(path: Path, meta: dict[str, str], cols: list[_Column]) -> Non
         arrays.append(arr)
     schema = pa.schema(fields, metadata={k: v for k, v in meta.items()})
     # float columns gain nothing from dictionary encoding, which costs 3x the write time
-    pq.write_table(pa.Table.from_arrays(arrays, schema=schema), path, use_dictionary=False)
+    from .atomic import atomic_write
+
+    with atomic_write(path) as tmp:
+        pq.write_table(pa.Table.from_arrays(arrays, schema=schema), tmp, use_dictionary=False)
 
 
 def write_fixes(fixes: Fixes, path: str | Path) -> Path:
@@ -195,7 +205,7 @@ def write_fixes(fixes: Fixes, path: str | Path) -> Path:
 from .calibration import read_calibration, write_calibration  # noqa: E402
 from .geo import write_geojson, write_gpx  # noqa: E402
 from .path import read_path, read_residuals, write_path, write_residuals  # noqa: E402
-from .results import read_solution, write_solution  # noqa: E402
+from .results import read_solution, write_solution, write_solution_files  # noqa: E402
 
 __all__ += ["read_calibration", "read_path", "read_residuals", "read_solution", "write_calibration",
-            "write_geojson", "write_gpx", "write_path", "write_residuals", "write_solution"]
+            "write_geojson", "write_gpx", "write_path", "write_residuals", "write_solution", "write_solution_files"]

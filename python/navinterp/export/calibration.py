@@ -29,6 +29,11 @@ import numpy as np
 from .. import __version__
 from ..errors import NavinterpError
 from ..estimate.solution import Parameter, Solution
+from .atomic import write_text
+
+# metadata that differs between identical runs (timings): kept on the Solution for benchmarks, never
+# written, so that identical inputs give byte-identical files
+LOG_ONLY = frozenset({"iterations_s"})
 
 _NONFINITE = {"NaN": math.nan, "Infinity": math.inf, "-Infinity": -math.inf}
 
@@ -44,7 +49,8 @@ def calibration_dict(solution: Solution) -> dict[str, Any]:
         if p.prior_sigma is not None:
             d["prior_sigma"] = float(p.prior_sigma)
         params[name] = d
-    fit = {k: _plain_scalar(v) for k, v in solution.metadata.items() if _plain_scalar(v) is not None}
+    fit = {k: _plain_scalar(v) for k, v in solution.metadata.items()
+           if _plain_scalar(v) is not None and k not in LOG_ONLY}
     out: dict[str, Any] = {
         "content": "navinterp calibration",
         "navinterp_version": __version__,
@@ -111,13 +117,13 @@ def write_calibration(solution: Solution, path: str | Path) -> Path:
     d = calibration_dict(solution)
     suffix = path.suffix.lower()
     if suffix == ".json":
-        path.write_text(json.dumps(_encode(d), indent=2, allow_nan=False) + "\n", encoding="utf-8")
+        write_text(path, json.dumps(_encode(d), indent=2, allow_nan=False) + "\n")
     elif suffix == ".toml":
         import tomli_w
 
         header = ("# navinterp calibration: value and sigma (one standard deviation) in `unit`; source = what "
                   "determined it (fixes, prior, fixes+prior)\n")
-        path.write_text(header + tomli_w.dumps(d), encoding="utf-8")
+        write_text(path, header + tomli_w.dumps(d))
     else:
         raise NavinterpError(f"{path}: cannot tell the output format from {path.suffix!r}; use .json or .toml")
     return path
@@ -127,13 +133,21 @@ def read_calibration(path: str | Path) -> dict[str, Any]:
     """Read a calibration file (.json or .toml) back into the dictionary `calibration_dict` gives."""
     path = Path(path)
     suffix = path.suffix.lower()
-    text = path.read_text(encoding="utf-8")
-    if suffix == ".json":
-        return _decode(json.loads(text))
-    if suffix == ".toml":
-        try:
-            import tomllib
-        except ModuleNotFoundError:  # Python 3.10
-            import tomli as tomllib
-        return tomllib.loads(text)
-    raise NavinterpError(f"{path}: not a .json or .toml calibration file")
+    if suffix not in (".json", ".toml"):
+        raise NavinterpError(f"{path}: not a .json or .toml calibration file")
+    try:
+        text = path.read_text(encoding="utf-8")
+        if suffix == ".json":
+            d = _decode(json.loads(text))
+        else:
+            try:
+                import tomllib
+            except ModuleNotFoundError:  # Python 3.10
+                import tomli as tomllib
+            d = tomllib.loads(text)
+    except (UnicodeDecodeError, ValueError) as e:  # JSONDecodeError and TOMLDecodeError are ValueErrors
+        raise NavinterpError(f"{path}: not a readable calibration file ({e})") from None
+    if not isinstance(d, dict) or d.get("content") != "navinterp calibration" or not isinstance(
+            d.get("parameters", {}), dict):
+        raise NavinterpError(f"{path}: not a navinterp calibration file (content = 'navinterp calibration')")
+    return d

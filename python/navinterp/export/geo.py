@@ -84,7 +84,9 @@ def geojson_dict(solution: Solution, origin: LocalFrame | None = None) -> dict[s
 def write_geojson(solution: Solution, path: str | Path, origin: LocalFrame | None = None) -> Path:
     """Write the path (LineString) and the fixes (Points) as GeoJSON. Returns the path."""
     path = Path(path)
-    path.write_text(json.dumps(geojson_dict(solution, origin), allow_nan=False) + "\n", encoding="utf-8")
+    from .atomic import write_text
+
+    write_text(path, json.dumps(geojson_dict(solution, origin), allow_nan=False) + "\n")
     return path
 
 
@@ -145,7 +147,10 @@ def write_gpx(solution: Solution, path: str | Path, origin: LocalFrame | None = 
         p = ET.SubElement(seg, f"{{{GPX_NS}}}trkpt", {"lat": repr(lat), "lon": repr(lon)})
         ET.SubElement(p, f"{{{GPX_NS}}}ele").text = repr(h)
         stamp(p, t)
-    ET.ElementTree(root).write(path, encoding="utf-8", xml_declaration=True)
+    from .atomic import atomic_write
+
+    with atomic_write(path) as tmp:
+        ET.ElementTree(root).write(tmp, encoding="utf-8", xml_declaration=True)
     return path
 
 

@@ -22,6 +22,7 @@ from ..errors import NavinterpError
 from ..estimate.solution import Solution
 from ..model import Fixes, LocalFrame
 from . import _Column, _write_csv
+from .atomic import atomic_write
 
 AXES = ("x", "y", "z")
 FRAME_AXES = {"ENU": "x east, y north, z up"}
@@ -127,16 +128,15 @@ def write_path(solution: Solution, path: str | Path, origin: LocalFrame | None =
             arrays.append(arr)
         schema = pa.schema(fields, metadata=meta)
         # float columns gain nothing from dictionary encoding, which costs 3x the write time
-        pq.write_table(pa.Table.from_arrays(arrays, schema=schema), path, use_dictionary=False)
+        with atomic_write(path) as tmp:
+            pq.write_table(pa.Table.from_arrays(arrays, schema=schema), tmp, use_dictionary=False)
     else:
         raise NavinterpError(f"{path}: cannot tell the output format from {path.suffix!r}; use .csv or .parquet")
     return path
 
 
-def _read_table(path: Path) -> tuple[dict[str, np.ndarray], dict[str, str]]:
-    """Columns by header and the `# key: value` metadata of a CSV or Parquet file written here."""
-    import pyarrow as pa
-
+def _read_arrow(path: Path):
+    """The Arrow table and the metadata of a CSV or Parquet file written here."""
     if path.suffix.lower() in (".parquet", ".pq"):
         import pyarrow.parquet as pq
 
@@ -155,12 +155,25 @@ def _read_table(path: Path) -> tuple[dict[str, np.ndarray], dict[str, str]]:
                 skip += 1
         table = pcsv.read_csv(path, read_options=pcsv.ReadOptions(skip_rows=skip),
                               convert_options=pcsv.ConvertOptions(strings_can_be_null=True))
-    cols = {}
-    for name, col in zip(table.column_names, table.columns, strict=True):
-        if pa.types.is_integer(col.type) or pa.types.is_boolean(col.type):
-            cols[name] = col.to_numpy(zero_copy_only=False)
-        else:
-            cols[name] = col.cast(pa.float64()).fill_null(np.nan).to_numpy(zero_copy_only=False).astype(np.float64)
+    return table, meta
+
+
+def _read_table(path: Path) -> tuple[dict[str, np.ndarray], dict[str, str]]:
+    """Columns by header and the `# key: value` metadata of a CSV or Parquet file written here."""
+    import pyarrow as pa
+
+    try:
+        table, meta = _read_arrow(path)
+        cols = {}
+        for name, col in zip(table.column_names, table.columns, strict=True):
+            if pa.types.is_integer(col.type) or pa.types.is_boolean(col.type):
+                cols[name] = col.to_numpy(zero_copy_only=False)
+            else:
+                cols[name] = col.cast(pa.float64()).fill_null(np.nan).to_numpy(zero_copy_only=False).astype(
+                    np.float64)
+    except (pa.ArrowException, OSError, UnicodeDecodeError) as e:
+        reason = getattr(e, "strerror", None) or str(e).splitlines()[0]
+        raise NavinterpError(f"{path}: not a readable navinterp table ({reason})") from None
     return cols, meta
 
 
@@ -171,6 +184,8 @@ def read_path(path: str | Path) -> PathTable:
     missing = [h for h in ("t[s]", "x[m]", "y[m]", "z[m]") if h not in cols]
     if missing:
         raise NavinterpError(f"{path}: not a navinterp path file, it lacks the columns {', '.join(missing)}")
+    if len(cols["t[s]"]) == 0:
+        raise NavinterpError(f"{path}: a path file without rows (header only): cut short or empty")
 
     def stack(headers: list[str]) -> np.ndarray | None:
         if not all(h in cols for h in headers):

@@ -8,13 +8,15 @@
 - `residuals.csv`: each fix, the path at it and the residual fix − path (m);
 - `calibration.json` and `calibration.toml`: the parameters (value, sigma, unit, source), the
   covariance, the notes and fit statistics;
-- `path.geojson` and `path.gpx` when a geodetic origin is known (the fixes' or `origin`).
+- `path.geojson` and `path.gpx` when a geodetic origin is known (the fixes' or `origin`);
+- `manifest.json` last: the files with their SHA-256 (`manifest`), which makes them one set.
 
 `read_solution(directory)` gives back a Solution with the identical arrays and parameters.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -24,30 +26,49 @@ from ..estimate.solution import Solution
 from ..model import LocalFrame
 from .calibration import parameters_from_dict, read_calibration, write_calibration
 from .geo import geodetic_origin, write_geojson, write_gpx
+from .manifest import OutputSet, verify_set
 from .path import read_path, read_residuals, write_path, write_residuals
+
+# every file name write_solution may write, and the report `navinterp run --report` adds
+SOLUTION_FILES = ("path.csv", "path.parquet", "residuals.csv", "calibration.json", "calibration.toml",
+                  "path.geojson", "path.gpx", "report.html")
 
 
 def write_solution(solution: Solution, directory: str | Path, origin: LocalFrame | None = None,
-                   parquet: bool = False) -> list[Path]:
-    """Write the files listed in the module text into `directory` (created if needed); returns their paths."""
-    d = Path(directory)
-    d.mkdir(parents=True, exist_ok=True)
-    out = [write_path(solution, d / "path.csv", origin)]
+                   parquet: bool = False, *, inputs: Sequence[tuple[str, str | Path]] = (),
+                   overwrite: bool = False) -> list[Path]:
+    """Write the files listed in the module text into `directory` (created if needed) as one output
+    set with its `manifest.json` (see `manifest`); returns the files' paths (not the manifest's).
+    `inputs`: (role, path) of the input files, hashed into the manifest. A folder holding other
+    files than a previous set needs `overwrite=True`."""
+    out = OutputSet(directory, command="write_solution", inputs=inputs, names=SOLUTION_FILES, overwrite=overwrite)
+    with out:
+        return write_solution_files(solution, out, origin, parquet)
+
+
+def write_solution_files(solution: Solution, out: OutputSet, origin: LocalFrame | None = None,
+                         parquet: bool = False) -> list[Path]:
+    """The files of `write_solution`, into an open output set."""
+    files = [write_path(solution, out.file("path.csv"), origin)]
     if parquet:
-        out.append(write_path(solution, d / "path.parquet", origin))
-    out.append(write_residuals(solution, d / "residuals.csv", origin))
-    out.append(write_calibration(solution, d / "calibration.json"))
-    out.append(write_calibration(solution, d / "calibration.toml"))
+        files.append(write_path(solution, out.file("path.parquet"), origin))
+    files.append(write_residuals(solution, out.file("residuals.csv"), origin))
+    files.append(write_calibration(solution, out.file("calibration.json")))
+    files.append(write_calibration(solution, out.file("calibration.toml")))
     if geodetic_origin(solution, origin) is not None and solution.frame_name == "ENU":
-        out.append(write_geojson(solution, d / "path.geojson", origin))
-        out.append(write_gpx(solution, d / "path.gpx", origin))
-    return out
+        files.append(write_geojson(solution, out.file("path.geojson"), origin))
+        files.append(write_gpx(solution, out.file("path.gpx"), origin))
+    return files
 
 
 def read_solution(directory: str | Path) -> Solution:
     """A Solution from the files `write_solution` wrote (path.parquet if there, else path.csv;
-    residuals.csv; calibration.json, else calibration.toml)."""
+    residuals.csv; calibration.json, else calibration.toml), after checking that they form a complete
+    output set (`manifest.verify_set`): an interrupted or altered set is a NavinterpError."""
     d = Path(directory)
+    if not d.is_dir():
+        raise NavinterpError(f"{d}: no such folder")
+    verify_set(d)
     path_file = d / "path.parquet" if (d / "path.parquet").exists() else d / "path.csv"
     cal_file = d / "calibration.json" if (d / "calibration.json").exists() else d / "calibration.toml"
     for f in (path_file, d / "residuals.csv", cal_file):

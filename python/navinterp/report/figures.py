@@ -73,6 +73,9 @@ def _finish(fig, ax, path: Path, dpi: int) -> Path:
 
     ax.grid(alpha=0.3)
     ax.legend(fontsize=8)
-    fig.savefig(path, dpi=dpi)
+    from ..export.atomic import atomic_write
+
+    with atomic_write(path) as tmp:
+        fig.savefig(tmp, dpi=dpi, format="png")
     plt.close(fig)
     return path

@@ -399,8 +399,9 @@ td, th {{ border: 1px solid #ccc; padding: 0.2em 0.6em; text-align: left; }}
 </script>
 </body></html>
 """
-    path.write_text(page, encoding="utf-8")
-    return path
+    from ..export.atomic import write_text
+
+    return write_text(path, page)
 
 
 def _stats_html(sol: Solution, reference: Reference, e) -> str:

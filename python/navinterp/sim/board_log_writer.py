@@ -92,7 +92,9 @@ def _board_log_bytes(counts: np.ndarray) -> bytes:
 
 def write_board_log(path: str | Path, counts: np.ndarray, block: int = 500_000) -> None:
     """One line per sample: uppercase hex without padding, comma-separated, CRLF."""
-    with open(path, "wb") as f:
+    from ..export.atomic import atomic_write
+
+    with atomic_write(path) as tmp, open(tmp, "wb") as f:
         for i in range(0, len(counts), block):
             f.write(_board_log_bytes(np.asarray(counts[i:i + block])))
 
@@ -104,4 +106,7 @@ IMU_CSV_HEADER = ("t[s],acc_x[m/s^2],acc_y[m/s^2],acc_z[m/s^2],gyr_x[rad/s],gyr_
 def write_imu_csv(path: str | Path, t, accel, gyro, mag_ut, temperature_c) -> None:
     """The generic IMU CSV layout (header above, %.17g: every float64 round-trips exactly)."""
     data = np.column_stack([t, accel, gyro, mag_ut, temperature_c])
-    np.savetxt(path, data, fmt="%.17g", delimiter=",", header=IMU_CSV_HEADER, comments="")
+    from ..export.atomic import atomic_write
+
+    with atomic_write(path) as tmp:
+        np.savetxt(tmp, data, fmt="%.17g", delimiter=",", header=IMU_CSV_HEADER, comments="")

@@ -6,21 +6,28 @@ from pathlib import Path
 
 import click
 
+from ..cli import MAX_DURATION_S, _finite_positive
+
 
 @click.command()
 @click.argument("preset", required=False)
 @click.option("-o", "--output", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="Output directory (created).")
-@click.option("--seed", type=int, default=0, show_default=True, help="Random seed: same seed, identical files.")
-@click.option("--duration", type=float, default=None, help="Duration in s (default: the preset's own).")
+@click.option("--seed", type=click.IntRange(min=0, max=2**63 - 1), default=0, show_default=True,
+              help="Random seed (0 or more): same seed, identical files.")
+@click.option("--duration", type=float, default=None, callback=_finite_positive(MAX_DURATION_S, "s"),
+              help="Duration in s (default: the preset's own).")
 @click.option("--imu", "board", type=click.Choice(["thesis", "mems"]), default=None,
               help="Sensor board: the thesis board (board.log, ~74 Hz) or a modern MEMS IMU (imu.csv).")
 @click.option("--list", "list_", is_flag=True, help="List the presets and exit.")
-def simulate(preset, output, seed, duration, board, list_):
+@click.option("--overwrite", is_flag=True, help="Write into a folder that holds files other than a previous "
+              "navinterp output set.")
+def simulate(preset, output, seed, duration, board, list_, overwrite):
     """Simulate PRESET: writes board.log (thesis board) or imu.csv (MEMS), fixes.csv (t s, x y z m ENU,
     sigma m) with fixes_truth.csv, truth.csv (position m, velocity m/s, quaternion body->ENU, body rate
     rad/s, specific force m/s^2) and params.json (every error parameter)."""
-    from .presets import PRESETS, run, scenario, write
+    from ..export.manifest import OutputSet
+    from .presets import PRESETS, SIMULATED_FILES, run, scenario, write
 
     if list_:
         for p in PRESETS.values():
@@ -30,11 +37,19 @@ def simulate(preset, output, seed, duration, board, list_):
         raise click.UsageError("give a PRESET and -o DIR (or --list)")
     if preset not in PRESETS:
         raise click.UsageError(f"no preset {preset!r}; `navinterp simulate --list` lists them")
-    if duration is not None and duration <= 0:
-        raise click.UsageError("--duration must be a positive number of seconds")
-    sc = scenario(preset, duration, board)
+    out = OutputSet(output, command="simulate", names=SIMULATED_FILES, overwrite=overwrite)
+    try:
+        sc = scenario(preset, duration, board)
+    except ValueError as e:
+        if duration is None:
+            raise
+        raise click.BadParameter(f"{duration!r} s is too short for preset {preset} ({e})",
+                                 param_hint="--duration") from None
     res = run(sc, seed)
-    for p in write(res, output):
+    with out:
+        written = write(res, output, file=out.file)
+    for p in written:
         click.echo(f"wrote {p}")
+    click.echo(f"wrote {output / 'manifest.json'}")
     if sc.board == "thesis":
         click.echo(f"read back with: navinterp info {output / 'board.log'} --rate {sc.rate_hz!r}")

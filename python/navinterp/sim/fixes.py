@@ -42,5 +42,8 @@ def write_fixes_csv(path: str | Path, fixes: Fixes) -> None:
 
 
 def write_positions_csv(path: str | Path, t: np.ndarray, p: np.ndarray) -> None:
-    np.savetxt(path, np.column_stack([t, p]), fmt="%.17g", delimiter=",", header="t[s],x[m],y[m],z[m]",
-               comments="")
+    from ..export.atomic import atomic_write
+
+    with atomic_write(path) as tmp:
+        np.savetxt(tmp, np.column_stack([t, p]), fmt="%.17g", delimiter=",", header="t[s],x[m],y[m],z[m]",
+                   comments="")

@@ -16,6 +16,7 @@ from pathlib import Path as FsPath
 import numpy as np
 
 from ..board import BoardDescription
+from ..export.atomic import atomic_write, write_text
 from . import imu as imu_models
 from .board_log_writer import thesis_counts, write_board_log, write_imu_csv
 from .fixes import gnss_fixes, reference_fixes, write_fixes_csv, write_positions_csv
@@ -96,25 +97,34 @@ TRUTH_HEADER = ("t[s],x[m],y[m],z[m],vx[m/s],vy[m/s],vz[m/s],qw,qx,qy,qz,wx[rad/
                 "fx[m/s^2],fy[m/s^2],fz[m/s^2]")
 
 
-def write(res: SimResult, out: str | FsPath) -> list[FsPath]:
-    """Write the recording (board.log or imu.csv), fixes (+ their truth), truth.csv, params.json."""
+# every file name `write` may write
+SIMULATED_FILES = ("board.log", "imu.csv", "fixes.csv", "fixes_truth.csv", "gnss.csv", "gnss_truth.csv",
+                   "truth.csv", "params.json")
+
+
+def write(res: SimResult, out: str | FsPath, file: Callable[[str], FsPath] | None = None) -> list[FsPath]:
+    """Write the recording (board.log or imu.csv), fixes (+ their truth), truth.csv, params.json, each
+    file atomically. `file(name)` gives each file's path (default: `out / name`; an output set's
+    `OutputSet.file` registers them)."""
     out = FsPath(out)
     out.mkdir(parents=True, exist_ok=True)
+    file = file or (lambda name: out / name)
     sc, tr = res.scenario, res.truth
     written = []
     if res.counts is not None:
-        write_board_log(out / "board.log", res.counts)
-        written.append(out / "board.log")
+        written.append(file("board.log"))
+        write_board_log(written[-1], res.counts)
     else:
-        write_imu_csv(out / "imu.csv", res.t, res.accel, res.gyro, res.mag, res.temperature_c)
-        written.append(out / "imu.csv")
+        written.append(file("imu.csv"))
+        write_imu_csv(written[-1], res.t, res.accel, res.gyro, res.mag, res.temperature_c)
     for name, f, p in res.fixes:
-        write_fixes_csv(out / f"{name}.csv", f)
-        write_positions_csv(out / f"{name}_truth.csv", f.t, p)
-        written += [out / f"{name}.csv", out / f"{name}_truth.csv"]
+        written += [file(f"{name}.csv"), file(f"{name}_truth.csv")]
+        write_fixes_csv(written[-2], f)
+        write_positions_csv(written[-1], f.t, p)
     data = np.column_stack([res.t, tr.p, tr.v, tr.q, tr.w_b, tr.f_b])
-    np.savetxt(out / "truth.csv", data, fmt="%.17g", delimiter=",", header=TRUTH_HEADER, comments="")
-    written.append(out / "truth.csv")
+    written.append(file("truth.csv"))
+    with atomic_write(written[-1]) as tmp:
+        np.savetxt(tmp, data, fmt="%.17g", delimiter=",", header=TRUTH_HEADER, comments="")
     params = {
         "preset": sc.name, "description": sc.description, "seed": res.seed, "board": sc.board,
         "rate_hz": sc.rate_hz, "n_samples": int(res.t.size), "duration_s": sc.trajectory.duration,
@@ -134,8 +144,8 @@ def write(res: SimResult, out: str | FsPath) -> list[FsPath]:
         params["thesis_board"] = {"mag_ut_per_count": w.MAG_UT_PER_COUNT, "gas_levels": list(w.GAS_LEVELS),
                                   "temperature_noise_counts": w.TEMPERATURE_NOISE_COUNTS,
                                   "board_description": BoardDescription.thesis().source}
-    (out / "params.json").write_text(json.dumps(_plain(params), indent=2, sort_keys=True) + "\n")
-    written.append(out / "params.json")
+    written.append(file("params.json"))
+    write_text(written[-1], json.dumps(_plain(params), indent=2, sort_keys=True) + "\n")
     return written
 
 
