@@ -2,6 +2,10 @@
 
 import sys
 
-from .cli import run
+try:
+    from .cli import run
+except KeyboardInterrupt:  # Ctrl-C while the command line's modules load: nothing was written yet
+    sys.stderr.write("aborted\n")
+    sys.exit(130)
 
 sys.exit(run())

@@ -90,10 +90,9 @@ class BoardDescription:
         if path is None:
             return cls.thesis()
         p = Path(path)
-        try:
-            text = p.read_text(encoding="utf-8")
-        except OSError as e:
-            raise FormatError(p, f"cannot read board description: {e.strerror}") from e
+        from .readers.text import read_text
+
+        text = read_text(p, "board description")
         return cls.from_toml_text(text, str(p))
 
     @classmethod

@@ -274,7 +274,7 @@ def run(argv: list[str] | None = None) -> int:
     except (NavinterpError, OSError, click.UsageError, click.BadParameter, click.FileError) as e:
         click.echo(error_line(e), err=True)
         return 2
-    except click.exceptions.Abort:
+    except (click.exceptions.Abort, KeyboardInterrupt):
         click.echo("aborted", err=True)
         return 1
     except click.exceptions.Exit as e:

@@ -43,11 +43,13 @@ def load_document(board: str | Path | None) -> dict[str, Any]:
     if board is None:
         text = (resources.files("navinterp") / "boards" / "thesis.toml").read_text(encoding="utf-8")
     else:
-        try:
-            text = Path(board).read_text(encoding="utf-8")
-        except OSError as e:
-            raise FormatError(board, f"cannot read board description: {e.strerror}") from e
-    return tomllib.loads(text)
+        from ..readers.text import read_text
+
+        text = read_text(board, "board description")
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise FormatError(board, f"not valid TOML: {e}") from None
 
 
 def update(doc: dict[str, Any], sensor: str, calibration: dict[str, Any],

@@ -253,8 +253,50 @@ def interpolate(recording: Recording, fixes: Fixes, method: str = "auto", **opti
     rows × hundreds of unknowns at most), and on them BLAS's threads cost more than they give — on
     a 2-core machine QR and SVD of 3600 × 200 are 1.25× faster on one thread, and the free-strapdown
     fit of a 10-minute walk is 1.5–2× faster (benchmarks/README.md). The caller's setting is restored after."""
+    check_inputs(recording, fixes, options)
     with threadpool_limits(limits=1, user_api="blas"):
         return _interpolate(recording, fixes, method, **options)
+
+
+# the smallest fix standard deviation taken seriously (m): below it the weights 1/sigma^2 overflow
+MIN_FIX_SIGMA_M = 1e-6
+# channels every method reads sample by sample: a NaN there poisons the whole fit
+_CHECKED_CHANNELS = ("accelerometer", "gyroscope")
+
+
+def check_inputs(recording: Recording, fixes: Fixes, options: dict) -> None:
+    """The checks at the API's boundary, each a NavinterpError naming what is wrong: the types, a
+    non-finite time or sensor sample (by its index and time), a fix sigma that is not > 1e-6 m."""
+    if not isinstance(recording, Recording):
+        raise NavinterpError(f"interpolate needs a Recording as its first argument, got {type(recording).__name__}")
+    if not isinstance(fixes, Fixes):
+        raise NavinterpError(f"interpolate needs Fixes as its second argument, got {type(fixes).__name__}")
+    source = recording.metadata.get("source", "recording")
+    t = np.asarray(recording.t, dtype=np.float64)
+    bad_t = np.flatnonzero(~np.isfinite(t))
+    if bad_t.size:
+        raise NavinterpError(f"{source}: time not finite at sample {int(bad_t[0])}")
+    for name in _CHECKED_CHANNELS:
+        if name not in recording.channels:
+            continue
+        data = np.asarray(recording[name].data, dtype=np.float64).reshape(len(t), -1)
+        ok = np.isfinite(data).all(axis=1)
+        if not ok.all():
+            i = int(np.argmin(ok))
+            raise NavinterpError(f"{source}: {name} not finite at sample {i} (t = {t[i]!r} s): "
+                                 f"{data[i].tolist()}; drop or repair that sample")
+    sigma = options.get("fix_sigma_m")
+    if sigma is not None and not (np.isfinite(sigma) and sigma >= MIN_FIX_SIGMA_M):
+        raise NavinterpError(f"fix_sigma_m = {sigma!r}: a standard deviation must be finite and at least "
+                             f"{MIN_FIX_SIGMA_M:g} m")
+    if fixes.sigma is not None:
+        s = np.asarray(fixes.sigma, dtype=np.float64)
+        bad = np.isfinite(s) & ~(s >= MIN_FIX_SIGMA_M) | np.isinf(s)
+        if bad.any():
+            i, j = np.argwhere(bad)[0]
+            raise NavinterpError(f"fix {int(i)} (t = {float(fixes.t[i])!r} s): sigma {'xyz'[j]} = "
+                                 f"{float(s[i, j])!r} m; a standard deviation must be finite and at least "
+                                 f"{MIN_FIX_SIGMA_M:g} m")
 
 
 def _interpolate(recording: Recording, fixes: Fixes, method: str, **options) -> Solution:

@@ -79,7 +79,7 @@ def check_folder(folder: Path) -> None:
     """An output folder: absent (its parent then must be a folder), or a folder."""
     if folder.exists():
         if not folder.is_dir():
-            raise NavinterpError(f"{folder}: is a file, not a folder; give a folder for the output set")
+            raise NavinterpError(f"{folder}: is not a folder; give a folder for the output set")
         return
     parent = folder
     while not parent.exists():
@@ -107,6 +107,11 @@ class OutputSet:
                 shown = ", ".join(foreign[:5]) + (f" and {len(foreign) - 5} more" if len(foreign) > 5 else "")
                 raise NavinterpError(f"{self.folder}: holds files that are not a navinterp output set ({shown}); "
                                      "give --overwrite (overwrite=True) to write into it anyway, or another folder")
+        for name in names:
+            p = self.folder / name
+            if p.exists() and not p.is_file():
+                raise NavinterpError(f"{p}: is a folder (or not a regular file) where this command writes a file; "
+                                     "move it away or write to another folder")
         taken = old | set(names) | {MANIFEST}
         here = self.folder.resolve()
         self.inputs = []

@@ -52,7 +52,7 @@ def head_text(path: Path, n_bytes: int = 4096) -> str:
         return ""
     if b"\x00" in data:
         return ""
-    return data.decode("utf-8", errors="replace")
+    return data.decode("utf-8-sig", errors="replace")  # a byte-order mark is not part of the text
 
 
 def detect_format(path: str | Path) -> str:

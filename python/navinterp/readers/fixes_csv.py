@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import BadLine, FormatError, MalformedLinesError
+from ..errors import BadLine, FormatError, MalformedLinesError, NavinterpError
 from ..model import Fixes, LocalFrame
 from ..units import UNITS, to_si
 from . import check_on_bad_line
@@ -24,6 +24,7 @@ from .generic_csv import (
     increasing_time_bad_lines,
     split_preamble,
 )
+from .text import parse_number, read_text
 
 # column name -> (quantity, may be empty/NaN)
 _KNOWN = {
@@ -35,6 +36,14 @@ _KNOWN = {
     "sigma_v": ("speed", True), "sigma_vx": ("speed", True), "sigma_vy": ("speed", True),
     "sigma_vz": ("speed", True),
 }
+# the smallest standard deviation taken seriously (m, m/s): below it the fits' weights 1/sigma^2 overflow
+MIN_SIGMA = 1e-6
+_RANGE_DEG = {"lat": 90.0, "lon": 180.0}
+
+
+def _scale(unit: str, quantity: str) -> float:
+    return UNITS[quantity][1][unit][0]
+
 _SIGMA_COLUMNS = {"sigma", "sigma_x", "sigma_y", "sigma_z", "sigma_v", "sigma_vx", "sigma_vy", "sigma_vz"}
 
 
@@ -57,7 +66,10 @@ def _origin(path: Path, origin: Any, meta: dict[str, Any]) -> tuple[LocalFrame |
     if len(vals) not in (2, 3) or not all(np.isfinite(vals)):
         raise FormatError(path, f"'# origin:' must be 'lat, lon, h' (degrees, degrees, metres), got {text!r}",
                           field="origin")
-    return LocalFrame(*vals), "file"
+    try:
+        return LocalFrame(*vals), "file"
+    except NavinterpError as e:
+        raise FormatError(path, f"'# origin:' {e}", field="origin") from None
 
 
 def _columns(path: Path, header: Sequence[tuple[str, str | None]], line: int) -> tuple[dict[str, int], list[int]]:
@@ -108,7 +120,7 @@ def read_fixes(path: str | Path, origin: LocalFrame | Sequence[float] | None = N
     `Fixes.geodetic_origin`. `on_bad_line`: "strict" or "skip" (drop, reported in metadata["bad_lines"])."""
     path = Path(path)
     check_on_bad_line(on_bad_line)
-    lines = path.read_text(encoding="utf-8").splitlines()
+    lines = read_text(path, "fixes text").splitlines()
     meta, h = split_preamble(path, lines)
     header = _csv_header(path, lines[h], h + 1)
     known, extra = _columns(path, header, h + 1)
@@ -135,15 +147,20 @@ def read_fixes(path: str | Path, origin: LocalFrame | Sequence[float] | None = N
                 row.append(np.nan)
                 continue
             try:
-                v = float(s)
+                v = parse_number(s)
             except ValueError:
                 problem = BadLine(line, f'"{s}" is not a number', names[j])
                 break
             if np.isinf(v) or (np.isnan(v) and not allow_empty[j]):
                 problem = BadLine(line, f'"{s}" is not a finite number', names[j])
                 break
-            if key in _SIGMA_COLUMNS and v <= 0:
-                problem = BadLine(line, f"standard deviation {v!r} must be > 0", names[j])
+            if key in _SIGMA_COLUMNS and np.isfinite(v) and not v * _scale(header[j][1], _KNOWN[key][0]) >= MIN_SIGMA:
+                problem = BadLine(line, f"standard deviation {s} {header[j][1]} must be at least {MIN_SIGMA:g} "
+                                  f"{UNITS[_KNOWN[key][0]][0]}", names[j])
+                break
+            if key in _RANGE_DEG and not abs(v * _scale(header[j][1], "angle")) <= _RANGE_DEG[key]:
+                problem = BadLine(line, f"{s} {header[j][1]} is not a {'latitude' if key == 'lat' else 'longitude'} "
+                                  f"(-{_RANGE_DEG[key]:g} .. {_RANGE_DEG[key]:g} deg)", names[j])
                 break
             row.append(v)
         if problem is None:

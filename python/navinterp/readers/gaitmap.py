@@ -11,15 +11,17 @@ in IMU samples.
 from __future__ import annotations
 
 import csv
+import io
 from pathlib import Path
 
 import numpy as np
 
-from ..errors import FormatError, MalformedLinesError
+from ..errors import FormatError, MalformedLinesError, NavinterpError
 from ..model import Channel, Dataset, Recording, Reference
 from ..units import to_si
 from . import check_on_bad_line, head_text, register
 from .generic_csv import increasing_time_bad_lines, parse_numeric_lines
+from .text import read_text
 
 IMU_RATE_HZ = 204.8
 MOCAP_RATE_HZ = 100.0
@@ -35,7 +37,7 @@ def _sniff(path: Path) -> bool:
 
 def _two_row_table(path: Path, on_bad_line: str) -> tuple[list[tuple[str, str]], np.ndarray, list]:
     """A CSV with two header rows and a leading index column: (group, axis) per column, the rows."""
-    lines = path.read_text(encoding="utf-8").splitlines()
+    lines = read_text(path, "text").splitlines()
     if len(lines) < 3:
         raise FormatError(path, "expected two header rows and data rows")
     top, second = next(csv.reader([lines[0]])), next(csv.reader([lines[1]]))
@@ -67,8 +69,7 @@ def _strides(path: Path, foot: str) -> dict[str, np.ndarray] | None:
     """This foot's rows of a stride table (columns as in the file, positions in IMU samples)."""
     if not path.is_file():
         return None
-    with open(path, encoding="utf-8", newline="") as f:
-        rows = list(csv.DictReader(f))
+    rows = list(csv.DictReader(io.StringIO(read_text(path, "text"), newline="")))
     mine = [r for r in rows if r.get("foot") == foot]
     out: dict[str, np.ndarray] = {}
     for key in (rows[0].keys() if rows else []):
@@ -90,7 +91,7 @@ def read_gaitmap(path: str | Path, *, sensor: str = "left_sensor", on_bad_line: 
     path = Path(path)
     check_on_bad_line(on_bad_line)
     if sensor not in _SENSORS:
-        raise ValueError(f"sensor must be one of {', '.join(_SENSORS)}, got {sensor!r}")
+        raise NavinterpError(f"{path}: sensor must be one of {', '.join(_SENSORS)}, got {sensor!r}")
     rate = IMU_RATE_HZ if rate is None else float(rate)
     cols, data, bad = _two_row_table(path, on_bad_line)
     idx = {}

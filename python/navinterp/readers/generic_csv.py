@@ -22,6 +22,7 @@ from ..errors import BadLine, FormatError, MalformedLinesError
 from ..model import Channel, Dataset, Recording
 from ..units import RAW_UNITS, UNITS, to_si
 from . import check_on_bad_line, head_text, register
+from .text import parse_number, read_text
 
 TIME_NAMES = ("t", "time")
 VECTOR_PREFIXES = {"acc": "accelerometer", "gyr": "gyroscope", "gyro": "gyroscope", "mag": "magnetometer"}
@@ -96,6 +97,8 @@ def parse_numeric_lines(lines: Sequence[str], first_line: int, names: Sequence[s
             bad.append(BadLine(line, f"{len(parts)} fields, expected {ncol}"))
             continue
         try:
+            if "_" in text:
+                raise ValueError  # `1_0` is not a number: the field-by-field parse below names it
             row = [float(p) for p in parts]
         except ValueError:
             row, problem = [], None
@@ -105,7 +108,7 @@ def parse_numeric_lines(lines: Sequence[str], first_line: int, names: Sequence[s
                     row.append(np.nan)
                     continue
                 try:
-                    row.append(float(s))
+                    row.append(parse_number(s))
                 except ValueError:
                     problem = BadLine(line, f'"{s}" is not a number', names[j])
                     break
@@ -263,6 +266,10 @@ def _unit_for(path: Path, column: str, declared: str | None, keys: Sequence[str]
         if quantity:
             hint += f" (units of {quantity}: {', '.join(list(UNITS[quantity][1]) + list(RAW_UNITS))})"
         raise FormatError(path, f"column {column!r} has no unit; {hint}", field=column)
+    if quantity == "time" and unit in RAW_UNITS:
+        raise FormatError(path, f"column {column!r} has unit {unit!r}: time must be in "
+                          f"{', '.join(UNITS['time'][1])} (sample counters are not a time base; give the rate "
+                          "instead, or convert the column)", field=column)
     if quantity:
         try:
             to_si(np.empty(0), unit, quantity)
@@ -416,10 +423,7 @@ def read_generic_csv(path: str | Path, *, units: Mapping[str, str] | None = None
     first bad lines) or "skip" (drop them, reported in `metadata["bad_lines"]`)."""
     path = Path(path)
     check_on_bad_line(on_bad_line)
-    try:
-        lines = path.read_text(encoding="utf-8").splitlines()
-    except UnicodeDecodeError as e:
-        raise FormatError(path, f"not UTF-8 text ({e.reason} at byte {e.start})") from None
+    lines = read_text(path, "text").splitlines()
     meta, h = split_preamble(path, lines)
     header = _csv_header(path, lines[h], h + 1)
     plan = _plan(path, header, units)

@@ -1,0 +1,506 @@
+"""Bad inputs through the command line (issue 14): each ends in one line `navinterp: error: ...`
+naming the file or option, exit code 2, and no traceback; output sets are atomic and consistent,
+identical runs give identical bytes, and an interrupted run never leaves a set `report` accepts."""
+
+from __future__ import annotations
+
+import json
+import os
+import random
+import shutil
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import navinterp
+from navinterp.cli import run
+from navinterp.estimate.methods import interpolate
+
+EXAMPLE = Path(__file__).resolve().parents[1] / "examples/ms-indoor-walk/site1_F1_5dd9efa7c5b77e0006b17367.txt"
+FAST = ["--method", "straight-line"]
+FIXES = "t[s],x[m],y[m],z[m],sigma[m]\n1.0,0,0,0,0.1\n30,5,3,0,0.1\n58,1,1,0,0.1\n"
+GEO_FIXES = "t[s],lat[deg],lon[deg],h[m],sigma[m]\n1.0,{lat},{lon},400,0.1\n30,47.0001,8.0001,400,0.1\n"
+IMU_HEADER = "t[s],acc_x[m/s^2],acc_y[m/s^2],acc_z[m/s^2],gyr_x[rad/s],gyr_y[rad/s],gyr_z[rad/s]\n"
+
+
+def cli(args, capsys) -> tuple[int, str, str]:
+    """Run the navinterp command in-process; an exception escaping it is the traceback the tests forbid."""
+    try:
+        code = run([str(a) for a in args])
+    except BaseException as e:  # any escape is the failure under test
+        pytest.fail(f"Traceback: {type(e).__name__}: {e} escaped `navinterp {' '.join(map(str, args))}`")
+    out = capsys.readouterr()
+    return code, out.out, out.err
+
+
+def assert_one_line_error(code: int, err: str, *names: str) -> str:
+    assert code == 2, err
+    assert "Traceback" not in err
+    line = err.strip()
+    assert "\n" not in line, f"more than one line:\n{err}"
+    assert line.startswith("navinterp: error: "), line
+    for n in names:
+        assert n in line, f"{n!r} not named in: {line}"
+    return line
+
+
+@pytest.fixture(scope="module")
+def board_log(tmp_path_factory) -> tuple[Path, float]:
+    """A simulated thesis board log and its sample rate."""
+    from navinterp.sim import presets
+
+    d = tmp_path_factory.mktemp("sim")
+    sc = presets.scenario("thesis-walk")
+    presets.write(presets.run(sc, seed=1), d)
+    return d / "board.log", sc.rate_hz
+
+
+def _imu_csv(tmp_path: Path, name: str, header: str = IMU_HEADER, row: str | None = None, n: int = 50) -> Path:
+    rows = [row or f"{i / 100!r},0,0,9.81,0,0,0" for i in range(n)]
+    p = tmp_path / name
+    p.write_text(header + "\n".join(rows) + "\n", encoding="utf-8")
+    return p
+
+
+# ------------------------------------------------------------------ text encodings
+
+
+def test_fixes_not_utf8(tmp_path, capsys):
+    fx = tmp_path / "fixes.csv"
+    fx.write_bytes(("# source: M\xfcnchen\n" + FIXES).encode("latin-1"))
+    code, _, err = cli(["run", EXAMPLE, "--fixes", fx, *FAST, "-o", tmp_path / "out"], capsys)
+    assert_one_line_error(code, err, str(fx), "UTF-8")
+
+
+def test_fixes_with_bom_are_read(tmp_path, capsys):
+    fx = tmp_path / "fixes.csv"
+    fx.write_bytes(b"\xef\xbb\xbf" + FIXES.encode())
+    code, out, err = cli(["run", EXAMPLE, "--fixes", fx, *FAST, "-o", tmp_path / "out"], capsys)
+    assert code == 0, err
+    assert "\ufeff" not in out + err
+
+
+def test_recording_with_bom_is_detected(tmp_path, capsys):
+    p = tmp_path / "imu.csv"
+    p.write_bytes(b"\xef\xbb\xbf" + _imu_csv(tmp_path, "x.csv").read_bytes())
+    code, out, err = cli(["info", p], capsys)
+    assert code == 0, err
+    assert "generic-csv" in out and "\ufeff" not in out
+
+
+def test_recording_not_utf8(tmp_path, capsys):
+    p = tmp_path / "imu.csv"
+    p.write_bytes(("# source: caf\xe9\n" + IMU_HEADER + "0,0,0,9.81,0,0,0\n0.01,0,0,9.81,0,0,0\n").encode("latin-1"))
+    code, _, err = cli(["info", p, "--format", "generic-csv"], capsys)
+    assert_one_line_error(code, err, str(p), "UTF-8")
+
+
+def test_board_toml_not_utf8(tmp_path, capsys, board_log):
+    log, rate = board_log
+    toml = tmp_path / "board.toml"
+    toml.write_bytes(b'name = "B\xf6rd"\n')
+    code, _, err = cli(["info", log, "--rate", rate, "--board", toml], capsys)
+    assert_one_line_error(code, err, str(toml), "UTF-8")
+
+
+def test_board_toml_not_toml(tmp_path, capsys, board_log):
+    log, rate = board_log
+    toml = tmp_path / "board.toml"
+    toml.write_text("[adc\nbits = \n")
+    code, _, err = cli(["info", log, "--rate", rate, "--board", toml], capsys)
+    assert_one_line_error(code, err, str(toml), "TOML")
+
+
+def test_gaitmap_not_utf8(tmp_path, capsys):
+    p = tmp_path / "imu_sample.csv"
+    p.write_bytes(b"sensor,left_sensor\naxis,acc_x\n0,1.0\n1,\xff\n")
+    code, _, err = cli(["info", p, "--format", "gaitmap-example"], capsys)
+    assert_one_line_error(code, err, str(p), "UTF-8")
+
+
+# ------------------------------------------------------------------ output paths
+
+
+def test_output_below_a_file(tmp_path, capsys):
+    f = tmp_path / "afile"
+    f.write_text("x")
+    code, _, err = cli(["run", EXAMPLE, *FAST, "-o", f / "sub"], capsys)
+    assert_one_line_error(code, err, str(f))
+
+
+def test_output_is_dev_null(tmp_path, capsys):
+    code, _, err = cli(["run", EXAMPLE, *FAST, "-o", "/dev/null"], capsys)
+    assert_one_line_error(code, err, "/dev/null")
+    code, _, err = cli(["convert", EXAMPLE, "-o", "/dev/null"], capsys)
+    assert_one_line_error(code, err, "/dev/null")
+    assert Path("/dev/null").exists() and not Path("/dev/null").is_file()
+
+
+def test_convert_into_a_missing_folder(tmp_path, capsys):
+    target = tmp_path / "missing_dir" / "x.csv"
+    code, _, err = cli(["convert", EXAMPLE, "-o", target], capsys)
+    assert_one_line_error(code, err, "missing_dir")
+    assert not target.parent.exists()
+
+
+def test_convert_onto_a_folder(tmp_path, capsys):
+    (tmp_path / "x.csv").mkdir()
+    code, _, err = cli(["convert", EXAMPLE, "-o", tmp_path / "x.csv"], capsys)
+    assert_one_line_error(code, err, "x.csv", "folder")
+
+
+def test_convert_fixes_output_without_fixes_writes_nothing(tmp_path, capsys):
+    rec = _imu_csv(tmp_path, "imu.csv")
+    code, _, err = cli(["convert", rec, "-o", tmp_path / "out.csv", "--fixes-output", tmp_path / "f.csv"], capsys)
+    assert_one_line_error(code, err, str(rec), "no fixes")
+    assert not (tmp_path / "out.csv").exists() and not (tmp_path / "f.csv").exists()
+
+
+def test_report_name_taken_by_a_folder_refused_before_writing(tmp_path, capsys):
+    out = tmp_path / "out"
+    (out / "report.html").mkdir(parents=True)
+    code, _, err = cli(["run", EXAMPLE, *FAST, "-o", out, "--report", "--overwrite"], capsys)
+    assert_one_line_error(code, err, "report.html", "folder")
+    assert sorted(p.name for p in out.iterdir()) == ["report.html"]
+
+
+def test_foreign_folder_needs_overwrite(tmp_path, capsys):
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "notes.txt").write_text("mine")
+    code, _, err = cli(["run", EXAMPLE, *FAST, "-o", out], capsys)
+    assert_one_line_error(code, err, str(out), "notes.txt", "--overwrite")
+    assert sorted(p.name for p in out.iterdir()) == ["notes.txt"]
+    code, _, err = cli(["run", EXAMPLE, *FAST, "-o", out, "--overwrite"], capsys)
+    assert code == 0, err
+    assert (out / "notes.txt").read_text() == "mine"
+
+
+def test_previous_set_replaced_as_a_whole(tmp_path, capsys):
+    out = tmp_path / "out"
+    assert cli(["run", EXAMPLE, *FAST, "-o", out, "--report"], capsys)[0] == 0
+    assert (out / "report.html").exists()
+    code, _, err = cli(["run", EXAMPLE, *FAST, "-o", out], capsys)  # no --overwrite needed
+    assert code == 0, err
+    assert not (out / "report.html").exists()  # the old set's report went with it
+    files = json.loads((out / "manifest.json").read_text())["files"]
+    assert sorted(files) == sorted(p.name for p in out.iterdir() if p.name != "manifest.json")
+
+
+def test_input_inside_the_output_set_refused(tmp_path, capsys, board_log):
+    _, rate = board_log
+    sim = tmp_path / "sim"
+    assert cli(["simulate", "thesis-walk", "-o", sim, "--seed", "1"], capsys)[0] == 0
+    before = (sim / "board.log").read_bytes()
+    code, _, err = cli(["run", sim / "board.log", "--rate", rate, "--fixes", sim / "fixes.csv", *FAST, "-o", sim],
+                       capsys)
+    assert_one_line_error(code, err, "board.log", "output set")
+    assert (sim / "board.log").read_bytes() == before
+    # a previous run's path.csv given as input to a run into the same folder
+    out = tmp_path / "out"
+    assert cli(["run", EXAMPLE, *FAST, "-o", out], capsys)[0] == 0
+    code, _, err = cli(["run", out / "path.csv", *FAST, "-o", out, "--overwrite"], capsys)
+    assert_one_line_error(code, err, "path.csv", "output set")
+
+
+# ------------------------------------------------------------------ sigma
+
+
+@pytest.mark.parametrize("sigma", ["0", "nan", "1e-300", "-1", "inf", "-inf"])
+def test_fix_sigma_option(tmp_path, capsys, sigma):
+    code, _, err = cli(["run", EXAMPLE, *FAST, "--fix-sigma", sigma, "-o", tmp_path / "out"], capsys)
+    assert_one_line_error(code, err, "--fix-sigma")
+    assert not (tmp_path / "out").exists()
+
+
+@pytest.mark.parametrize("sigma", ["0", "1e-300", "-1", "1e-7", "inf"])
+def test_sigma_in_the_fixes_file(tmp_path, capsys, sigma):
+    fx = tmp_path / "fixes.csv"
+    fx.write_text(FIXES.replace("30,5,3,0,0.1", f"30,5,3,0,{sigma}"))
+    code, _, err = cli(["run", EXAMPLE, "--fixes", fx, *FAST, "-o", tmp_path / "out"], capsys)
+    assert_one_line_error(code, err, str(fx), "line 3", "sigma")
+
+
+def test_sigma_in_api_fixes(capsys):
+    ds = navinterp.read(EXAMPLE)
+    f = ds.fixes.select(ds.fixes.t >= 0)
+    f.sigma = np.full((len(f), 3), 1e-300)
+    with pytest.raises(navinterp.NavinterpError, match=r"fix 0 .*at least 1e-06 m"):
+        interpolate(ds.recording, f, "straight-line")
+    with pytest.raises(navinterp.NavinterpError, match="fix_sigma_m = 0"):
+        interpolate(ds.recording, ds.fixes.select(ds.fixes.t >= 0), "straight-line", fix_sigma_m=0.0)
+
+
+# ------------------------------------------------------------------ geodetic
+
+
+@pytest.mark.parametrize(("lat", "lon", "what"), [(1000, 8, "latitude"), (47, 711.5, "longitude"),
+                                                  (-90.5, 8, "latitude"), (47, -180.01, "longitude")])
+def test_geodetic_fix_out_of_range(tmp_path, capsys, lat, lon, what):
+    fx = tmp_path / "fixes.csv"
+    fx.write_text(GEO_FIXES.format(lat=lat, lon=lon))
+    code, _, err = cli(["run", EXAMPLE, "--fixes", fx, *FAST, "-o", tmp_path / "out"], capsys)
+    assert_one_line_error(code, err, str(fx), "line 2", what)
+
+
+def test_geodetic_origin_line_out_of_range(tmp_path, capsys):
+    fx = tmp_path / "fixes.csv"
+    fx.write_text("# origin: 95, 8, 400\n" + GEO_FIXES.format(lat=47, lon=8))
+    code, _, err = cli(["run", EXAMPLE, "--fixes", fx, *FAST, "-o", tmp_path / "out"], capsys)
+    assert_one_line_error(code, err, str(fx), "origin", "latitude")
+
+
+@pytest.mark.parametrize("origin", ["100,200", "nan,nan", "47,8,inf", "47,200", "1_0,8", "47", "a,b"])
+def test_origin_option(tmp_path, capsys, origin):
+    code, _, err = cli(["run", EXAMPLE, *FAST, "--origin", origin, "-o", tmp_path / "out"], capsys)
+    assert_one_line_error(code, err, "--origin")
+    assert not (tmp_path / "out").exists()  # refused before anything is written
+
+
+# ------------------------------------------------------------------ time and numbers
+
+
+@pytest.mark.parametrize("unit", ["count", "raw"])
+def test_time_in_counts_refused(tmp_path, capsys, unit):
+    p = _imu_csv(tmp_path, "imu.csv", header=IMU_HEADER.replace("t[s]", f"t[{unit}]"))
+    code, _, err = cli(["info", p], capsys)
+    assert_one_line_error(code, err, str(p), f"t[{unit}]"[:1], unit)
+
+
+def test_underscore_number_in_a_recording(tmp_path, capsys):
+    p = _imu_csv(tmp_path, "imu.csv", n=3)
+    p.write_text(p.read_text() + "0.5,1_0,0,9.81,0,0,0\n")
+    code, _, err = cli(["info", p], capsys)
+    assert_one_line_error(code, err, str(p), "line 5", "acc_x", "1_0")
+
+
+def test_underscore_number_in_fixes(tmp_path, capsys):
+    fx = tmp_path / "fixes.csv"
+    fx.write_text(FIXES.replace("30,5,3", "30,1_0,3"))
+    code, _, err = cli(["run", EXAMPLE, "--fixes", fx, *FAST, "-o", tmp_path / "out"], capsys)
+    assert_one_line_error(code, err, str(fx), "line 3", "1_0")
+
+
+@pytest.mark.parametrize(("option", "value"), [("--rate", "1e300"), ("--rate", "nan"), ("--rate", "inf"),
+                                               ("--rate", "0"), ("--rate", "-74"), ("--duration", "nan"),
+                                               ("--duration", "-1"), ("--duration", "inf")])
+def test_rate_and_duration(capsys, board_log, option, value):
+    log, _ = board_log
+    code, _, err = cli(["info", log, option, value], capsys)
+    assert_one_line_error(code, err, option)
+
+
+def test_missing_input(tmp_path, capsys):
+    code, _, err = cli(["run", tmp_path / "nope.txt", *FAST, "-o", tmp_path / "out"], capsys)
+    assert_one_line_error(code, err, "nope.txt")
+    code, _, err = cli(["info", tmp_path], capsys)
+    assert_one_line_error(code, err, str(tmp_path))
+
+
+# ------------------------------------------------------------------ simulate
+
+
+@pytest.mark.parametrize(("args", "option"), [(["circle", "--duration", "6"], "--duration"),
+                                              (["circle", "--duration", "nan"], "--duration"),
+                                              (["circle", "--duration", "inf"], "--duration"),
+                                              (["circle", "--duration", "0"], "--duration"),
+                                              (["circle", "--seed", "-1"], "--seed"),
+                                              (["nosuchpreset"], "nosuchpreset")])
+def test_simulate_bad_arguments(tmp_path, capsys, args, option):
+    code, _, err = cli(["simulate", *args, "-o", tmp_path / "sim"], capsys)
+    assert_one_line_error(code, err, option)
+    assert not (tmp_path / "sim").exists()
+
+
+# ------------------------------------------------------------------ Python API
+
+
+def test_interpolate_none():
+    ds = navinterp.read(EXAMPLE)
+    with pytest.raises(navinterp.NavinterpError, match="needs a Recording"):
+        interpolate(None, ds.fixes)
+    with pytest.raises(navinterp.NavinterpError, match="needs Fixes"):
+        interpolate(ds.recording, None)
+
+
+@pytest.mark.parametrize("method", ["straight-line", "parallel-heading", "free-heading", "free-double"])
+def test_nan_in_the_accelerometer_named_by_sample_and_time(method):
+    ds = navinterp.read(EXAMPLE)
+    rec = ds.recording
+    rec["accelerometer"].data[2000, 1] = np.nan
+    with pytest.raises(navinterp.NavinterpError) as e:
+        interpolate(rec, ds.fixes.select(ds.fixes.t >= 0), method)
+    msg = str(e.value)
+    assert "accelerometer not finite at sample 2000" in msg and f"t = {rec.t[2000]!r} s" in msg
+    assert str(EXAMPLE) in msg
+
+
+# ------------------------------------------------------------------ reading output sets back
+
+
+@pytest.fixture()
+def a_set(tmp_path, capsys) -> Path:
+    out = tmp_path / "set"
+    assert cli(["run", EXAMPLE, *FAST, "-o", out], capsys)[0] == 0
+    return out
+
+
+def _rehash(out: Path) -> None:
+    """Make the manifest agree with the files again (a hand-edited set), so that the readers'
+    own checks are what refuses the file."""
+    from navinterp.export.atomic import sha256
+
+    m = json.loads((out / "manifest.json").read_text())
+    for name in m["files"]:
+        m["files"][name] = {"sha256": sha256(out / name), "bytes": (out / name).stat().st_size}
+    (out / "manifest.json").write_text(json.dumps(m))
+
+
+def _truncate_whole_rows(p: Path) -> None:
+    lines = p.read_text().splitlines(keepends=True)
+    p.write_text("".join(lines[: len(lines) // 2]))
+
+
+def _truncate_mid_row(p: Path) -> None:
+    data = p.read_bytes()
+    p.write_bytes(data[: len(data) // 2 + 7])
+
+
+def _header_only(p: Path) -> None:
+    p.write_text("".join(ln for ln in p.read_text().splitlines(keepends=True) if ln.startswith("#"))
+                 + "t[s],x[m],y[m],z[m]\n")
+
+
+def _corrupt_json(p: Path) -> None:
+    p.write_text(p.read_text()[:-40])
+
+
+CORRUPTIONS = {
+    "no manifest": ("manifest.json", lambda p: p.unlink(), "no manifest.json"),
+    "manifest not JSON": ("manifest.json", _corrupt_json, "manifest"),
+    "path.csv missing": ("path.csv", lambda p: p.unlink(), "missing"),
+    "path.csv cut on a row": ("path.csv", _truncate_whole_rows, "SHA-256"),
+    "path.csv cut mid-row": ("path.csv", _truncate_mid_row, "SHA-256"),
+    "path.csv header only": ("path.csv", _header_only, "SHA-256"),
+    "calibration.json corrupt": ("calibration.json", _corrupt_json, "SHA-256"),
+    "residuals.csv emptied": ("residuals.csv", lambda p: p.write_text(""), "SHA-256"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(CORRUPTIONS))
+def test_report_refuses_an_incomplete_set(a_set, capsys, case):
+    name, spoil, reason = CORRUPTIONS[case]
+    spoil(a_set / name)
+    code, _, err = cli(["report", a_set], capsys)
+    assert_one_line_error(code, err, str(a_set), reason)
+    assert not (a_set / "report.html").exists()
+
+
+@pytest.mark.parametrize(("name", "spoil", "reason"), [
+    ("path.csv", _truncate_mid_row, "path.csv"), ("path.csv", _header_only, "without rows"),
+    ("calibration.json", _corrupt_json, "calibration.json"), ("residuals.csv", lambda p: p.write_text(""),
+                                                              "residuals.csv")])
+def test_report_refuses_bad_files_even_with_a_matching_manifest(a_set, capsys, name, spoil, reason):
+    spoil(a_set / name)
+    _rehash(a_set)
+    code, _, err = cli(["report", a_set], capsys)
+    assert_one_line_error(code, err, reason)
+
+
+def test_report_joins_the_set(a_set, capsys):
+    code, _, err = cli(["report", a_set], capsys)
+    assert code == 0, err
+    assert "report.html" in json.loads((a_set / "manifest.json").read_text())["files"]
+    assert cli(["report", a_set], capsys)[0] == 0  # and the set stays consistent when it is rewritten
+    code, _, err = cli(["report", a_set, "-o", a_set / "path.csv"], capsys)
+    assert_one_line_error(code, err, "path.csv")
+
+
+# ------------------------------------------------------------------ determinism
+
+
+def test_identical_runs_give_identical_bytes(tmp_path, capsys, board_log):
+    log, rate = board_log
+    fixes = log.with_name("fixes.csv")
+    dirs = []
+    for k in range(2):
+        d = tmp_path / f"run{k}"
+        args = ["run", log, "--rate", rate, "--fixes", fixes, "--method", "free-strapdown", "-o", d]
+        assert cli(args, capsys)[0] == 0
+        dirs.append(d)
+    names = sorted(p.name for p in dirs[0].iterdir())
+    assert "calibration.json" in names and "manifest.json" in names
+    assert names == sorted(p.name for p in dirs[1].iterdir())
+    for n in names:
+        assert (dirs[0] / n).read_bytes() == (dirs[1] / n).read_bytes(), n
+    assert "iterations_s" not in (dirs[0] / "calibration.json").read_text()
+
+
+def test_simulate_twice_identical_bytes(tmp_path, capsys):
+    for k in range(2):
+        assert cli(["simulate", "thesis-walk", "--seed", "3", "-o", tmp_path / f"s{k}"], capsys)[0] == 0
+    names = sorted(p.name for p in (tmp_path / "s0").iterdir())
+    assert "manifest.json" in names
+    for n in names:
+        assert (tmp_path / "s0" / n).read_bytes() == (tmp_path / "s1" / n).read_bytes(), n
+
+
+# ------------------------------------------------------------------ no traceback, in a real process
+
+
+@pytest.mark.parametrize("args", [
+    ["run", str(EXAMPLE), "--fix-sigma", "nan", "-o", "{tmp}/out"],
+    ["convert", str(EXAMPLE), "-o", "{tmp}/missing_dir/x.csv"],
+    ["simulate", "circle", "--duration", "6", "-o", "{tmp}/sim"],
+])
+def test_no_traceback_in_a_subprocess(tmp_path, args):
+    r = subprocess.run([sys.executable, "-m", "navinterp", *[a.format(tmp=tmp_path) for a in args]],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2, r.stderr
+    assert "Traceback" not in r.stdout + r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1, r.stderr
+
+
+# ------------------------------------------------------------------ Ctrl-C at random moments
+
+SIGINT_TRIES = int(os.environ.get("NAVINTERP_SIGINT_TRIES", "30"))
+
+
+def test_sigint_never_leaves_a_set_that_report_accepts(tmp_path, capsys):
+    """SIGINT `navinterp run` at random moments (the same folder throughout, so that replacing a
+    previous set is interrupted too): afterwards `report` either refuses the folder, or the set it
+    accepts is byte-identical to an uninterrupted run's."""
+    ref = tmp_path / "ref"
+    assert cli(["run", EXAMPLE, *FAST, "--report", "-o", ref], capsys)[0] == 0
+    expected = {p.name: p.read_bytes() for p in ref.iterdir()}
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "navinterp", "run", str(EXAMPLE), *FAST, "--report", "-o", str(out)]
+    t0 = time.perf_counter()
+    subprocess.run(cmd, capture_output=True, check=True, timeout=120)
+    full = time.perf_counter() - t0
+    rng = random.Random(14)
+    outcomes = {"finished": 0, "interrupted": 0, "accepted": 0, "refused": 0}
+    for _ in range(SIGINT_TRIES):
+        p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        time.sleep(rng.uniform(0.3, 1.05) * full)
+        p.send_signal(signal.SIGINT)
+        _, stderr = p.communicate(timeout=120)
+        assert b"Traceback" not in stderr, stderr.decode()
+        outcomes["finished" if p.returncode == 0 else "interrupted"] += 1
+        code, _, err = cli(["report", out, "-o", tmp_path / "r.html"], capsys)
+        if code == 0:
+            outcomes["accepted"] += 1
+            got = {q.name: q.read_bytes() for q in out.iterdir()}
+            assert got == expected, "report accepted a set that differs from a complete run's"
+        else:
+            outcomes["refused"] += 1
+            assert_one_line_error(code, err, str(out))
+        if rng.random() < 0.3:  # sometimes start from an empty folder again
+            shutil.rmtree(out, ignore_errors=True)
+    print(f"SIGINT tries: {SIGINT_TRIES}, run {full:.2f} s: {outcomes}")
+    assert outcomes["interrupted"] > 0
