@@ -79,7 +79,7 @@ def test_malformed_fixes_are_reported_by_line_and_column(tmp_path):
         (3, "x", '"abc" is not a number'),
         (4, None, "4 fields, expected 5"),
         (5, "t", "empty field"),
-        (6, "sigma", "standard deviation 0.0 must be > 0"),
+        (6, "sigma", "standard deviation 0 m must be at least 1e-06 m"),
         (7, None, "no coordinate or velocity is known at this fix"),
         (8, "t", "duplicate time 0.0 s after 0.0 s on line 2"),
         (9, "x", '"inf" is not a finite number'),
