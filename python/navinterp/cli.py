@@ -1,4 +1,8 @@
-"""The `navinterp` command line. Units are stated in every option's help."""
+"""The `navinterp` command line. Units are stated in every option's help.
+
+The subcommands of later stages (run, calibrate, report, simulate) live in their stages' `cli`
+modules and are imported only when called (`_LazyGroup`): `navinterp --help` and `navinterp info`
+do not load scipy, the estimators or the simulator."""
 
 from __future__ import annotations
 
@@ -6,97 +10,63 @@ import sys
 from pathlib import Path
 
 import click
-import numpy as np
 
 from . import __version__
+from .cli_options import load, reader_options
 from .errors import NavinterpError
-from .readers import FORMATS
+
+__all__ = ["load", "main", "reader_options", "run"]
+
+# name -> (module, attribute, the command's one-line help as `navinterp --help` lists it; a test
+# checks it against the command's own)
+LAZY_COMMANDS = {
+    "run": ("navinterp.estimate.cli", "run_command",
+            "Reconstruct the path between the fixes with the sensor calibration solved from them, and carry "
+            "it past the last fix."),
+    "calibrate": ("navinterp.calibration.cli", "calibrate",
+                  "Calibrate KIND from static recordings (temperature, accelerometer, gyro) or a free rotation "
+                  "(magnetometer); coefficients and standard errors go into OUTPUT."),
+    "report": ("navinterp.report.cli", "report",
+               "Write one self-contained HTML report (works offline) of a solution DIRECTORY holding path.csv, "
+               "residuals.csv and calibration.json (as navinterp's write_solution writes them)."),
+    "simulate": ("navinterp.sim.cli", "simulate",
+                 "Simulate PRESET: writes board.log (thesis board) or imu.csv (MEMS), fixes.csv (t s, x y z m "
+                 "ENU, sigma m) with fixes_truth.csv, truth.csv (position m, velocity m/s, quaternion body->ENU, "
+                 "body rate rad/s, specific force m/s^2) and params.json (every error parameter)."),
+}
 
 
-class _Progress:
-    """A tqdm bar over bytes that appears only when reading takes more than a second."""
+class _LazyGroup(click.Group):
+    """A group whose commands in `LAZY_COMMANDS` are imported when called, not at start-up."""
 
-    def __init__(self, label: str):
-        from tqdm import tqdm
+    def list_commands(self, ctx):
+        return sorted([*super().list_commands(ctx), *LAZY_COMMANDS])
 
-        self.bar = tqdm(total=0, unit="B", unit_scale=True, desc=label, delay=1.0, leave=False,
-                        disable=None, file=sys.stderr)
+    def get_command(self, ctx, name):
+        if name in LAZY_COMMANDS and name not in self.commands:
+            import importlib
 
-    def __call__(self, done: int, total: int) -> None:
-        if total and self.bar.total != total:
-            self.bar.total = total
-        self.bar.update(done - self.bar.n)
+            module, attr, _ = LAZY_COMMANDS[name]
+            self.add_command(getattr(importlib.import_module(module), attr), name)
+        return super().get_command(ctx, name)
 
-    def close(self) -> None:
-        self.bar.close()
-
-
-def _unit_pairs(ctx, param, values):
-    out = {}
-    for v in values:
-        key, sep, unit = v.partition("=")
-        if not sep or not key or not unit:
-            raise click.BadParameter(f"{v!r} is not NAME=UNIT (e.g. acc=g)", ctx=ctx, param=param)
-        out[key.strip()] = unit.strip()
-    return out or None
-
-
-def reader_options(fn):
-    """Options shared by every command that reads a recording."""
-    opts = [
-        click.option("--format", "fmt", type=click.Choice(sorted(FORMATS)), default=None,
-                     help="Input format (default: detected from the file's content)."),
-        click.option("--rate", type=float, default=None,
-                     help="Sample rate in Hz, for logs without time stamps (board log)."),
-        click.option("--duration", type=float, default=None,
-                     help="Recording duration in s, for logs without time stamps: dt = duration / samples."),
-        click.option("--board", type=click.Path(dir_okay=False, path_type=Path), default=None,
-                     help="Board description TOML (default: the thesis board)."),
-        click.option("--unit", "units", multiple=True, callback=_unit_pairs,
-                     help="Unit of a generic-CSV column or channel prefix the header lacks, NAME=UNIT "
-                          "(e.g. acc=g, gyr=deg/s, t=ms); repeatable."),
-        click.option("--sensor", default=None, help="Which sensor of a multi-sensor file (gaitmap: "
-                     "left_sensor or right_sensor)."),
-        click.option("--skip-bad-lines", is_flag=True,
-                     help="Drop malformed lines and report them, instead of stopping at the first ones."),
-    ]
-    for o in reversed(opts):
-        fn = o(fn)
-    return fn
+    def format_commands(self, ctx, formatter):
+        rows = []
+        width = max(len(n) for n in self.list_commands(ctx))
+        limit = formatter.width - 6 - width
+        for name in self.list_commands(ctx):
+            if name in LAZY_COMMANDS and name not in self.commands:
+                rows.append((name, click.utils.make_default_short_help(LAZY_COMMANDS[name][2], limit)))
+            else:
+                cmd = self.commands[name]
+                if not cmd.hidden:
+                    rows.append((name, cmd.get_short_help_str(limit)))
+        if rows:
+            with formatter.section("Commands"):
+                formatter.write_dl(rows)
 
 
-# CLI option name of each reader keyword, for messages.
-_OPTION_NAMES = {"rate": "--rate", "duration": "--duration", "board": "--board", "units": "--unit",
-                 "sensor": "--sensor", "on_bad_line": "--skip-bad-lines"}
-
-
-def load(path: Path, fmt, skip_bad_lines=False, **given):
-    """Read a recording with the options the user gave. An option the format's reader does not take
-    is a usage error, not silently ignored."""
-    import inspect
-
-    from . import readers
-
-    name = fmt or readers.detect_format(path)
-    reader = FORMATS[name].read
-    params = inspect.signature(reader).parameters
-    options = {k: v for k, v in given.items() if v is not None}
-    if skip_bad_lines:
-        options["on_bad_line"] = "skip"
-    unsupported = [_OPTION_NAMES.get(k, k) for k in options if k not in params]
-    if unsupported:
-        raise click.UsageError(f"{path} is {name}; {', '.join(unsupported)} does not apply to that format")
-    progress = None
-    if "progress" in params:
-        progress = options["progress"] = _Progress(path.name)
-    try:
-        return readers.read(path, format=name, **options)
-    finally:
-        if progress is not None:
-            progress.close()
-
-
-@click.group(context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
+@click.group(cls=_LazyGroup, context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
 @click.version_option(__version__, prog_name="navinterp")
 def main():
     """navinterp: the path travelled, from inertial and magnetic sensor logs and a few known positions.
@@ -112,6 +82,8 @@ def main():
 def info(file, fmt, **reader_opts):
     """Describe a recording: format, duration (s), sample rate (Hz) and jitter, channels with their
     ranges, saturated samples, malformed lines, fixes and reference found."""
+    import numpy as np
+
     ds = load(file, fmt, **reader_opts)
     rec = ds.recording
     st = rec.rate_stats()
@@ -181,21 +153,6 @@ def convert(file, output, fixes_output, fmt, **reader_opts):
             raise click.UsageError(f"{file} holds no fixes to write")
         write_fixes(ds.fixes, fixes_output)
         click.echo(f"wrote {fixes_output}: {len(ds.fixes)} fixes")
-
-
-# Commands of later stages register here.
-from .report.cli import report  # noqa: E402
-
-main.add_command(report)
-from .estimate.cli import run_command  # noqa: E402
-
-main.add_command(run_command)
-from .calibration.cli import calibrate  # noqa: E402
-
-main.add_command(calibrate)
-from .sim.cli import simulate  # noqa: E402
-
-main.add_command(simulate)
 
 
 def run(argv: list[str] | None = None) -> int:

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 import navinterp
+from navinterp.attitude import FilterOptions, attitude_filter, orient
 from navinterp.attitude.disturbance import detect_magnetic_disturbance
-from navinterp.attitude.filter import FilterOptions, attitude_filter, orient
 from navinterp.attitude.known_heading import (
     correct_heading,
     headings_between_fixes,

@@ -13,7 +13,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from navinterp.attitude.filter import orient
+from navinterp.attitude import orient
 from navinterp.attitude.smoother import segments, still_masks
 from navinterp.attitude.tilt import attitude_errors
 from navinterp.estimate.double_integration import DoubleIntegration, Options

@@ -1,9 +1,13 @@
-"""Attitude: tilt-compensated magnetic heading (more to come from the attitude stage)."""
+"""Attitude: tilt and TRIAD, the gyro-aided filter (`filter`), the forward–backward smoother
+(`smoother`), magnetic disturbances, heading, and `orient` (`orientation`), the stage that runs them
+on a Recording."""
 
 from .disturbance import MagneticDisturbance, detect_magnetic_disturbance
-from .filter import AttitudeEstimate, FilterOptions, attitude_filter, orient
+from .filter import AttitudeEstimate, attitude_filter
 from .heading import heading, roll_pitch
 from .known_heading import correct_heading, headings_between_fixes, offset_from_heading_changes, remove_offset
+from .options import FilterOptions
+from .orientation import orient
 from .tilt import attitude_errors, static_gyro_offset, tilt_quaternion, triad
 
 __all__ = [

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import _core
+from .options import FilterOptions, contiguous_inputs
 from .tilt import G, _rows3, static_gyro_offset
 
 
@@ -99,8 +100,6 @@ def smooth_attitude(t, gyro, accel, mag=None, *, mag_weight=None, q0, b0=None, f
     """Forward–backward smoothed attitude of arrays (units as `attitude_filter`); `q0` the initial
     attitude (body → ENU), `b0` the initial offset used when no still segment gives one;
     `filter_options` a `FilterOptions` (magnetometer gains, tolerance, declination)."""
-    from .filter import FilterOptions, contiguous_inputs
-
     fo = filter_options or FilterOptions()
     o = options or SmootherOptions()
     t, gyro, accel, mag, mag_weight = contiguous_inputs(t, gyro, accel, mag, mag_weight)

@@ -7,7 +7,7 @@ from pathlib import Path
 import click
 import numpy as np
 
-from ..cli import load, reader_options
+from ..cli_options import load, reader_options
 from .methods import METHODS
 
 

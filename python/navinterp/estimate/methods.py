@@ -93,7 +93,7 @@ def _free_double(recording: Recording, fixes: Fixes, attitude: np.ndarray | None
           "offset, scale and cross-axis terms (priors), hard iron", "as free-double")
 def _free_strapdown(recording: Recording, fixes: Fixes, **options) -> Solution:
     from ..attitude import orient
-    from ..attitude.filter import FilterOptions
+    from ..attitude.options import FilterOptions
     from .strapdown_fit import StrapdownFit, split_options
 
     options.setdefault("segment_bias_sigma_m_s2", 0.1)  # the attitude errors are modelled: a small residual bias

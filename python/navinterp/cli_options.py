@@ -1,0 +1,95 @@
+"""What the `navinterp` subcommands share: the reader options and `load`, which reads a recording
+with them. Its own module so that the subcommand modules import it, not `navinterp.cli` (which
+imports them)."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import click
+
+from .readers import FORMATS
+
+
+class _Progress:
+    """A tqdm bar over bytes that appears only when reading takes more than a second."""
+
+    def __init__(self, label: str):
+        from tqdm import tqdm
+
+        self.bar = tqdm(total=0, unit="B", unit_scale=True, desc=label, delay=1.0, leave=False,
+                        disable=None, file=sys.stderr)
+
+    def __call__(self, done: int, total: int) -> None:
+        if total and self.bar.total != total:
+            self.bar.total = total
+        self.bar.update(done - self.bar.n)
+
+    def close(self) -> None:
+        self.bar.close()
+
+
+def _unit_pairs(ctx, param, values):
+    out = {}
+    for v in values:
+        key, sep, unit = v.partition("=")
+        if not sep or not key or not unit:
+            raise click.BadParameter(f"{v!r} is not NAME=UNIT (e.g. acc=g)", ctx=ctx, param=param)
+        out[key.strip()] = unit.strip()
+    return out or None
+
+
+def reader_options(fn):
+    """Options shared by every command that reads a recording."""
+    opts = [
+        click.option("--format", "fmt", type=click.Choice(sorted(FORMATS)), default=None,
+                     help="Input format (default: detected from the file's content)."),
+        click.option("--rate", type=float, default=None,
+                     help="Sample rate in Hz, for logs without time stamps (board log)."),
+        click.option("--duration", type=float, default=None,
+                     help="Recording duration in s, for logs without time stamps: dt = duration / samples."),
+        click.option("--board", type=click.Path(dir_okay=False, path_type=Path), default=None,
+                     help="Board description TOML (default: the thesis board)."),
+        click.option("--unit", "units", multiple=True, callback=_unit_pairs,
+                     help="Unit of a generic-CSV column or channel prefix the header lacks, NAME=UNIT "
+                          "(e.g. acc=g, gyr=deg/s, t=ms); repeatable."),
+        click.option("--sensor", default=None, help="Which sensor of a multi-sensor file (gaitmap: "
+                     "left_sensor or right_sensor)."),
+        click.option("--skip-bad-lines", is_flag=True,
+                     help="Drop malformed lines and report them, instead of stopping at the first ones."),
+    ]
+    for o in reversed(opts):
+        fn = o(fn)
+    return fn
+
+
+# CLI option name of each reader keyword, for messages.
+_OPTION_NAMES = {"rate": "--rate", "duration": "--duration", "board": "--board", "units": "--unit",
+                 "sensor": "--sensor", "on_bad_line": "--skip-bad-lines"}
+
+
+def load(path: Path, fmt, skip_bad_lines=False, **given):
+    """Read a recording with the options the user gave. An option the format's reader does not take
+    is a usage error, not silently ignored."""
+    import inspect
+
+    from . import readers
+
+    name = fmt or readers.detect_format(path)
+    reader = FORMATS[name].read
+    params = inspect.signature(reader).parameters
+    options = {k: v for k, v in given.items() if v is not None}
+    if skip_bad_lines:
+        options["on_bad_line"] = "skip"
+    unsupported = [_OPTION_NAMES.get(k, k) for k in options if k not in params]
+    if unsupported:
+        raise click.UsageError(f"{path} is {name}; {', '.join(unsupported)} does not apply to that format")
+    progress = None
+    if "progress" in params:
+        progress = options["progress"] = _Progress(path.name)
+    try:
+        return readers.read(path, format=name, **options)
+    finally:
+        if progress is not None:
+            progress.close()
