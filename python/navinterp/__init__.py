@@ -2,14 +2,25 @@
 few known positions.
 
 Data flows one way: `readers` (files -> Recording, Fixes, Reference) -> `corrections` (raw counts
--> corrected SI values) -> orientation -> estimation -> `export`.
+-> corrected SI values) -> orientation (`orient`) -> estimation (`interpolate`, giving a `Solution`)
+-> `export` (`Solution.write`).
+
+    ds = navinterp.read("walk.txt")
+    sol = navinterp.interpolate(ds.recording, ds.fixes)     # method="auto"
+    sol.write("out")                                         # path.csv, residuals.csv, calibration.*
+
+`interpolate` and `orient` are imported on first use (they load scipy), so `import navinterp`
+stays quick.
 """
+
+from __future__ import annotations
 
 from . import readers
 from .board import BoardDescription
 from .errors import BadLine, FormatError, MalformedLinesError, MissingTimeBaseError, NavinterpError
 from .model import Channel, Dataset, Fixes, LocalFrame, RateStats, Recording, Reference
 from .readers import FORMATS, detect_format, read, read_fixes
+from .solution import Parameter, Solution
 
 __version__ = "0.1.0"
 
@@ -25,12 +36,32 @@ __all__ = [
     "MalformedLinesError",
     "MissingTimeBaseError",
     "NavinterpError",
+    "Parameter",
     "RateStats",
     "Recording",
     "Reference",
+    "Solution",
     "__version__",
     "detect_format",
+    "interpolate",
+    "orient",
     "read",
     "read_fixes",
     "readers",
 ]
+
+_LAZY = {"interpolate": "navinterp.estimate.methods", "orient": "navinterp.attitude.orientation"}
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        import importlib
+
+        value = getattr(importlib.import_module(_LAZY[name]), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted([*globals(), *_LAZY])

@@ -21,8 +21,8 @@ import numpy as np
 
 from ..errors import NavinterpError
 from ..model import Fixes, Recording
+from ..solution import Solution
 from .double_integration import AXES, TooFewFixesError, check_fixes
-from .solution import Solution
 
 FORWARD_AXIS_ANGLE = {0: 0.0, 1: np.pi / 2}
 HEADING_SOURCES = ("compass", "gyro")  # body axis of travel → its angle from body x in the body xy plane
@@ -366,7 +366,7 @@ class DeadReckoningLinear(_SegmentDR):
     (uncorrected). z: linear between the fixes that give one, else NaN.
     """
 
-    name = "dead-reckoning-linear"
+    name = "fit-tracks"  # its --method name (tagtools fit_tracks: dead reckoning, misfit spread linearly)
 
     @staticmethod
     def _segments(t, d, ft, F, D, seg):
@@ -395,7 +395,7 @@ class RotateScale(_SegmentDR):
     are applied. z: linear.
     """
 
-    name = "rotate-scale"
+    name = "gundog"  # its --method name (Gundog.Tracks: rotate and scale per segment)
     relative_heading = True
 
     def _segments(self, t, d, ft, F, D, seg):

@@ -5,10 +5,14 @@ from __future__ import annotations
 from pathlib import Path
 
 import click
-import numpy as np
 
 from ..cli_options import load, reader_options
 from .methods import METHODS
+
+# the methods' own defaults of fix_sigma_m (a test checks this against their options)
+FIX_SIGMA_HELP = ("Standard deviation (m) of fixes that state none. Default per method: 0.05 m for parallel-double, "
+                  "free-double and free-strapdown; 0.5 m for parallel-heading, free-heading, straight-line, "
+                  "fit-tracks and gundog (under auto each candidate its own).")
 
 
 @click.command("run")
@@ -19,7 +23,7 @@ from .methods import METHODS
 @click.option("--method", type=click.Choice(["auto", *sorted(METHODS)]), default="auto", show_default=True,
               help="Interpolation method; auto picks the best the data supports and says why.")
 @click.option("--fix-sigma", type=float, default=None,
-              help="Standard deviation (m) of fixes that state none (default 0.05 m).")
+              help=FIX_SIGMA_HELP)
 @click.option("-o", "--output", type=click.Path(file_okay=False, path_type=Path), required=True,
               help="Output folder: path.csv (t[s],x[m],y[m],z[m], velocity m/s, sigma m), residuals, calibration.")
 @click.option("--report", "make_report", is_flag=True, help="Also write report.html (self-contained, offline).")
@@ -31,9 +35,9 @@ def run_command(recording, fixes_path, method, fix_sigma, output, make_report, o
     """Reconstruct the path between the fixes with the sensor calibration solved from them, and
     carry it past the last fix. Positions in m in the fixes' frame (ENU unless they say otherwise)."""
     from .. import read_fixes
+    from ..estimate.methods import interpolate
     from ..export import write_solution
     from ..model import LocalFrame
-    from .methods import interpolate
 
     if origin is not None:
         try:
@@ -51,21 +55,9 @@ def run_command(recording, fixes_path, method, fix_sigma, output, make_report, o
         fixes = ds.fixes
     else:
         raise click.UsageError(f"{recording} holds no fixes: give them with --fixes FILE")
-    inside = (fixes.t >= ds.recording.t[0]) & (fixes.t <= ds.recording.t[-1])
-    if not inside.all() and fixes_path is None:
-        # a dataset's own fix list may reach beyond its sensor data: say so, use those inside
-        click.echo(f"note: {int((~inside).sum())} of {len(fixes)} fixes lie outside the recording's time span "
-                   "and are not used")
-        fixes = fixes.select(inside)
     options = {} if fix_sigma is None else {"fix_sigma_m": fix_sigma}
+    # everything between reading and writing is the API's: what `run` does, a Python caller gets
     sol = interpolate(ds.recording, fixes, method, **options)
-    if sol.method in ("parallel-double", "free-double", "free-strapdown"):
-        # the calibration as it stood after each fix (ongoing calibration), for the report; for
-        # free-strapdown the accelerometer's, with the final attitude held
-        from .double_integration import DoubleIntegration, Options, parameter_history
-
-        history = DoubleIntegration(sol.method, Options(**options)).ongoing(ds.recording, fixes, attitude=sol.attitude)
-        sol.metadata["parameter_history"] = parameter_history(history, np.array(sol.metadata["center_m_s2"]))
     written = write_solution(sol, output, origin=origin)
     click.echo(sol.summary())
     if make_report:

@@ -33,9 +33,9 @@ import numpy as np
 from .. import _core
 from ..errors import NavinterpError
 from ..model import Fixes, Recording
+from ..solution import Parameter, Solution
 from .least_squares import LinearFit, Prior, RecursiveLinear, Reduced, UndeterminedError, fold_rows, solve
 from .segment_bias import OffsetDrift, SegmentBias
-from .solution import Parameter, Solution
 
 GRAVITY = np.array([0.0, 0.0, -9.80665])  # m/s², ENU (z up)
 AXES = ("x", "y", "z")

@@ -31,6 +31,7 @@ import numpy as np
 
 from ..errors import NavinterpError
 from ..model import Fixes, Recording
+from ..solution import Parameter, Solution
 from .baselines import (
     bridge_variance,
     fix_sigma,
@@ -41,7 +42,6 @@ from .baselines import (
 )
 from .double_integration import TooFewFixesError, _source
 from .least_squares import RANK_TOLERANCE
-from .solution import Parameter, Solution
 
 SPEED_MODES = ("constant", "channel", "accelerometer")
 
@@ -242,7 +242,7 @@ class HeadingIntegration:
     the tilt-compensated compass of `navinterp.attitude` (magnetometer must be calibrated).
     """
 
-    name = "heading-integration"
+    name = "parallel-heading"  # its --method name
 
     def __init__(self, options: HeadingOptions | None = None, name: str | None = None):
         self.options = options or HeadingOptions()
@@ -486,7 +486,7 @@ class FreeHeadingIntegration(HeadingIntegration):
     the horizontal travel direction (needs `attitude`).
     """
 
-    name = "heading-integration-free"
+    name = "free-heading"  # its --method name
 
     def _heading(self, recording, heading, attitude):
         o = self.options

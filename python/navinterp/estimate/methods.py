@@ -13,7 +13,7 @@ from threadpoolctl import threadpool_limits
 
 from ..errors import NavinterpError
 from ..model import Fixes, Recording
-from .solution import Solution
+from ..solution import Solution
 
 
 @dataclass(frozen=True)
@@ -198,6 +198,20 @@ def _fit_variant(recording: Recording, fixes: Fixes, name: str, spec: dict) -> S
     return METHODS[base].fit(recording, fixes, **extra, **spec.get("options", {}))
 
 
+def _with_user_options(name: str, spec: dict, options: dict) -> dict:
+    """A candidate's spec with the user's options that its method takes (the user's win)."""
+    from .method_options import options_for
+
+    extra = {k: v for k, v in spec.items() if k != "options"}
+    opts = dict(spec.get("options", {}))
+    for k, v in options_for(name.split(" (")[0], options).items():
+        if k in extra:
+            extra[k] = v
+        else:
+            opts[k] = v
+    return {**extra, "options": opts}
+
+
 MAX_CV_WORK = 3e8  # samples × folds × candidates beyond which auto decides by rules alone
 # samples × folds beyond which a costly candidate sits out the cross-validation (free-strapdown: 4–7 µs
 # per sample and fit at 10⁵ samples, more on a walk in a local frame's eight start headings — 2·10⁶
@@ -205,11 +219,13 @@ MAX_CV_WORK = 3e8  # samples × folds × candidates beyond which auto decides by
 MAX_CV_SAMPLE_FOLDS = {"free-strapdown": 2e6}
 
 
-def choose(recording: Recording, fixes: Fixes) -> tuple[str, dict, str]:
+def choose(recording: Recording, fixes: Fixes, options: dict | None = None) -> tuple[str, dict, str]:
     """The method `auto` picks, its options, and why. With 5 or more fixes, by cross-validation:
-    each interior fix is withheld in turn, every candidate is fitted to the others, and the one
-    with the smallest median horizontal error at the withheld fixes wins. Otherwise by rules."""
-    cands = candidates(recording)
+    each interior fix is withheld in turn, every candidate is fitted to the others (with those of
+    the user's `options` its method takes), and the one with the smallest median horizontal error
+    at the withheld fixes wins. Otherwise by rules."""
+    options = options or {}
+    cands = {n: _with_user_options(n, s, options) for n, s in candidates(recording).items()}
     known = np.isfinite(fixes.position[:, :2]).all(axis=1)
     interior = np.flatnonzero(known)[1:-1]
     folds = interior if len(interior) <= 10 else interior[np.linspace(0, len(interior) - 1, 10).astype(int)]
@@ -241,35 +257,104 @@ def choose(recording: Recording, fixes: Fixes) -> tuple[str, dict, str]:
     if not _turning(recording):
         why = ("no gyroscope" if "gyroscope" not in recording
                else "the gyroscope shows no turning (95th percentile of the rate about its median < 0.2 rad/s)")
-        return "parallel-double", {}, f"{why}: the board kept its orientation, so the parallel-board model applies"
-    return "free-strapdown", {}, ("the board turns (gyro rate > 0.2 rad/s): the gyro integrated once, its errors "
-                                  "solved from the fixes and the compass with the accelerometer calibration")
+        return ("parallel-double", _with_user_options("parallel-double", {}, options),
+                f"{why}: the board kept its orientation, so the parallel-board model applies")
+    return ("free-strapdown", _with_user_options("free-strapdown", {}, options),
+            "the board turns (gyro rate > 0.2 rad/s): the gyro integrated once, its errors solved from the fixes "
+            "and the compass with the accelerometer calibration")
 
 
-def interpolate(recording: Recording, fixes: Fixes, method: str = "auto", **options) -> Solution:
-    """Reconstruct the path with `method` (a name in METHODS, or "auto").
+def interpolate(recording: Recording, fixes: Fixes, method: str = "auto", *, history: bool = True,
+                **options) -> Solution:
+    """The path travelled during `recording`, through `fixes`, by `method` (a `--method` name, see
+    METHODS, or "auto"); `options` are the method's (units in their names; an option it does not
+    take is an error that lists the ones it does). Under "auto" each cross-validated candidate gets
+    those of the options its method takes. This is what `navinterp run` does, step for step:
+
+    1. fixes at the recording's edges (`navinterp.estimate.edges`): within half a median sample
+       interval (at least 1 ms) of the first or last sample they are taken at that sample; farther
+       outside they are dropped with a note; an error only when none is left inside (or fewer than
+       the method needs: its error says how many);
+    2. the fit;
+    3. for the double-integration methods (parallel-double, free-double, free-strapdown) and
+       `history`: the calibration as it stood after each fix (`metadata["parameter_history"]`,
+       the ongoing calibration the report plots).
+
+    Positions in m in the fixes' frame (ENU unless `fixes.frame_name` says otherwise), times in s
+    on the recording's time base.
 
     BLAS runs single-threaded meanwhile: the least-squares problems here are small (thousands of
     rows × hundreds of unknowns at most), and on them BLAS's threads cost more than they give — on
     a 2-core machine QR and SVD of 3600 × 200 are 1.25× faster on one thread, and the free-strapdown
     fit of a 10-minute walk is 1.5–2× faster (benchmarks/README.md). The caller's setting is restored after."""
+    from .edges import fixes_inside
+
+    used, edge_notes, edges = fixes_inside(recording, fixes)
     with threadpool_limits(limits=1, user_api="blas"):
-        return _interpolate(recording, fixes, method, **options)
+        try:
+            sol = _interpolate(recording, used, method, **options)
+        except NavinterpError as e:
+            if edges["dropped"]:  # the error is about the fixes left: say which were not
+                raise type(e)(f"{e} ({edge_notes[-1]})") from None
+            raise
+        sol.notes[1 if method == "auto" else 0:0] = edge_notes
+        sol.metadata["fix_edges"] = edges
+        if history and sol.method in USES_FIX_VELOCITY:
+            _parameter_history(sol, recording, used, options)
+    return sol
+
+
+def _parameter_history(sol: Solution, recording: Recording, fixes: Fixes, options: dict) -> None:
+    """The calibration as it stood after each fix (ongoing calibration), for the report; for
+    free-strapdown the accelerometer's, with the final attitude held."""
+    from dataclasses import fields
+
+    from .double_integration import DoubleIntegration, Options, parameter_history
+
+    names = {f.name for f in fields(Options)}
+    di = Options(**{k: v for k, v in options.items() if k in names})
+    try:
+        steps = DoubleIntegration(sol.method, di).ongoing(recording, fixes, attitude=sol.attitude)
+    except NavinterpError as e:
+        sol.notes.append(f"no parameter history (the calibration after each fix): {e}")
+        return
+    sol.metadata["parameter_history"] = parameter_history(steps, np.array(sol.metadata["center_m_s2"]))
 
 
 def _interpolate(recording: Recording, fixes: Fixes, method: str, **options) -> Solution:
+    from .method_options import accepted_options, check_options
+
     if method == "auto":
-        name, spec, reason = choose(recording, fixes)
-        spec = dict(spec, options={**spec.get("options", {}), **options})
+        taken = {}
+        for name in METHODS:
+            accepted = accepted_options(name)
+            for k in options if accepted is None else accepted:
+                taken.setdefault(k, []).append(name)
+        unknown = sorted(k for k in options if k not in taken)
+        if unknown:
+            raise NavinterpError(f"no method takes option {', '.join(map(repr, unknown))}; each method's options: "
+                                 "navinterp.estimate.method_options.describe(name)")
+        name, spec, reason = choose(recording, fixes, options)
         sol = _fit_variant(recording, fixes, name, spec)
         sol.method = name
         sol.notes.insert(0, f"method auto chose {name}: {reason}")
+        base = name.split(" (")[0]
+        for k in options:
+            if base not in taken[k]:
+                sol.notes.append(f"option {k!r} is not one of {base}'s; it went to the candidates that take it "
+                                 f"({', '.join(taken[k])})")
         _say_unused_velocities(sol, fixes)
         _say_far_from_priors(sol)
         return sol
     if method not in METHODS:
         raise NavinterpError(f"unknown method {method!r}; methods are auto, {', '.join(METHODS)}")
-    sol = METHODS[method].fit(recording, fixes, **options)
+    check_options(method, options)
+    try:
+        sol = METHODS[method].fit(recording, fixes, **options)
+    except TypeError as e:  # a method whose options cannot be told beforehand
+        if "unexpected keyword argument" not in str(e):
+            raise
+        raise NavinterpError(f"{method}: {e}") from None
     sol.method = method
     _say_unused_velocities(sol, fixes)
     _say_far_from_priors(sol)

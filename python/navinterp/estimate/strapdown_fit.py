@@ -26,11 +26,11 @@ from scipy.spatial.transform import Rotation
 from .. import _core
 from ..errors import NavinterpError
 from ..model import Fixes, Recording
+from ..solution import Parameter, Solution
 from .attitude_errors import AttitudeErrors, Compass, gyro_calibration, gyro_terms, offset_knots, rotate
 from .double_integration import Block, DoubleIntegration, Options
 from .least_squares import Prior
 from .segment_bias import AccelerationError
-from .solution import Parameter, Solution
 
 
 @dataclass

@@ -7,9 +7,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..estimate.solution import Solution
 from ..export.path import plan_axis_labels
 from ..model import Reference
+from ..solution import Solution
 from .stats import error_statistics, reference_errors
 
 

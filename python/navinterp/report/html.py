@@ -20,9 +20,9 @@ from pathlib import Path
 import numpy as np
 
 from .. import __version__
-from ..estimate.solution import Solution
 from ..export.path import frame_description, magnetic_disturbance, plan_axis_labels
 from ..model import Recording, Reference
+from ..solution import Solution
 from .stats import error_statistics, euler_degrees, reference_errors
 
 AXES = ("x", "y", "z")

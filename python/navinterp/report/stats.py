@@ -8,8 +8,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import NavinterpError
-from ..estimate.solution import Solution
 from ..model import Reference
+from ..solution import Solution
 
 
 @dataclass

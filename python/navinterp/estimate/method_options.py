@@ -1,0 +1,79 @@
+"""Which options each method takes, so that an option a method does not take is an error naming
+the method and its valid options (not a `TypeError` from deep inside), and so that `auto` can pass
+the user's options to the cross-validation candidates that take them.
+
+A method's options are the keyword parameters of its registered function (`attitude`, `heading`,
+`speed_values`, …) plus the fields of the options dataclasses it builds from `**options`
+(`OPTION_TYPES`, imported when asked: those modules load scipy)."""
+
+from __future__ import annotations
+
+import importlib
+import inspect
+from dataclasses import fields
+
+from ..errors import NavinterpError
+
+# method -> the options dataclasses ("module:Class" in navinterp.estimate) its **options go to
+OPTION_TYPES: dict[str, tuple[str, ...]] = {
+    "parallel-double": ("double_integration:Options",),
+    "free-double": ("double_integration:Options",),
+    "free-strapdown": ("double_integration:Options", "strapdown_fit:StrapdownOptions"),
+    "parallel-heading": ("heading_integration:HeadingOptions",),
+    "free-heading": ("heading_integration:HeadingOptions",),
+    "straight-line": ("baselines:BaselineOptions",),
+    "fit-tracks": ("baselines:BaselineOptions",),
+    "gundog": ("baselines:BaselineOptions",),
+}
+
+
+def _option_class(spec: str):
+    module, cls = spec.split(":")
+    return getattr(importlib.import_module(f"{__package__}.{module}"), cls)
+
+
+def accepted_options(method: str) -> dict[str, object] | None:
+    """Option name -> default of `method` (a name in METHODS); None when they cannot be told (a
+    registered function taking `**options` without an entry in OPTION_TYPES)."""
+    from .methods import METHODS
+
+    params = inspect.signature(METHODS[method].fit).parameters
+    out: dict[str, object] = {}
+    open_ended = False
+    for i, (name, p) in enumerate(params.items()):
+        if p.kind is inspect.Parameter.VAR_KEYWORD:
+            open_ended = True
+        elif i >= 2 and p.kind in (inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY):
+            out[name] = p.default
+    if open_ended:
+        if method not in OPTION_TYPES:
+            return None
+        for spec in OPTION_TYPES[method]:
+            for f in fields(_option_class(spec)):
+                out.setdefault(f.name, f.default)
+    return out
+
+
+def describe(method: str) -> str:
+    """`name=default, …` of a method's options, for messages."""
+    opts = accepted_options(method)
+    if opts is None:
+        return "(not stated)"
+    return ", ".join(f"{k}={v!r}" if v is not inspect.Parameter.empty else k for k, v in sorted(opts.items()))
+
+
+def check_options(method: str, options: dict) -> None:
+    """An error naming `method` and its valid options when `options` holds one it does not take."""
+    opts = accepted_options(method)
+    if opts is None:
+        return
+    unknown = sorted(k for k in options if k not in opts)
+    if unknown:
+        raise NavinterpError(f"{method} takes no option {', '.join(map(repr, unknown))}; its options are: "
+                             f"{describe(method)}")
+
+
+def options_for(method: str, options: dict) -> dict:
+    """The part of `options` that `method` takes (all of them when that cannot be told)."""
+    opts = accepted_options(method)
+    return dict(options) if opts is None else {k: v for k, v in options.items() if k in opts}
