@@ -81,9 +81,18 @@ def main():
 @reader_options
 def info(file, fmt, **reader_opts):
     """Describe a recording: format, duration (s), sample rate (Hz) and jitter, channels with their
-    ranges, saturated samples, malformed lines, fixes and reference found."""
+    ranges, saturated samples, malformed lines, fixes and reference found. On a fixes file (RTKLIB
+    .pos, generic fixes CSV): epochs, time span, interval, quality flags, sigma distribution, gaps."""
     import numpy as np
 
+    from .readers import fixes_file_kind
+
+    if fmt is None and fixes_file_kind(file):
+        given = [k for k, v in reader_opts.items() if v not in (None, False)]
+        if given:
+            raise click.UsageError(f"{file} is a fixes file; {', '.join(given)} does not apply to it")
+        _info_fixes(file)
+        return
     ds = load(file, fmt, **reader_opts)
     rec = ds.recording
     st = rec.rate_stats()
@@ -132,6 +141,73 @@ def info(file, fmt, **reader_opts):
         click.echo(f"reference:   {len(r)} samples of {' and '.join(kinds)}, t = {r.t[0]:.3f} .. {r.t[-1]:.3f} s")
     for note in ds.notes:
         click.echo(f"note:        {note}")
+
+
+# RTKLIB solution quality flags
+RTKLIB_Q = {1: "fix", 2: "float", 3: "sbas", 4: "dgps", 5: "single", 6: "ppp"}
+GAP_FACTOR = 3.0  # an interval this many times the median is listed as a gap
+
+
+def _info_fixes(path: Path) -> None:
+    """`navinterp info` on a fixes file."""
+    import numpy as np
+
+    from .readers import read_fixes
+
+    f = read_fixes(path, on_bad_line="skip")
+    m = f.metadata
+    n = len(f)
+    click.echo(f"file:        {path}")
+    click.echo(f"format:      {m.get('format', '?')} (fixes)")
+    click.echo(f"epochs:      {n}")
+    span = f.t[-1] - f.t[0] if n else 0.0
+    first = f" ({m['time_convention']}, epoch {m['epoch_gpst_text']})" if "epoch_gpst_text" in m else ""
+    click.echo(f"time span:   t = {f.t[0]:.3f} .. {f.t[-1]:.3f} s ({span:.3f} s){first}")
+    dt = np.diff(f.t)
+    if dt.size:
+        med = float(np.median(dt))
+        click.echo(f"interval:    median {med:.3f} s ({1 / med:.3g} Hz), {dt.min():.3f} .. {dt.max():.3f} s")
+    origin = f.geodetic_origin
+    where = (f" about lat {origin.lat0:.7f}, lon {origin.lon0:.7f}, h {origin.h0:.3f} m" if origin is not None else "")
+    click.echo(f"frame:       {f.frame_name}{where}")
+    known = np.isfinite(f.position)
+    click.echo("positions:   " + ", ".join(f"{a} {int(known[:, j].sum())}" for j, a in enumerate("xyz"))
+               + f" of {n} known")
+    if f.velocity is not None:
+        click.echo(f"velocities:  {int(np.isfinite(f.velocity).any(axis=1).sum())} fixes state one")
+    q = f.extra.get("Q")
+    if q is not None:
+        vals, counts = np.unique(q, return_counts=True)
+        flags = [f"Q={v} ({RTKLIB_Q.get(int(v), '?')}) {c}" for v, c in zip(vals, counts, strict=True)]
+        click.echo("quality:     " + ", ".join(flags))
+    if "ns" in f.extra:
+        click.echo(f"satellites:  {int(f.extra['ns'].min())} .. {int(f.extra['ns'].max())} "
+                   f"(median {float(np.median(f.extra['ns'])):g})")
+    # horizontal: sqrt(sigma_x^2 + sigma_y^2), the 2-D root-mean-square error; each where the fix gives that axis
+    horiz, vert = known[:, 0] & known[:, 1], known[:, 2]
+    for label, sig, has in (("sigma horiz", np.hypot(f.sigma[:, 0], f.sigma[:, 1]), horiz),
+                            ("sigma vert", f.sigma[:, 2], vert)):
+        sig = sig[has]
+        ok = sig[np.isfinite(sig)]
+        if not has.any():
+            click.echo(f"{label + ':':13s}no fix gives {'x and y' if label.endswith('horiz') else 'z'}")
+        elif ok.size:
+            p = np.percentile(ok, [0, 50, 95, 100])
+            without = f", {sig.size - ok.size} fixes state none" if ok.size < sig.size else ""
+            click.echo(f"{label + ':':13s}{p[0]:.4g} / {p[1]:.4g} / {p[2]:.4g} / {p[3]:.4g} m "
+                       f"(min / median / 95% / max){without}")
+        else:
+            click.echo(f"{label + ':':13s}none stated (the methods' --fix-sigma default applies)")
+    if dt.size:
+        gaps = np.flatnonzero(dt > GAP_FACTOR * np.median(dt))
+        click.echo(f"gaps:        {gaps.size} longer than {GAP_FACTOR:g}x the median interval")
+        for k in gaps[:20]:
+            click.echo(f"  {f.t[k]:.3f} .. {f.t[k + 1]:.3f} s ({dt[k]:.3f} s)")
+        if gaps.size > 20:
+            click.echo(f"  ... and {gaps.size - 20} more")
+    click.echo(f"bad lines:   {m.get('n_bad_lines', 0)}")
+    for b in m.get("bad_lines", [])[:20]:
+        click.echo(f"  {b}")
 
 
 @main.command()

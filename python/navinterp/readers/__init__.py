@@ -81,6 +81,24 @@ def read(path: str | Path, format: str | None = None, **options) -> Dataset:
     return info.read(p, **options)
 
 
+def fixes_file_kind(path: str | Path) -> str | None:
+    """"rtklib-pos" or "generic-fixes-csv" when the file is a fixes file (an RTKLIB solution: `%`
+    header; a CSV with a time column and x/y or lat/lon, no sensor columns), else None."""
+    lines = [ln for ln in head_text(Path(path)).splitlines() if ln.strip()]
+    if not lines:
+        return None
+    if lines[0].startswith("%"):
+        return "rtklib-pos"
+    header = next((ln for ln in lines if not ln.lstrip().startswith("#")), "")
+    names = {cell.split("[")[0].strip().lower() for cell in header.split(",")}
+    from .generic_csv import TIME_NAMES, VECTOR_PREFIXES
+
+    sensors = any(n.split("_")[0] in VECTOR_PREFIXES for n in names)
+    if names & set(TIME_NAMES) and ({"x", "y"} <= names or {"lat", "lon"} <= names) and not sensors:
+        return "generic-fixes-csv"
+    return None
+
+
 def read_fixes(path: str | Path, *, recording=None, origin=None, on_bad_line: str = "strict"):
     """Fixes from a file: an RTKLIB solution (`.pos`, `%` header) or the generic fixes CSV
     (docs/formats.md). RTKLIB times are put on `recording`'s time base when it carries
