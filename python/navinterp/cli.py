@@ -108,21 +108,20 @@ def info(file, fmt, **reader_opts):
     click.echo("channels:")
     for name, ch in rec.channels.items():
         axes = ch.axes or ("",)
-        data = ch.data.reshape(len(ch.data), -1)
+        lo, hi, n_nonfinite = _column_ranges(ch.data.reshape(len(ch.data), -1))
+        sat = None
+        if ch.saturated is not None:
+            flags = ch.saturated.reshape(len(ch.saturated), -1)
+            sat = [np.count_nonzero(flags[:, j]) for j in range(flags.shape[1])]
         for j, ax in enumerate(axes):
-            col = data[:, j]
-            finite = col[np.isfinite(col)]
             label = f"{name}" + (f".{ax}" if ax else "")
-            if finite.size:
-                rng = f"{finite.min():12.5g} .. {finite.max():<12.5g} {ch.unit}"
+            if np.isfinite(lo[j]):
+                rng = f"{lo[j]:12.5g} .. {hi[j]:<12.5g} {ch.unit}"
             else:
                 rng = "no finite values"
-            nan = col.size - finite.size
-            extra = f"  ({nan} NaN)" if nan else ""
-            if ch.saturated is not None:
-                sat = ch.saturated.reshape(len(ch.saturated), -1)[:, j].sum()
-                if sat:
-                    extra += f"  SATURATED: {sat} samples at the ADC rails"
+            extra = f"  ({n_nonfinite[j]} NaN)" if n_nonfinite[j] else ""
+            if sat is not None and sat[j]:
+                extra += f"  SATURATED: {sat[j]} samples at the ADC rails"
             click.echo(f"  {label:24s} {rng}{extra}")
     n_bad = m.get("n_bad_lines", 0)
     click.echo(f"bad lines:   {n_bad}")
@@ -141,6 +140,24 @@ def info(file, fmt, **reader_opts):
         click.echo(f"reference:   {len(r)} samples of {' and '.join(kinds)}, t = {r.t[0]:.3f} .. {r.t[-1]:.3f} s")
     for note in ds.notes:
         click.echo(f"note:        {note}")
+
+
+def _column_ranges(data):
+    """Per column of (N, K) `data`: finite minimum, maximum (NaN when none) and the count of
+    non-finite values. Column by column: on a C-ordered (N, 3) array numpy's axis-0 reductions are
+    4× slower than three strided ones (a 3-million-line log has 12 columns of 3 M)."""
+    import numpy as np
+
+    cols = [data[:, j] for j in range(data.shape[1])]
+    if np.isfinite(data).all():
+        return [c.min() for c in cols], [c.max() for c in cols], [0] * len(cols)
+    lo, hi, n_bad = [], [], []
+    for c in cols:
+        finite = c[np.isfinite(c)]
+        lo.append(finite.min() if finite.size else np.nan)
+        hi.append(finite.max() if finite.size else np.nan)
+        n_bad.append(c.size - finite.size)
+    return lo, hi, n_bad
 
 
 # RTKLIB solution quality flags
