@@ -224,6 +224,11 @@ def test_auto_passes_the_options_to_the_candidates_that_take_them(example, monke
     assert all(o.get("segment_bias") is False and "speed_m_s" not in o for o in by_name["parallel-double"])
     assert all(o.get("speed_m_s") == 0.8 for o in by_name["gundog (step activity, gyro heading)"])
     assert sol.notes[0].startswith("method auto chose")
+    # an option the winner does not take is named with the candidates that took it
+    winner = accepted_options(sol.method.split(" (")[0])
+    for k in ("speed_m_s", "segment_bias"):
+        said = any(n.startswith(f"option {k!r} is not one of") for n in sol.notes)
+        assert said == (k not in winner), (k, sol.method)
 
 
 def test_fix_sigma_help_states_each_methods_default():
