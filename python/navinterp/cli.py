@@ -1,152 +1,72 @@
-"""The `navinterp` command line. Units are stated in every option's help."""
+"""The `navinterp` command line. Units are stated in every option's help.
+
+The subcommands of later stages (run, calibrate, report, simulate) live in their stages' `cli`
+modules and are imported only when called (`_LazyGroup`): `navinterp --help` and `navinterp info`
+do not load scipy, the estimators or the simulator."""
 
 from __future__ import annotations
 
-import math
 import sys
 from pathlib import Path
 
 import click
-import numpy as np
 
 from . import __version__
+from .cli_options import load, reader_options
 from .errors import NavinterpError
-from .readers import FORMATS
+
+__all__ = ["load", "main", "reader_options", "run"]
+
+# name -> (module, attribute, the command's one-line help as `navinterp --help` lists it; a test
+# checks it against the command's own)
+LAZY_COMMANDS = {
+    "run": ("navinterp.estimate.cli", "run_command",
+            "Reconstruct the path between the fixes with the sensor calibration solved from them, and carry "
+            "it past the last fix."),
+    "calibrate": ("navinterp.calibration.cli", "calibrate",
+                  "Calibrate KIND from static recordings (temperature, accelerometer, gyro) or a free rotation "
+                  "(magnetometer); coefficients and standard errors go into OUTPUT."),
+    "report": ("navinterp.report.cli", "report",
+               "Write one self-contained HTML report (works offline) of a solution DIRECTORY holding path.csv, "
+               "residuals.csv and calibration.json (as navinterp's write_solution writes them)."),
+    "simulate": ("navinterp.sim.cli", "simulate",
+                 "Simulate PRESET: writes board.log (thesis board) or imu.csv (MEMS), fixes.csv (t s, x y z m "
+                 "ENU, sigma m) with fixes_truth.csv, truth.csv (position m, velocity m/s, quaternion body->ENU, "
+                 "body rate rad/s, specific force m/s^2) and params.json (every error parameter)."),
+}
 
 
-class _Progress:
-    """A tqdm bar over bytes that appears only when reading takes more than a second."""
+class _LazyGroup(click.Group):
+    """A group whose commands in `LAZY_COMMANDS` are imported when called, not at start-up."""
 
-    def __init__(self, label: str):
-        from tqdm import tqdm
+    def list_commands(self, ctx):
+        return sorted([*super().list_commands(ctx), *LAZY_COMMANDS])
 
-        self.bar = tqdm(total=0, unit="B", unit_scale=True, desc=label, delay=1.0, leave=False,
-                        disable=None, file=sys.stderr)
+    def get_command(self, ctx, name):
+        if name in LAZY_COMMANDS and name not in self.commands:
+            import importlib
 
-    def __call__(self, done: int, total: int) -> None:
-        if total and self.bar.total != total:
-            self.bar.total = total
-        self.bar.update(done - self.bar.n)
+            module, attr, _ = LAZY_COMMANDS[name]
+            self.add_command(getattr(importlib.import_module(module), attr), name)
+        return super().get_command(ctx, name)
 
-    def close(self) -> None:
-        self.bar.close()
-
-
-def _unit_pairs(ctx, param, values):
-    out = {}
-    for v in values:
-        key, sep, unit = v.partition("=")
-        if not sep or not key or not unit:
-            raise click.BadParameter(f"{v!r} is not NAME=UNIT (e.g. acc=g)", ctx=ctx, param=param)
-        out[key.strip()] = unit.strip()
-    return out or None
-
-
-# the smallest standard deviation of a position taken seriously: below it the least-squares weights
-# (1/sigma^2) overflow the conditioning of every fit
-MIN_SIGMA_M = 1e-6
+    def format_commands(self, ctx, formatter):
+        rows = []
+        width = max(len(n) for n in self.list_commands(ctx))
+        limit = formatter.width - 6 - width
+        for name in self.list_commands(ctx):
+            if name in LAZY_COMMANDS and name not in self.commands:
+                rows.append((name, click.utils.make_default_short_help(LAZY_COMMANDS[name][2], limit)))
+            else:
+                cmd = self.commands[name]
+                if not cmd.hidden:
+                    rows.append((name, cmd.get_short_help_str(limit)))
+        if rows:
+            with formatter.section("Commands"):
+                formatter.write_dl(rows)
 
 
-def check_sigma(value: float | None, name: str) -> float | None:
-    """A standard deviation option: finite, > 0 and not absurdly small (>= 1e-6 m)."""
-    if value is None:
-        return None
-    if not (math.isfinite(value) and value >= MIN_SIGMA_M):
-        raise click.BadParameter(f"{value!r} m: a standard deviation must be finite and at least {MIN_SIGMA_M:g} m",
-                                 param_hint=name)
-    return value
-
-
-def _finite_positive(limit: float, unit: str):
-    """A click callback for a positive finite option up to `limit`."""
-
-    def check(ctx, param, value):
-        if value is not None and not (math.isfinite(value) and 0 < value <= limit):
-            raise click.BadParameter(f"{value!r} {unit}: must be a finite number > 0 and at most {limit:g} {unit}",
-                                     ctx=ctx, param=param)
-        return value
-
-    return check
-
-
-MAX_RATE_HZ = 1e6          # no inertial logger samples faster
-MAX_DURATION_S = 1e8       # three years
-
-
-def parse_origin_option(text: str | None):
-    """`--origin LAT,LON[,H]` as a LocalFrame (degrees in range, finite height), or None."""
-    from .model import LocalFrame
-
-    if text is None:
-        return None
-    try:
-        parts = [float(v) for v in text.split(",")]
-        if len(parts) not in (2, 3) or any("_" in v for v in text.split(",")):
-            raise ValueError
-    except ValueError:
-        raise click.BadParameter(f"{text!r} is not LAT,LON or LAT,LON,H", param_hint="--origin") from None
-    try:
-        return LocalFrame(*parts)
-    except NavinterpError as e:
-        raise click.BadParameter(str(e), param_hint="--origin") from None
-
-
-def reader_options(fn):
-    """Options shared by every command that reads a recording."""
-    opts = [
-        click.option("--format", "fmt", type=click.Choice(sorted(FORMATS)), default=None,
-                     help="Input format (default: detected from the file's content)."),
-        click.option("--rate", type=float, default=None, callback=_finite_positive(MAX_RATE_HZ, "Hz"),
-                     help="Sample rate in Hz, for logs without time stamps (board log)."),
-        click.option("--duration", type=float, default=None, callback=_finite_positive(MAX_DURATION_S, "s"),
-                     help="Recording duration in s, for logs without time stamps: dt = duration / samples."),
-        click.option("--board", type=click.Path(dir_okay=False, path_type=Path), default=None,
-                     help="Board description TOML (default: the thesis board)."),
-        click.option("--unit", "units", multiple=True, callback=_unit_pairs,
-                     help="Unit of a generic-CSV column or channel prefix the header lacks, NAME=UNIT "
-                          "(e.g. acc=g, gyr=deg/s, t=ms); repeatable."),
-        click.option("--sensor", default=None, help="Which sensor of a multi-sensor file (gaitmap: "
-                     "left_sensor or right_sensor)."),
-        click.option("--skip-bad-lines", is_flag=True,
-                     help="Drop malformed lines and report them, instead of stopping at the first ones."),
-    ]
-    for o in reversed(opts):
-        fn = o(fn)
-    return fn
-
-
-# CLI option name of each reader keyword, for messages.
-_OPTION_NAMES = {"rate": "--rate", "duration": "--duration", "board": "--board", "units": "--unit",
-                 "sensor": "--sensor", "on_bad_line": "--skip-bad-lines"}
-
-
-def load(path: Path, fmt, skip_bad_lines=False, **given):
-    """Read a recording with the options the user gave. An option the format's reader does not take
-    is a usage error, not silently ignored."""
-    import inspect
-
-    from . import readers
-
-    name = fmt or readers.detect_format(path)
-    reader = FORMATS[name].read
-    params = inspect.signature(reader).parameters
-    options = {k: v for k, v in given.items() if v is not None}
-    if skip_bad_lines:
-        options["on_bad_line"] = "skip"
-    unsupported = [_OPTION_NAMES.get(k, k) for k in options if k not in params]
-    if unsupported:
-        raise click.UsageError(f"{path} is {name}; {', '.join(unsupported)} does not apply to that format")
-    progress = None
-    if "progress" in params:
-        progress = options["progress"] = _Progress(path.name)
-    try:
-        return readers.read(path, format=name, **options)
-    finally:
-        if progress is not None:
-            progress.close()
-
-
-@click.group(context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
+@click.group(cls=_LazyGroup, context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
 @click.version_option(__version__, prog_name="navinterp")
 def main():
     """navinterp: the path travelled, from inertial and magnetic sensor logs and a few known positions.
@@ -161,7 +81,18 @@ def main():
 @reader_options
 def info(file, fmt, **reader_opts):
     """Describe a recording: format, duration (s), sample rate (Hz) and jitter, channels with their
-    ranges, saturated samples, malformed lines, fixes and reference found."""
+    ranges, saturated samples, malformed lines, fixes and reference found. On a fixes file (RTKLIB
+    .pos, generic fixes CSV): epochs, time span, interval, quality flags, sigma distribution, gaps."""
+    import numpy as np
+
+    from .readers import fixes_file_kind
+
+    if fmt is None and fixes_file_kind(file):
+        given = [k for k, v in reader_opts.items() if v not in (None, False)]
+        if given:
+            raise click.UsageError(f"{file} is a fixes file; {', '.join(given)} does not apply to it")
+        _info_fixes(file)
+        return
     ds = load(file, fmt, **reader_opts)
     rec = ds.recording
     st = rec.rate_stats()
@@ -177,21 +108,20 @@ def info(file, fmt, **reader_opts):
     click.echo("channels:")
     for name, ch in rec.channels.items():
         axes = ch.axes or ("",)
-        data = ch.data.reshape(len(ch.data), -1)
+        lo, hi, n_nonfinite = _column_ranges(ch.data.reshape(len(ch.data), -1))
+        sat = None
+        if ch.saturated is not None:
+            flags = ch.saturated.reshape(len(ch.saturated), -1)
+            sat = [np.count_nonzero(flags[:, j]) for j in range(flags.shape[1])]
         for j, ax in enumerate(axes):
-            col = data[:, j]
-            finite = col[np.isfinite(col)]
             label = f"{name}" + (f".{ax}" if ax else "")
-            if finite.size:
-                rng = f"{finite.min():12.5g} .. {finite.max():<12.5g} {ch.unit}"
+            if np.isfinite(lo[j]):
+                rng = f"{lo[j]:12.5g} .. {hi[j]:<12.5g} {ch.unit}"
             else:
                 rng = "no finite values"
-            nan = col.size - finite.size
-            extra = f"  ({nan} NaN)" if nan else ""
-            if ch.saturated is not None:
-                sat = ch.saturated.reshape(len(ch.saturated), -1)[:, j].sum()
-                if sat:
-                    extra += f"  SATURATED: {sat} samples at the ADC rails"
+            extra = f"  ({n_nonfinite[j]} NaN)" if n_nonfinite[j] else ""
+            if sat is not None and sat[j]:
+                extra += f"  SATURATED: {sat[j]} samples at the ADC rails"
             click.echo(f"  {label:24s} {rng}{extra}")
     n_bad = m.get("n_bad_lines", 0)
     click.echo(f"bad lines:   {n_bad}")
@@ -210,6 +140,91 @@ def info(file, fmt, **reader_opts):
         click.echo(f"reference:   {len(r)} samples of {' and '.join(kinds)}, t = {r.t[0]:.3f} .. {r.t[-1]:.3f} s")
     for note in ds.notes:
         click.echo(f"note:        {note}")
+
+
+def _column_ranges(data):
+    """Per column of (N, K) `data`: finite minimum, maximum (NaN when none) and the count of
+    non-finite values. Column by column: on a C-ordered (N, 3) array numpy's axis-0 reductions are
+    4× slower than three strided ones (a 3-million-line log has 12 columns of 3 M)."""
+    import numpy as np
+
+    cols = [data[:, j] for j in range(data.shape[1])]
+    if np.isfinite(data).all():
+        return [c.min() for c in cols], [c.max() for c in cols], [0] * len(cols)
+    lo, hi, n_bad = [], [], []
+    for c in cols:
+        finite = c[np.isfinite(c)]
+        lo.append(finite.min() if finite.size else np.nan)
+        hi.append(finite.max() if finite.size else np.nan)
+        n_bad.append(c.size - finite.size)
+    return lo, hi, n_bad
+
+
+# RTKLIB solution quality flags
+RTKLIB_Q = {1: "fix", 2: "float", 3: "sbas", 4: "dgps", 5: "single", 6: "ppp"}
+GAP_FACTOR = 3.0  # an interval this many times the median is listed as a gap
+
+
+def _info_fixes(path: Path) -> None:
+    """`navinterp info` on a fixes file."""
+    import numpy as np
+
+    from .readers import read_fixes
+
+    f = read_fixes(path, on_bad_line="skip")
+    m = f.metadata
+    n = len(f)
+    click.echo(f"file:        {path}")
+    click.echo(f"format:      {m.get('format', '?')} (fixes)")
+    click.echo(f"epochs:      {n}")
+    span = f.t[-1] - f.t[0] if n else 0.0
+    first = f" ({m['time_convention']}, epoch {m['epoch_gpst_text']})" if "epoch_gpst_text" in m else ""
+    click.echo(f"time span:   t = {f.t[0]:.3f} .. {f.t[-1]:.3f} s ({span:.3f} s){first}")
+    dt = np.diff(f.t)
+    if dt.size:
+        med = float(np.median(dt))
+        click.echo(f"interval:    median {med:.3f} s ({1 / med:.3g} Hz), {dt.min():.3f} .. {dt.max():.3f} s")
+    origin = f.geodetic_origin
+    where = (f" about lat {origin.lat0:.7f}, lon {origin.lon0:.7f}, h {origin.h0:.3f} m" if origin is not None else "")
+    click.echo(f"frame:       {f.frame_name}{where}")
+    known = np.isfinite(f.position)
+    click.echo("positions:   " + ", ".join(f"{a} {int(known[:, j].sum())}" for j, a in enumerate("xyz"))
+               + f" of {n} known")
+    if f.velocity is not None:
+        click.echo(f"velocities:  {int(np.isfinite(f.velocity).any(axis=1).sum())} fixes state one")
+    q = f.extra.get("Q")
+    if q is not None:
+        vals, counts = np.unique(q, return_counts=True)
+        flags = [f"Q={v} ({RTKLIB_Q.get(int(v), '?')}) {c}" for v, c in zip(vals, counts, strict=True)]
+        click.echo("quality:     " + ", ".join(flags))
+    if "ns" in f.extra:
+        click.echo(f"satellites:  {int(f.extra['ns'].min())} .. {int(f.extra['ns'].max())} "
+                   f"(median {float(np.median(f.extra['ns'])):g})")
+    # horizontal: sqrt(sigma_x^2 + sigma_y^2), the 2-D root-mean-square error; each where the fix gives that axis
+    horiz, vert = known[:, 0] & known[:, 1], known[:, 2]
+    for label, sig, has in (("sigma horiz", np.hypot(f.sigma[:, 0], f.sigma[:, 1]), horiz),
+                            ("sigma vert", f.sigma[:, 2], vert)):
+        sig = sig[has]
+        ok = sig[np.isfinite(sig)]
+        if not has.any():
+            click.echo(f"{label + ':':13s}no fix gives {'x and y' if label.endswith('horiz') else 'z'}")
+        elif ok.size:
+            p = np.percentile(ok, [0, 50, 95, 100])
+            without = f", {sig.size - ok.size} fixes state none" if ok.size < sig.size else ""
+            click.echo(f"{label + ':':13s}{p[0]:.4g} / {p[1]:.4g} / {p[2]:.4g} / {p[3]:.4g} m "
+                       f"(min / median / 95% / max){without}")
+        else:
+            click.echo(f"{label + ':':13s}none stated (the methods' --fix-sigma default applies)")
+    if dt.size:
+        gaps = np.flatnonzero(dt > GAP_FACTOR * np.median(dt))
+        click.echo(f"gaps:        {gaps.size} longer than {GAP_FACTOR:g}x the median interval")
+        for k in gaps[:20]:
+            click.echo(f"  {f.t[k]:.3f} .. {f.t[k + 1]:.3f} s ({dt[k]:.3f} s)")
+        if gaps.size > 20:
+            click.echo(f"  ... and {gaps.size - 20} more")
+    click.echo(f"bad lines:   {m.get('n_bad_lines', 0)}")
+    for b in m.get("bad_lines", [])[:20]:
+        click.echo(f"  {b}")
 
 
 @main.command()
@@ -237,21 +252,6 @@ def convert(file, output, fixes_output, fmt, **reader_opts):
     if fixes_output is not None:
         write_fixes(ds.fixes, fixes_output)
         click.echo(f"wrote {fixes_output}: {len(ds.fixes)} fixes")
-
-
-# Commands of later stages register here.
-from .report.cli import report  # noqa: E402
-
-main.add_command(report)
-from .estimate.cli import run_command  # noqa: E402
-
-main.add_command(run_command)
-from .calibration.cli import calibrate  # noqa: E402
-
-main.add_command(calibrate)
-from .sim.cli import simulate  # noqa: E402
-
-main.add_command(simulate)
 
 
 def error_line(e: BaseException) -> str:

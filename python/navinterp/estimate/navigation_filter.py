@@ -24,7 +24,7 @@ The steps, in the order `fit` makes them:
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, fields, replace
 
 import numpy as np
 
@@ -84,7 +84,6 @@ class SmootherOptions:
     epoch_interval_s: float = 0.05
     gate: bool = True  # reject innovations beyond the 99.99 % χ² bound
     smooth: bool = True  # False: the forward filter alone (real time)
-    extra: dict = field(default_factory=dict)
 
 
 def _grade(recording: Recording, name: str) -> ImuGrade:
@@ -210,7 +209,8 @@ class NavigationSmoother:
             # zero angular rate only where the board does not turn (a walker turning on the spot has
             # zero velocity, not zero rate)
             at_rest = at_rest & (np.linalg.norm(gyro - np.median(gyro, axis=0), axis=1) < 0.05)
-        return _Prepared(t, gyro, accel, fixes.t.copy(), np.ascontiguousarray(fixes.position), np.ascontiguousarray(sigma), vel_t, np.ascontiguousarray(vel),
+        return _Prepared(t, gyro, accel, fixes.t.copy(), np.ascontiguousarray(fixes.position),
+                         np.ascontiguousarray(sigma), vel_t, np.ascontiguousarray(vel),
                          np.ascontiguousarray(vel_s), gravity, earth, _grade(recording, o.imu_grade),
                          zero_velocity, at_rest, notes)
 
@@ -274,7 +274,10 @@ class NavigationSmoother:
         sigma0[8] = yaw_sigma
         sl = slice(0, end)
         g = prep.grade
-        mask = (lambda m: None if m is None else np.ascontiguousarray(m[sl]))
+
+        def mask(m):
+            return None if m is None else np.ascontiguousarray(m[sl])
+
         return _core.navigation_filter(
             prep.t[sl], prep.gyro[sl], prep.accel[sl], prep.fix_t, prep.fix_position, prep.fix_sigma,
             prep.vel_t, prep.velocity, prep.velocity_sigma, list(q0), [0.0, 0.0, 0.0], list(p0),
@@ -283,7 +286,8 @@ class NavigationSmoother:
             gravity=list(prep.gravity), earth_rate=list(prep.earth_rate),
             noise=[g.accel_noise, g.gyro_noise, g.accel_bias_walk, g.gyro_bias_walk],
             epoch_interval=o.epoch_interval_s, lever_arm=list(o.lever_arm_m), time_offset=time_offset,
-            gate=list(GATE_9999) if (o.gate if gate is None else gate) else [np.inf] * 3, gate_release=GATE_RELEASE, zero_velocity_sigma=o.zero_velocity_sigma_m_s,
+            gate=list(GATE_9999) if (o.gate if gate is None else gate) else [np.inf] * 3, gate_release=GATE_RELEASE,
+            zero_velocity_sigma=o.zero_velocity_sigma_m_s,
             zero_rate_sigma=o.zero_rate_sigma_rad_s, nonholonomic_sigma=o.nonholonomic_sigma_m_s,
             vehicle_axes=None if vehicle_axes is None else np.ascontiguousarray(vehicle_axes),
             smooth=smooth, forward_output=forward)
@@ -407,7 +411,6 @@ class NavigationSmoother:
         return self._solution(recording, fixes, prep, out, offset, vehicle_axes, notes)
 
     def _solution(self, recording, fixes, prep, out, offset, vehicle_axes, notes) -> Solution:
-        o = self.o
         t = recording.t
         pos = out["position"]
         sig = out["position_sigma"]
@@ -444,8 +447,9 @@ class NavigationSmoother:
         prior = prep.grade
         params = {}
         for i, ax in enumerate("xyz"):
-            for kind, col, unit, prior_sigma in (("accel_bias", out["epoch_accel_bias"], "m/s^2", prior.accel_bias_sigma),
-                                                 ("gyro_bias", out["epoch_gyro_bias"], "rad/s", prior.gyro_bias_sigma)):
+            for kind, col, unit, prior_sigma in (
+                    ("accel_bias", out["epoch_accel_bias"], "m/s^2", prior.accel_bias_sigma),
+                    ("gyro_bias", out["epoch_gyro_bias"], "rad/s", prior.gyro_bias_sigma)):
                 j = (9 if kind == "accel_bias" else 12) + i
                 s = float(es[0, j])
                 info = float(np.clip(1.0 - (s / prior_sigma) ** 2, 0.0, 1.0))
@@ -474,10 +478,11 @@ class NavigationSmoother:
 
 def options_from(**options) -> SmootherOptions:
     """SmootherOptions from keyword options, unknown names an error that lists the valid ones."""
-    valid = {f.name for f in fields(SmootherOptions)} - {"extra"}
+    valid = {f.name for f in fields(SmootherOptions)}
     unknown = sorted(set(options) - valid)
     if unknown:
-        raise NavinterpError(f"smoother: unknown option(s) {', '.join(unknown)}; its options are {', '.join(sorted(valid))}")
+        raise NavinterpError(f"smoother: unknown option(s) {', '.join(unknown)}; its options are "
+                             f"{', '.join(sorted(valid))}")
     if "lever_arm_m" in options:
         options["lever_arm_m"] = tuple(float(v) for v in options["lever_arm_m"])
     return replace(SmootherOptions(), **options)

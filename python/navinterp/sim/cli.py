@@ -6,7 +6,7 @@ from pathlib import Path
 
 import click
 
-from ..cli import MAX_DURATION_S, _finite_positive
+from ..cli_options import MAX_DURATION_S, _finite_positive
 
 
 @click.command()
