@@ -82,8 +82,24 @@ class SmootherOptions:
     declination_deg: float = 0.0  # for a magnetometer heading
     lever_arm_m: tuple[float, float, float] = (0.0, 0.0, 0.0)  # fix antenna from the IMU, body frame
     epoch_interval_s: float = 0.05
-    gate: bool = True  # reject innovations beyond the 99.99 % χ² bound
+    gate: bool | str = "auto"  # reject innovations beyond the 99.99 % χ² bound; auto: where the fixes are
+    # dense (≥ 20 at ≥ 1 Hz: an outlier among them can be told), and always for the constraints
     smooth: bool = True  # False: the forward filter alone (real time)
+
+
+def _dense(fixes: Fixes, t: np.ndarray) -> bool:
+    """At least 20 fixes inside the recording, at a median spacing of 1 s or less (GNSS)."""
+    inside = fixes.t[(fixes.t >= t[0]) & (fixes.t <= t[-1])]
+    return len(inside) >= 20 and float(np.median(np.diff(inside))) <= 1.0
+
+
+def _fix_speeds(fixes: Fixes) -> np.ndarray:
+    """Horizontal speed (m/s) between consecutive fixes with x and y."""
+    ok = np.isfinite(fixes.position[:, :2]).all(axis=1)
+    p, t = fixes.position[ok, :2], fixes.t[ok]
+    if len(t) < 2:
+        return np.zeros(0)
+    return np.linalg.norm(np.diff(p, axis=0), axis=1) / np.diff(t)
 
 
 def _grade(recording: Recording, name: str) -> ImuGrade:
@@ -119,6 +135,7 @@ class _Prepared:
     zero_velocity: np.ndarray | None
     at_rest: np.ndarray | None
     notes: list[str]
+    gate: bool = True
 
 
 def _rotation_zyx(yaw: float, pitch: float, roll: float) -> np.ndarray:
@@ -198,13 +215,19 @@ class NavigationSmoother:
         elif zv == "rest":
             from .stillness import walking
 
-            at_rest, how = still_mask(recording), "as detected, zero_velocity='rest'"
+            rests, how = still_mask(recording), "as detected, zero_velocity='rest'"
+            walker = confirm and walking(recording)
             if confirm:
-                at_rest, how = self._rests_the_fixes_allow(t, at_rest, fixes, walking(recording))
-            zero_velocity = at_rest
-            if at_rest.any():
-                notes.append(f"zero velocity and zero angular rate at rests ({how}): "
-                             f"{np.sum(at_rest) / len(t):.0%} of the samples")
+                rests, how = self._rests_the_fixes_allow(t, rests, fixes, walker)
+            zero_velocity = rests
+            # zero angular rate too, but not for a sensor held in the hand: a person standing still
+            # does not move it, but turns it a little
+            at_rest = None if walker else rests
+            if rests.any():
+                what = "zero velocity" if walker else "zero velocity and zero angular rate"
+                notes.append(f"{what} at rests ({how}): {np.sum(rests) / len(t):.0%} of the samples")
+        dense = _dense(fixes, t)
+        gate = dense if o.gate == "auto" else bool(o.gate)
         if at_rest is not None:
             # zero angular rate only where the board does not turn (a walker turning on the spot has
             # zero velocity, not zero rate)
@@ -212,7 +235,7 @@ class NavigationSmoother:
         return _Prepared(t, gyro, accel, fixes.t.copy(), np.ascontiguousarray(fixes.position),
                          np.ascontiguousarray(sigma), vel_t, np.ascontiguousarray(vel),
                          np.ascontiguousarray(vel_s), gravity, earth, _grade(recording, o.imu_grade),
-                         zero_velocity, at_rest, notes)
+                         zero_velocity, at_rest, notes, gate)
 
     @staticmethod
     def _rests_the_fixes_allow(t: np.ndarray, still: np.ndarray, fixes: Fixes, walker: bool) -> tuple[np.ndarray, str]:
@@ -286,7 +309,7 @@ class NavigationSmoother:
             gravity=list(prep.gravity), earth_rate=list(prep.earth_rate),
             noise=[g.accel_noise, g.gyro_noise, g.accel_bias_walk, g.gyro_bias_walk],
             epoch_interval=o.epoch_interval_s, lever_arm=list(o.lever_arm_m), time_offset=time_offset,
-            gate=list(GATE_9999) if (o.gate if gate is None else gate) else [np.inf] * 3, gate_release=GATE_RELEASE,
+            gate=list(GATE_9999) if (prep.gate if gate is None else gate) else [np.inf] * 3, gate_release=GATE_RELEASE,
             zero_velocity_sigma=o.zero_velocity_sigma_m_s,
             zero_rate_sigma=o.zero_rate_sigma_rad_s, nonholonomic_sigma=o.nonholonomic_sigma_m_s,
             vehicle_axes=None if vehicle_axes is None else np.ascontiguousarray(vehicle_axes),
@@ -397,8 +420,12 @@ class NavigationSmoother:
             from .stance import foot_mounted
             from .stillness import walking
 
-            # a vehicle: faster than 3 m/s a fifth of the time, and no steps, no foot swings
-            is_vehicle = vehicle == "on" or (np.mean(moving) > 0.2 and not walking(recording)
+            # a vehicle: the fixes show it faster than 2 m/s (median between consecutive fixes) or
+            # 5 m/s (fastest), the first pass faster than 3 m/s a fifth of the time, and there are
+            # no steps and no foot swings
+            fs = _fix_speeds(fixes)
+            fast = fs.size > 0 and (np.median(fs) > 2.0 or fs.max() > 5.0)
+            is_vehicle = vehicle == "on" or (fast and np.mean(moving) > 0.2 and not walking(recording)
                                              and not foot_mounted(recording))
             if is_vehicle and moving.sum() > 10:
                 vehicle_axes = self._vehicle_axes(first, prep.accel, moving)

@@ -193,7 +193,7 @@ fn update(p: &mut Matrix, dx: &mut Vector, rows: &[Row], gate: &[f64; 3]) -> (f6
     let Some(chol) = s.cholesky() else { return (f64::INFINITY, f64::INFINITY, false) };
     let nis = nu.dot(&chol.solve(&nu));
     let logdet = 2.0 * (0..3).map(|i| chol.l_dirty()[(i, i)].ln()).sum::<f64>();
-    if !(nis <= gate[m - 1]) {
+    if nis.is_nan() || nis > gate[m - 1] {
         return (nis, logdet, false);
     }
     for r in rows {
@@ -527,6 +527,7 @@ fn write_output(
 }
 
 #[cfg(test)]
+#[allow(clippy::needless_range_loop)] // index arithmetic over axes and samples reads best as such
 mod tests {
     use super::*;
 
