@@ -451,8 +451,9 @@ class NavigationSmoother:
         rejected = np.flatnonzero((rep["sample"] >= 0) & (rep["rows"] > 0) & ~rep["accepted"])
         outside = np.flatnonzero(rep["sample"] < 0)
         if rejected.size:
-            notes.append(f"{rejected.size} fixes rejected by the innovation gate (99.99 % χ²): "
-                         + ", ".join(f"t = {fixes.t[i]:.3f} s (NIS {rep['nis'][i]:.0f})" for i in rejected[:5])
+            worst = rejected[np.argsort(-rep["nis"][rejected])][:5]
+            notes.append(f"{rejected.size} fixes rejected by the innovation gate (99.99 % χ²), the worst: "
+                         + ", ".join(f"t = {fixes.t[i]:.3f} s (NIS {rep['nis'][i]:.0f})" for i in worst)
                          + (" …" if rejected.size > 5 else ""))
         if outside.size:
             notes.append(f"{outside.size} fixes lie outside the recording and were not used")

@@ -1,0 +1,139 @@
+"""The `smoother` method (navigation filter + RTS smoother) against simulated truth with known
+sensor errors and against the real rtklib drive (RTK reference), without a magnetometer."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import navinterp
+from navinterp.errors import NavinterpError
+from navinterp.estimate.methods import interpolate
+from navinterp.model import Recording
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
+from bench_accuracy import simulate
+
+
+@pytest.fixture(scope="module")
+def drive(datasets):
+    folder = datasets / "rtklib-gnss-imu" / "drive_0708"
+    rec = navinterp.read(folder / "imu_1934.csv").recording
+    fixes = navinterp.read_fixes(folder / "gnss_1934_sf.pos", recording=rec)
+    return rec, fixes.select((fixes.t >= rec.t[0]) & (fixes.t <= rec.t[-1]))
+
+
+def _max_error(sol, t, truth_xy, key="position"):
+    p = sol.position if key == "position" else sol.metadata["forward_position"]
+    est = np.column_stack([np.interp(t, sol.t, p[:, i]) for i in range(2)])
+    return float(np.max(np.linalg.norm(est - truth_xy, axis=1)))
+
+
+def test_drive_outage_bridged_without_magnetometer(drive):
+    """30 s of RTK epochs removed (180–210 s, with a stop): the smoothed path stays within a metre
+    of the removed epochs (straight lines: tens of metres), the forward filter within 15 m; the
+    IMU-to-fix clock offset is found (the drive's logging delay, about 0.1–0.3 s)."""
+    rec, fixes = drive
+    assert "magnetometer" not in rec
+    gone = (fixes.t > 180.0) & (fixes.t < 210.0)
+    sol = interpolate(rec, fixes.select(~gone), "smoother")
+    at = fixes.t[gone] - sol.metadata["time_offset_s"]
+    smoothed = _max_error(sol, at, fixes.position[gone, :2])
+    forward = _max_error(sol, at, fixes.position[gone, :2], "forward_position")
+    line = interpolate(rec, fixes.select(~gone), "straight-line")
+    straight = _max_error(line, fixes.t[gone], fixes.position[gone, :2])
+    assert smoothed < 1.0, smoothed  # measured 0.25 m
+    assert forward < 15.0, forward  # measured 10 m
+    assert straight > 10 * smoothed
+    assert -0.4 < sol.metadata["time_offset_s"] < -0.1
+    assert any("non-holonomic" in n for n in sol.notes)
+    # the fixes are consistent with the filter's σ where it has them
+    assert 0.3 < sol.metadata["nis_per_row"] < 3.0
+
+
+def test_drive_outlier_fix_rejected_and_named(drive):
+    rec, fixes = drive
+    keep = fixes.select(np.ones(len(fixes), bool))
+    k = int(np.searchsorted(keep.t, 300.0))
+    keep.position[k, 0] += 30.0
+    sol = interpolate(rec, keep, "smoother")
+    assert not sol.metadata["fix_accepted"][k]
+    assert any(f"t = {keep.t[k]:.3f} s" in n and "rejected" in n for n in sol.notes)
+    # the path ignores it: the true position (the fix without its 30 m) is close by
+    at = keep.t[k] - sol.metadata["time_offset_s"]
+    true = keep.position[k, :2] - [30.0, 0.0]
+    assert _max_error(sol, np.array([at]), true[None]) < 0.5
+
+
+def test_thesis_walk_mems_three_fixes():
+    """The thesis walk with a MEMS IMU (biases 0.1–0.2 m/s², 0.3–0.5 °/s, scale and misalignment
+    errors, quantisation): three fixes and the rests give the path to a few centimetres."""
+    res, rec, fixes = simulate("thesis-walk-mems", seed=3)
+    sol = interpolate(rec, fixes, "smoother")
+    err = np.linalg.norm((sol.position - res.truth.p)[:, :2], axis=1)
+    assert err.max() < 0.1, err.max()  # measured 0.014–0.025 m over seeds 0–2
+    # the accelerometer and gyro biases are found (the simulated constant parts, body frame)
+    # the constant part seen at 1 g: bias plus the z scale error times gravity (level board)
+    model = res.scenario.accelerometer
+    acc = np.array(model.bias) + np.array([0.0, 0.0, model.scale_error[2] * 9.80665])
+    gyr = np.array(res.scenario.gyroscope.bias)
+    est_a = np.array([sol.parameters[f"accel_bias_{a}"].value for a in "xyz"])
+    est_g = np.array([sol.parameters[f"gyro_bias_{a}"].value for a in "xyz"])
+    assert np.all(np.abs(est_a - acc) < 0.015), (est_a, acc)  # measured within 0.009 m/s²
+    assert np.all(np.abs(est_g - gyr) < 5e-4), (est_g, gyr)
+    # σ covers the truth (simulated errors within the model's reach)
+    z = np.abs(sol.position - res.truth.p)[:, :2] / sol.position_sigma[:, :2]
+    assert np.mean(z < 3.0) > 0.95
+
+
+def test_foot_preset_start_and_end_fixes():
+    """Foot-mounted MEMS at 200 Hz, two laps of a 10 × 5 m rectangle, fixes only at the start and
+    the end (the same spot): zero-velocity updates in the stances carry the path; with the start
+    heading given, the error stays below 1 % of the distance walked."""
+    res, rec, fixes = simulate("foot", seed=2)
+    sol = interpolate(rec, fixes, "smoother", heading_deg=0.0)
+    err = np.linalg.norm((sol.position - res.truth.p)[:, :2], axis=1)
+    distance = np.sum(np.linalg.norm(np.diff(res.truth.p[:, :2], axis=0), axis=1))
+    assert err.max() < 0.01 * distance, (err.max(), distance)  # measured 0.54 m of 72.6 m
+    assert any("SHOE" in n for n in sol.notes)
+    assert sol.metadata["zero_velocity_updates"] > 300
+    # without the heading: the magnetometer's, said so
+    sol = interpolate(rec, fixes, "smoother")
+    assert any("from the magnetometer" in n for n in sol.notes)
+
+
+def test_one_fix_is_dead_reckoning_with_growing_sigma():
+    res, rec, fixes = simulate("thesis-walk-mems", seed=0)
+    one = fixes.select(np.array([True] + [False] * (len(fixes) - 1)))
+    sol = interpolate(rec, one, "smoother")
+    sig = np.hypot(sol.position_sigma[:, 0], sol.position_sigma[:, 1])
+    at = np.searchsorted(sol.t, [5.0, 16.0, 30.0])
+    assert sig[0] < sig[at[0]] < sig[at[1]] < sig[at[2]]  # the σ of dead reckoning grows with time
+    assert sig[-1] > 10 * sig[0]
+    err = np.linalg.norm((sol.position - res.truth.p)[:, :2], axis=1)
+    assert np.mean(err < 3 * sig) > 0.9  # and says how far off the path may be
+    assert np.all(np.isfinite(sol.position[:, :2]))
+
+
+def test_without_magnetometer_auto_runs_and_considers_the_smoother(drive):
+    rec, fixes = drive
+    part = rec.between(60.0, 150.0)
+    every = fixes.select((fixes.t >= 60.0) & (fixes.t <= 150.0))
+    every = every.select(np.arange(0, len(every), 40))
+    sol = interpolate(part, every)
+    assert "smoother" in sol.notes[0]
+    assert np.all(np.isfinite(sol.position[:, :2]))
+
+
+def test_bad_inputs_are_clear_errors():
+    _, rec, fixes = simulate("thesis-walk-mems", seed=0)
+    no_gyro = Recording(rec.t, {k: v for k, v in rec.channels.items() if k != "gyroscope"})
+    with pytest.raises(NavinterpError, match="gyroscope"):
+        interpolate(no_gyro, fixes, "smoother")
+    with pytest.raises(NavinterpError, match="imu_grade"):
+        interpolate(rec, fixes, "smoother", no_such_option=1)
+    with pytest.raises(NavinterpError, match="unknown imu_grade"):
+        interpolate(rec, fixes, "smoother", imu_grade="tactical")
