@@ -20,12 +20,13 @@ from .tilt import rest_at_start, static_gyro_offset, tilt_quaternion, triad
 __all__ = ["orient"]
 
 
-def orient(recording: Recording, *, use_magnetometer: bool = True, detect_disturbances: bool = True,
+def orient(recording: Recording, *, use_magnetometer: bool | None = None, detect_disturbances: bool = True,
            options: FilterOptions | None = None, rest_seconds: float | None = None,
            static_offset: bool = True, disturbance_options: dict | None = None, smooth: bool = False,
            smoother_options: SmootherOptions | None = None) -> AttitudeEstimate:
     """The attitude (body → ENU) of a recording with accelerometer and gyroscope (and, if
-    `use_magnetometer`, magnetometer) channels.
+    `use_magnetometer`, magnetometer) channels. `use_magnetometer` None: the magnetometer where the
+    recording has one, the gyro's heading relative to the start where it has none (a note says so).
 
     1. Gyro offset: the mean rate over the initial rest (the first `rest_seconds`, or detected);
        none found (or `static_offset=False`) → 0 and the filter must find it.
@@ -51,6 +52,8 @@ def orient(recording: Recording, *, use_magnetometer: bool = True, detect_distur
     w = recording["gyroscope"].data
     a = recording["accelerometer"].data
     m = None
+    if use_magnetometer is None:
+        use_magnetometer = "magnetometer" in recording
     if use_magnetometer:
         if "magnetometer" not in recording:
             raise NavinterpError("use_magnetometer=True but the recording has no magnetometer channel")

@@ -316,7 +316,10 @@ class _SegmentDR:
     def _track(self, recording, fixes, heading, speed):
         o = self.options
         idx = horizontal_fixes(fixes, recording, 2, self.name, "a segment between two fixes")
-        if heading is None and o.heading_source == "gyro":
+        source = o.heading_source
+        if heading is None and source == "compass" and self.relative_heading and "magnetometer" not in recording:
+            source = "gyro"  # no compass: the gyro's relative heading, which the segment rotations absorb
+        if heading is None and source == "gyro":
             if not self.relative_heading:
                 raise NavinterpError(f"{self.name} needs an absolute heading: heading_source='gyro' gives one "
                                      f"relative to the start (rotate-scale solves the rotation per segment)")
