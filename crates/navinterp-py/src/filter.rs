@@ -59,6 +59,9 @@ fn counts<'py>(py: Python<'py>, c: &Counts) -> PyResult<Bound<'py, PyDict>> {
 /// m/s, attitude rad, accelerometer bias m/s², gyro bias rad/s). `noise` = (accelerometer m/s²/√Hz,
 /// gyro rad/s/√Hz, accelerometer bias walk m/s²/√s, gyro bias walk rad/s/√s). `gate`: χ² bounds
 /// for 1, 2, 3 rows; `gate_release`: after so many position fixes rejected in a row the next is applied. `vehicle_axes` (3×3): rows forward, lateral, vertical in the body frame.
+/// `magnetometer` (N×3, body, calibrated) with `magnetometer_use` (N, bool: undisturbed): heading
+/// updates toward `magnetic_reference` (rad, ENU angle of the field's horizontal direction), σ
+/// `magnetic_sigma` (rad).
 ///
 /// Returns a dict of arrays: position, velocity, position_sigma (N×3), quaternion (N×4),
 /// forward_position and forward_position_sigma (N×3, with `forward_output`), epoch_t (E),
@@ -70,7 +73,8 @@ fn counts<'py>(py: Python<'py>, c: &Counts) -> PyResult<Bound<'py, PyDict>> {
     accel_bias0, gyro_bias0, sigma0, *, zero_velocity=None, at_rest=None, nonholonomic=None,
     gravity=vec![0.0, 0.0, -9.80665], earth_rate=vec![0.0, 0.0, 0.0], noise=vec![1e-3, 1e-4, 1e-4, 1e-5],
     epoch_interval=0.05, lever_arm=vec![0.0, 0.0, 0.0], time_offset=0.0, gate=vec![f64::INFINITY; 3], gate_release=0,
-    zero_velocity_sigma=0.01, zero_rate_sigma=0.0, nonholonomic_sigma=0.1, vehicle_axes=None, smooth=true,
+    zero_velocity_sigma=0.01, zero_rate_sigma=0.0, nonholonomic_sigma=0.1, vehicle_axes=None, magnetometer=None,
+    magnetometer_use=None, magnetic_reference=std::f64::consts::FRAC_PI_2, magnetic_sigma=0.1, smooth=true,
     forward_output=false))]
 #[allow(clippy::too_many_arguments)]
 pub fn navigation_filter<'py>(
@@ -105,6 +109,10 @@ pub fn navigation_filter<'py>(
     zero_rate_sigma: f64,
     nonholonomic_sigma: f64,
     vehicle_axes: Option<PyReadonlyArray2<'py, f64>>,
+    magnetometer: Option<PyReadonlyArray2<'py, f64>>,
+    magnetometer_use: Option<PyReadonlyArray1<'py, bool>>,
+    magnetic_reference: f64,
+    magnetic_sigma: f64,
     smooth: bool,
     forward_output: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
@@ -162,8 +170,15 @@ pub fn navigation_filter<'py>(
         zero_rate_sigma,
         nonholonomic_sigma,
         vehicle_axes: axes,
+        magnetic_reference,
+        magnetic_sigma,
         smooth,
         forward_output,
+    };
+    let mag = match (&magnetometer, mask(&magnetometer_use, "magnetometer_use")?) {
+        (Some(m), Some(u)) => Some((triples(m, "magnetometer")?, u)),
+        (None, None) => None,
+        _ => return Err(PyValueError::new_err("give magnetometer and magnetometer_use together")),
     };
     let inputs = Inputs {
         t: ts,
@@ -174,6 +189,7 @@ pub fn navigation_filter<'py>(
         zero_velocity: mask(&zero_velocity, "zero_velocity")?,
         at_rest: mask(&at_rest, "at_rest")?,
         nonholonomic: mask(&nonholonomic, "nonholonomic")?,
+        magnetometer: mag,
     };
     let out =
         py.detach(|| smoother::run(&inputs, &initial, &settings)).map_err(|e| PyValueError::new_err(e.to_string()))?;
@@ -197,6 +213,7 @@ pub fn navigation_filter<'py>(
     d.set_item("zero_velocity", counts(py, &out.zero_velocity)?)?;
     d.set_item("zero_rate", counts(py, &out.zero_rate)?)?;
     d.set_item("nonholonomic", counts(py, &out.nonholonomic)?)?;
+    d.set_item("magnetic_heading", counts(py, &out.magnetic_heading)?)?;
     d.set_item("log_likelihood", out.log_likelihood)?;
     Ok(d)
 }

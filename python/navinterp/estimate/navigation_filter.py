@@ -35,6 +35,11 @@ from .solution import Parameter, Solution
 
 # χ² quantiles (99.99 %) for 1, 2 and 3 rows: innovations beyond them are outliers
 GATE_9999 = (15.137, 18.421, 21.108)
+# log-likelihood gain over 0 s that a clock offset must bring to be believed: noisy fixes (2.5 m
+# GNSS) gain 10 from a spurious 0.2 s; a real offset under RTK fixes gains thousands
+OFFSET_EVIDENCE = 25.0
+# accelerometer white noise (m/s²/√Hz) of a foot-mounted IMU at the least (see _prepare)
+FOOT_ACCEL_NOISE = 0.15
 # position fixes rejected in a row after which the next is applied anyway: a filter that has gone
 # astray (a wrong heading hypothesis, a long outage) comes back to the fixes
 GATE_RELEASE = 4
@@ -70,6 +75,8 @@ class SmootherOptions:
     """Options of the `smoother` method (SI units; σ are one standard deviation)."""
 
     imu_grade: str = "auto"  # a name in IMU_GRADES; auto: thesis for the thesis board, else consumer
+    accel_noise: float | None = None  # m/s²/√Hz, instead of the grade's
+    gyro_noise: float | None = None  # rad/s/√Hz, instead of the grade's
     fix_sigma_m: float = 0.05  # for fixes that state none
     fix_sigma_floor_m: float = 0.01  # no fix is trusted below this (antenna phase centre, sync)
     zero_velocity: str = "auto"  # auto | stance | rest | off
@@ -80,6 +87,8 @@ class SmootherOptions:
     time_offset_s: float | str = "auto"  # auto: estimated when the fixes are dense (≥ 1 Hz), else 0
     heading_deg: float | None = None  # initial heading (° counter-clockwise from east, ENU), if known
     declination_deg: float = 0.0  # for a magnetometer heading
+    magnetometer: str = "auto"  # auto | on | off: heading updates from a calibrated magnetometer (µT)
+    magnetic_heading_sigma_deg: float = 5.0
     lever_arm_m: tuple[float, float, float] = (0.0, 0.0, 0.0)  # fix antenna from the IMU, body frame
     epoch_interval_s: float = 0.05
     gate: bool | str = "auto"  # reject innovations beyond the 99.99 % χ² bound; auto: where the fixes are
@@ -232,9 +241,21 @@ class NavigationSmoother:
             # zero angular rate only where the board does not turn (a walker turning on the spot has
             # zero velocity, not zero rate)
             at_rest = at_rest & (np.linalg.norm(gyro - np.median(gyro, axis=0), axis=1) < 0.05)
+        grade = _grade(recording, o.imu_grade)
+        if zv == "stance" and o.accel_noise is None:
+            # a foot's heel strikes (3–10 g in a few ms) and its rocking on the ground: accelerations
+            # the 15-state model does not carry, felt as white noise at this level (the gaitmap walks:
+            # with the grade's 5e-3 the stances' zero-velocity NIS is 30 per row, with 0.1–0.2 about 1)
+            grade = replace(grade, accel_noise=max(grade.accel_noise, FOOT_ACCEL_NOISE))
+        for name in ("accel_noise", "gyro_noise"):
+            value = getattr(o, name)
+            if value is not None:
+                if not (np.isfinite(value) and value > 0):
+                    raise NavinterpError(f"smoother: {name} must be finite and > 0, got {value}")
+                grade = replace(grade, **{name: float(value)})
         return _Prepared(t, gyro, accel, fixes.t.copy(), np.ascontiguousarray(fixes.position),
                          np.ascontiguousarray(sigma), vel_t, np.ascontiguousarray(vel),
-                         np.ascontiguousarray(vel_s), gravity, earth, _grade(recording, o.imu_grade),
+                         np.ascontiguousarray(vel_s), gravity, earth, grade,
                          zero_velocity, at_rest, notes, gate)
 
     @staticmethod
@@ -289,7 +310,8 @@ class NavigationSmoother:
 
     def _run(self, prep: _Prepared, fixes: Fixes, yaw: float, yaw_sigma: float, time_offset: float, *,
              smooth: bool, forward: bool = False, nonholonomic: np.ndarray | None = None,
-             vehicle_axes: np.ndarray | None = None, end: int | None = None, gate: bool | None = None) -> dict:
+             vehicle_axes: np.ndarray | None = None, end: int | None = None, gate: bool | None = None,
+             magnetic: tuple[np.ndarray, np.ndarray] | None = None) -> dict:
         from .. import _core
 
         o = self.o
@@ -313,6 +335,11 @@ class NavigationSmoother:
             zero_velocity_sigma=o.zero_velocity_sigma_m_s,
             zero_rate_sigma=o.zero_rate_sigma_rad_s, nonholonomic_sigma=o.nonholonomic_sigma_m_s,
             vehicle_axes=None if vehicle_axes is None else np.ascontiguousarray(vehicle_axes),
+            magnetometer=None if magnetic is None else np.ascontiguousarray(magnetic[0][sl]),
+            magnetometer_use=None if magnetic is None else np.ascontiguousarray(magnetic[1][sl] & np.isfinite(
+                magnetic[0][sl]).all(axis=1)),
+            magnetic_reference=float(np.pi / 2 - np.radians(o.declination_deg)),
+            magnetic_sigma=float(np.radians(o.magnetic_heading_sigma_deg)),
             smooth=smooth, forward_output=forward)
 
     # -- heading, clock offset, vehicle axes ---------------------------------------------------
@@ -339,16 +366,19 @@ class NavigationSmoother:
         yaws = np.radians(np.arange(0.0, 360.0, 30.0))
         ll = np.array([likelihood(y, np.radians(15.0)) for y in yaws])
         best = int(np.argmax(ll))
-        second = np.max(np.delete(ll, best))
+        # the heading is told when the best beats every hypothesis beyond its neighbours (the true
+        # heading may lie between two, and both then fit)
+        far = [(best + k) % len(yaws) for k in range(2, len(yaws) - 1)]
+        second = np.max(ll[far])
         if ll[best] - second > 3.0:
-            # refine: 5° steps within ±15° of the best hypothesis
-            fine = yaws[best] + np.radians(np.arange(-15.0, 16.0, 5.0))
+            # refine: 5° steps within ±25° of the best hypothesis
+            fine = yaws[best] + np.radians(np.arange(-25.0, 26.0, 5.0))
             fl = np.array([likelihood(y, np.radians(5.0)) for y in fine])
             yaw = float(np.mod(fine[int(np.argmax(fl))], 2 * np.pi))
             return yaw, np.radians(5.0), (
                 f"initial heading {np.degrees(yaw):.0f}° (ENU, from east): the most likely of 12 hypotheses 30° apart "
-                f"over the first {stop - t[0]:.0f} s (log-likelihood {ll[best] - second:.1f} above the next), refined "
-                "in 5° steps")
+                f"over the first {stop - t[0]:.0f} s (log-likelihood {ll[best] - second:.1f} above the next but its "
+                "neighbours), refined in 5° steps")
         if "magnetometer" in recording:
             from ..attitude.tilt import triad
 
@@ -379,7 +409,7 @@ class NavigationSmoother:
 
         res = minimize_scalar(cost, bounds=(-0.5, 0.5), method="bounded", options={"xatol": 2e-3})
         base = cost(0.0)
-        if not (res.fun < base - 2.0):
+        if not (res.fun < base - OFFSET_EVIDENCE):
             return 0.0, "IMU-to-fix clock offset: none found more likely than 0 s"
         return float(res.x), (f"IMU-to-fix clock offset estimated {res.x * 1000:+.0f} ms (fixes applied at IMU time "
                               f"t − offset; log-likelihood {base - res.fun:.0f} above 0 s)")
@@ -399,6 +429,34 @@ class NavigationSmoother:
         fwd /= np.linalg.norm(fwd)
         return np.array([fwd, np.cross(up, fwd), up])
 
+    def _refine_vehicle_axes(self, prep, fixes, yaw, yaw_sigma, offset, nonholonomic, axes):
+        """The first pass's direction of travel is off by its attitude error (a degree or two),
+        and at 15 m/s a 2° error is a 0.5 m/s sideways velocity that the constraint would fight:
+        turn the axes in yaw (about their vertical) and pitch (about their lateral), each by the
+        most likely angle within ±5° (golden-section on the fixes' forward log-likelihood)."""
+        from scipy.optimize import minimize_scalar
+        from scipy.spatial.transform import Rotation
+
+        turn = [0.0, 0.0]
+
+        def turned(angles):
+            r = (Rotation.from_rotvec(np.radians(angles[0]) * axes[2])
+                 * Rotation.from_rotvec(np.radians(angles[1]) * axes[1]))
+            return r.apply(axes)  # rows turned in the body frame
+
+        for i in range(2):
+            def cost(a, i=i):
+                trial = list(turn)
+                trial[i] = a
+                out = self._run(prep, fixes, yaw, yaw_sigma, offset, smooth=False, nonholonomic=nonholonomic,
+                                vehicle_axes=turned(trial))
+                return -out["log_likelihood"]
+
+            res = minimize_scalar(cost, bounds=(-5.0, 5.0), method="bounded", options={"xatol": 0.1})
+            if res.fun < cost(turn[i]):
+                turn[i] = float(res.x)
+        return turned(turn), turn
+
     # -- the method ------------------------------------------------------------------------------
     def fit(self, recording: Recording, fixes: Fixes) -> Solution:
         o = self.o
@@ -413,8 +471,11 @@ class NavigationSmoother:
         vehicle = o.vehicle
         if vehicle not in ("auto", "on", "off"):
             raise NavinterpError(f"smoother: vehicle must be auto, on or off, got {vehicle!r}")
-        if vehicle != "off":
+        mag = self._magnetometer(recording)
+        first = None
+        if vehicle != "off" or mag is not None:
             first = self._run(prep, fixes, yaw, yaw_sigma, offset, smooth=True)
+        if vehicle != "off":
             speed = np.linalg.norm(first["velocity"][:, :2], axis=1)
             moving = speed > 3.0
             from .stance import foot_mounted
@@ -428,14 +489,48 @@ class NavigationSmoother:
             is_vehicle = vehicle == "on" or (fast and np.mean(moving) > 0.2 and not walking(recording)
                                              and not foot_mounted(recording))
             if is_vehicle and moving.sum() > 10:
-                vehicle_axes = self._vehicle_axes(first, prep.accel, moving)
                 nonholonomic = speed > 1.0
+                vehicle_axes, turn = self._refine_vehicle_axes(
+                    prep, fixes, yaw, yaw_sigma, offset, nonholonomic, self._vehicle_axes(first, prep.accel, moving))
                 notes.append("non-holonomic constraint (no sideways or vertical velocity) while faster than 1 m/s, "
-                             f"vehicle forward axis in the body frame {np.round(vehicle_axes[0], 3).tolist()} from "
-                             "the first pass")
+                             f"vehicle forward axis in the body frame {np.round(vehicle_axes[0], 3).tolist()}: the "
+                             f"first pass's direction of travel turned by ({turn[0]:+.1f}°, {turn[1]:+.1f}°) in yaw "
+                             "and pitch, the most likely")
+        magnetic = None
+        if mag is not None:
+            from ..attitude.disturbance import detect_magnetic_disturbance
+
+            # the first pass's attitude (gyro and fixes, no magnetometer) is the reference the
+            # disturbance tests compare the field with
+            disturbed = detect_magnetic_disturbance(recording.t, mag, first["quaternion"]).mask
+            magnetic = (mag, ~disturbed)
+            notes.append(f"magnetometer heading updates (σ {o.magnetic_heading_sigma_deg:g}°, declination "
+                         f"{o.declination_deg:g}°) where undisturbed: {np.mean(~disturbed):.0%} of the samples")
         out = self._run(prep, fixes, yaw, yaw_sigma, offset, smooth=o.smooth, forward=True,
-                        nonholonomic=nonholonomic, vehicle_axes=vehicle_axes)
+                        nonholonomic=nonholonomic, vehicle_axes=vehicle_axes, magnetic=magnetic)
+        if magnetic is not None and out["magnetic_heading"]["rejected"]:
+            c = out["magnetic_heading"]
+            notes.append(f"magnetometer heading: {c['rejected']} of {c['applied'] + c['rejected']} updates rejected "
+                         "by the gate")
         return self._solution(recording, fixes, prep, out, offset, vehicle_axes, notes)
+
+    def _magnetometer(self, recording: Recording) -> np.ndarray | None:
+        """The magnetometer samples for heading updates, or None: `magnetometer="auto"` takes a
+        channel in µT (calibrated; raw counts carry hard iron that would bend the heading)."""
+        o = self.o
+        if o.magnetometer not in ("auto", "on", "off"):
+            raise NavinterpError(f"smoother: magnetometer must be auto, on or off, got {o.magnetometer!r}")
+        if o.magnetometer == "off" or "magnetometer" not in recording:
+            if o.magnetometer == "on":
+                raise NavinterpError("smoother: magnetometer='on' but the recording has no magnetometer channel")
+            return None
+        ch = recording["magnetometer"]
+        if o.magnetometer == "auto" and ch.unit != "uT":
+            return None
+        if not (np.isfinite(o.magnetic_heading_sigma_deg) and o.magnetic_heading_sigma_deg > 0):
+            raise NavinterpError("smoother: magnetic_heading_sigma_deg must be finite and > 0")
+        m = np.ascontiguousarray(ch.data[:, :3], dtype=np.float64)
+        return np.where(np.isfinite(m), m, 0.0)
 
     def _solution(self, recording, fixes, prep, out, offset, vehicle_axes, notes) -> Solution:
         t = recording.t

@@ -41,10 +41,33 @@ def shoe_statistic(recording: Recording, window_s: float = 0.05, accel_sigma_m_s
     return stat
 
 
-def stance_mask(recording: Recording, threshold: float = 3.0, **kwargs) -> np.ndarray:
-    """True in the stances of a foot-mounted IMU: the SHOE statistic below `threshold` (per
-    sample: mean normalised squared deviation from rest of accelerometer and gyro)."""
-    return shoe_statistic(recording, **kwargs) < threshold
+def otsu_threshold(values: np.ndarray, bins: int = 128) -> float:
+    """The threshold that best splits `values` into two classes (Otsu, 1979: the largest
+    between-class variance), over a histogram of `bins`."""
+    hist, edges = np.histogram(values, bins=bins)
+    centres = 0.5 * (edges[1:] + edges[:-1])
+    w0 = np.cumsum(hist)
+    w1 = w0[-1] - w0
+    m0 = np.cumsum(hist * centres)
+    mu0 = m0 / np.maximum(w0, 1)
+    mu1 = (m0[-1] - m0) / np.maximum(w1, 1)
+    between = w0 * w1 * (mu0 - mu1) ** 2
+    return float(edges[1:][int(np.argmax(between[:-1]))])
+
+
+def stance_threshold(statistic: np.ndarray) -> float:
+    """The SHOE threshold for this recording: the valley between the stance and swing modes of the
+    statistic's logarithm (Otsu), within 3 … 1000 — a fixed γ suits one sensor and one gait only
+    (real feet rock on the ground: 10–100 where a simulated one reads 0.2)."""
+    log = np.log10(np.maximum(statistic, 1e-12))
+    return float(np.clip(10 ** otsu_threshold(log), 3.0, 1000.0))
+
+
+def stance_mask(recording: Recording, threshold: float | None = None, **kwargs) -> np.ndarray:
+    """True in the stances of a foot-mounted IMU: the SHOE statistic below `threshold` (None: from
+    the recording, `stance_threshold`)."""
+    stat = shoe_statistic(recording, **kwargs)
+    return stat < (stance_threshold(stat) if threshold is None else threshold)
 
 
 def foot_mounted(recording: Recording) -> bool:

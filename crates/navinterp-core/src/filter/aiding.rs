@@ -5,6 +5,7 @@
 //!   the IMU, at a time `dt` (s) from the sample it is applied at: p + v·dt + R̂·l;
 //! - a velocity fix (m/s, ENU);
 //! - zero velocity (a stance or a rest) and, at rest, zero angular rate (the gyro then reads its bias);
+//! - the magnetometer's heading (the horizontal direction of the field in ENU);
 //! - the non-holonomic constraint of a wheeled vehicle: no velocity across or normal to the
 //!   vehicle's forward axis, the vehicle's axes given in the body frame.
 
@@ -89,6 +90,26 @@ pub fn zero_rate_rows(s: &NominalState, w: [f64; 3], earth_rate_body: [f64; 3], 
     }
 }
 
+/// The magnetometer's heading: the horizontal direction of the field `m` (body, any unit) rotated
+/// into ENU must be `reference` (rad, ENU angle from east of magnetic north's horizontal direction:
+/// π/2 − declination), to `sigma` rad. ψ = atan2(m_n,y, m_n,x) with m_n = R̂·m; with
+/// R_true = exp([φ×])·R̂, ∂ψ/∂φ = (−m_x·m_z, −m_y·m_z, m_x² + m_y²)/(m_x² + m_y²) in ENU.
+pub fn magnetic_heading_rows(s: &NominalState, m: [f64; 3], reference: f64, sigma: f64, out: &mut Vec<Row>) {
+    let mn = mat_vec(&s.q.to_matrix(), m);
+    let h2 = mn[0] * mn[0] + mn[1] * mn[1];
+    if !(h2 > 0.0) {
+        return;
+    }
+    let psi = mn[1].atan2(mn[0]);
+    let mut d = reference - psi;
+    d -= (d / std::f64::consts::TAU).round() * std::f64::consts::TAU;
+    let mut h = Vector::zeros();
+    h[ATT] = -mn[0] * mn[2] / h2;
+    h[ATT + 1] = -mn[1] * mn[2] / h2;
+    h[ATT + 2] = 1.0;
+    out.push(Row { h, residual: d, variance: sigma * sigma });
+}
+
 /// The non-holonomic constraint: the velocity along the vehicle's lateral and vertical axes (rows 1
 /// and 2 of `vehicle_axes`, unit vectors in the body frame) is zero, to `sigma` m/s.
 pub fn nonholonomic_rows(s: &NominalState, vehicle_axes: &[[f64; 3]; 3], sigma: f64, out: &mut Vec<Row>) {
@@ -145,6 +166,8 @@ mod tests {
             nonholonomic_rows(&t, &axes, 0.1, &mut b);
             zero_rate_rows(&s, [0.0; 3], [0.0; 3], 0.1, &mut a);
             zero_rate_rows(&t, [0.0; 3], [0.0; 3], 0.1, &mut b);
+            magnetic_heading_rows(&s, [20.0, -5.0, -40.0], 1.0, 0.1, &mut a);
+            magnetic_heading_rows(&t, [20.0, -5.0, -40.0], 1.0, 0.1, &mut b);
             for (ra, rb) in a.iter().zip(&b) {
                 // residual = measured − predicted, so its change is −h·δx
                 let numeric = -(rb.residual - ra.residual) / eps;

@@ -53,6 +53,10 @@ pub struct Settings {
     pub nonholonomic_sigma: f64,
     /// Rows: the vehicle's forward, lateral and vertical axes as unit vectors in the body frame.
     pub vehicle_axes: [[f64; 3]; 3],
+    /// ENU angle (rad, from east) of the field's horizontal direction: π/2 − declination.
+    pub magnetic_reference: f64,
+    /// Magnetometer heading standard deviation (rad).
+    pub magnetic_sigma: f64,
     /// Run the backward smoother (false: the forward filter's solution is the output).
     pub smooth: bool,
     /// Also output the forward filter's position and its σ per sample.
@@ -73,6 +77,8 @@ pub struct Inputs<'a> {
     pub at_rest: Option<&'a [bool]>,
     /// Per sample: the non-holonomic constraint holds (a wheeled vehicle rolling, not sliding).
     pub nonholonomic: Option<&'a [bool]>,
+    /// Magnetometer samples (body, calibrated; any unit) and where they may be used (undisturbed).
+    pub magnetometer: Option<(&'a [[f64; 3]], &'a [bool])>,
 }
 
 /// The state at the first sample and its standard deviation per error state.
@@ -154,6 +160,7 @@ pub struct Output {
     pub zero_velocity: Counts,
     pub zero_rate: Counts,
     pub nonholonomic: Counts,
+    pub magnetic_heading: Counts,
     /// Log-likelihood of the position fixes' forward innovations (rejected ones at the gate).
     pub log_likelihood: f64,
 }
@@ -282,6 +289,16 @@ fn check(inputs: &Inputs, initial: &Initial, settings: &Settings) -> Result<usiz
     }
     if inputs.zero_velocity.is_some() && !positive(settings.zero_velocity_sigma) {
         return Err(FilterError::Setting("zero-velocity sigma must be > 0 m/s".into()));
+    }
+    if let Some((m, usable)) = inputs.magnetometer {
+        samples::check_len("magnetometer", m.len(), n)?;
+        samples::check_len("magnetometer mask", usable.len(), n)?;
+        if let Some(i) = m.iter().zip(usable).position(|(v, &u)| u && v.iter().any(|x| !x.is_finite())) {
+            return Err(SampleError::NotFinite { what: "magnetometer", index: i }.into());
+        }
+        if !positive(settings.magnetic_sigma) || !settings.magnetic_reference.is_finite() {
+            return Err(FilterError::Setting("magnetic heading sigma must be > 0 rad and its reference finite".into()));
+        }
     }
     if inputs.nonholonomic.is_some() && !positive(settings.nonholonomic_sigma) {
         return Err(FilterError::Setting("non-holonomic sigma must be > 0 m/s".into()));
@@ -437,6 +454,21 @@ pub fn run(inputs: &Inputs, initial: &Initial, settings: &Settings) -> Result<Ou
             aiding::nonholonomic_rows(&state, &settings.vehicle_axes, settings.nonholonomic_sigma, &mut rows);
             constraint(&rows, &mut out.nonholonomic, &mut p, &mut dx);
         }
+        if let Some((m, usable)) = inputs.magnetometer {
+            if usable[k] {
+                rows.clear();
+                aiding::magnetic_heading_rows(
+                    &state,
+                    m[k],
+                    settings.magnetic_reference,
+                    settings.magnetic_sigma,
+                    &mut rows,
+                );
+                if !rows.is_empty() {
+                    constraint(&rows, &mut out.magnetic_heading, &mut p, &mut dx);
+                }
+            }
+        }
         reset(&mut state, &dx);
         epochs.push(Epoch { k, state, dx, p_plus: diag(&p), p_minus });
         p_prev_plus = p;
@@ -581,6 +613,8 @@ mod tests {
             zero_rate_sigma: 0.0,
             nonholonomic_sigma: 0.1,
             vehicle_axes: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+            magnetic_reference: std::f64::consts::FRAC_PI_2,
+            magnetic_sigma: 0.1,
             smooth,
             forward_output: true,
         }
@@ -634,6 +668,7 @@ mod tests {
             zero_velocity: None,
             at_rest: None,
             nonholonomic: None,
+            magnetometer: None,
         };
         let out = run(&inputs, &Initial { state: guess, sigma }, &settings(true)).unwrap();
 
@@ -721,6 +756,7 @@ mod tests {
             zero_velocity: Some(&still),
             at_rest: Some(&still),
             nonholonomic: None,
+            magnetometer: None,
         };
         let mut s = settings(true);
         s.noise = NoiseModel { accel_noise: 0.01, gyro_noise: 0.001, accel_bias_walk: 1e-4, gyro_bias_walk: 1e-5 };
@@ -755,6 +791,7 @@ mod tests {
             zero_velocity: None,
             at_rest: None,
             nonholonomic: None,
+            magnetometer: None,
         };
         let init = Initial { state: c.truth[0], sigma: [1.0; N] };
         let out = run(&inputs, &init, &settings(true)).unwrap();
@@ -777,6 +814,7 @@ mod tests {
             zero_velocity: None,
             at_rest: None,
             nonholonomic: None,
+            magnetometer: None,
         };
         let init = Initial { state: c.truth[0], sigma: [1.0; N] };
         let err = run(&inputs, &init, &settings(true)).unwrap_err();
