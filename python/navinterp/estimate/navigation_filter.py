@@ -35,6 +35,11 @@ from .solution import Parameter, Solution
 
 # χ² quantiles (99.99 %) for 1, 2 and 3 rows: innovations beyond them are outliers
 GATE_9999 = (15.137, 18.421, 21.108)
+# covariance epochs (where constraints apply): every 0.1 s, every 0.05 s for a foot (a 0.3 s stance
+# then has 6 zero-velocity updates), at most 100 000 of them (2.8 h at 0.1 s)
+DEFAULT_EPOCH_S = 0.1
+STANCE_EPOCH_S = 0.05
+MAX_EPOCHS = 100_000
 # log-likelihood gain over 0 s that a clock offset must bring to be believed: noisy fixes (2.5 m
 # GNSS) gain 10 from a spurious 0.2 s; a real offset under RTK fixes gains thousands
 OFFSET_EVIDENCE = 25.0
@@ -90,7 +95,8 @@ class SmootherOptions:
     magnetometer: str = "auto"  # auto | on | off: heading updates from a calibrated magnetometer (µT)
     magnetic_heading_sigma_deg: float = 5.0
     lever_arm_m: tuple[float, float, float] = (0.0, 0.0, 0.0)  # fix antenna from the IMU, body frame
-    epoch_interval_s: float = 0.05
+    epoch_interval_s: float | None = None  # covariance epochs at least this often; None: 0.1 s (0.05 s
+    # with stances), longer for recordings over 2.8 h so that at most MAX_EPOCHS are stored (~2 kB each)
     gate: bool | str = "auto"  # reject innovations beyond the 99.99 % χ² bound; auto: where the fixes are
     # dense (≥ 20 at ≥ 1 Hz: an outlier among them can be told), and always for the constraints
     smooth: bool = True  # False: the forward filter alone (real time)
@@ -145,6 +151,7 @@ class _Prepared:
     at_rest: np.ndarray | None
     notes: list[str]
     gate: bool = True
+    epoch_interval: float = 0.05
 
 
 def _rotation_zyx(yaw: float, pitch: float, roll: float) -> np.ndarray:
@@ -256,7 +263,15 @@ class NavigationSmoother:
         return _Prepared(t, gyro, accel, fixes.t.copy(), np.ascontiguousarray(fixes.position),
                          np.ascontiguousarray(sigma), vel_t, np.ascontiguousarray(vel),
                          np.ascontiguousarray(vel_s), gravity, earth, grade,
-                         zero_velocity, at_rest, notes, gate)
+                         zero_velocity, at_rest, notes, gate, self._epoch_interval(t, zv == "stance"))
+
+    def _epoch_interval(self, t: np.ndarray, stances: bool) -> float:
+        o = self.o
+        if o.epoch_interval_s is not None:
+            if not (np.isfinite(o.epoch_interval_s) and o.epoch_interval_s > 0):
+                raise NavinterpError(f"smoother: epoch_interval_s must be finite and > 0, got {o.epoch_interval_s}")
+            return float(o.epoch_interval_s)
+        return max(STANCE_EPOCH_S if stances else DEFAULT_EPOCH_S, float(t[-1] - t[0]) / MAX_EPOCHS)
 
     @staticmethod
     def _rests_the_fixes_allow(t: np.ndarray, still: np.ndarray, fixes: Fixes, walker: bool) -> tuple[np.ndarray, str]:
@@ -330,7 +345,7 @@ class NavigationSmoother:
             zero_velocity=mask(prep.zero_velocity), at_rest=mask(prep.at_rest), nonholonomic=mask(nonholonomic),
             gravity=list(prep.gravity), earth_rate=list(prep.earth_rate),
             noise=[g.accel_noise, g.gyro_noise, g.accel_bias_walk, g.gyro_bias_walk],
-            epoch_interval=o.epoch_interval_s, lever_arm=list(o.lever_arm_m), time_offset=time_offset,
+            epoch_interval=prep.epoch_interval, lever_arm=list(o.lever_arm_m), time_offset=time_offset,
             gate=list(GATE_9999) if (prep.gate if gate is None else gate) else [np.inf] * 3, gate_release=GATE_RELEASE,
             zero_velocity_sigma=o.zero_velocity_sigma_m_s,
             zero_rate_sigma=o.zero_rate_sigma_rad_s, nonholonomic_sigma=o.nonholonomic_sigma_m_s,

@@ -54,17 +54,23 @@ impl NoiseModel {
         ]
     }
 
-    /// Discrete process noise over an epoch of `dt` s with transition `phi`: the trapezoid
-    /// ½·(Φ·Q·Φᵀ + Q)·dt of the continuous noise Q.
-    pub fn discrete(&self, phi: &Matrix, dt: f64) -> Matrix {
+    /// Add the discrete process noise of an epoch of `dt` s to `p`: Q·dt for the white noises and
+    /// walks, and the velocity noise integrated into position (q_v·dt³/3, cross terms q_v·dt²/2).
+    /// The couplings through the attitude (−[f×]·φ) are of order dt² and left out: epochs are
+    /// 0.05–0.4 s, and a full Φ·Q·Φᵀ would double the cost of an epoch.
+    pub fn add_discrete(&self, p: &mut Matrix, dt: f64) {
         let d = self.densities();
-        let mut q = Matrix::zeros();
-        for (block, &density) in d.iter().enumerate() {
+        for (block, &density) in d.iter().enumerate().skip(1) {
             for i in 0..3 {
-                q[(3 * block + i, 3 * block + i)] = density;
+                p[(3 * block + i, 3 * block + i)] += density * dt;
             }
         }
-        (phi * q * phi.transpose() + q) * (0.5 * dt)
+        let qv = d[1];
+        for i in 0..3 {
+            p[(POS + i, POS + i)] += qv * dt * dt * dt / 3.0;
+            p[(POS + i, VEL + i)] += qv * dt * dt / 2.0;
+            p[(VEL + i, POS + i)] += qv * dt * dt / 2.0;
+        }
     }
 }
 

@@ -371,7 +371,8 @@ pub fn run(inputs: &Inputs, initial: &Initial, settings: &Settings) -> Result<Ou
         if k > 0 {
             let phi = trans.matrix();
             let phi_p = phi * p;
-            let mut pm = phi_p * phi.transpose() + settings.noise.discrete(&phi, trans.elapsed);
+            let mut pm = phi_p * phi.transpose();
+            settings.noise.add_discrete(&mut pm, trans.elapsed);
             symmetrize(&mut pm);
             if settings.smooth {
                 let chol = pm.cholesky().ok_or(FilterError::NotPositiveDefinite { t: t[k] })?;
