@@ -5,6 +5,7 @@ removed epochs against the full RTK solution: the maximum horizontal error per w
 median, p90 and worst over the windows, for the smoothed and the forward (real-time) solution.
 
     python benchmarks/bench_gnss_outages.py [--recording drive_0708|walk_0827] [--lengths 15,30,60]
+        [--first 60 --spacing 60] [--option NAME=VALUE]
 """
 
 from __future__ import annotations
@@ -23,16 +24,19 @@ DATASETS = Path(os.environ.get("NAVINTERP_DATASETS", Path(__file__).resolve().pa
 FILES = {"drive_0708": ("imu_1934.csv", "gnss_1934_sf.pos"), "walk_0827": ("imu_1730.csv", "gnss_1730_sf.pos")}
 
 
-def windows(fix_t: np.ndarray, length: float, t_end: float) -> list[tuple[float, float]]:
+def windows(fix_t: np.ndarray, length: float, t_end: float, first: float = 60.0,
+            spacing: float = 60.0) -> list[tuple[float, float]]:
+    """Outage windows of `length` s starting `first`, `first` + `spacing`, … s after the first
+    epoch, each ending at least 5 s before the last epoch and inside the recording."""
     out = []
-    start = fix_t[0] + 60.0
+    start = fix_t[0] + first
     while start + length <= fix_t[-1] - 5.0 and start + length <= t_end:
         out.append((start, start + length))
-        start += 60.0
+        start += spacing
     return out
 
 
-def run(name: str, lengths: list[float], options: dict) -> list[dict]:
+def run(name: str, lengths: list[float], options: dict, first: float = 60.0, spacing: float = 60.0) -> list[dict]:
     imu, pos = FILES[name]
     folder = DATASETS / "rtklib-gnss-imu" / name
     ds = navinterp.read(folder / imu)
@@ -42,7 +46,7 @@ def run(name: str, lengths: list[float], options: dict) -> list[dict]:
     rows = []
     for length in lengths:
         errs_s, errs_f, offsets, secs = [], [], [], []
-        for a, b in windows(full.t, length, rec.t[-1]):
+        for a, b in windows(full.t, length, rec.t[-1], first, spacing):
             gone = (full.t > a) & (full.t < b)
             t0 = time.perf_counter()
             sol = interpolate(rec, full.select(~gone), "smoother", **options)
@@ -67,6 +71,8 @@ def main() -> None:
     ap.add_argument("--recording", default="drive_0708", choices=sorted(FILES))
     ap.add_argument("--lengths", default=None)
     ap.add_argument("--option", action="append", default=[], help="NAME=VALUE (float or text)")
+    ap.add_argument("--first", type=float, default=60.0, help="first window's start after the first epoch (s)")
+    ap.add_argument("--spacing", type=float, default=60.0, help="between the windows' starts (s)")
     a = ap.parse_args()
     lengths = [float(x) for x in (a.lengths or ("15,30,60" if a.recording == "drive_0708" else "15,30")).split(",")]
     options = {}
@@ -79,7 +85,7 @@ def main() -> None:
     print(f"{a.recording}: max horizontal error at the removed epochs per window (m), median / p90 / worst")
     print("| L (s) | windows | smoothed | forward | clock offset (ms) | fit (s) | samples/s |")
     print("|---|---|---|---|---|---|---|")
-    for r in run(a.recording, lengths, options):
+    for r in run(a.recording, lengths, options, a.first, a.spacing):
         s, f = r["smoothed"], r["forward"]
         print(f"| {r['L']:.0f} | {r['windows']} | {s[0]:.2f} / {s[1]:.2f} / {s[2]:.2f} | {f[0]:.2f} / {f[1]:.2f} / "
               f"{f[2]:.2f} | {r['offset_ms']:+.0f} | {r['fit_s']:.2f} | {r['rate'] / 1e6:.2f} M |")

@@ -36,7 +36,8 @@ from .solution import Parameter, Solution
 # χ² quantiles (99.99 %) for 1, 2 and 3 rows: innovations beyond them are outliers
 GATE_9999 = (15.137, 18.421, 21.108)
 # covariance epochs (where constraints apply): every 0.1 s, every 0.05 s for a foot (a 0.3 s stance
-# then has 6 zero-velocity updates), at most 100 000 of them (2.8 h at 0.1 s)
+# then has 6 zero-velocity updates) and a vehicle (20 non-holonomic updates a second), at most
+# 100 000 of them (2.8 h at 0.1 s)
 DEFAULT_EPOCH_S = 0.1
 STANCE_EPOCH_S = 0.05
 MAX_EPOCHS = 100_000
@@ -151,7 +152,8 @@ class _Prepared:
     at_rest: np.ndarray | None
     notes: list[str]
     gate: bool = True
-    epoch_interval: float = 0.05
+    epoch_interval: float = 0.1
+    constraint_epoch: float = 0.05  # the epoch interval when the non-holonomic constraint applies
 
 
 def _rotation_zyx(yaw: float, pitch: float, roll: float) -> np.ndarray:
@@ -263,7 +265,8 @@ class NavigationSmoother:
         return _Prepared(t, gyro, accel, fixes.t.copy(), np.ascontiguousarray(fixes.position),
                          np.ascontiguousarray(sigma), vel_t, np.ascontiguousarray(vel),
                          np.ascontiguousarray(vel_s), gravity, earth, grade,
-                         zero_velocity, at_rest, notes, gate, self._epoch_interval(t, zv == "stance"))
+                         zero_velocity, at_rest, notes, gate, self._epoch_interval(t, zv == "stance"),
+                         self._epoch_interval(t, True))
 
     def _epoch_interval(self, t: np.ndarray, stances: bool) -> float:
         o = self.o
@@ -345,7 +348,8 @@ class NavigationSmoother:
             zero_velocity=mask(prep.zero_velocity), at_rest=mask(prep.at_rest), nonholonomic=mask(nonholonomic),
             gravity=list(prep.gravity), earth_rate=list(prep.earth_rate),
             noise=[g.accel_noise, g.gyro_noise, g.accel_bias_walk, g.gyro_bias_walk],
-            epoch_interval=prep.epoch_interval, lever_arm=list(o.lever_arm_m), time_offset=time_offset,
+            epoch_interval=prep.epoch_interval if nonholonomic is None else prep.constraint_epoch,
+            lever_arm=list(o.lever_arm_m), time_offset=time_offset,
             gate=list(GATE_9999) if (prep.gate if gate is None else gate) else [np.inf] * 3, gate_release=GATE_RELEASE,
             zero_velocity_sigma=o.zero_velocity_sigma_m_s,
             zero_rate_sigma=o.zero_rate_sigma_rad_s, nonholonomic_sigma=o.nonholonomic_sigma_m_s,

@@ -97,7 +97,7 @@ pub fn zero_rate_rows(s: &NominalState, w: [f64; 3], earth_rate_body: [f64; 3], 
 pub fn magnetic_heading_rows(s: &NominalState, m: [f64; 3], reference: f64, sigma: f64, out: &mut Vec<Row>) {
     let mn = mat_vec(&s.q.to_matrix(), m);
     let h2 = mn[0] * mn[0] + mn[1] * mn[1];
-    if !(h2 > 0.0) {
+    if h2.is_nan() || h2 <= 0.0 {
         return;
     }
     let psi = mn[1].atan2(mn[0]);

@@ -127,6 +127,25 @@ impl Transition {
         self.theta_gyro += b;
     }
 
+    /// Φ·M without forming Φ: only the position, velocity and attitude rows change, each by a
+    /// few 3 × 3 blocks times rows of M (a third of the work of a dense product).
+    pub fn apply_left(&self, m: &Matrix) -> Matrix {
+        let rows = |i: usize| m.fixed_rows::<3>(i).into_owned();
+        let (mp, mv, ma, mb, mg) = (rows(POS), rows(VEL), rows(ATT), rows(ACC_BIAS), rows(GYRO_BIAS));
+        let mut out = *m;
+        out.fixed_rows_mut::<3>(POS)
+            .copy_from(&(mp + mv * self.elapsed + self.p_theta * ma + self.p_acc * mb + self.p_gyro * mg));
+        out.fixed_rows_mut::<3>(VEL).copy_from(&(mv + self.v_theta * ma + self.v_acc * mb + self.v_gyro * mg));
+        out.fixed_rows_mut::<3>(ATT).copy_from(&(ma + self.theta_gyro * mg));
+        out
+    }
+
+    /// Φ·P·Φᵀ for a symmetric P, from two `apply_left` (Φ·(Φ·P)ᵀ).
+    pub fn propagate(&self, p: &Matrix) -> (Matrix, Matrix) {
+        let phi_p = self.apply_left(p);
+        (self.apply_left(&phi_p.transpose()), phi_p)
+    }
+
     /// The 15 × 15 transition matrix.
     pub fn matrix(&self) -> Matrix {
         let mut phi = Matrix::identity();
@@ -176,5 +195,12 @@ mod tests {
         }
         let diff = (acc.matrix() - dense).abs().max();
         assert!(diff < 1e-12, "max difference {diff}");
+        // the structured products equal the dense ones
+        let m = Matrix::from_fn(|i, j| ((i * 7 + j * 3) % 11) as f64 - 5.0);
+        let p = m * m.transpose();
+        assert!((acc.apply_left(&m) - dense * m).abs().max() < 1e-9);
+        let (pm, phi_p) = acc.propagate(&p);
+        assert!((pm - dense * p * dense.transpose()).abs().max() < 1e-8);
+        assert!((phi_p - dense * p).abs().max() < 1e-9);
     }
 }

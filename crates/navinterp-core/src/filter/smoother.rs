@@ -190,7 +190,10 @@ fn update(p: &mut Matrix, dx: &mut Vector, rows: &[Row], gate: &[f64; 3]) -> (f6
     debug_assert!((1..=3).contains(&m));
     let mut s = nalgebra::Matrix3::<f64>::identity();
     let mut nu = nalgebra::Vector3::<f64>::zeros();
-    let ph: Vec<Vector> = rows.iter().map(|r| *p * r.h).collect();
+    let mut ph = [Vector::zeros(); 3];
+    for (a, r) in rows.iter().enumerate() {
+        ph[a] = *p * r.h;
+    }
     for a in 0..m {
         nu[a] = rows[a].residual - rows[a].h.dot(dx);
         for b in 0..m {
@@ -347,7 +350,6 @@ pub fn run(inputs: &Inputs, initial: &Initial, settings: &Settings) -> Result<Ou
     let mut out = Output::default();
     let mut state = initial.state;
     let mut p = Matrix::from_diagonal(&Vector::from_iterator(initial.sigma.iter().map(|s| s * s)));
-    let mut p_prev_plus = p;
     let mut trans = Transition::default();
     let mut epochs: Vec<Epoch> = Vec::new();
     let mut gains: Vec<(Stored, Stored)> = Vec::new();
@@ -369,17 +371,14 @@ pub fn run(inputs: &Inputs, initial: &Initial, settings: &Settings) -> Result<Ou
         }
         // propagate the covariance over the epoch, keep the smoother's link from the last one
         if k > 0 {
-            let phi = trans.matrix();
-            let phi_p = phi * p;
-            let mut pm = phi_p * phi.transpose();
+            // p is still the last epoch's P⁺: Φ·P⁺ serves the prediction and the smoother's gain
+            let (mut pm, phi_p) = trans.propagate(&p);
             settings.noise.add_discrete(&mut pm, trans.elapsed);
             symmetrize(&mut pm);
             if settings.smooth {
                 let chol = pm.cholesky().ok_or(FilterError::NotPositiveDefinite { t: t[k] })?;
-                let phi_pp = phi * p_prev_plus;
-                let gain_t = chol.solve(&phi_pp); // (P⁻)⁻¹·Φ·P⁺ = Cᵀ
-                let gain = gain_t.transpose();
-                let mut d = p_prev_plus - gain * phi_pp;
+                let gain = chol.solve(&phi_p).transpose(); // C = P⁺·Φᵀ·(P⁻)⁻¹
+                let mut d = p - gain * phi_p;
                 symmetrize(&mut d);
                 gains.push((gain.cast::<f32>(), d.cast::<f32>()));
             }
@@ -472,7 +471,6 @@ pub fn run(inputs: &Inputs, initial: &Initial, settings: &Settings) -> Result<Ou
         }
         reset(&mut state, &dx);
         epochs.push(Epoch { k, state, dx, p_plus: diag(&p), p_minus });
-        p_prev_plus = p;
         last_epoch_t = t[k];
     }
 
@@ -481,7 +479,7 @@ pub fn run(inputs: &Inputs, initial: &Initial, settings: &Settings) -> Result<Ou
     let mut ds = vec![Vector::zeros(); ne];
     let mut ps: Vec<[f64; N]> = epochs.iter().map(|e| e.p_plus).collect();
     if settings.smooth {
-        let mut ps_full = p_prev_plus;
+        let mut ps_full = p;
         for j in (0..ne - 1).rev() {
             let (c, d) = (&gains[j].0.cast::<f64>(), &gains[j].1.cast::<f64>());
             ds[j] = c * (ds[j + 1] + epochs[j + 1].dx);
