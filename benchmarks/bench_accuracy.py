@@ -32,7 +32,7 @@ BASELINE_SPEED = {"fit-tracks": {"speed_m_s": 1.2}, "gundog": {"speed_m_s": 1.2}
 
 
 def simulate(name: str, seed: int, board: str | None = None, fix_every: float | None = None,
-             stops: bool = False):
+             stops: bool = False, gnss: bool = False):
     sc = presets.scenario(name, board=board)
     res = presets.run(sc, seed=seed)
     with tempfile.TemporaryDirectory() as d:
@@ -41,7 +41,7 @@ def simulate(name: str, seed: int, board: str | None = None, fix_every: float | 
             rec = navinterp.read(Path(d) / "board.log", rate=sc.rate_hz).recording
         else:
             rec = navinterp.read(Path(d) / "imu.csv").recording
-        fixes = navinterp.read_fixes(Path(d) / "fixes.csv")
+        fixes = navinterp.read_fixes(Path(d) / ("gnss.csv" if gnss else "fixes.csv"))
     if fix_every:
         times = np.arange(0.0, rec.t[-1], fix_every)
         fixes, _ = reference_fixes(sc.trajectory, np.append(times, rec.t[-1]))
@@ -52,14 +52,14 @@ def simulate(name: str, seed: int, board: str | None = None, fix_every: float | 
     return res, rec, fixes
 
 
-def score_sim(name, methods, seeds, board=None, fix_every=None, attitude_truth=False, stops=False):
+def score_sim(name, methods, seeds, board=None, fix_every=None, attitude_truth=False, stops=False, gnss=False):
     rows = {m: [] for m in methods}
     for seed in range(seeds):
-        res, rec, fixes = simulate(name, seed, board, fix_every, stops)
+        res, rec, fixes = simulate(name, seed, board, fix_every, stops, gnss)
         for m in methods:
             opts = {"attitude": res.truth.q} if (attitude_truth and m == "free-double") else {}
             opts.update(BASELINE_SPEED.get(m, {}))
-            if m == "free-strapdown":  # the simulated field's declination, as a user would give it
+            if m in ("free-strapdown", "smoother"):  # the simulated field's declination, as a user would give it
                 opts["declination_deg"] = res.scenario.magnetometer.earth.declination_deg
             try:
                 sol = interpolate(rec, fixes, m, **opts)
@@ -103,6 +103,34 @@ def ms_indoor() -> None:
                           f"{np.median(withheld_error(sol, withheld)):.2f} |")
                 except navinterp.NavinterpError as e:
                     print(f"| {f[9:17]} | {split} | {m} | refused: {str(e)[:80]} |")
+
+
+def gaitmap() -> None:
+    """The gaitmap foot-mounted walk (2 × 20 m, out and back, 204.8 Hz, no magnetometer): the heel
+    marker (mocap) as fixes at the start and end only, or at the start, the turn (the farthest
+    point) and the end; scored against the marker over the whole walk."""
+    print("\n| gaitmap foot | fixes | method | max error (m) | RMS (m) | % of distance |")
+    print("|---|---|---|---|---|---|")
+    for side, marker in (("left_sensor", "L_FCC"), ("right_sensor", "R_FCC")):
+        ds = navinterp.read(DATASETS / "gaitmap-example" / "imu_sample.csv", sensor=side)
+        ref = ds.reference
+        p = ref.metadata["markers"][marker]
+        ok = np.flatnonzero(np.isfinite(p).all(axis=1))
+        far = ok[np.argmax(np.linalg.norm(p[ok, :2] - p[ok[0], :2], axis=1))]
+        distance = float(np.sum(np.linalg.norm(np.diff(p[ok, :2], axis=0), axis=1)))
+        for label, idx in (("start, end", [ok[0], ok[-1]]), ("start, turn, end", [ok[0], far, ok[-1]])):
+            fixes = ref.as_fixes(np.array(idx), sigma=0.02)
+            fixes.position[:] = p[idx]
+            for m in ("smoother", "parallel-double", "free-double", "straight-line"):
+                try:
+                    sol = interpolate(ds.recording, fixes, m)
+                except navinterp.NavinterpError as e:
+                    print(f"| {side} | {label} | {m} | refused: {str(e)[:70]} | | |")
+                    continue
+                est = np.column_stack([np.interp(ref.t, sol.t, sol.position[:, k]) for k in range(2)])
+                err = np.linalg.norm(est - p[:, :2], axis=1)
+                print(f"| {side} | {label} | {m} | {np.nanmax(err):.2f} | {np.sqrt(np.nanmean(err ** 2)):.2f} | "
+                      f"{100 * np.nanmax(err) / distance:.1f} |")
 
 
 def furseal() -> None:
@@ -159,6 +187,11 @@ def main() -> None:
     for suite in ("circle", "rectangle", "figure-eight", "stairs"):
         cases[f"{suite} (MEMS, fix every 30 s)"] = dict(name=suite, board="mems", fix_every=30.0,
                                                        target="max <= 1 m")
+    cases["car (1 Hz GNSS, 2.5 m, tunnel 30-60 s)"] = dict(name="car", gnss=True, target="smoother <= best")
+    cases["rectangle (thesis board, 1 Hz GNSS, outage 40-70 s)"] = dict(name="rectangle", gnss=True,
+                                                                        target="smoother <= best")
+    cases["foot (start and end fixes)"] = dict(name="foot", target="max <= 0.3 % of 72.6 m = 0.22 m")
+    cases["free-path (start and end fixes)"] = dict(name="free-path", target="smoother <= best")
     t0 = time.perf_counter()
     print(f"methods: {', '.join(METHODS)}; {args.seeds} seeds")
     print("| case | method | median of max horizontal error (m) | worst seed (m) | max residual at fixes (m) "
@@ -172,6 +205,8 @@ def main() -> None:
         print_rows(case, rows, target)
     if not args.cases or "ms-indoor" in args.cases:
         ms_indoor()
+    if not args.cases or "gaitmap" in args.cases:
+        gaitmap()
     if not args.cases or "furseal" in args.cases:
         furseal()
     print(f"({time.perf_counter() - t0:.0f} s)")

@@ -57,8 +57,8 @@ fn counts<'py>(py: Python<'py>, c: &Counts) -> PyResult<Bound<'py, PyDict>> {
 /// angular rate), `nonholonomic`. Initial state: `q0` (w, x, y, z body → ENU), `v0` (m/s), `p0`
 /// (m), biases `accel_bias0` (m/s²) and `gyro_bias0` (rad/s), `sigma0` (15: position m, velocity
 /// m/s, attitude rad, accelerometer bias m/s², gyro bias rad/s). `noise` = (accelerometer m/s²/√Hz,
-/// gyro rad/s/√Hz, accelerometer bias walk m/s²/√s, gyro bias walk rad/s/√s). `gate`: χ² bounds
-/// for 1, 2, 3 rows; `gate_release`: after so many position fixes rejected in a row the next is applied. `vehicle_axes` (3×3): rows forward, lateral, vertical in the body frame.
+/// gyro rad/s/√Hz, accelerometer bias walk m/s²/√s, gyro bias walk rad/s/√s). `gate`, `fix_gate`: χ² bounds
+/// for 1, 2, 3 rows of the constraints and velocity fixes, and of the position fixes; `gate_release`: after so many position fixes rejected in a row the next is applied. `vehicle_axes` (3×3): rows forward, lateral, vertical in the body frame.
 /// `magnetometer` (N×3, body, calibrated) with `magnetometer_use` (N, bool: undisturbed): heading
 /// updates toward `magnetic_reference` (rad, ENU angle of the field's horizontal direction), σ
 /// `magnetic_sigma` (rad).
@@ -72,7 +72,7 @@ fn counts<'py>(py: Python<'py>, c: &Counts) -> PyResult<Bound<'py, PyDict>> {
 #[pyo3(signature = (t, gyro, accel, fix_t, fix_position, fix_sigma, velocity_t, velocity, velocity_sigma, q0, v0, p0,
     accel_bias0, gyro_bias0, sigma0, *, zero_velocity=None, at_rest=None, nonholonomic=None,
     gravity=vec![0.0, 0.0, -9.80665], earth_rate=vec![0.0, 0.0, 0.0], noise=vec![1e-3, 1e-4, 1e-4, 1e-5],
-    epoch_interval=0.05, lever_arm=vec![0.0, 0.0, 0.0], time_offset=0.0, gate=vec![f64::INFINITY; 3], gate_release=0,
+    epoch_interval=0.05, lever_arm=vec![0.0, 0.0, 0.0], time_offset=0.0, gate=vec![f64::INFINITY; 3], fix_gate=vec![f64::INFINITY; 3], gate_release=0,
     zero_velocity_sigma=0.01, zero_rate_sigma=0.0, nonholonomic_sigma=0.1, vehicle_axes=None, magnetometer=None,
     magnetometer_use=None, magnetic_reference=std::f64::consts::FRAC_PI_2, magnetic_sigma=0.1, smooth=true,
     forward_output=false))]
@@ -104,6 +104,7 @@ pub fn navigation_filter<'py>(
     lever_arm: Vec<f64>,
     time_offset: f64,
     gate: Vec<f64>,
+    fix_gate: Vec<f64>,
     gate_release: usize,
     zero_velocity_sigma: f64,
     zero_rate_sigma: f64,
@@ -165,6 +166,7 @@ pub fn navigation_filter<'py>(
         lever_arm: fixed(&lever_arm, "lever_arm")?,
         time_offset,
         gate: fixed(&gate, "gate")?,
+        fix_gate: fixed(&fix_gate, "fix_gate")?,
         gate_release,
         zero_velocity_sigma,
         zero_rate_sigma,

@@ -327,7 +327,7 @@ def interpolate(recording: Recording, fixes: Fixes, method: str = "auto", *, his
             raise
         sol.notes[1 if method == "auto" else 0:0] = edge_notes
         sol.metadata["fix_edges"] = edges
-        if history and sol.method in USES_FIX_VELOCITY:
+        if history and sol.method in DOUBLE_INTEGRATION:
             _parameter_history(sol, recording, used, options)
     return sol
 
@@ -455,7 +455,8 @@ def _say_far_from_priors(sol: Solution) -> None:
 
 
 # the methods whose model takes a fix's velocity as an equation
-USES_FIX_VELOCITY = ("parallel-double", "free-double", "free-strapdown")
+DOUBLE_INTEGRATION = ("parallel-double", "free-double", "free-strapdown")  # with a parameter history
+USES_FIX_VELOCITY = (*DOUBLE_INTEGRATION, "smoother")
 
 
 def _say_unused_velocities(sol: Solution, fixes: Fixes) -> None:
@@ -465,4 +466,4 @@ def _say_unused_velocities(sol: Solution, fixes: Fixes) -> None:
     n = int(np.isfinite(fixes.velocity).any(axis=1).sum())
     if n:
         sol.notes.append(f"{n} fixes state a velocity; {sol.method} does not use fix velocities "
-                         f"(the double-integration methods do: {', '.join(USES_FIX_VELOCITY)})")
+                         f"(these do: {', '.join(USES_FIX_VELOCITY)})")

@@ -329,7 +329,7 @@ class NavigationSmoother:
     def _run(self, prep: _Prepared, fixes: Fixes, yaw: float, yaw_sigma: float, time_offset: float, *,
              smooth: bool, forward: bool = False, nonholonomic: np.ndarray | None = None,
              vehicle_axes: np.ndarray | None = None, end: int | None = None, gate: bool | None = None,
-             magnetic: tuple[np.ndarray, np.ndarray] | None = None) -> dict:
+             magnetic: tuple[np.ndarray, np.ndarray, float] | None = None) -> dict:
         from .. import _core
 
         o = self.o
@@ -350,14 +350,16 @@ class NavigationSmoother:
             noise=[g.accel_noise, g.gyro_noise, g.accel_bias_walk, g.gyro_bias_walk],
             epoch_interval=prep.epoch_interval if nonholonomic is None else prep.constraint_epoch,
             lever_arm=list(o.lever_arm_m), time_offset=time_offset,
-            gate=list(GATE_9999) if (prep.gate if gate is None else gate) else [np.inf] * 3, gate_release=GATE_RELEASE,
+            gate=list(GATE_9999) if gate is not False else [np.inf] * 3,
+            fix_gate=list(GATE_9999) if (prep.gate if gate is None else gate) else [np.inf] * 3,
+            gate_release=GATE_RELEASE,
             zero_velocity_sigma=o.zero_velocity_sigma_m_s,
             zero_rate_sigma=o.zero_rate_sigma_rad_s, nonholonomic_sigma=o.nonholonomic_sigma_m_s,
             vehicle_axes=None if vehicle_axes is None else np.ascontiguousarray(vehicle_axes),
             magnetometer=None if magnetic is None else np.ascontiguousarray(magnetic[0][sl]),
             magnetometer_use=None if magnetic is None else np.ascontiguousarray(magnetic[1][sl] & np.isfinite(
                 magnetic[0][sl]).all(axis=1)),
-            magnetic_reference=float(np.pi / 2 - np.radians(o.declination_deg)),
+            magnetic_reference=float(np.pi / 2) if magnetic is None else float(magnetic[2]),
             magnetic_sigma=float(np.radians(o.magnetic_heading_sigma_deg)),
             smooth=smooth, forward_output=forward)
 
@@ -522,9 +524,19 @@ class NavigationSmoother:
             # the first pass's attitude (gyro and fixes, no magnetometer) is the reference the
             # disturbance tests compare the field with
             disturbed = detect_magnetic_disturbance(recording.t, mag, first["quaternion"]).mask
-            magnetic = (mag, ~disturbed)
-            notes.append(f"magnetometer heading updates (σ {o.magnetic_heading_sigma_deg:g}°, declination "
-                         f"{o.declination_deg:g}°) where undisturbed: {np.mean(~disturbed):.0%} of the samples")
+            usable = ~disturbed
+            if fixes.frame_name == "ENU":
+                # magnetic north's horizontal direction in ENU, from east: π/2 − declination
+                reference = float(np.pi / 2 - np.radians(o.declination_deg))
+                how = f"declination {o.declination_deg:g}°"
+            else:  # a floor plan's axes: where magnetic north lies in them, the fixes tell
+                reference = self._magnetic_reference(prep, fixes, yaw, yaw_sigma, offset, nonholonomic, vehicle_axes,
+                                                     mag, usable)
+                how = (f"magnetic north at {np.degrees(reference):.0f}° from the fixes' x axis, the most likely "
+                       f"(the fixes' frame, {fixes.frame_name!r}, is not ENU)")
+            magnetic = (mag, usable, reference)
+            notes.append(f"magnetometer heading updates (σ {o.magnetic_heading_sigma_deg:g}°, {how}) where "
+                         f"undisturbed: {np.mean(usable):.0%} of the samples")
         out = self._run(prep, fixes, yaw, yaw_sigma, offset, smooth=o.smooth, forward=True,
                         nonholonomic=nonholonomic, vehicle_axes=vehicle_axes, magnetic=magnetic)
         if magnetic is not None and out["magnetic_heading"]["rejected"]:
@@ -532,6 +544,18 @@ class NavigationSmoother:
             notes.append(f"magnetometer heading: {c['rejected']} of {c['applied'] + c['rejected']} updates rejected "
                          "by the gate")
         return self._solution(recording, fixes, prep, out, offset, vehicle_axes, notes)
+
+    def _magnetic_reference(self, prep, fixes, yaw, yaw_sigma, offset, nonholonomic, vehicle_axes, mag, usable):
+        """The angle of magnetic north's horizontal direction in the fixes' frame: 12 hypotheses
+        30° apart, then 5° steps about the best, by the fixes' forward log-likelihood."""
+        def likelihood(reference: float) -> float:
+            return self._run(prep, fixes, yaw, yaw_sigma, offset, smooth=False, nonholonomic=nonholonomic,
+                             vehicle_axes=vehicle_axes, magnetic=(mag, usable, reference))["log_likelihood"]
+
+        coarse = np.radians(np.arange(0.0, 360.0, 30.0))
+        best = coarse[int(np.argmax([likelihood(r) for r in coarse]))]
+        fine = best + np.radians(np.arange(-15.0, 16.0, 5.0))
+        return float(np.mod(fine[int(np.argmax([likelihood(r) for r in fine]))], 2 * np.pi))
 
     def _magnetometer(self, recording: Recording) -> np.ndarray | None:
         """The magnetometer samples for heading updates, or None: `magnetometer="auto"` takes a

@@ -40,8 +40,10 @@ pub struct Settings {
     pub lever_arm: [f64; 3],
     /// Clock offset (s): a fix at time t of the fixes' clock is applied at IMU time t − offset.
     pub time_offset: f64,
-    /// χ² thresholds of the normalised innovation squared for 1, 2 and 3 rows (∞: no gating).
+    /// χ² thresholds of the normalised innovation squared for 1, 2 and 3 rows (∞: no gating), for
+    /// the constraints and velocity fixes, and for the position fixes.
     pub gate: [f64; 3],
+    pub fix_gate: [f64; 3],
     /// After this many position fixes in a row rejected by the gate, the next is applied whatever
     /// its innovation (the filter, not the fixes, has gone astray; 0: never).
     pub gate_release: usize,
@@ -402,11 +404,11 @@ pub fn run(inputs: &Inputs, initial: &Initial, settings: &Settings) -> Result<Ou
                     }
                 }
                 let release = settings.gate_release > 0 && rejected_in_a_row >= settings.gate_release;
-                let gate = if release { [f64::INFINITY; 3] } else { settings.gate };
+                let gate = if release { [f64::INFINITY; 3] } else { settings.fix_gate };
                 let (nis, logdet, accepted) = update(&mut p, &mut dx, &rows, &gate);
                 rejected_in_a_row = if accepted { 0 } else { rejected_in_a_row + 1 };
                 let m = rows.len();
-                out.log_likelihood -= 0.5 * (nis.min(settings.gate[m - 1]) + logdet + m as f64 * LN_2PI);
+                out.log_likelihood -= 0.5 * (nis.min(gate[m - 1]) + logdet + m as f64 * LN_2PI);
                 fix_reports[i] = FixReport { sample: Some(k), innovation, nis, rows: m, accepted };
             }
             fi += 1;
@@ -423,7 +425,7 @@ pub fn run(inputs: &Inputs, initial: &Initial, settings: &Settings) -> Result<Ou
                         f64::NAN
                     }
                 });
-                let (nis, _, accepted) = update(&mut p, &mut dx, &rows, &settings.gate);
+                let (nis, _, accepted) = update(&mut p, &mut dx, &rows, &settings.fix_gate);
                 vel_reports[i] = FixReport { sample: Some(k), innovation, nis, rows: rows.len(), accepted };
             }
             vi += 1;
@@ -607,6 +609,7 @@ mod tests {
             lever_arm: [0.0; 3],
             time_offset: 0.0,
             gate: [f64::INFINITY; 3],
+            fix_gate: [f64::INFINITY; 3],
             gate_release: 0,
             zero_velocity_sigma: 0.01,
             zero_rate_sigma: 0.0,
