@@ -257,6 +257,12 @@ class HeadingIntegration:
         if attitude is not None:
             raise NavinterpError(f"{self.name} is the parallel-board method: give `heading`; for an attitude "
                                  f"use FreeHeadingIntegration")
+        if heading is None and "magnetometer" not in recording and "gyroscope" in recording:
+            from .baselines import gyro_heading
+
+            # no compass: the gyro's heading, relative to the start; the heading offset is solved
+            return (gyro_heading(recording, o.forward_axis),
+                    "no magnetometer: heading from the gyro (relative to the start), its offset solved from the fixes")
         return resolve_heading(recording, heading, o.forward_axis, o.declination_rad, o.tilt_window_s, self.name)
 
     def _along_track(self, recording, attitude):
