@@ -45,7 +45,7 @@ def run(name: str, lengths: list[float], options: dict, first: float = 60.0, spa
     full = full.select((full.t >= rec.t[0]) & (full.t <= rec.t[-1]))
     rows = []
     for length in lengths:
-        errs_s, errs_f, offsets, secs = [], [], [], []
+        errs_s, errs_f, offsets, secs, z = [], [], [], [], []
         for a, b in windows(full.t, length, rec.t[-1], first, spacing):
             gone = (full.t > a) & (full.t < b)
             t0 = time.perf_counter()
@@ -57,11 +57,17 @@ def run(name: str, lengths: list[float], options: dict, first: float = 60.0, spa
                 est = np.column_stack([np.interp(at, sol.t, p[:, i]) for i in range(2)])
                 errs.append(float(np.max(np.linalg.norm(est - full.position[gone, :2], axis=1))))
             offsets.append(sol.metadata["time_offset_s"])
+            # the smoothed σ against the error at the removed epochs, per horizontal axis
+            sig = np.column_stack([np.interp(at, sol.t, sol.position_sigma[:, i]) for i in range(2)])
+            est = np.column_stack([np.interp(at, sol.t, sol.position[:, i]) for i in range(2)])
+            z.append(((est - full.position[gone, :2]) / sig).ravel())
         s, f = np.array(errs_s), np.array(errs_f)
         rows.append({"recording": name, "L": length, "windows": len(s),
                      "smoothed": (np.median(s), np.percentile(s, 90), s.max()),
                      "forward": (np.median(f), np.percentile(f, 90), f.max()),
                      "offset_ms": 1000 * np.median(offsets), "fit_s": np.median(secs),
+                     "within3": float(np.mean(np.abs(np.concatenate(z)) < 3.0)),
+                     "nees": float(np.mean(np.concatenate(z) ** 2)),
                      "rate": len(rec) / np.median(secs)})
     return rows
 
@@ -83,12 +89,14 @@ def main() -> None:
         except ValueError:
             options[k] = v
     print(f"{a.recording}: max horizontal error at the removed epochs per window (m), median / p90 / worst")
-    print("| L (s) | windows | smoothed | forward | clock offset (ms) | fit (s) | samples/s |")
-    print("|---|---|---|---|---|---|---|")
+    print("| L (s) | windows | smoothed | forward | clock offset (ms) | fit (s) | samples/s | smoothed σ: within 3σ, "
+          "NEES per axis |")
+    print("|---|---|---|---|---|---|---|---|")
     for r in run(a.recording, lengths, options, a.first, a.spacing):
         s, f = r["smoothed"], r["forward"]
         print(f"| {r['L']:.0f} | {r['windows']} | {s[0]:.2f} / {s[1]:.2f} / {s[2]:.2f} | {f[0]:.2f} / {f[1]:.2f} / "
-              f"{f[2]:.2f} | {r['offset_ms']:+.0f} | {r['fit_s']:.2f} | {r['rate'] / 1e6:.2f} M |")
+              f"{f[2]:.2f} | {r['offset_ms']:+.0f} | {r['fit_s']:.2f} | {r['rate'] / 1e6:.2f} M | "
+              f"{100 * r['within3']:.0f} %, {r['nees']:.1f} |")
 
 
 if __name__ == "__main__":

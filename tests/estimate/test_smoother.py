@@ -84,9 +84,12 @@ def test_thesis_walk_mems_three_fixes():
     est_g = np.array([sol.parameters[f"gyro_bias_{a}"].value for a in "xyz"])
     assert np.all(np.abs(est_a - acc) < 0.015), (est_a, acc)  # measured within 0.009 m/s²
     assert np.all(np.abs(est_g - gyr) < 5e-4), (est_g, gyr)
-    # σ covers the truth (simulated errors within the model's reach)
+    # σ covers the truth (simulated errors within the model's reach), the forward filter's too; the
+    # normalised squared error per axis stays below 1 (the consumer grade's noise exceeds this IMU's)
     z = np.abs(sol.position - res.truth.p)[:, :2] / sol.position_sigma[:, :2]
-    assert np.mean(z < 3.0) > 0.95
+    zf = np.abs(sol.metadata["forward_position"] - res.truth.p)[:, :2] / sol.metadata["forward_position_sigma"][:, :2]
+    assert np.mean(z < 3.0) > 0.95 and np.mean(zf < 3.0) > 0.95
+    assert np.all(np.mean(z**2, axis=0) < 1.0) and np.all(np.mean(zf**2, axis=0) < 1.0)
 
 
 def test_foot_preset_start_and_end_fixes():

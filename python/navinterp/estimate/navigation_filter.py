@@ -96,6 +96,7 @@ class SmootherOptions:
     magnetometer: str = "auto"  # auto | on | off: heading updates from a calibrated magnetometer (µT)
     magnetic_heading_sigma_deg: float = 5.0
     lever_arm_m: tuple[float, float, float] = (0.0, 0.0, 0.0)  # fix antenna from the IMU, body frame
+    level_sigma_m_s: float = 0.3  # vertical velocity 0 ± this where no fix has a height (0: not applied)
     epoch_interval_s: float | None = None  # covariance epochs at least this often; None: 0.1 s (0.05 s
     # with stances), longer for recordings over 2.8 h so that at most MAX_EPOCHS are stored (~2 kB each)
     gate: bool | str = "auto"  # reject innovations beyond the 99.99 % χ² bound; auto: where the fixes are
@@ -209,6 +210,19 @@ class NavigationSmoother:
             vel_t, vel, vel_s = fixes.t[vk], fixes.velocity[vk], vs[vk]
         else:
             vel_t, vel, vel_s = np.zeros(0), np.zeros((0, 3)), np.zeros((0, 3))
+        if not np.isfinite(fixes.position[:, 2]).any() and o.level_sigma_m_s > 0:
+            # no fix has a height: the vertical channel of an INS is unstable (its error doubles every
+            # few minutes) and an accelerometer z bias would wander to fit it; a level walk or drive
+            # holds its height: vertical velocity 0 ± level_sigma_m_s, twice a second
+            lt = np.arange(t[0], t[-1], 0.5)
+            lv = np.column_stack([np.full((len(lt), 2), np.nan), np.zeros(len(lt))])
+            ls = np.full((len(lt), 3), o.level_sigma_m_s)
+            order = np.argsort(np.concatenate([vel_t, lt]), kind="stable")
+            vel_t = np.concatenate([vel_t, lt])[order]
+            vel = np.concatenate([vel, lv])[order]
+            vel_s = np.concatenate([vel_s, ls])[order]
+            notes.append(f"no fix has a height: vertical velocity held at 0 ± {o.level_sigma_m_s:g} m/s (a level "
+                         "path; level_sigma_m_s=0 frees it)")
         lat = _local_latitude(fixes)
         if lat is not None:
             from .earth_model import earth_rate_enu, normal_gravity
