@@ -17,5 +17,6 @@
 
 pub mod aiding;
 pub mod error_model;
+pub mod linalg;
 pub mod mechanization;
 pub mod smoother;

@@ -22,6 +22,7 @@ use nalgebra::SMatrix;
 
 use super::aiding::{self, PositionFix, Row, VelocityFix};
 use super::error_model::{Matrix, NoiseModel, Transition, Vector, ACC_BIAS, ATT, GYRO_BIAS, N, POS, VEL};
+use super::linalg;
 use super::mechanization::{mat_vec, Mechanization, NominalState};
 use crate::nav::quaternion::Quaternion;
 use crate::samples::{self, SampleError};
@@ -353,8 +354,10 @@ pub fn run(inputs: &Inputs, initial: &Initial, settings: &Settings) -> Result<Ou
     let mut state = initial.state;
     let mut p = Matrix::from_diagonal(&Vector::from_iterator(initial.sigma.iter().map(|s| s * s)));
     let mut trans = Transition::default();
-    let mut epochs: Vec<Epoch> = Vec::new();
-    let mut gains: Vec<(Stored, Stored)> = Vec::new();
+    // epochs: one per interval, fix and velocity fix (reserved, so that growing never copies them)
+    let expected = ((t[n - 1] - t[0]) / settings.epoch_interval) as usize + fix_at.len() + vel_at.len() + 2;
+    let mut epochs: Vec<Epoch> = Vec::with_capacity(expected);
+    let mut gains: Vec<(Stored, Stored)> = Vec::with_capacity(if settings.smooth { expected } else { 0 });
     let (mut fi, mut vi) = (0usize, 0usize);
     let mut rows: Vec<Row> = Vec::with_capacity(3);
     let mut last_epoch_t = t[0];
@@ -378,8 +381,9 @@ pub fn run(inputs: &Inputs, initial: &Initial, settings: &Settings) -> Result<Ou
             settings.noise.add_discrete(&mut pm, trans.elapsed);
             symmetrize(&mut pm);
             if settings.smooth {
-                let chol = pm.cholesky().ok_or(FilterError::NotPositiveDefinite { t: t[k] })?;
-                let gain = chol.solve(&phi_p).transpose(); // C = P⁺·Φᵀ·(P⁻)⁻¹
+                let gain = linalg::cholesky_solve(&pm, &phi_p)
+                    .ok_or(FilterError::NotPositiveDefinite { t: t[k] })?
+                    .transpose(); // C = P⁺·Φᵀ·(P⁻)⁻¹
                 let mut d = p - gain * phi_p;
                 symmetrize(&mut d);
                 gains.push((gain.cast::<f32>(), d.cast::<f32>()));
