@@ -44,6 +44,9 @@ MAX_EPOCHS = 100_000
 # log-likelihood gain over 0 s that a clock offset must bring to be believed: noisy fixes (2.5 m
 # GNSS) gain 10 from a spurious 0.2 s; a real offset under RTK fixes gains thousands
 OFFSET_EVIDENCE = 25.0
+# white-noise floors (m/s²/√Hz, rad/s/√Hz) of an IMU in a vehicle (see _prepare)
+VEHICLE_ACCEL_NOISE = 0.01
+VEHICLE_GYRO_NOISE = 0.0015
 # accelerometer white noise (m/s²/√Hz) of a foot-mounted IMU at the least (see _prepare)
 FOOT_ACCEL_NOISE = 0.15
 # position fixes rejected in a row after which the next is applied anyway: a filter that has gone
@@ -117,6 +120,15 @@ def _fix_speeds(fixes: Fixes) -> np.ndarray:
     if len(t) < 2:
         return np.zeros(0)
     return np.linalg.norm(np.diff(p, axis=0), axis=1) / np.diff(t)
+
+
+def _vehicle_like(recording: Recording, fixes: Fixes) -> bool:
+    """The fixes show a vehicle's speeds (median between consecutive fixes above 2 m/s, or the
+    fastest above 5 m/s) and the accelerometer shows no steps."""
+    from .stillness import walking
+
+    fs = _fix_speeds(fixes)
+    return bool(fs.size and (np.median(fs) > 2.0 or fs.max() > 5.0) and not walking(recording))
 
 
 def _grade(recording: Recording, name: str) -> ImuGrade:
@@ -270,6 +282,13 @@ class NavigationSmoother:
             # the 15-state model does not carry, felt as white noise at this level (the gaitmap walks:
             # with the grade's 5e-3 the stances' zero-velocity NIS is 30 per row, with 0.1–0.2 about 1)
             grade = replace(grade, accel_noise=max(grade.accel_noise, FOOT_ACCEL_NOISE))
+        if zv != "stance" and o.vehicle != "off" and _vehicle_like(recording, fixes):
+            # a vehicle's engine and road shake the IMU: on the rtklib drive the grade's densities
+            # left the smoothed σ at a third of the outage errors (NEES 6–11, 70–83 % within 3σ);
+            # these floors bring 86–98 % within 3σ (NEES 1.2–3.9) and the errors down a little
+            floors = {"accel_noise": VEHICLE_ACCEL_NOISE, "gyro_noise": VEHICLE_GYRO_NOISE}
+            grade = replace(grade, **{k: max(getattr(grade, k), v) for k, v in floors.items()
+                                      if getattr(o, k) is None})
         for name in ("accel_noise", "gyro_noise"):
             value = getattr(o, name)
             if value is not None:
@@ -442,8 +461,13 @@ class NavigationSmoother:
 
         from scipy.optimize import minimize_scalar
 
-        res = minimize_scalar(cost, bounds=(-0.5, 0.5), method="bounded", options={"xatol": 2e-3})
-        base = cost(0.0)
+        # a grid first (the likelihood has local optima a bounded search alone falls into), then the
+        # bounded search within a step of the grid's best
+        grid = np.arange(-0.5, 0.5001, 0.05)
+        costs = np.array([cost(float(g)) for g in grid])
+        g0 = float(grid[int(np.argmin(costs))])
+        res = minimize_scalar(cost, bounds=(g0 - 0.05, g0 + 0.05), method="bounded", options={"xatol": 2e-3})
+        base = float(costs[int(np.argmin(np.abs(grid)))])
         if not (res.fun < base - OFFSET_EVIDENCE):
             return 0.0, "IMU-to-fix clock offset: none found more likely than 0 s"
         return float(res.x), (f"IMU-to-fix clock offset estimated {res.x * 1000:+.0f} ms (fixes applied at IMU time "
@@ -514,14 +538,11 @@ class NavigationSmoother:
             speed = np.linalg.norm(first["velocity"][:, :2], axis=1)
             moving = speed > 3.0
             from .stance import foot_mounted
-            from .stillness import walking
 
             # a vehicle: the fixes show it faster than 2 m/s (median between consecutive fixes) or
             # 5 m/s (fastest), the first pass faster than 3 m/s a fifth of the time, and there are
             # no steps and no foot swings
-            fs = _fix_speeds(fixes)
-            fast = fs.size > 0 and (np.median(fs) > 2.0 or fs.max() > 5.0)
-            is_vehicle = vehicle == "on" or (fast and np.mean(moving) > 0.2 and not walking(recording)
+            is_vehicle = vehicle == "on" or (np.mean(moving) > 0.2 and _vehicle_like(recording, fixes)
                                              and not foot_mounted(recording))
             if is_vehicle and moving.sum() > 10:
                 nonholonomic = speed > 1.0
