@@ -62,8 +62,10 @@ class Solution:
         return self.t > self.last_fix_time
 
     def position_at(self, t: np.ndarray) -> np.ndarray:
-        """The path linearly interpolated at times `t` (s), NaN outside the recording."""
-        t = np.atleast_1d(np.asarray(t, dtype=float))
+        """The path linearly interpolated at times `t` (s, on the fixes' clock), NaN outside the
+        recording. A method that estimated an IMU-to-fix clock offset (`metadata["time_offset_s"]`:
+        a fix at time t belongs to IMU time t − offset) is read at t − offset."""
+        t = np.atleast_1d(np.asarray(t, dtype=float)) - float(self.metadata.get("time_offset_s", 0.0))
         out = np.empty((len(t), 3))
         for a in range(3):
             out[:, a] = np.interp(t, self.t, self.position[:, a], left=np.nan, right=np.nan)

@@ -231,11 +231,27 @@ MAX_CV_WORK = 3e8  # samples × folds × candidates beyond which auto decides by
 MAX_CV_SAMPLE_FOLDS = {"free-strapdown": 2e6}
 
 
+# span (s) withheld per fold where the fixes are dense: one epoch of 4 Hz GNSS is bridged by any
+# method to centimetres, a gap of this length tells them apart
+GAP_S = 10.0
+
+
+def _withheld_sets(fixes: Fixes, folds: np.ndarray) -> list[np.ndarray]:
+    """The fixes each fold withholds: the fold's fix alone, or — where the fixes are dense (≥ 20,
+    median spacing ≤ 1 s) — every fix within GAP_S / 2 of it (never the first or last)."""
+    dt = np.diff(fixes.t)
+    if len(fixes) < 20 or np.median(dt) > 1.0:
+        return [np.array([k]) for k in folds]
+    inner = np.arange(1, len(fixes) - 1)
+    return [inner[np.abs(fixes.t[inner] - fixes.t[k]) <= GAP_S / 2] for k in folds]
+
+
 def choose(recording: Recording, fixes: Fixes, options: dict | None = None) -> tuple[str, dict, str]:
     """The method `auto` picks, its options, and why. With 5 or more fixes, by cross-validation:
-    each interior fix is withheld in turn, every candidate is fitted to the others (with those of
-    the user's `options` its method takes), and the one with the smallest median horizontal error
-    at the withheld fixes wins. Otherwise by rules."""
+    each interior fix (of up to 10 spread over the recording) is withheld in turn — with dense
+    fixes the GAP_S seconds around it — every candidate is fitted to the others (with those of the
+    user's `options` its method takes), and the one with the smallest median of the largest
+    horizontal errors at the withheld fixes wins. Otherwise by rules."""
     options = options or {}
     cands = {n: _with_user_options(n, s, options) for n, s in candidates(recording).items()}
     known = np.isfinite(fixes.position[:, :2]).all(axis=1)
@@ -247,25 +263,30 @@ def choose(recording: Recording, fixes: Fixes, options: dict | None = None) -> t
             del cands[name]
         skipped = "".join(f"; {n} sat out ({len(recording)} samples × {len(folds)} folds: its fits would take "
                           f"half a minute or more; run it with --method {n})" for n in costly)
+        withheld = _withheld_sets(fixes, folds)
         scores = {}
         for name, spec in cands.items():
             errs = []
-            for k in folds:
+            for gone in withheld:
                 keep = np.ones(len(fixes), bool)
-                keep[k] = False
+                keep[gone] = False
                 try:
                     sol = _fit_variant(recording, fixes.select(keep), name, spec)
                 except NavinterpError:
                     errs = []
                     break
-                errs.append(float(np.linalg.norm(sol.position_at(fixes.t[k:k + 1])[0, :2] - fixes.position[k, :2])))
+                miss = np.linalg.norm(sol.position_at(fixes.t[gone])[:, :2] - fixes.position[gone, :2], axis=1)
+                errs.append(float(np.max(miss)))
             if errs and np.all(np.isfinite(errs)):
                 scores[name] = float(np.median(errs))
         if scores:
             best = min(scores, key=scores.get)
             table = ", ".join(f"{n} {v:.3g} m" for n, v in sorted(scores.items(), key=lambda kv: kv[1]))
-            return best, cands[best], (f"leave-one-out over {len(folds)} withheld fixes, median horizontal error: "
-                                       f"{table}{skipped}")
+            what = (f"leave-one-out over {len(folds)} withheld fixes, median horizontal error" if
+                    all(len(g) == 1 for g in withheld) else
+                    f"{len(withheld)} withheld spans of {GAP_S:g} s of the dense fixes (a gap each), median of "
+                    "their largest horizontal errors")
+            return best, cands[best], f"{what}: {table}{skipped}"
     return _rule(recording, fixes, options)
 
 
