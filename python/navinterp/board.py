@@ -202,7 +202,7 @@ class _Reader:
         cols = self.per_axis(t, name, "columns")
         matrix, includes_scale = self.calibration_matrix(name, t)
         return VectorSensor(
-            columns=tuple(int(c) for c in cols),
+            columns=(int(cols[0]), int(cols[1]), int(cols[2])),
             signs=self.per_axis(t, name, "signs", 1.0),
             zero_counts=self.per_axis(t, name, "zero_counts", 0.0),
             scale_si_per_count=self.number(t, f"{name}.scale_si_per_count"),

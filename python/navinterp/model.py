@@ -207,7 +207,7 @@ class Fixes:
 
     t: np.ndarray
     position: np.ndarray
-    sigma: np.ndarray | None = None
+    sigma: np.ndarray = None  # type: ignore[assignment]  # None given: NaN; always (N, 3) after __post_init__
     velocity: np.ndarray | None = None
     velocity_sigma: np.ndarray | None = None
     geodetic_origin: LocalFrame | None = None
@@ -285,7 +285,8 @@ class Reference:
         pos = self.position[index]
         t = self.t[index]
         sig = None if sigma is None else np.full(pos.shape, float(sigma))
-        return Fixes(t=t, position=pos, sigma=sig, geodetic_origin=self.geodetic_origin, frame_name=self.frame_name)
+        return Fixes(t=t, position=pos, sigma=sig,  # type: ignore[arg-type]  # None: not given
+                     geodetic_origin=self.geodetic_origin, frame_name=self.frame_name)
 
 
 @dataclass

@@ -57,7 +57,7 @@ def linear(A: np.ndarray, y: np.ndarray, sigma: np.ndarray | None = None) -> Fit
     y = np.asarray(y, dtype=np.float64)
     if A.shape[0] < A.shape[1]:
         raise NavinterpError(f"{A.shape[0]} equations for {A.shape[1]} unknowns: too few data")
-    w = 1.0 if sigma is None else 1.0 / np.asarray(sigma, dtype=np.float64)
+    w = np.asarray(1.0 if sigma is None else 1.0 / np.asarray(sigma, dtype=np.float64))
     Aw = A * (w[:, None] if np.ndim(w) else w)
     yw = y * w
     x, *_ = np.linalg.lstsq(Aw, yw, rcond=None)

@@ -49,7 +49,7 @@ def load_document(board: str | Path | None) -> dict[str, Any]:
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
-        raise FormatError(board, f"not valid TOML: {e}") from None
+        raise FormatError(board if board is not None else "thesis.toml", f"not valid TOML: {e}") from None
 
 
 def update(doc: dict[str, Any], sensor: str, calibration: dict[str, Any],

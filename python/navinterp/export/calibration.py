@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -140,9 +141,9 @@ def read_calibration(path: str | Path) -> dict[str, Any]:
         if suffix == ".json":
             d = _decode(json.loads(text))
         else:
-            try:
+            if sys.version_info >= (3, 11):
                 import tomllib
-            except ModuleNotFoundError:  # Python 3.10
+            else:  # pragma: no cover
                 import tomli as tomllib
             d = tomllib.loads(text)
     except (UnicodeDecodeError, ValueError) as e:  # JSONDecodeError and TOMLDecodeError are ValueErrors

@@ -115,8 +115,8 @@ class OutputSet:
         taken = old | set(names) | {MANIFEST}
         here = self.folder.resolve()
         self.inputs = []
-        for role, p in inputs:
-            p = Path(p)
+        for role, given in inputs:
+            p = Path(given)
             if p.resolve().parent == here and p.name in taken:
                 raise NavinterpError(f"{p}: the {role} is a file of the output set in {self.folder}, which this "
                                      "run replaces; copy it elsewhere or write to another folder")

@@ -197,9 +197,11 @@ def read_path(path: str | Path) -> PathTable:
         vel = None
     sig = stack([f"sigma_{a}[m]" for a in AXES])
     mag = cols.get("magnetic_disturbance")
+    position = stack([f"{a}[m]" for a in AXES])
+    assert position is not None  # required columns, checked above
     return PathTable(
         t=np.asarray(cols["t[s]"], dtype=np.float64),
-        position=stack([f"{a}[m]" for a in AXES]),
+        position=position,
         velocity=vel,
         position_sigma=sig if sig is not None else np.full((len(cols["t[s]"]), 3), np.nan),
         attitude=stack([f"q{c}[1]" for c in "wxyz"]),

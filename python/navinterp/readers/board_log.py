@@ -61,6 +61,7 @@ def sample_period(
     if duration is not None:
         n_periods = int(line_numbers[-1] - line_numbers[0] + 1)
         return duration / n_periods, f"duration {duration:g} s over {n_periods} sample lines"
+    assert board.rate_hz, "check_time_base refuses a board without a rate when none is given"
     return 1.0 / board.rate_hz, f"sample rate {board.rate_hz:g} Hz from board description {board.source}"
 
 

@@ -124,6 +124,7 @@ def read_fixes(path: str | Path, origin: LocalFrame | Sequence[float] | None = N
     meta, h = split_preamble(path, lines)
     header = _csv_header(path, lines[h], h + 1)
     known, extra = _columns(path, header, h + 1)
+    unit_of = {j: header[j][1] or "" for j in known.values()}  # the known columns' units (checked: given)
     names = [n for n, _ in header]
     ncol = len(names)
     allow_empty = {j: (key != "t" and _KNOWN[key][1]) for key, j in known.items()}
@@ -154,11 +155,11 @@ def read_fixes(path: str | Path, origin: LocalFrame | Sequence[float] | None = N
             if np.isinf(v) or (np.isnan(v) and not allow_empty[j]):
                 problem = BadLine(line, f'"{s}" is not a finite number', names[j])
                 break
-            if key in _SIGMA_COLUMNS and np.isfinite(v) and not v * _scale(header[j][1], _KNOWN[key][0]) >= MIN_SIGMA:
+            if key in _SIGMA_COLUMNS and np.isfinite(v) and not v * _scale(unit_of[j], _KNOWN[key][0]) >= MIN_SIGMA:
                 problem = BadLine(line, f"standard deviation {s} {header[j][1]} must be at least {MIN_SIGMA:g} "
                                   f"{UNITS[_KNOWN[key][0]][0]}", names[j])
                 break
-            if key in _RANGE_DEG and not abs(v * _scale(header[j][1], "angle")) <= _RANGE_DEG[key]:
+            if key in _RANGE_DEG and not abs(v * _scale(unit_of[j], "angle")) <= _RANGE_DEG[key]:
                 problem = BadLine(line, f"{s} {header[j][1]} is not a {'latitude' if key == 'lat' else 'longitude'} "
                                   f"(-{_RANGE_DEG[key]:g} .. {_RANGE_DEG[key]:g} deg)", names[j])
                 break
@@ -178,7 +179,7 @@ def read_fixes(path: str | Path, origin: LocalFrame | Sequence[float] | None = N
     line_numbers = np.array(numbers, dtype=np.int64)
     col = {key: i for i, key in enumerate(known)}
     keep, back = increasing_time_bad_lines(data[:, col["t"]], line_numbers, names[known["t"]],
-                                           header[known["t"]][1])
+                                           unit_of[known["t"]])
     bad = sorted(bad + back, key=lambda b: b.line)
     if bad and on_bad_line == "strict":
         raise MalformedLinesError(path, bad, hint="; use on_bad_line='skip' to drop and report them")
@@ -190,7 +191,7 @@ def read_fixes(path: str | Path, origin: LocalFrame | Sequence[float] | None = N
     def si(key: str) -> np.ndarray:
         if key not in col:
             return np.full(len(data), np.nan)
-        return to_si(data[:, col[key]], header[known[key]][1], _KNOWN[key][0] if key != "t" else "time")
+        return to_si(data[:, col[key]], unit_of[known[key]], _KNOWN[key][0] if key != "t" else "time")
 
     t = si("t")
     frame, origin_source = _origin(path, origin, meta)

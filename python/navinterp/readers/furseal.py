@@ -20,6 +20,7 @@ import calendar
 import math
 import time
 from pathlib import Path
+from typing import Any, Literal
 
 import numpy as np
 
@@ -57,8 +58,10 @@ def _iso(sec: float) -> str:
     return time.strftime("%Y-%m-%d %H:%M:%S", time.gmtime(math.floor(sec))) + " UTC"
 
 
-def read_furseal_raw(path: Path, on_bad_line: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, list, list]:
-    """(whole seconds, sub-second k/16 offsets, values (N, 7), line numbers, bad lines) of rawdata.csv."""
+def read_furseal_raw(path: Path, on_bad_line: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+                                                             list[BadLine], list[dict[str, Any]]]:
+    """(whole seconds (unix s), sub-second k/16 offsets (s), values (N, 7), line numbers, bad lines, partial
+    seconds at the ends) of rawdata.csv."""
     names = HEADER.split(",")
     bad: list[BadLine] = []
     secs, vals, lines = [], [], []
@@ -99,14 +102,14 @@ def read_furseal_raw(path: Path, on_bad_line: str) -> tuple[np.ndarray, np.ndarr
     # group rows into seconds; times must not go backwards
     keep = np.ones(len(sec), dtype=bool)
     back = np.flatnonzero(np.diff(sec) < 0) + 1
-    for i in back:
+    for i in back.tolist():
         keep[i] = False
         bad.append(BadLine(int(lin[i]), f"time {_iso(sec[i])[11:19]} is before {_iso(sec[i - 1])[11:19]} at line "
                            f"{lin[i - 1]}", "Time"))
     if back.size:
         # later rows of an out-of-order run are judged against the last good second
         good_max = np.maximum.accumulate(np.where(keep, sec, np.iinfo(np.int64).min))
-        for i in np.flatnonzero(keep & (sec < good_max)):
+        for i in np.flatnonzero(keep & (sec < good_max)).tolist():
             keep[i] = False
             bad.append(BadLine(int(lin[i]), f"time {_iso(sec[i])[11:19]} is before an earlier row", "Time"))
     sec_k, lin_k = sec[keep], lin[keep]
@@ -133,14 +136,14 @@ def read_furseal_raw(path: Path, on_bad_line: str) -> tuple[np.ndarray, np.ndarr
     bad.sort(key=lambda b: b.line)
     if bad and on_bad_line == "strict":
         raise MalformedLinesError(path, bad, hint="; use skip mode (--skip-bad-lines) to drop and report them")
-    v = np.array(vals, dtype=np.float64).reshape(-1, 7)[keep][row_ok]
-    return sec_k[row_ok], sub[row_ok], v, lin_k[row_ok], bad, partial
+    values = np.array(vals, dtype=np.float64).reshape(-1, 7)[keep][row_ok]
+    return sec_k[row_ok], sub[row_ok], values, lin_k[row_ok], bad, partial
 
 
-def read_gps(path: Path, on_bad_line: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, list]:
-    """(unix s, lat, lon, line numbers), and bad lines, of gpsdata02.csv."""
+def read_gps(path: Path, on_bad_line: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, list[BadLine]]:
+    """(unix s, lat, lon (°), line numbers), and bad lines, of gpsdata02.csv."""
     bad: list[BadLine] = []
-    rows = []
+    rows: list[tuple[float, float, float, int]] = []
     with open(path, encoding="utf-8", errors="replace") as f:
         head = f.readline().strip().lstrip("\ufeff")
         if head.replace('"', "") != "DateTime,Latitude,Longitude":
@@ -176,7 +179,8 @@ def read_gps(path: Path, on_bad_line: str) -> tuple[np.ndarray, np.ndarray, np.n
 
 @register("furseal", "TrackReconstruction fur seal rawdata.csv: 16 Hz raw mag/acc (surge, sway, heave), 1 Hz "
           "depth; GPS fixes from gpsdata02.csv beside it", _sniff)
-def read_furseal(path: str | Path, *, gps: str | Path | None = None, on_bad_line: str = "strict") -> Dataset:
+def read_furseal(path: str | Path, *, gps: str | Path | Literal[False] | None = None,
+                 on_bad_line: str = "strict") -> Dataset:
     """Read rawdata.csv and the GPS fixes of `gps` (default: gpsdata02.csv beside it; `gps=False`
     for none). `on_bad_line`: "strict" or "skip"."""
     path = Path(path)

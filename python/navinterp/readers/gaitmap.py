@@ -13,6 +13,7 @@ from __future__ import annotations
 import csv
 import io
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -112,7 +113,7 @@ def read_gaitmap(path: str | Path, *, sensor: str = "left_sensor", on_bad_line: 
         "gyroscope": Channel("gyroscope", gyr, "rad/s", ("x", "y", "z")),
     }
     letter, foot = _SENSORS[sensor]
-    meta = {
+    meta: dict[str, Any] = {
         "source": str(path), "format": "gaitmap-example", "sensor": sensor,
         "axes": "raw sensor axes" if "not_rotated" in path.name else "gaitmap foot sensor frame",
         "time_base": f"t = sample index / {rate:g} Hz", "bad_lines": bad, "n_bad_lines": len(bad),

@@ -239,13 +239,14 @@ def _plan(path: Path, header: Sequence[tuple[str, str | None]], units: Mapping[s
         if base not in by_column:
             raise FormatError(path, f"raw column {names[ri]!r} has no column {base!r} beside it", field=names[ri])
     for p in plans:
-        cols = [names[c] for c in p.columns]
-        got = [raw_of.get(c) for c in cols]
-        if all(g is None for g in got):
+        col_names = [names[c] for c in p.columns]
+        maybe = [raw_of.get(c) for c in col_names]
+        if all(g is None for g in maybe):
             continue
-        if any(g is None for g in got):
-            lack = [f"{c}_raw" for c, g in zip(cols, got, strict=True) if g is None]
+        if any(g is None for g in maybe):
+            lack = [f"{c}_raw" for c, g in zip(col_names, maybe, strict=True) if g is None]
             raise FormatError(path, f"raw columns of {p.name} are incomplete: missing {', '.join(lack)}", field=lack[0])
+        got = [g for g in maybe if g is not None]
         raw_units = {header[g][1] for g in got}
         if len(raw_units) != 1:
             raise FormatError(path, f"raw columns of {p.name} have different units {sorted(map(str, raw_units))}",
@@ -342,7 +343,7 @@ def build_recording(path: Path, plan: _Plan, data: np.ndarray, line_numbers: np.
             unit = p.unit if p.unit in RAW_UNITS else UNITS[p.quantity][0]
         raw = None
         if p.raw_columns is not None:
-            raw = _raw_values(data[:, p.raw_columns if p.axes else p.raw_columns[0]], p.raw_unit)
+            raw = _raw_values(data[:, p.raw_columns if p.axes else p.raw_columns[0]], p.raw_unit or "count")
         channels[p.name] = Channel(p.name, values, unit, p.axes, raw=raw, raw_unit=p.raw_unit)
     meta: dict[str, Any] = {}
     for k, v in metadata.items():

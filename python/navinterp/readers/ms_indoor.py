@@ -127,15 +127,16 @@ def read_ms_indoor(path: str | Path, *, on_bad_line: str = "strict") -> Dataset:
         ms_k = np.array(data[kind][0], dtype=np.int64)
         if ms_k.size == 0:
             continue
-        v = np.array(data[kind][1], dtype=np.float64)
+        values = np.array(data[kind][1], dtype=np.float64)
         if np.array_equal(ms_k, acc_ms):
             alignment[name] = "same stamps as the accelerometer"
         else:
             tk = (ms_k - epoch_ms) * 1e-3
-            v = np.column_stack([np.interp(t, tk, v[:, j], left=np.nan, right=np.nan) for j in range(v.shape[1])])
+            values = np.column_stack([np.interp(t, tk, values[:, j], left=np.nan, right=np.nan)
+                                      for j in range(values.shape[1])])
             alignment[name] = (f"{ms_k.size} own stamps, linearly interpolated onto the accelerometer's "
                                f"(NaN outside {tk[0]:.3f} .. {tk[-1]:.3f} s)")
-        channels[name] = Channel(name, v, unit, axes)
+        channels[name] = Channel(name, values, unit, axes)
     for k in ("accelerometer", "gyroscope", "magnetometer"):
         if k not in channels:
             raise FormatError(path, f"no {k} samples (TYPE_{k.upper()})")

@@ -136,8 +136,8 @@ def _parse_imu_csv(path: Path, on_bad_line: str, repeated_values: str) -> dict:
         numbers.append(line)
         ends_crlf.append(offset)
     a = np.array(rows, dtype=np.float64).reshape(-1, 7)
-    numbers = np.array(numbers, dtype=np.int64)
-    ends_crlf = np.array(ends_crlf, dtype=np.int64)
+    line_numbers = np.array(numbers, dtype=np.int64)
+    crlf_ends = np.array(ends_crlf, dtype=np.int64)
 
     # counter order, exact duplicates and stale re-reads
     keep = np.ones(len(a), dtype=bool)
@@ -152,26 +152,27 @@ def _parse_imu_csv(path: Path, on_bad_line: str, repeated_values: str) -> dict:
         if c == pc:
             keep[i] = timed[i] = False
             if np.array_equal(a[i], a[last]):
-                duplicate_lines.append(int(numbers[i]))
+                duplicate_lines.append(int(line_numbers[i]))
             else:
-                bad.append(BadLine(int(numbers[i]), f"IMU counter {c:.0f} repeats line {numbers[last]} with "
+                bad.append(BadLine(int(line_numbers[i]), f"IMU counter {c:.0f} repeats line {line_numbers[last]} with "
                                    "different values", "counter"))
             continue
         if c < pc:
             keep[i] = timed[i] = False
-            bad.append(BadLine(int(numbers[i]), f"IMU counter {c:.0f} is before {pc:.0f} at line {numbers[last]}",
+            bad.append(BadLine(int(line_numbers[i]), f"IMU counter {c:.0f} is before {pc:.0f} "
+                               f"at line {line_numbers[last]}",
                                "counter"))
             continue
         if repeated_values == "drop" and np.array_equal(a[i, :6], a[last, :6]):
             keep[i] = False
-            repeated_lines.append(int(numbers[i]))
+            repeated_lines.append(int(line_numbers[i]))
             continue  # `last` stays at the first read of this sample
         last = i
     bad.sort(key=lambda b: b.line)
     serious = [b for b in bad if b.truncated is None]
     if serious and on_bad_line == "strict":
         raise MalformedLinesError(path, serious, hint="; use skip mode (--skip-bad-lines) to drop and report them")
-    return {"values": a, "line_numbers": numbers, "ends_crlf": ends_crlf, "keep": keep, "bad_lines": bad,
+    return {"values": a, "line_numbers": line_numbers, "ends_crlf": crlf_ends, "keep": keep, "bad_lines": bad,
             "duplicate_lines": duplicate_lines, "repeated_value_lines": repeated_lines, "n_lines": n,
             "stream_bytes": offset, "timed": timed}
 
@@ -451,7 +452,8 @@ def read_rtklib_pos(path: str | Path, origin: LocalFrame | None = None, *, epoch
         "n_fixed": int(np.sum(q == 1)) if q is not None else None,
         "n_float": int(np.sum(q == 2)) if q is not None else None,
     }
-    return Fixes(t=t, position=enu, sigma=sigma, velocity=trio("ve", "vn", "vu"), velocity_sigma=vel_sigma,
+    return Fixes(t=t, position=enu, sigma=sigma,  # type: ignore[arg-type]  # None: not given
+                 velocity=trio("ve", "vn", "vu"), velocity_sigma=vel_sigma,
                  geodetic_origin=origin, frame_name="ENU", extra=extra, metadata=meta)
 
 

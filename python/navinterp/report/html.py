@@ -16,6 +16,7 @@ from __future__ import annotations
 import html
 import json
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -287,7 +288,7 @@ def write_report(solution: Solution, path: str | Path, recording: Recording | No
     sol = display_view(full)  # what is drawn; statistics below use `full`
     title = title or f"navinterp report: {sol.method}"
     disturbed = magnetic_disturbance(sol)
-    plots: list[tuple[str, object]] = [("plan-view", plan_view(sol, reference, ellipse_step))]
+    plots: list[tuple[str, Any]] = [("plan-view", plan_view(sol, reference, ellipse_step))]
     sig = sol.position_sigma
     plots.append(("position-time", _time_axes_figure(
         sol, f"Position over time ({sol.frame_name}; band ±1σ; red: extrapolated, orange: magnetic disturbance)",

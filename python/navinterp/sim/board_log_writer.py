@@ -15,6 +15,7 @@ import numpy as np
 from scipy.signal import lfilter
 
 from ..board import BoardDescription
+from ..errors import NavinterpError
 
 # Magnetometer gain of the thesis board, µT per count. The board's amplifier is undocumented; the
 # listing sample's z reading (0x7CC) is 572 counts from the Table 4.3 offset, about the vertical field
@@ -32,6 +33,8 @@ TEMPERATURE_NOISE_COUNTS = 0.3
 def ad22103_counts(celsius: np.ndarray, board: BoardDescription) -> np.ndarray:
     """The inverse of the reader's AD22103 transfer: V = (0.25 V + 28 mV/°C·T)·Vs/3.3 + ground."""
     s = board.temperature
+    if s is None:
+        raise NavinterpError(f"board {board.source} has no temperature sensor; the board-log writer needs one")
     v = (0.25 + 0.028 * np.asarray(celsius)) * s.supply_v / 3.3 + s.ground_offset_v
     return v / board.volts_per_count
 
@@ -46,6 +49,7 @@ def thesis_counts(
     n = len(accel)
     counts = np.zeros((n, board.n_columns), dtype=np.int64)
     t_counts = ad22103_counts(temperature_c, board)
+    assert board.temperature is not None  # ad22103_counts checked it
     t_meas = t_counts + TEMPERATURE_NOISE_COUNTS * rng.standard_normal(n)
     counts[:, board.temperature.column - 1] = np.clip(np.rint(t_meas), 0, board.adc_max)
     t_cal = board.temperature.calibration_counts

@@ -111,7 +111,7 @@ def smoothstep(t: np.ndarray, t0: float, t1: float) -> tuple[np.ndarray, np.ndar
     out = list(poly_of(_S, tau, 1.0 / w, order=3))
     for k in range(1, 4):
         out[k] = np.where(inside, out[k], 0.0)
-    return tuple(out)
+    return out[0], out[1], out[2], out[3]
 
 
 def smoothstep_integral(t: np.ndarray, t0: float, t1: float) -> np.ndarray:

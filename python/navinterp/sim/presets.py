@@ -12,6 +12,7 @@ import json
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path as FsPath
+from typing import Any
 
 import numpy as np
 
@@ -36,12 +37,13 @@ class Scenario:
     trajectory: Trajectory
     board: str  # "thesis" (board log, ADC counts) or "mems" (generic IMU CSV)
     rate_hz: float
-    temperature: object = field(default_factory=Constant)
+    temperature: Any = field(default_factory=Constant)  # a temperature model: called with t (s), gives °C
     magnetometer: MagnetometerModel = field(default_factory=MagnetometerModel)
     reference_times: tuple[float, ...] = ()  # s; "end" is appended as the last sample's time
     gnss: dict | None = None  # gnss_fixes() keyword arguments
-    accelerometer: imu_models.TriadModel | None = None
-    gyroscope: imu_models.TriadModel | None = None
+    # None given: the board's nominal model; always a model after __post_init__
+    accelerometer: imu_models.TriadModel = None  # type: ignore[assignment]
+    gyroscope: imu_models.TriadModel = None  # type: ignore[assignment]
 
     def __post_init__(self):
         if self.accelerometer is None:

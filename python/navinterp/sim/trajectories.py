@@ -107,7 +107,7 @@ class Path:
         for b in self.bends:
             for k, f in enumerate(b.eval(s)):
                 out[k] = out[k] + f
-        return tuple(out)
+        return out[0], out[1], out[2]
 
     def height(self, s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         if self._zs is not None:
@@ -116,7 +116,7 @@ class Path:
         for c in self.climbs:
             for k, f in enumerate(c.eval(s)):
                 out[k] = out[k] + f
-        return tuple(out)
+        return out[0], out[1], out[2]
 
     def end(self) -> np.ndarray:
         s = np.array([self.length])
@@ -155,7 +155,7 @@ def trapezoid(length: float, t0: float, t1: float, ramp: float) -> Profile:
         s = speed * (J.smoothstep_integral(t, t0, t0 + ramp) - J.smoothstep_integral(t, t1 - ramp, t1))
         return s, speed * (a[0] - b[0]), speed * (a[1] - b[1]), speed * (a[2] - b[2])
 
-    profile.cruise_speed = speed
+    profile.cruise_speed = speed  # type: ignore[attr-defined]
     return profile
 
 
@@ -173,8 +173,8 @@ def strides(length: float, t0: float, t1: float, stride_time: float, swing_fract
                 out[k] += stride * f
         return tuple(out)
 
-    profile.cruise_speed = stride / stride_time
-    profile.swing_starts, profile.swing = starts, swing
+    profile.cruise_speed = stride / stride_time  # type: ignore[attr-defined]
+    profile.swing_starts, profile.swing = starts, swing  # type: ignore[attr-defined]
     return profile
 
 
@@ -314,11 +314,11 @@ class Trajectory:
             gr = J.compose((z[1], z[2], np.zeros_like(z[2])), s)  # dz/ds (its d2 is not needed)
             for dst, src in ((pos, p), (yaw, h), (grade, gr)):
                 dst.v[m], dst.d1[m], dst.d2[m] = src.v, src.d1, src.d2
-            v = leg.profile.cruise_speed
+            v = leg.profile.cruise_speed  # type: ignore[attr-defined]  # set by the profile makers
             env.v[m], env.d1[m], env.d2[m] = s1 / v, s2 / v, s3 / v
             if hasattr(leg.profile, "swing_starts"):
-                for st in leg.profile.swing_starts:
-                    w = leg.profile.swing
+                for st in leg.profile.swing_starts:  # type: ignore[attr-defined]
+                    w = leg.profile.swing  # type: ignore[attr-defined]
                     k = m & (t > st) & (t < st + w)
                     swing[0][k], swing[1][k] = (t[k] - st) / w, 1.0 / w
         return pos, yaw, env, grade, swing
