@@ -15,6 +15,8 @@ stays quick.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 from . import readers
 from .board import BoardDescription
 from .errors import BadLine, FormatError, MalformedLinesError, MissingTimeBaseError, NavinterpError
@@ -49,6 +51,10 @@ __all__ = [
     "read_fixes",
     "readers",
 ]
+
+if TYPE_CHECKING:  # for type checkers and the API reference; imported on first use at run time
+    from .attitude.orientation import orient
+    from .estimate.methods import interpolate
 
 _LAZY = {"interpolate": "navinterp.estimate.methods", "orient": "navinterp.attitude.orientation"}
 

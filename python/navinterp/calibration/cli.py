@@ -76,14 +76,14 @@ def calibrate(kind, files, output, min_coverage, fmt, skip_bad_lines, **reader_o
         for p, r in recs:
             a, unit = _values(r, "accelerometer", p)
             segs += accelerometer.static_segments(a, r.rate_stats().rate_hz, source=str(p))
-        c = accelerometer.calibrate(segs)
-        cal = {"unit": unit, "model": "f = K (a - b), K lower triangular, m/s^2", "offset": c.offset,
-               "offset_stderr": c.offset_stderr, "matrix": c.matrix, "matrix_stderr": c.matrix_stderr,
-               "gravity": c.gravity, "residual_rms": c.residual_rms, "n_orientations": c.n_orientations,
+        k = accelerometer.calibrate(segs)
+        cal = {"unit": unit, "model": "f = K (a - b), K lower triangular, m/s^2", "offset": k.offset,
+               "offset_stderr": k.offset_stderr, "matrix": k.matrix, "matrix_stderr": k.matrix_stderr,
+               "gravity": k.gravity, "residual_rms": k.residual_rms, "n_orientations": k.n_orientations,
                "sources": sources}
-        keys = {"zero_counts": calfile.axes_table(c.offset)} if unit == "count" else {}
-        click.echo(f"offset {np.round(c.offset, 4)} ± {np.round(c.offset_stderr, 4)} {unit}, scale "
-                   f"{np.round(c.scale, 6)}, {c.n_orientations} orientations, residual {c.residual_rms:.4f} m/s^2")
+        keys = {"zero_counts": calfile.axes_table(k.offset)} if unit == "count" else {}
+        click.echo(f"offset {np.round(k.offset, 4)} ± {np.round(k.offset_stderr, 4)} {unit}, scale "
+                   f"{np.round(k.scale, 6)}, {k.n_orientations} orientations, residual {k.residual_rms:.4f} m/s^2")
     else:
         T = np.concatenate([_values(r, "temperature", p)[0] for p, r in recs])
         t_cal = doc.get("temperature", {}).get("calibration_counts")
@@ -92,15 +92,16 @@ def calibrate(kind, files, output, min_coverage, fmt, skip_bad_lines, **reader_o
             if len(vals) != len(recs):
                 continue
             v = np.vstack([x for x, _ in vals])
-            c = temperature.fit_temperature_coefficient(T, v, t_cal=t_cal, common=True, source=", ".join(sources))
+            tk = temperature.fit_temperature_coefficient(T, v, t_cal=t_cal, common=True, source=", ".join(sources))
             per = temperature.fit_temperature_coefficient(T, v, t_cal=t_cal, source=", ".join(sources))
             calfile.update(doc, sensor, {
-                "temperature_coefficient": c.coefficient[0], "temperature_coefficient_stderr": c.coefficient_stderr[0],
+                "temperature_coefficient": tk.coefficient[0],
+                "temperature_coefficient_stderr": tk.coefficient_stderr[0],
                 "per_axis_coefficient": per.coefficient, "per_axis_coefficient_stderr": per.coefficient_stderr,
-                "t_cal": c.t_cal, "temperature_range": c.temperature_range, "n_samples": c.n_samples,
-                "sources": sources}, {"temperature_coefficient": c.coefficient[0]})
-            click.echo(f"{sensor}: temperature coefficient {c.coefficient[0]:.6g} ± {c.coefficient_stderr[0]:.2g} "
-                       f"per count at T_cal {c.t_cal:.4f}")
+                "t_cal": tk.t_cal, "temperature_range": tk.temperature_range, "n_samples": tk.n_samples,
+                "sources": sources}, {"temperature_coefficient": tk.coefficient[0]})
+            click.echo(f"{sensor}: temperature coefficient {tk.coefficient[0]:.6g} ± {tk.coefficient_stderr[0]:.2g} "
+                       f"per count at T_cal {tk.t_cal:.4f}")
         calfile.write(doc, output)
         click.echo(f"wrote {output}")
         return

@@ -10,6 +10,13 @@ does not load the least-squares machinery and scipy.
 from __future__ import annotations
 
 import importlib
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:  # for type checkers; imported on first use at run time
+    from .double_integration import DoubleIntegration, Options, TooFewFixesError
+    from .least_squares import Prior, RecursiveLinear, UndeterminedError, solve
+    from .methods import METHODS, interpolate
+    from .solution import Parameter, Solution
 
 _LAZY = {
     "DoubleIntegration": "double_integration", "Options": "double_integration",
@@ -18,7 +25,19 @@ _LAZY = {
     "Solution": "solution", "interpolate": "methods", "METHODS": "methods",
 }
 
-__all__ = sorted(_LAZY)
+__all__ = [  # the names of _LAZY
+    "METHODS",
+    "DoubleIntegration",
+    "Options",
+    "Parameter",
+    "Prior",
+    "RecursiveLinear",
+    "Solution",
+    "TooFewFixesError",
+    "UndeterminedError",
+    "interpolate",
+    "solve",
+]
 
 
 def __getattr__(name: str):

@@ -184,10 +184,11 @@ class AttitudeErrors:
         """Position and velocity per unit of each unknown moving the attitude at sorted `times`:
         (n, 3, n_attitude) each. One pass of the Rust kernel over the recording, which also keeps ψ
         at the compass samples for `equations` (unless `compass` is False)."""
-        keep = compass and self.compass is not None
-        samples = self.compass.samples.tolist() if keep else []
+        c = self.compass if compass else None
+        keep = c is not None
+        samples = c.samples.tolist() if c is not None else []
         # a compass equation takes ψ along C(m − h) × e only: the kernel projects it
-        directions = np.ascontiguousarray(np.cross(self._compass_field(), self.compass.magnetic_east)) if keep else None
+        directions = np.ascontiguousarray(np.cross(self._compass_field(), c.magnetic_east)) if c is not None else None
         P, V, psi = _core.attitude_error_columns(
             self.t, np.ascontiguousarray(self.rotation), np.ascontiguousarray(self.specific_force),
             np.ascontiguousarray(self.rate), self._bases(), np.ascontiguousarray(times, dtype=float), samples,
@@ -199,6 +200,7 @@ class AttitudeErrors:
     def _compass_field(self) -> np.ndarray:
         """The field at the compass samples in the navigation frame, hard iron removed: C(m − h)."""
         c = self.compass
+        assert c is not None  # asked only with a compass
         return rotate(self.rotation[c.samples], c.field[c.samples] - c.hard_iron)
 
     def columns(self, t: np.ndarray, axis: np.ndarray, velocity: np.ndarray) -> np.ndarray:
@@ -239,6 +241,7 @@ class AttitudeErrors:
         east = c.magnetic_east
         if self._compass_psi is None:
             self._at(np.zeros(0))
+        assert self._compass_psi is not None  # kept by the pass above
         A = np.hstack([self._compass_psi, -np.einsum("nji,j->ni", C, east), -(field @ c.magnetic_north)[:, None]])
         horizontal = np.linalg.norm(field[:, :2], axis=1)
         return A, -field @ east, c.heading_sigma_rad * horizontal, self.t[k]

@@ -307,6 +307,11 @@ class _SegmentDR:
     name = "dead-reckoning"
     relative_heading = False  # True where a rotation per segment absorbs the heading's offset
 
+    def _segments(self, t, d, ft, F, D, seg):
+        """The path's horizontal part and the misfit at the fixes, segment by segment (each subclass's
+        correction)."""
+        raise NotImplementedError
+
     def __init__(self, options: BaselineOptions | None = None):
         self.options = options or BaselineOptions()
         if self.options.heading_source not in HEADING_SOURCES:

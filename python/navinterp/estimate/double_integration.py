@@ -26,7 +26,7 @@ A board moving smoothly at constant velocity looks still too: say `start_at_rest
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -47,9 +47,12 @@ class Unknowns(Protocol):
     """Further unknowns of the linear model (segment biases, attitude errors): their names, units
     and descriptions; their design columns at equation rows; their contribution to a path."""
 
-    names: list[str]
-    units: list[str]
-    descriptions: list[str]
+    @property
+    def names(self) -> list[str]: ...
+    @property
+    def units(self) -> list[str]: ...
+    @property
+    def descriptions(self) -> list[str]: ...
 
     def columns(self, t: np.ndarray, axis: np.ndarray, velocity: np.ndarray) -> np.ndarray: ...
 
@@ -232,12 +235,12 @@ def check_fixes(fixes: Fixes, recording: Recording, needed: int, method: str, wh
         known = np.isfinite(fixes.position[:, a])
         if not known.any():
             continue
-        times = np.unique(fixes.t[known])
-        if len(times) < needed:
-            have = ", ".join(f"{v:g} s" for v in times)
+        distinct = np.unique(fixes.t[known])
+        if len(distinct) < needed:
+            have = ", ".join(f"{v:g} s" for v in distinct)
             raise TooFewFixesError(
                 f"{method} needs fixes at {needed} or more distinct times on every axis it estimates ({why}); "
-                f"axis {name} has {len(times)} ({have}): add {needed - len(times)} more, e.g. a point passed "
+                f"axis {name} has {len(distinct)} ({have}): add {needed - len(distinct)} more, e.g. a point passed "
                 f"at a known time between them")
         axes.append(a)
     if not axes:
@@ -302,7 +305,7 @@ class DoubleIntegration:
         if use:
             from .stillness import still_intervals, zero_velocity_times
 
-            intervals = still_intervals(recording, **({"gyro_std_rad_s": None} if turning else {}))
+            intervals = still_intervals(recording, gyro_std_rad_s=None) if turning else still_intervals(recording)
             still = (intervals, zero_velocity_times(intervals))
         return Prepared(np.ascontiguousarray(recording.t), np.asarray(acc.data, dtype=float), axes, at_rest,
                         end_at_rest, still)
@@ -448,6 +451,9 @@ class DoubleIntegration:
 
     def fit(self, recording: Recording, fixes: Fixes, attitude: np.ndarray | None = None,
             extra: tuple[Block, ...] = ()) -> Solution:
+        """The path, its σ and the calibration with standard errors from the fixes: `attitude` (N, 4;
+        w, x, y, z, body → navigation frame) for a free-moving board, None for a parallel one;
+        `extra`: further unknowns (blocks) beside the 12 of the model."""
         return self.solution(recording, fixes, self.estimate(recording, fixes, attitude, extra))
 
     def solution(self, recording: Recording, fixes: Fixes, est: Estimate) -> Solution:
@@ -550,7 +556,7 @@ class DoubleIntegration:
         from .stillness import walking
 
         o = self.options
-        walks = None
+        walks = False  # asked only where an option is "auto"
         if "auto" in (o.zero_velocity, o.zero_velocity_while_turning):
             walks = walking(recording)
         use = walks if o.zero_velocity == "auto" else bool(o.zero_velocity)
@@ -560,6 +566,7 @@ class DoubleIntegration:
     def _zero_velocity(self, prepared: Prepared, rows, H, y, s):
         """Append v = 0 equations (velocity rows = −g·τ) at times inside still periods; `rows`:
         the velocity rows and τ at those times."""
+        assert prepared.still is not None  # called where there are still periods
         intervals, times = prepared.still
         if not len(times):
             return H, y, s, np.zeros(0), (intervals, 0)
@@ -582,7 +589,8 @@ class DoubleIntegration:
         names = [n for n, k in zip(system.names, keep, strict=True) if k]
         rls = RecursiveLinear(Prior(prior.mean[keep], prior.sigma[keep]), names, forgetting)
         order = np.argsort(row_t, kind="stable")
-        history, done = [], 0
+        history: list[dict[str, Any]] = []
+        done = 0
         for k in range(len(fixes)):
             upto = int(np.searchsorted(row_t[order], fixes.t[k], side="right"))
             if upto > done:
@@ -590,7 +598,7 @@ class DoubleIntegration:
                 rls.update(H[np.ix_(rows, keep)], y[rows], s[rows])
                 done = upto
             est = rls.estimate()
-            entry = {"t": float(fixes.t[k]), "x": None, "covariance": None, "names": names}
+            entry: dict[str, Any] = {"t": float(fixes.t[k]), "x": None, "covariance": None, "names": names}
             if est is not None:
                 entry["x"], entry["covariance"] = est
             history.append(entry)
@@ -605,7 +613,7 @@ class DoubleIntegration:
 def parameter_history(history: list[dict], center: np.ndarray) -> dict:
     """The accelerometer scale factors and offsets (with σ) after each fix of `ongoing`, in the
     form the report plots ("estimated sensor errors over time"); offset = centering + c/σ."""
-    out = {"t": [], "values": {}, "sigmas": {}}
+    out: dict[str, Any] = {"t": [], "values": {}, "sigmas": {}}
     for entry in history:
         if entry["x"] is None:
             continue

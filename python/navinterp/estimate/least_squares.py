@@ -35,6 +35,11 @@ class UndeterminedError(NavinterpError):
         self.parameters = list(parameters)
 
 
+
+def _triangle(a: np.ndarray) -> np.ndarray:
+    """R of the QR decomposition of `a` (Householder, Q never formed)."""
+    return np.linalg.qr(a, mode="r")  # type: ignore[return-value]  # mode="r" returns R alone
+
 @dataclass
 class Prior:
     """Gaussian prior per parameter: `mean`, `sigma` (inf = no prior: the fixes must determine it)."""
@@ -50,6 +55,7 @@ class Prior:
 
     @property
     def has(self) -> np.ndarray:
+        """True for each parameter with a prior (a finite σ)."""
         return np.isfinite(self.sigma)
 
 
@@ -80,7 +86,7 @@ class Reduced:
         scale = np.where(scale > 0, scale, 1.0)
         rows = np.column_stack([Hw / scale, yw])
         if rows.shape[0] > rows.shape[1]:  # Householder QR, the triangle only: the rows' information
-            rows = np.linalg.qr(rows, mode="r")
+            rows = _triangle(rows)
         return cls(rows[:, :-1], rows[:, -1], scale)
 
 
@@ -103,7 +109,7 @@ def fold_rows(A: np.ndarray, y: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         grown = np.zeros((len(tri), active + 1))
         grown[:, :tri.shape[1] - 1], grown[:, -1] = tri[:, :-1], tri[:, -1]
         rows = np.vstack([grown, np.column_stack([A[lo:hi, order[:active]], y[lo:hi]])])
-        tri = np.linalg.qr(rows, mode="r") if len(rows) > active + 1 else rows
+        tri = _triangle(rows) if len(rows) > active + 1 else rows
     T = np.zeros((len(tri), p))
     T[:, order[:tri.shape[1] - 1]] = tri[:, :-1]
     return T, tri[:, -1]
@@ -132,7 +138,7 @@ def solve(H: np.ndarray, y: np.ndarray, sigma: np.ndarray, prior: Prior, names: 
     b = np.concatenate([reduced.r_y, prior.mean[has] / prior.sigma[has]])
     norms = np.linalg.norm(A, axis=0)
     if np.any(norms == 0):
-        missing = [names[i] for i in np.flatnonzero(norms == 0)]
+        missing = [names[i] for i in np.flatnonzero(norms == 0).tolist()]
         raise UndeterminedError(f"no fix constrains {', '.join(missing)}", missing)
     if check:
         _check_determined(H * w[:, None], ~has, names)
@@ -169,7 +175,7 @@ def _triangle_with_priors(reduced: Reduced, prior: Prior, norms: np.ndarray, As:
     without treating either as dense: 5–7× faster than a QR of the stack for 150–400 unknowns."""
     p = len(norms)
     if reduced.R.shape != (p + 1, p):
-        rb = np.linalg.qr(np.column_stack([As, b]), mode="r")
+        rb = _triangle(np.column_stack([As, b]))
         return rb[:p, :p], rb[:p, p]
     has = prior.has
     inverse_sigma = np.zeros(p)
@@ -195,11 +201,11 @@ def _check_determined(Aw: np.ndarray, free: np.ndarray, names: Sequence[str]) ->
     F = Aw[:, idx]
     norms = np.linalg.norm(F, axis=0)
     if np.any(norms == 0):
-        missing = [names[idx[i]] for i in np.flatnonzero(norms == 0)]
+        missing = [names[int(idx[i])] for i in np.flatnonzero(norms == 0)]
         raise UndeterminedError(f"no fix constrains {', '.join(missing)}", missing)
     if F.shape[0] < F.shape[1]:
         raise UndeterminedError(f"{F.shape[0]} fix equations for {F.shape[1]} unknowns without a prior "
-                                f"({', '.join(names[i] for i in idx)})", [names[i] for i in idx])
+                                f"({', '.join(names[int(i)] for i in idx)})", [names[int(i)] for i in idx])
     _, s, vt = np.linalg.svd(F / norms, full_matrices=False)
     if s[-1] < RANK_TOLERANCE * s[0]:
         null = vt[-1]
@@ -228,12 +234,16 @@ class RecursiveLinear:
         self.data_eta = np.zeros_like(self.prior_eta)
 
     def update(self, H: np.ndarray, y: np.ndarray, sigma: np.ndarray) -> None:
+        """Add equations H·x = y with standard deviations `sigma` (y's units), after forgetting
+        the older ones' information by the forgetting factor."""
         w2 = 1.0 / np.asarray(sigma, dtype=float) ** 2
         H = np.atleast_2d(np.asarray(H, dtype=float))
         self.data_info = self.forgetting * self.data_info + (H.T * w2) @ H
         self.data_eta = self.forgetting * self.data_eta + (H.T * w2) @ np.atleast_1d(y)
 
     def estimate(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """(x, covariance) from the equations so far and the prior; None while they do not yet
+        determine every parameter."""
         info = self.data_info + self.prior_info
         scale = np.sqrt(np.maximum(np.diag(info), 1e-300))
         scaled = info / np.outer(scale, scale)

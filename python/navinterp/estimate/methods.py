@@ -249,7 +249,7 @@ def choose(recording: Recording, fixes: Fixes, options: dict | None = None) -> t
                           f"half a minute or more; run it with --method {n})" for n in costly)
         scores = {}
         for name, spec in cands.items():
-            errs = []
+            errs: list[float] = []
             for k in folds:
                 keep = np.ones(len(fixes), bool)
                 keep[k] = False
@@ -262,7 +262,7 @@ def choose(recording: Recording, fixes: Fixes, options: dict | None = None) -> t
             if errs and np.all(np.isfinite(errs)):
                 scores[name] = float(np.median(errs))
         if scores:
-            best = min(scores, key=scores.get)
+            best = min(scores, key=lambda n: scores[n])
             table = ", ".join(f"{n} {v:.3g} m" for n, v in sorted(scores.items(), key=lambda kv: kv[1]))
             return best, cands[best], (f"leave-one-out over {len(folds)} withheld fixes, median horizontal error: "
                                        f"{table}{skipped}")
@@ -394,7 +394,7 @@ def _interpolate(recording: Recording, fixes: Fixes, method: str, **options) -> 
     from .method_options import accepted_options, check_options
 
     if method == "auto":
-        taken = {}
+        taken: dict[str, list[str]] = {}  # option: the methods that take it
         for name in METHODS:
             accepted = accepted_options(name)
             for k in options if accepted is None else accepted:
@@ -445,7 +445,7 @@ def _say_far_from_priors(sol: Solution) -> None:
             if z > FAR_FROM_PRIOR:
                 far[p.name] = float(z)
     if far:
-        worst = sorted(far, key=far.get, reverse=True)
+        worst = sorted(far, key=lambda n: far[n], reverse=True)
         named = ", ".join(f"{n} = {sol.parameters[n].value:.4g} (prior {sol.parameters[n].prior_mean:.4g} ± "
                           f"{sol.parameters[n].prior_sigma:.3g}, {far[n]:.0f}σ)" for n in worst[:4])
         sol.notes.append(f"warning: {len(far)} parameters lie more than {FAR_FROM_PRIOR:g} prior standard deviations "

@@ -25,6 +25,7 @@ The steps, in the order `fit` makes them:
 from __future__ import annotations
 
 from dataclasses import dataclass, fields, replace
+from typing import Any
 
 import numpy as np
 
@@ -127,11 +128,6 @@ def _grade(recording: Recording, name: str) -> ImuGrade:
     return IMU_GRADES[name]
 
 
-def _local_latitude(fixes: Fixes) -> float | None:
-    o = fixes.geodetic_origin
-    return None if o is None else float(np.radians(o.lat0))
-
-
 @dataclass
 class _Prepared:
     """What every pass shares."""
@@ -171,6 +167,12 @@ def _level(accel: np.ndarray) -> tuple[float, float]:
 
 
 class NavigationSmoother:
+    """The `smoother` method: the Rust error-state Kalman filter (15 states: position m, velocity
+    m/s, attitude rad, accelerometer bias m/s², gyro bias rad/s; ENU, or the fixes' local frame)
+    forward and the Rauch–Tung–Striebel smoother backward, with the initial heading, the IMU-to-fix
+    clock offset, the vehicle axes and the magnetometer's use decided from the recording and the
+    fixes as `options` allow (`docs/navigation_filter.md`)."""
+
     def __init__(self, options: SmootherOptions):
         self.o = options
 
@@ -209,11 +211,12 @@ class NavigationSmoother:
             vel_t, vel, vel_s = fixes.t[vk], fixes.velocity[vk], vs[vk]
         else:
             vel_t, vel, vel_s = np.zeros(0), np.zeros((0, 3)), np.zeros((0, 3))
-        lat = _local_latitude(fixes)
-        if lat is not None:
+        origin = fixes.geodetic_origin
+        if origin is not None:
             from .earth_model import earth_rate_enu, normal_gravity
 
-            g = normal_gravity(lat, fixes.geodetic_origin.h0)
+            lat = float(np.radians(origin.lat0))
+            g = normal_gravity(lat, origin.h0)
             gravity, earth = np.array([0.0, 0.0, -g]), earth_rate_enu(lat)
             notes.append(f"normal gravity {g:.5f} m/s² and Earth rate at latitude {np.degrees(lat):.4f}°")
         else:
@@ -261,7 +264,8 @@ class NavigationSmoother:
             if value is not None:
                 if not (np.isfinite(value) and value > 0):
                     raise NavinterpError(f"smoother: {name} must be finite and > 0, got {value}")
-                grade = replace(grade, **{name: float(value)})
+                override: dict[str, Any] = {name: float(value)}
+                grade = replace(grade, **override)
         return _Prepared(t, gyro, accel, fixes.t.copy(), np.ascontiguousarray(fixes.position),
                          np.ascontiguousarray(sigma), vel_t, np.ascontiguousarray(vel),
                          np.ascontiguousarray(vel_s), gravity, earth, grade,
@@ -389,8 +393,8 @@ class NavigationSmoother:
         best = int(np.argmax(ll))
         # the heading is told when the best beats every hypothesis beyond its neighbours (the true
         # heading may lie between two, and both then fit)
-        far = [(best + k) % len(yaws) for k in range(2, len(yaws) - 1)]
-        second = np.max(ll[far])
+        beyond = [(best + k) % len(yaws) for k in range(2, len(yaws) - 1)]
+        second = np.max(ll[beyond])
         if ll[best] - second > 3.0:
             # refine: 5° steps within ±25° of the best hypothesis
             fine = yaws[best] + np.radians(np.arange(-25.0, 26.0, 5.0))
@@ -480,14 +484,18 @@ class NavigationSmoother:
 
     # -- the method ------------------------------------------------------------------------------
     def fit(self, recording: Recording, fixes: Fixes) -> Solution:
+        """The smoothed path (m, the fixes' frame) with its 1σ per axis, the attitude (w, x, y, z,
+        body → navigation frame), the accelerometer (m/s²) and gyro (rad/s) biases at the start
+        (smoothed, body axes) as parameters, the residual at every fix
+        and notes on what was decided."""
         o = self.o
         prep = self._prepare(recording, fixes)
         notes = prep.notes
         yaw, yaw_sigma, why = self._choose_heading(prep, recording, fixes)
         notes.append(why)
-        offset, why = self._time_offset(prep, fixes, yaw, yaw_sigma)
-        if why:
-            notes.append(why)
+        offset, offset_note = self._time_offset(prep, fixes, yaw, yaw_sigma)
+        if offset_note:
+            notes.append(offset_note)
         vehicle_axes = nonholonomic = None
         vehicle = o.vehicle
         if vehicle not in ("auto", "on", "off"):
@@ -497,6 +505,7 @@ class NavigationSmoother:
         if vehicle != "off" or mag is not None:
             first = self._run(prep, fixes, yaw, yaw_sigma, offset, smooth=True)
         if vehicle != "off":
+            assert first is not None
             speed = np.linalg.norm(first["velocity"][:, :2], axis=1)
             moving = speed > 3.0
             from .stance import foot_mounted
@@ -523,6 +532,7 @@ class NavigationSmoother:
 
             # the first pass's attitude (gyro and fixes, no magnetometer) is the reference the
             # disturbance tests compare the field with
+            assert first is not None
             disturbed = detect_magnetic_disturbance(recording.t, mag, first["quaternion"]).mask
             usable = ~disturbed
             if fixes.frame_name == "ENU":

@@ -28,7 +28,7 @@ from ..errors import NavinterpError
 from ..model import Fixes, Recording
 from ..solution import Parameter, Solution
 from .attitude_errors import AttitudeErrors, Compass, gyro_calibration, gyro_terms, offset_knots, rotate
-from .double_integration import Block, DoubleIntegration, Options
+from .double_integration import Block, DoubleIntegration, Estimate, Options, System
 from .least_squares import Prior
 from .segment_bias import AccelerationError
 
@@ -134,7 +134,8 @@ class StrapdownFit:
         o = self.strapdown
         tilt, heading = np.radians(o.tilt_sigma_deg), np.radians(o.heading_sigma_deg)
         gyro = [o.gyro_scale_sigma if i == j else o.gyro_misalignment_sigma_rad for i, j in terms]
-        walk = [] if knots is None else np.repeat(o.gyro_offset_walk_rad_s_sqrt_s * np.sqrt(np.diff(knots)), 3)
+        walk: list[float] | np.ndarray = [] if knots is None else np.repeat(
+            o.gyro_offset_walk_rad_s_sqrt_s * np.sqrt(np.diff(knots)), 3)
         declination = o.declination_sigma_deg
         if declination is None:
             declination = 3.0 if geographic else 180.0
@@ -174,11 +175,11 @@ class _State:
     q: np.ndarray
     C: np.ndarray
     cost: float
-    base: object  # the linear estimate at this attitude (double_integration.Estimate) …
-    system: object  # … and its equations (System), which the linearisation extends
+    base: Estimate  # the linear estimate at this attitude …
+    system: System  # … and its equations, which the linearisation extends
     history: tuple[float, ...] = ()
     converged: bool = False  # a step below the tolerance or promising no decrease, or no damped step lowers the cost
-    linearised: object = None  # the system linearised at this θ (System), once had
+    linearised: System | None = None  # the system linearised at this θ, once had
 
 
 class _Problem:
@@ -252,8 +253,9 @@ class _Problem:
         est = self.di.solve(system, check=self.center is None, covariance=False)
         self.center = est.setup.center  # the sums' centering, kept: the same unknowns throughout
         J = est.fit.chi2 + float(np.sum((theta / self.sigma) ** 2))
-        if self.compass is not None:
-            J += self.compass_at(theta).misfit(C)
+        compass = self.compass_at(theta)
+        if compass is not None:
+            J += compass.misfit(C)
         return _State(theta, q, C, J, est, system)
 
     def start(self) -> _State:

@@ -30,8 +30,8 @@ def simulate(preset, output, seed, duration, board, list_, overwrite):
     from .presets import PRESETS, SIMULATED_FILES, run, scenario, write
 
     if list_:
-        for p in PRESETS.values():
-            click.echo(f"{p.name:18s} {p.description}")
+        for known in PRESETS.values():
+            click.echo(f"{known.name:18s} {known.description}")
         return
     if preset is None or output is None:
         raise click.UsageError("give a PRESET and -o DIR (or --list)")
