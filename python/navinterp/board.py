@@ -67,6 +67,12 @@ class TemperatureSensor:
 
 @dataclass(frozen=True)
 class BoardDescription:
+    """A sensor board as its TOML description states it (`navinterp/boards/thesis.toml` is the
+    thesis board's): the board log's columns (1-based), the ADC (`volts_per_count` V per count,
+    counts 0..`adc_max`), the temperature sensor, each three-axis sensor's columns, signs, zero
+    counts and SI scale per count (m/s², rad/s, µT) in the body axes x, y, z (`frame` says which
+    way they point), optionally the sample rate `rate_hz` (Hz) and extra columns."""
+
     name: str
     source: str
     n_columns: int
@@ -87,6 +93,7 @@ class BoardDescription:
 
     @classmethod
     def load(cls, path: str | Path | None) -> BoardDescription:
+        """The board described by the TOML file `path` (None: the thesis board)."""
         if path is None:
             return cls.thesis()
         p = Path(path)
@@ -97,6 +104,7 @@ class BoardDescription:
 
     @classmethod
     def from_toml_text(cls, text: str, source: str) -> BoardDescription:
+        """The board described by TOML `text`; `source` names it in errors (a path)."""
         try:
             doc = tomllib.loads(text)
         except tomllib.TOMLDecodeError as e:

@@ -80,6 +80,7 @@ class Channel:
         return len(self.data)
 
     def select(self, index: np.ndarray | slice) -> Channel:
+        """The channel at the selected samples (boolean mask, indices or slice), raw counts too."""
         return replace(
             self,
             data=self.data[index],
@@ -102,10 +103,13 @@ class RateStats:
 
     @property
     def jitter_s(self) -> float:
+        """The standard deviation of the sample intervals (s)."""
         return self.dt_std_s
 
     @classmethod
     def of(cls, t: np.ndarray) -> RateStats:
+        """The statistics of the sample times `t` (s): rate (Hz) from the samples over the span,
+        median, standard deviation, minimum and maximum of the intervals (s); NaN below 2 samples."""
         if t.size < 2:
             return cls(int(t.size), 0.0, float("nan"), float("nan"), float("nan"), float("nan"), float("nan"))
         dt = np.diff(t)
@@ -149,9 +153,11 @@ class Recording:
 
     @property
     def duration(self) -> float:
+        """Last sample time minus first (s)."""
         return float(self.t[-1] - self.t[0]) if len(self.t) else 0.0
 
     def rate_stats(self) -> RateStats:
+        """The sample-rate statistics of the recording's time vector (Hz, s)."""
         return RateStats.of(self.t)
 
     def select(self, index: np.ndarray | slice) -> Recording:
@@ -182,12 +188,16 @@ class LocalFrame:
             raise NavinterpError(f"origin height {self.h0!r} m is not a finite number")
 
     def to_enu(self, lat: np.ndarray, lon: np.ndarray, h: np.ndarray) -> np.ndarray:
+        """WGS-84 latitude, longitude (degrees) and ellipsoidal height (m) to (N, 3) east, north,
+        up (m) about the origin."""
         import pymap3d  # well-kept geodesy: WGS-84 geodetic -> ENU via ECEF
 
         e, n, u = pymap3d.geodetic2enu(lat, lon, h, self.lat0, self.lon0, self.h0)
         return np.column_stack([e, n, u]).astype(np.float64)
 
     def to_geodetic(self, enu: np.ndarray) -> np.ndarray:
+        """(N, 3) east, north, up (m) about the origin to (N, 3) WGS-84 latitude, longitude
+        (degrees) and ellipsoidal height (m)."""
         import pymap3d
 
         lat, lon, h = pymap3d.enu2geodetic(enu[:, 0], enu[:, 1], enu[:, 2], self.lat0, self.lon0, self.h0)
@@ -235,6 +245,7 @@ class Fixes:
         return len(self.t)
 
     def select(self, index: np.ndarray | slice) -> Fixes:
+        """The fixes selected by a boolean mask, indices or a slice (frame, origin and metadata kept)."""
         return Fixes(
             t=self.t[index],
             position=self.position[index],
@@ -280,6 +291,8 @@ class Reference:
         return len(self.t)
 
     def as_fixes(self, index: np.ndarray | slice, sigma: float | None = None) -> Fixes:
+        """The reference positions at `index` (mask, indices or slice) as fixes in the reference's
+        frame, with `sigma` (m, every axis) as their standard deviation (None: not given)."""
         if self.position is None:
             raise NavinterpError("this reference has no positions to make fixes from")
         pos = self.position[index]

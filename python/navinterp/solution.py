@@ -54,6 +54,7 @@ class Solution:
 
     @property
     def last_fix_time(self) -> float:
+        """Time of the last fix (s): beyond it the path is extrapolated."""
         return float(self.fixes.t[-1])
 
     @property
@@ -70,6 +71,7 @@ class Solution:
         return out
 
     def residual_rms(self) -> float:
+        """Root mean square of the finite residuals at the fixes (m, every axis together)."""
         r = self.residuals[np.isfinite(self.residuals)]
         return float(np.sqrt(np.mean(r**2))) if r.size else float("nan")
 

@@ -50,6 +50,7 @@ class MagneticDisturbance:
 
     @property
     def fraction(self) -> float:
+        """The share of samples flagged as disturbed (0..1)."""
         return float(self.mask.mean()) if self.mask.size else 0.0
 
     def intervals(self) -> list[tuple[float, float, str]]:

@@ -80,6 +80,8 @@ def _plain_scalar(v: Any) -> Any:
 
 
 def parameters_from_dict(d: dict[str, Any]) -> dict[str, Parameter]:
+    """The parameters (value, standard error, unit, source) of a calibration document as read by
+    `read_calibration`, by name."""
     out = {}
     for name, p in d.get("parameters", {}).items():
         try:

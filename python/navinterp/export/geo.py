@@ -51,6 +51,8 @@ def _geodetic(enu: np.ndarray, origin: LocalFrame) -> tuple[np.ndarray, np.ndarr
 
 
 def geojson_dict(solution: Solution, origin: LocalFrame | None = None) -> dict[str, Any]:
+    """The path (WGS-84 longitude, latitude in degrees, height in m) and the fixes as a GeoJSON
+    FeatureCollection; local positions are placed about `origin` (default: the fixes' own)."""
     o = _require_origin(solution, origin, "GeoJSON")
     llh, keep, has_h = _geodetic(solution.position, o)
     coords = [[lon, lat, h] for lat, lon, h in llh.tolist()]

@@ -149,6 +149,8 @@ class OutputSet:
                 p.unlink(missing_ok=True)
 
     def commit(self) -> Path:
+        """Write `manifest.json` (every file of the set with its SHA-256, the inputs' SHA-256, the
+        version) last, once every registered file is written; returns its path."""
         missing = [p for p in self.written if not p.is_file()]
         if missing:
             raise NavinterpError(f"{missing[0]}: registered in the output set but not written")

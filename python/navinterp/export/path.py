@@ -52,6 +52,7 @@ def plan_axis_labels(frame_name: str) -> tuple[str, str]:
 
 
 def frame_description(frame_name: str) -> str:
+    """The frame's name with its axes where known, e.g. "ENU (x east, y north, z up)"."""
     axes = FRAME_AXES.get(frame_name)
     return f"{frame_name} ({axes})" if axes else frame_name
 
@@ -93,6 +94,8 @@ def magnetic_disturbance(sol: Solution) -> np.ndarray | None:
 
 
 def path_metadata(sol: Solution, origin: LocalFrame | None = None) -> dict[str, str]:
+    """The `# key: value` lines of a path file: method, frame and its axes, units, the geodetic
+    origin (degrees, m) where known."""
     meta = {
         "content": "navinterp path",
         "method": sol.method,
@@ -261,6 +264,7 @@ def read_residuals(path: str | Path) -> tuple[Fixes, np.ndarray, dict[str, str]]
 
 
 def parse_origin(text: str | None) -> LocalFrame | None:
+    """A `lat, lon, h` metadata value (degrees, degrees, m) as a LocalFrame; None when empty."""
     if not text:
         return None
     try:

@@ -18,6 +18,9 @@ from ..model import Dataset
 
 @dataclass(frozen=True)
 class FormatInfo:
+    """A registered file format: its name (`--format`), a description, its reader (path →
+    `Dataset`) and its content check (path → whether the file looks like this format)."""
+
     name: str
     description: str
     read: Callable[..., Dataset]
@@ -56,6 +59,8 @@ def head_text(path: Path, n_bytes: int = 4096) -> str:
 
 
 def detect_format(path: str | Path) -> str:
+    """The name of the registered format (a key of `FORMATS`) whose content check accepts the file
+    at `path`; a `FormatError` when none does (or the path is missing or a folder)."""
     p = Path(path)
     if not p.exists():
         raise FormatError(p, "no such file")
