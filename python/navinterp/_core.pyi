@@ -13,6 +13,29 @@ from typing import Any, Final
 import numpy as np
 from numpy.typing import NDArray
 
+__all__ = [
+    "ADC_MAX",
+    "BOARD_LOG_COLUMNS",
+    "BoardLogError",
+    "ad22103_celsius",
+    "attitude_error_columns",
+    "attitude_filter",
+    "attitude_smoother",
+    "block_average",
+    "compensate_linear",
+    "convert_triad",
+    "double_integration_path",
+    "double_integration_rows",
+    "gyro_rate_corrected",
+    "midpoint_values",
+    "navigation_filter",
+    "parse_board_log",
+    "rotate_vectors",
+    "still_masks",
+    "strapdown",
+    "strapdown_attitude",
+]
+
 _F64 = NDArray[np.float64]
 _Bool = NDArray[np.bool_]
 _Floats = Sequence[float] | NDArray[np.floating[Any]]
