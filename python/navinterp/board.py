@@ -113,7 +113,7 @@ class BoardDescription:
         adc = r.table("adc")
         bits = int(r.number(adc, "adc.bits"))
         volts_per_count = r.number(adc, "adc.volts_per_count")
-        sensors = {}
+        sensors: dict[str, VectorSensor] = {}
         for name in ("accelerometer", "gyroscope", "magnetometer"):
             if name in doc:
                 sensors[name] = r.vector_sensor(name)
