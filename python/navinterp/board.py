@@ -67,6 +67,12 @@ class TemperatureSensor:
 
 @dataclass(frozen=True)
 class BoardDescription:
+    """A sensor board as its TOML description states it (`navinterp/boards/thesis.toml` is the
+    thesis board's): the board log's columns (1-based), the ADC (`volts_per_count` V per count,
+    counts 0..`adc_max`), the temperature sensor, each three-axis sensor's columns, signs, zero
+    counts and SI scale per count (m/s², rad/s, µT) in the body axes x, y, z (`frame` says which
+    way they point), optionally the sample rate `rate_hz` (Hz) and extra columns."""
+
     name: str
     source: str
     n_columns: int
@@ -87,6 +93,7 @@ class BoardDescription:
 
     @classmethod
     def load(cls, path: str | Path | None) -> BoardDescription:
+        """The board described by the TOML file `path` (None: the thesis board)."""
         if path is None:
             return cls.thesis()
         p = Path(path)
@@ -97,6 +104,7 @@ class BoardDescription:
 
     @classmethod
     def from_toml_text(cls, text: str, source: str) -> BoardDescription:
+        """The board described by TOML `text`; `source` names it in errors (a path)."""
         try:
             doc = tomllib.loads(text)
         except tomllib.TOMLDecodeError as e:
@@ -105,7 +113,7 @@ class BoardDescription:
         adc = r.table("adc")
         bits = int(r.number(adc, "adc.bits"))
         volts_per_count = r.number(adc, "adc.volts_per_count")
-        sensors = {}
+        sensors: dict[str, VectorSensor] = {}
         for name in ("accelerometer", "gyroscope", "magnetometer"):
             if name in doc:
                 sensors[name] = r.vector_sensor(name)
@@ -202,7 +210,7 @@ class _Reader:
         cols = self.per_axis(t, name, "columns")
         matrix, includes_scale = self.calibration_matrix(name, t)
         return VectorSensor(
-            columns=tuple(int(c) for c in cols),
+            columns=(int(cols[0]), int(cols[1]), int(cols[2])),
             signs=self.per_axis(t, name, "signs", 1.0),
             zero_counts=self.per_axis(t, name, "zero_counts", 0.0),
             scale_si_per_count=self.number(t, f"{name}.scale_si_per_count"),

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import json
 import math
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -79,6 +80,8 @@ def _plain_scalar(v: Any) -> Any:
 
 
 def parameters_from_dict(d: dict[str, Any]) -> dict[str, Parameter]:
+    """The parameters (value, standard error, unit, source) of a calibration document as read by
+    `read_calibration`, by name."""
     out = {}
     for name, p in d.get("parameters", {}).items():
         try:
@@ -140,9 +143,9 @@ def read_calibration(path: str | Path) -> dict[str, Any]:
         if suffix == ".json":
             d = _decode(json.loads(text))
         else:
-            try:
+            if sys.version_info >= (3, 11):
                 import tomllib
-            except ModuleNotFoundError:  # Python 3.10
+            else:  # pragma: no cover
                 import tomli as tomllib
             d = tomllib.loads(text)
     except (UnicodeDecodeError, ValueError) as e:  # JSONDecodeError and TOMLDecodeError are ValueErrors
