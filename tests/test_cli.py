@@ -65,3 +65,18 @@ def test_info_on_a_fixes_csv_with_gaps_and_missing_sigma(tmp_path, capsys):
     assert "  3.000 .. 10.000 s (7.000 s)" in out and "  12.000 .. 30.000 s (18.000 s)" in out
     # reader options do not apply to fixes
     assert run(["info", str(p), "--rate", "10"]) == 2
+
+
+def test_an_interrupt_wrapped_by_an_import_is_an_abort():
+    """Ctrl-C during a class body's __set_name__ (narwhals, imported by plotly) arrives as a
+    RuntimeError caused by the KeyboardInterrupt: one line "aborted", exit 1, no traceback."""
+    from navinterp.cli import _interrupted
+
+    try:
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as k:
+            raise RuntimeError("Error calling __set_name__") from k
+    except RuntimeError as wrapped:
+        assert _interrupted(wrapped)
+    assert not _interrupted(RuntimeError("a bug"))

@@ -282,7 +282,26 @@ def run(argv: list[str] | None = None) -> int:
     except click.ClickException as e:
         click.echo(error_line(e), err=True)
         return e.exit_code
+    except Exception as e:
+        # Ctrl-C during an import can surface wrapped (a RuntimeError from a class body's
+        # __set_name__ whose cause is the KeyboardInterrupt): still an abort, not a bug
+        if _interrupted(e):
+            click.echo("aborted", err=True)
+            return 1
+        raise
     return 0
+
+
+def _interrupted(e: BaseException) -> bool:
+    """True when a KeyboardInterrupt is among the causes or contexts of `e`."""
+    seen = set()
+    cur: BaseException | None = e
+    while cur is not None and id(cur) not in seen:
+        if isinstance(cur, KeyboardInterrupt):
+            return True
+        seen.add(id(cur))
+        cur = cur.__cause__ or cur.__context__
+    return False
 
 
 if __name__ == "__main__":  # pragma: no cover
