@@ -24,9 +24,9 @@ import numpy as np
 RATE = 200.0
 
 
-def recording(n: int, seed: int = 0):
+def recording(n: int, seed: int = 0, rate: float = RATE):
     rng = np.random.default_rng(seed)
-    t = np.arange(n) / RATE
+    t = np.arange(n) / rate
     w = 2 * np.pi / 600.0  # one turn in 10 minutes, radius 100 m
     gyro = np.zeros((n, 3))
     gyro[:, 2] = w
@@ -45,10 +45,12 @@ def fixes(t: np.ndarray, rate: float):
     return ft, p, np.full_like(p, 0.5)
 
 
-def one_pass(n: int, fix_rate: float) -> tuple[float, int]:
+def one_pass(n: int, fix_rate: float, epoch: float | None = None, rate: float = RATE) -> tuple[float, int]:
+    """Best of 3 wall times (s) of one forward + backward pass, and its epochs. `epoch`: the
+    longest time between covariance epochs (None: the method's default, 0.1 s, at most 1e5)."""
     from navinterp import _core
 
-    t, gyro, accel = recording(n)
+    t, gyro, accel = recording(n, rate=rate)
     ft, fp, fs = fixes(t, fix_rate)
     z = np.zeros((0, 3))
     args = (t, gyro, accel, ft, fp, fs, np.zeros(0), z, z, [1.0, 0.0, 0.0, 0.0], [100 * 2 * np.pi / 600, 0, 0],
@@ -56,7 +58,8 @@ def one_pass(n: int, fix_rate: float) -> tuple[float, int]:
     best = np.inf
     for _ in range(3):
         t0 = time.perf_counter()
-        out = _core.navigation_filter(*args, noise=[5e-3, 5e-4, 3e-4, 3e-5], epoch_interval=max(0.1, t[-1] / 1e5))
+        out = _core.navigation_filter(*args, noise=[5e-3, 5e-4, 3e-4, 3e-5],
+                                      epoch_interval=epoch if epoch is not None else max(0.1, t[-1] / 1e5))
         best = min(best, time.perf_counter() - t0)
     return best, len(out["epoch_t"])
 
@@ -89,14 +92,19 @@ def main() -> None:
     if a.child:
         peak_memory(a.child)
         return
-    print("| samples | fixes | one pass (s) | epochs | samples/s | whole method (s) | samples/s |")
-    print("|---|---|---|---|---|---|---|")
-    for n in (100_000, 1_000_000):
-        for rate in (1.0, 5.0):
-            sec, epochs = one_pass(n, rate)
-            whole = whole_method(n, rate) if n <= 100_000 else float("nan")
-            print(f"| {n:.0e} | {rate:g} Hz | {sec:.3f} | {epochs} | {n / sec / 1e6:.2f} M | {whole:.2f} | "
-                  f"{n / whole / 1e6:.2f} M |")
+    print("One forward + backward pass (15 error states), IMU samples per second; epochs every 0.1 s (the "
+          "default: constraints applied at 10 Hz) or at the fixes only:\n")
+    print("| IMU | samples | fixes | epochs every 0.1 s | epochs at the fixes | whole `smoother` method |")
+    print("|---|---|---|---|---|---|")
+    for imu_rate in (200.0, 100.0):
+        for n in (100_000, 1_000_000):
+            for rate in (1.0, 5.0):
+                sec, epochs = one_pass(n, rate, rate=imu_rate)
+                sec_f, epochs_f = one_pass(n, rate, epoch=1.0 / rate, rate=imu_rate)
+                whole = whole_method(n, rate) if (n <= 100_000 and imu_rate == RATE) else float("nan")
+                w = f"{n / whole / 1e6:.2f} M ({whole:.2f} s)" if np.isfinite(whole) else ""
+                print(f"| {imu_rate:g} Hz | {n:.0e} | {rate:g} Hz | {n / sec / 1e6:.2f} M ({epochs} epochs) | "
+                      f"{n / sec_f / 1e6:.2f} M ({epochs_f}) | {w} |")
     if a.memory:
         n = int(10 * 3600 * RATE)
         out = subprocess.run([sys.executable, __file__, "--child", str(n)], capture_output=True, text=True, check=True)
