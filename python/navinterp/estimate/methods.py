@@ -229,6 +229,9 @@ MAX_CV_WORK = 3e8  # samples × folds × candidates beyond which auto decides by
 # per sample and fit at 10⁵ samples, more on a walk in a local frame's eight start headings — 2·10⁶
 # is 10–30 s of fits)
 MAX_CV_SAMPLE_FOLDS = {"free-strapdown": 2e6}
+# fixes beyond which a candidate sits out: free-strapdown's unknowns and equations grow with the
+# fixes (a knot and rows per fix): on the rtklib drive's 2000 RTK epochs one fit took 90 s
+MAX_CV_FIXES = {"free-strapdown": 400}
 
 
 # span (s) withheld per fold where the fixes are dense: one epoch of 4 Hz GNSS is bridged by any
@@ -259,10 +262,13 @@ def choose(recording: Recording, fixes: Fixes, options: dict | None = None) -> t
     folds = interior if len(interior) <= 10 else interior[np.linspace(0, len(interior) - 1, 10).astype(int)]
     if len(fixes) >= 5 and len(folds) and len(recording) * len(folds) * len(cands) <= MAX_CV_WORK:
         costly = [n for n, cap in MAX_CV_SAMPLE_FOLDS.items() if n in cands and len(recording) * len(folds) > cap]
-        for name in costly:
+        many = [n for n, cap in MAX_CV_FIXES.items() if n in cands and n not in costly and len(fixes) > cap]
+        for name in costly + many:
             del cands[name]
         skipped = "".join(f"; {n} sat out ({len(recording)} samples × {len(folds)} folds: its fits would take "
                           f"half a minute or more; run it with --method {n})" for n in costly)
+        skipped += "".join(f"; {n} sat out ({len(fixes)} fixes: a fit would take a minute or more; run it with "
+                           f"--method {n})" for n in many)
         withheld = _withheld_sets(fixes, folds)
         scores = {}
         for name, spec in cands.items():

@@ -108,6 +108,20 @@ class SmootherOptions:
     smooth: bool = True  # False: the forward filter alone (real time)
 
 
+def _search_end(t: np.ndarray, fixes: Fixes, seconds: float = 120.0) -> int | None:
+    """Where the searches for constants (clock offset, vehicle axes) may stop: `seconds` after the
+    fixes first show motion (a fix 20 m from the first), or None (the whole recording). Their
+    likelihood needs motion, not the whole of a long recording."""
+    ok = np.isfinite(fixes.position[:, :2]).all(axis=1) & (fixes.t >= t[0]) & (fixes.t <= t[-1])
+    ft, fp = fixes.t[ok], fixes.position[ok, :2]
+    if len(ft) == 0:
+        return None
+    far = np.flatnonzero(np.linalg.norm(fp - fp[0], axis=1) > 20.0)
+    if not far.size or ft[far[0]] + seconds >= t[-1]:
+        return None
+    return int(np.searchsorted(t, ft[far[0]] + seconds, side="right"))
+
+
 def _dense(fixes: Fixes, t: np.ndarray) -> bool:
     """At least 20 fixes inside the recording, at a median spacing of 1 s or less (GNSS)."""
     inside = fixes.t[(fixes.t >= t[0]) & (fixes.t <= t[-1])]
@@ -460,8 +474,10 @@ class NavigationSmoother:
         if len(inside) < 20 or np.median(np.diff(inside)) > 1.0:
             return 0.0, None
 
+        end = _search_end(prep.t, fixes)
+
         def cost(dt: float) -> float:
-            return -self._run(prep, fixes, yaw, yaw_sigma, dt, smooth=False)["log_likelihood"]
+            return -self._run(prep, fixes, yaw, yaw_sigma, dt, smooth=False, end=end)["log_likelihood"]
 
         from scipy.optimize import minimize_scalar
 
@@ -501,6 +517,7 @@ class NavigationSmoother:
         from scipy.spatial.transform import Rotation
 
         turn = [0.0, 0.0]
+        end = _search_end(prep.t, fixes)
 
         def turned(angles):
             r = (Rotation.from_rotvec(np.radians(angles[0]) * axes[2])
@@ -511,7 +528,7 @@ class NavigationSmoother:
             def cost(a, i=i):
                 trial = list(turn)
                 trial[i] = a
-                out = self._run(prep, fixes, yaw, yaw_sigma, offset, smooth=False, nonholonomic=nonholonomic,
+                out = self._run(prep, fixes, yaw, yaw_sigma, offset, smooth=False, nonholonomic=nonholonomic, end=end,
                                 vehicle_axes=turned(trial))
                 return -out["log_likelihood"]
 
