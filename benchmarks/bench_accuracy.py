@@ -146,13 +146,13 @@ def furseal() -> None:
     cal = fit_ellipsoid(mag[ok], "rawdata.csv")
     h = (mag - cal.hard_iron) @ np.asarray(cal.soft_iron).T
     rec.channels["magnetometer"] = replace(rec["magnetometer"], data=h, unit="uT")
-    declination = np.radians(10.23)
+    declination = 10.23  # ° east
     variants = {
         "straight-line": ("straight-line", {}),
-        "fit-tracks (1.5 m/s)": ("fit-tracks", {"speed_m_s": 1.5, "declination_rad": declination}),
-        "gundog (1.5 m/s)": ("gundog", {"speed_m_s": 1.5, "declination_rad": declination}),
-        "parallel-heading (constant speed)": ("parallel-heading", {"declination_rad": declination}),
-        "parallel-heading (constant speed, current)": ("parallel-heading", {"declination_rad": declination,
+        "fit-tracks (1.5 m/s)": ("fit-tracks", {"speed_m_s": 1.5, "declination_deg": declination}),
+        "gundog (1.5 m/s)": ("gundog", {"speed_m_s": 1.5, "declination_deg": declination}),
+        "parallel-heading (constant speed)": ("parallel-heading", {"declination_deg": declination}),
+        "parallel-heading (constant speed, current)": ("parallel-heading", {"declination_deg": declination,
                                                                             "current": True}),
     }
     print("\n| fur seal: withheld fix | " + " | ".join(variants) + " |")

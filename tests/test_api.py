@@ -185,9 +185,9 @@ def test_errors_use_the_method_names(method, example):
 def test_an_option_a_method_does_not_take_is_named(example):
     rec, fixes = example
     with pytest.raises(navinterp.NavinterpError) as e:
-        navinterp.interpolate(rec, fixes, "straight-line", declination_deg=3.0)
+        navinterp.interpolate(rec, fixes, "straight-line", imu_grade="consumer")
     msg = str(e.value)
-    assert msg.startswith("straight-line takes no option 'declination_deg'; its options are: ")
+    assert msg.startswith("straight-line takes no option 'imu_grade'; its options are: ")
     assert "assumed_speed_m_s=1.4" in msg and "fix_sigma_m=0.5" in msg
     with pytest.raises(navinterp.NavinterpError, match="parallel-double takes no option 'speed_m_s'"):
         navinterp.interpolate(rec, fixes, "parallel-double", speed_m_s=1.0)

@@ -37,7 +37,7 @@ class BaselineOptions:
     speed_m_s: float | None = None  # dead reckoning: constant speed when no speed channel is given
     speed_channel: str = "speed"  # dead reckoning: channel name of a measured speed (m/s), used if present
     forward_axis: int = 0  # body axis along which the board travels (0 = x, 1 = y; phone held flat: 1)
-    declination_rad: float = 0.0  # added to a magnetic heading computed from the recording
+    declination_deg: float = 0.0  # ° east of true north, added to a magnetic heading computed from the recording
     tilt_window_s: float = 1.0  # moving-average window of the accelerometer for the compass tilt
     heading_source: str = "compass"  # without a given heading: "compass", or "gyro" (rotate-scale only)
 
@@ -332,8 +332,8 @@ class _SegmentDR:
             hnote = ("heading from the gyro (attitude without the magnetometer): relative to the start, its "
                      "offset absorbed by each segment's rotation")
         else:
-            psi, hnote = resolve_heading(recording, heading, o.forward_axis, o.declination_rad, o.tilt_window_s,
-                                         self.name)
+            psi, hnote = resolve_heading(recording, heading, o.forward_axis, float(np.radians(o.declination_deg)),
+                                         o.tilt_window_s, self.name)
         u, snote = resolve_speed(recording, o.speed_m_s, o.speed_channel, self.name, speed)
         d = dead_reckon(recording.t, u, psi)
         return idx, d, [hnote, snote]

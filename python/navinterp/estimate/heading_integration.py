@@ -58,7 +58,7 @@ class HeadingOptions:
     heading_offset_prior: tuple[float, float] | None = None  # (mean, std) rad, None = none
     fix_sigma_m: float = 0.5  # std of a fix that gives none (m)
     forward_axis: int = 0  # body axis of travel (0 = x, 1 = y; phone held flat: 1)
-    declination_rad: float = 0.0  # added to a heading computed from the magnetometer
+    declination_deg: float = 0.0  # ° east of true north, added to a heading computed from the magnetometer
     tilt_window_s: float = 1.0  # accelerometer moving average for the compass tilt (s)
     path_noise_m2_s: float | None = None  # random-walk intensity of the path between fixes; None: from the residuals
     max_iterations: int = 100
@@ -263,7 +263,8 @@ class HeadingIntegration:
             # no compass: the gyro's heading, relative to the start; the heading offset is solved
             return (gyro_heading(recording, o.forward_axis),
                     "no magnetometer: heading from the gyro (relative to the start), its offset solved from the fixes")
-        return resolve_heading(recording, heading, o.forward_axis, o.declination_rad, o.tilt_window_s, self.name)
+        return resolve_heading(recording, heading, o.forward_axis, float(np.radians(o.declination_deg)),
+                                         o.tilt_window_s, self.name)
 
     def _along_track(self, recording, attitude):
         """Along-track specific force (m/s²) for speed="accelerometer": the forward body axis (a
@@ -497,7 +498,8 @@ class FreeHeadingIntegration(HeadingIntegration):
     def _heading(self, recording, heading, attitude):
         o = self.options
         if attitude is None:
-            return resolve_heading(recording, heading, o.forward_axis, o.declination_rad, o.tilt_window_s, self.name)
+            return resolve_heading(recording, heading, o.forward_axis, float(np.radians(o.declination_deg)),
+                                         o.tilt_window_s, self.name)
         if heading is not None:
             raise NavinterpError(f"{self.name}: give either `attitude` or `heading`, not both")
         q = np.asarray(attitude, dtype=float)
