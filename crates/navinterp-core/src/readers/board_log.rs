@@ -132,7 +132,7 @@ pub enum ParseError {
     Io { path: String, source: io::Error },
     #[error("{path}: malformed board-log lines (strict mode; skip mode drops and reports them): {}", join_lines(.bad))]
     BadLines { path: String, bad: Vec<BadLine> },
-    #[error("{path}: no valid sample line in {n_lines} lines{}", first_reasons(.bad))]
+    #[error("{path}: {}", no_samples(*.n_lines, .bad))]
     NoSamples { path: String, n_lines: u64, bad: Vec<BadLine> },
 }
 
@@ -140,13 +140,15 @@ fn join_lines(bad: &[BadLine]) -> String {
     bad.iter().map(|b| b.to_string()).collect::<Vec<_>>().join("; ")
 }
 
-fn first_reasons(bad: &[BadLine]) -> String {
-    if bad.is_empty() {
-        String::new()
-    } else {
-        let n = bad.len().min(STRICT_REPORT_LIMIT);
-        format!(" ({})", join_lines(&bad[..n]))
+/// Why there is no sample: an empty file says so (it has no line to name), otherwise the first
+/// bad lines with their reasons.
+fn no_samples(n_lines: u64, bad: &[BadLine]) -> String {
+    if n_lines == 0 {
+        return "empty file (0 bytes): a board log needs at least one sample line".to_string();
     }
+    let n = bad.len().min(STRICT_REPORT_LIMIT);
+    let reasons = if n == 0 { String::new() } else { format!(" ({})", join_lines(&bad[..n])) };
+    format!("no valid sample line in {n_lines} lines{reasons}")
 }
 
 /// Options of a parse.
@@ -649,6 +651,17 @@ mod tests {
         for i in [0, 1, n / 2, n - 1] {
             assert_eq!(log.counts[i * COLUMNS] as usize, i % 4096);
             assert_eq!(log.line_numbers[i], i as u64 + 1);
+        }
+    }
+
+    /// Found by the fuzzer (tests/proptest_fuzz.rs): an empty log said "no valid sample line in
+    /// 0 lines" and named no reason.
+    #[test]
+    fn an_empty_log_says_it_is_empty() {
+        for mode in [Mode::Strict, Mode::Skip] {
+            let err = parse_bytes(b"", ParseOptions { mode }).unwrap_err();
+            assert!(matches!(err, ParseError::NoSamples { n_lines: 0, .. }), "{err}");
+            assert_eq!(err.to_string(), "<memory>: empty file (0 bytes): a board log needs at least one sample line");
         }
     }
 
