@@ -504,3 +504,106 @@ def test_sigint_never_leaves_a_set_that_report_accepts(tmp_path, capsys):
             shutil.rmtree(out, ignore_errors=True)
     print(f"SIGINT tries: {SIGINT_TRIES}, run {full:.2f} s: {outcomes}")
     assert outcomes["interrupted"] > 0
+
+
+# ------------------------------------------------------------------ the remaining cases of issue 14
+
+
+def test_a_three_hour_gap_is_reported(tmp_path, capsys):
+    """A 3-hour gap in a recording: `info` lists it, the reader notes it, and the estimators warn."""
+    rows = [f"{i / 100 + (10800 if i >= 100 else 0)!r},0,0,9.81,0,0,0" for i in range(200)]
+    p = tmp_path / "gap.csv"
+    p.write_text(IMU_HEADER + "\n".join(rows) + "\n")
+    code, out, err = cli(["info", p], capsys)
+    assert code == 0, err
+    assert "gaps:        1 longer than 10x the median interval" in out
+    assert "10800 s after sample 99" in out
+    ds = navinterp.read(p)
+    assert any("1 gap in the recording" in n and "10800 s after sample 99" in n for n in ds.notes), ds.notes
+    fx = tmp_path / "fixes.csv"
+    fx.write_text("t[s],x[m],y[m],z[m],sigma[m]\n0,0,0,0,0.1\n0.5,1,0,0,0.1\n10801,2,0,0,0.1\n")
+    for method in ("straight-line", "free-double"):
+        code, out, err = cli(["run", p, "--fixes", fx, "--method", method, "-o", tmp_path / method], capsys)
+        assert code == 0, err
+        assert "warning: 1 gap in the recording" in out, out
+    sol = interpolate(ds.recording, navinterp.read_fixes(fx), "straight-line")
+    assert any(n.startswith("warning: 1 gap") for n in sol.notes)
+
+
+def test_no_gap_note_on_a_regular_recording():
+    ds = navinterp.read(EXAMPLE)
+    assert not any("gap" in n for n in ds.notes)
+
+
+@pytest.mark.parametrize("method", ["free-strapdown", "free-heading", "free-double", "parallel-heading", "smoother",
+                                    "straight-line", "auto"])
+def test_a_one_sample_recording(tmp_path, capsys, method):
+    p = _imu_csv(tmp_path, "one.csv", n=1)
+    fx = tmp_path / "fixes.csv"
+    fx.write_text("t[s],x[m],y[m],z[m],sigma[m]\n0,0,0,0,0.1\n")
+    code, _, err = cli(["run", p, "--fixes", fx, "--method", method, "-o", tmp_path / "out"], capsys)
+    assert_one_line_error(code, err, str(p), "1 sample", "at least 3")
+
+
+@pytest.mark.parametrize("skip", [False, True])
+def test_an_empty_board_log_says_it_is_empty(tmp_path, capsys, skip):
+    log = tmp_path / "empty.log"
+    log.write_bytes(b"")
+    code, _, err = cli(["info", log, "--format", "board-log", "--rate", "100", *(["--skip-bad-lines"] * skip)], capsys)
+    line = assert_one_line_error(code, err, str(log), "empty file (0 bytes)")
+    assert "malformed lines: " not in line
+
+
+def test_a_board_log_without_a_sample_line_names_its_lines(tmp_path, capsys):
+    log = tmp_path / "bad.log"
+    log.write_text("hello\n")
+    code, _, err = cli(["info", log, "--format", "board-log", "--rate", "100"], capsys)
+    assert_one_line_error(code, err, str(log), "no valid sample line", "line 1: 1 fields, expected 12")
+
+
+THESIS_TOML = (Path(navinterp.__file__).parent / "boards" / "thesis.toml").read_text()
+BAD_BOARD_CONSTANTS = [
+    ("volts_per_count = 0.0006103515625", "volts_per_count = 0", "adc.volts_per_count", "> 0"),
+    ("volts_per_count = 0.0006103515625", "volts_per_count = -1e-3", "adc.volts_per_count", "> 0"),
+    ("volts_per_count = 0.0006103515625", "volts_per_count = nan", "adc.volts_per_count", "finite"),
+    ("bits = 12", "bits = 0", "adc.bits", "1..12"),
+    ("bits = 12", "bits = 16", "adc.bits", "1..12"),
+    ("bits = 12", "bits = 11.5", "adc.bits", "integer"),
+    ("supply_v = 2.597", "supply_v = 0", "temperature.supply_v", "> 0"),
+    ("supply_v = 2.597", "supply_v = inf", "temperature.supply_v", "finite"),
+    ("ground_offset_v = 0.613", "ground_offset_v = -inf", "temperature.ground_offset_v", "finite"),
+    ("calibration_counts = 2261.0136", "calibration_counts = 5000", "temperature.calibration_counts", "0..4095"),
+    ("column = 1", "column = 0", "temperature.column", ">= 1"),
+    ("columns = { x = 3, y = 2, z = 4 }", "columns = { x = 3.5, y = 2, z = 4 }", "accelerometer.columns.x",
+     "integer"),
+    ("columns = { x = 3, y = 2, z = 4 }", "columns = { x = 13, y = 2, z = 4 }", "13", "12 columns"),
+    ("columns = [8, 9]", "columns = [8, 20]", "20", "12 columns"),
+    ("scale_si_per_count = 0.0700475", "scale_si_per_count = 0", "accelerometer.scale_si_per_count", "not be 0"),
+    ("scale_si_per_count = 0.0700475", "scale_si_per_count = nan", "accelerometer.scale_si_per_count", "finite"),
+    ("temperature_coefficient = 1.6042417e-5", "temperature_coefficient = inf",
+     "accelerometer.temperature_coefficient", "finite"),
+    ("zero_counts = { x = 2048.0, y = 2048.0, z = 2048.0 }", "zero_counts = { x = nan, y = 2048.0, z = 2048.0 }",
+     "accelerometer.zero_counts.x", "finite"),
+    ("signs = { x = 1, y = 1, z = 1 }", "signs = { x = 0, y = 1, z = 1 }", "signs.x", "1 or -1"),
+    ("# rate_hz = 74.45", "rate_hz = 0", "rate_hz", "> 0"),
+    ("# rate_hz = 74.45", "rate_hz = inf", "rate_hz", "finite"),
+]
+
+
+@pytest.mark.parametrize(("old", "new", "key", "why"), BAD_BOARD_CONSTANTS, ids=[c[1] for c in BAD_BOARD_CONSTANTS])
+def test_impossible_board_constants_refused_when_loaded(tmp_path, capsys, board_log, old, new, key, why):
+    log, rate = board_log
+    assert old in THESIS_TOML
+    toml = tmp_path / "board.toml"
+    toml.write_text(THESIS_TOML.replace(old, new, 1))
+    code, _, err = cli(["info", log, "--rate", rate, "--board", toml], capsys)
+    assert_one_line_error(code, err, str(toml), key, why)
+
+
+@pytest.mark.parametrize("method", ["free-heading", "parallel-heading", "smoother", "free-strapdown"])
+def test_nan_in_the_magnetometer_named(method):
+    ds = navinterp.read(EXAMPLE)
+    rec = ds.recording
+    rec["magnetometer"].data[1500, 0] = np.nan
+    with pytest.raises(navinterp.NavinterpError, match=r"magnetometer not finite at sample 1500 \(t = "):
+        interpolate(rec, ds.fixes.select(ds.fixes.t >= 0), method, history=False)

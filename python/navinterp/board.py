@@ -6,6 +6,7 @@ thesis lives there under a name, so that a user with another board replaces the 
 
 from __future__ import annotations
 
+import math
 import sys
 from dataclasses import dataclass, field
 from importlib import resources
@@ -22,6 +23,7 @@ else:  # pragma: no cover
     import tomli as tomllib
 
 AXES = ("x", "y", "z")
+BOARD_LOG_COLUMNS = 12  # fields per board-log line (the parser's COLUMNS)
 
 
 @dataclass(frozen=True)
@@ -103,8 +105,10 @@ class BoardDescription:
             raise FormatError(source, f"not valid TOML: {e}") from e
         r = _Reader(doc, source)
         adc = r.table("adc")
-        bits = int(r.number(adc, "adc.bits"))
-        volts_per_count = r.number(adc, "adc.volts_per_count")
+        # the board-log parser reads 12-bit counts (0..FFF): an ADC of fewer bits fits, more do not
+        bits = int(r.number(adc, "adc.bits", "integer", lo=1, hi=12))
+        volts_per_count = r.number(adc, "adc.volts_per_count", "positive")
+        adc_max = 2**bits - 1
         sensors = {}
         for name in ("accelerometer", "gyroscope", "magnetometer"):
             if name in doc:
@@ -113,10 +117,10 @@ class BoardDescription:
         if "temperature" in doc:
             t = r.table("temperature")
             temperature = TemperatureSensor(
-                column=int(r.number(t, "temperature.column")),
+                column=int(r.number(t, "temperature.column", "integer", lo=1)),
                 ground_offset_v=r.number(t, "temperature.ground_offset_v"),
-                supply_v=r.number(t, "temperature.supply_v"),
-                calibration_counts=r.number(t, "temperature.calibration_counts"),
+                supply_v=r.number(t, "temperature.supply_v", "positive"),
+                calibration_counts=r.number(t, "temperature.calibration_counts", lo=0, hi=adc_max),
                 sensor=str(t.get("sensor", "AD22103")),
             )
         extra = {}
@@ -132,24 +136,26 @@ class BoardDescription:
         if not used:
             raise FormatError(source, "describes no channels (tables [accelerometer], [gyroscope], "
                                       "[magnetometer], [temperature] or others with columns)")
-        n_columns = int(doc.get("columns", max(used)))
+        n_columns = int(r.number(doc, "columns", "integer", lo=1, hi=BOARD_LOG_COLUMNS) if "columns" in doc
+                        else max(used))
         dup = sorted({c for c in used if used.count(c) > 1})
         if dup:
             raise FormatError(source, f"columns {dup} are assigned to more than one channel")
-        bad = [c for c in used if not 1 <= c <= n_columns]
+        bad = [c for c in used if not 1 <= c <= min(n_columns, BOARD_LOG_COLUMNS)]
         if bad:
-            raise FormatError(source, f"columns {bad} are outside 1..{n_columns}")
-        rate = doc.get("rate_hz")
+            raise FormatError(source, f"columns {bad} are outside 1..{min(n_columns, BOARD_LOG_COLUMNS)} "
+                                      f"(a board log has {BOARD_LOG_COLUMNS} columns)")
+        rate = r.number(doc, "rate_hz", "positive", hi=1e6) if "rate_hz" in doc else None
         return cls(
             name=str(doc.get("name", Path(source).stem)),
             source=source,
             n_columns=n_columns,
             volts_per_count=volts_per_count,
-            adc_max=2**bits - 1,
+            adc_max=adc_max,
             temperature=temperature,
             sensors=sensors,
             extra_columns=extra,
-            rate_hz=None if rate is None else float(rate),
+            rate_hz=rate,
             description=str(doc.get("description", "")),
             frame=str(doc.get("frame", "")),
         )
@@ -167,11 +173,31 @@ class _Reader:
             raise FormatError(self.source, f"missing table [{name}]", field=name)
         return t
 
-    def number(self, t: dict[str, Any], key: str) -> float:
+    def number(self, t: dict[str, Any], key: str, check: str = "finite", lo: float | None = None,
+               hi: float | None = None) -> float:
+        """A number under `key`: finite (every constant of a board is), and per `check` "positive"
+        (> 0), "nonzero", "integer" or "sign" (+1 or -1); within lo..hi where given."""
         v = t.get(key.split(".")[-1])
         if isinstance(v, bool) or not isinstance(v, (int, float)):
             raise FormatError(self.source, f"{key} must be a number, got {v!r}", field=key)
-        return float(v)
+        x = float(v)
+        why = None
+        if not math.isfinite(x):
+            why = "must be finite"
+        elif check == "positive" and not x > 0:
+            why = "must be > 0"
+        elif check == "nonzero" and x == 0:
+            why = "must not be 0 (every count would read 0)"
+        elif check == "integer" and x != int(x):
+            why = "must be an integer"
+        elif check == "sign" and x not in (1.0, -1.0):
+            why = "must be 1 or -1"
+        elif (lo is not None and x < lo) or (hi is not None and x > hi):
+            why = f"must lie in {lo:g}..{hi:g}" if lo is not None and hi is not None else (
+                f"must be >= {lo:g}" if lo is not None else f"must be <= {hi:g}")
+        if why:
+            raise FormatError(self.source, f"{key} = {v!r} {why}", field=key)
+        return x
 
     def per_axis(self, t: dict[str, Any], name: str, key: str, default: float | None = None) -> tuple:
         v = t.get(key)
@@ -180,7 +206,9 @@ class _Reader:
         if not isinstance(v, dict) or set(v) != set(AXES):
             raise FormatError(self.source, f"{name}.{key} must be a table {{ x = …, y = …, z = … }}",
                               field=f"{name}.{key}")
-        return tuple(float(v[a]) for a in AXES)
+        check = {"columns": "integer", "signs": "sign"}.get(key, "finite")
+        lo = 1 if key == "columns" else None
+        return tuple(self.number(v, f"{name}.{key}.{a}", check, lo=lo) for a in AXES)
 
     def calibration_matrix(self, name: str, t: dict[str, Any]) -> tuple[tuple | None, bool]:
         """The matrix of a `[<name>.calibration]` table fitted in counts, if any."""
@@ -205,9 +233,10 @@ class _Reader:
             columns=tuple(int(c) for c in cols),
             signs=self.per_axis(t, name, "signs", 1.0),
             zero_counts=self.per_axis(t, name, "zero_counts", 0.0),
-            scale_si_per_count=self.number(t, f"{name}.scale_si_per_count"),
+            scale_si_per_count=self.number(t, f"{name}.scale_si_per_count", "nonzero"),
             unit=str(t.get("unit", "")),
-            temperature_coefficient=float(t.get("temperature_coefficient", 0.0)),
+            temperature_coefficient=(self.number(t, f"{name}.temperature_coefficient")
+                                     if "temperature_coefficient" in t else 0.0),
             sensor=str(t.get("sensor", "")),
             matrix=matrix,
             matrix_includes_scale=includes_scale,

@@ -105,6 +105,15 @@ def info(file, fmt, **reader_opts):
     click.echo(f"duration:    {st.duration_s:.3f} s")
     click.echo(f"sample rate: {st.rate_hz:.3f} Hz (median dt {st.median_dt_s * 1e3:.3f} ms, jitter (std dt) "
                f"{st.jitter_s * 1e3:.3f} ms, dt {st.min_dt_s * 1e3:.3f}..{st.max_dt_s * 1e3:.3f} ms)")
+    from .model import GAP_FACTOR as RECORDING_GAP_FACTOR
+    from .model import time_gaps
+
+    gaps = time_gaps(rec.t)
+    click.echo(f"gaps:        {gaps.size} longer than {RECORDING_GAP_FACTOR:g}x the median interval")
+    for k in gaps[:20]:
+        click.echo(f"  {float(rec.t[k + 1] - rec.t[k]):.6g} s after sample {k} (t = {float(rec.t[k]):.6g} s)")
+    if gaps.size > 20:
+        click.echo(f"  ... and {gaps.size - 20} more")
     click.echo("channels:")
     for name, ch in rec.channels.items():
         axes = ch.axes or ("",)

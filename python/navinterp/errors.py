@@ -45,12 +45,12 @@ class FormatError(NavinterpError):
 class MalformedLinesError(NavinterpError):
     """Strict reading stopped at malformed lines; `bad_lines` lists the first of them."""
 
-    def __init__(self, path: str | Path, bad_lines: Sequence[BadLine], hint: str = ""):
+    def __init__(self, path: str | Path, bad_lines: Sequence[BadLine], hint: str = "", message: str | None = None):
         self.path = str(path)
         self.bad_lines = list(bad_lines)
         shown = "; ".join(str(b) for b in self.bad_lines[:10])
         more = f" (and {len(self.bad_lines) - 10} more)" if len(self.bad_lines) > 10 else ""
-        super().__init__(f"{self.path}: malformed lines: {shown}{more}{hint}")
+        super().__init__(message or f"{self.path}: malformed lines: {shown}{more}{hint}")
 
 
 class MissingTimeBaseError(NavinterpError):

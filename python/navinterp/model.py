@@ -50,6 +50,33 @@ def check_time(t: np.ndarray, what: str = "time") -> np.ndarray:
     return t
 
 
+# an interval longer than this many median sample intervals is a gap in the recording
+GAP_FACTOR = 10.0
+
+
+def time_gaps(t: np.ndarray, factor: float = GAP_FACTOR) -> np.ndarray:
+    """Indices k of the intervals t[k] .. t[k+1] longer than `factor` median intervals (gaps)."""
+    t = np.asarray(t, dtype=np.float64)
+    if t.size < 3:
+        return np.zeros(0, dtype=np.intp)
+    dt = np.diff(t)
+    return np.flatnonzero(dt > factor * float(np.median(dt)))
+
+
+def gap_note(t: np.ndarray, factor: float = GAP_FACTOR) -> str | None:
+    """One line on the recording's gaps (count, the longest with its time), or None without any."""
+    gaps = time_gaps(t, factor)
+    if not gaps.size:
+        return None
+    t = np.asarray(t, dtype=np.float64)
+    dt = t[gaps + 1] - t[gaps]
+    k = int(gaps[np.argmax(dt)])
+    median = float(np.median(np.diff(t)))
+    return (f"{gaps.size} gap{'s' if gaps.size > 1 else ''} in the recording longer than {factor:g}x the median "
+            f"sample interval ({median:.6g} s); the longest {float(t[k + 1] - t[k]):.6g} s after sample {k} "
+            f"(t = {float(t[k])!r} s): no samples there")
+
+
 @dataclass
 class Channel:
     """One sensor channel: `data` is (N,) or (N, len(axes)), in `unit`, axes of the body frame.

@@ -12,7 +12,7 @@ import numpy as np
 from threadpoolctl import threadpool_limits
 
 from ..errors import NavinterpError
-from ..model import Fixes, Recording
+from ..model import Fixes, Recording, gap_note
 from ..solution import Solution
 
 
@@ -326,6 +326,9 @@ def interpolate(recording: Recording, fixes: Fixes, method: str = "auto", *, his
                 raise type(e)(f"{e} ({edge_notes[-1]})") from None
             raise
         sol.notes[1 if method == "auto" else 0:0] = edge_notes
+        gaps = gap_note(recording.t)
+        if gaps is not None:
+            sol.notes.append(f"warning: {gaps}; the path across a gap is the model's extrapolation, not measured")
         sol.metadata["fix_edges"] = edges
         if history and sol.method in DOUBLE_INTEGRATION:
             _parameter_history(sol, recording, used, options)
@@ -351,8 +354,11 @@ def _parameter_history(sol: Solution, recording: Recording, fixes: Fixes, option
 
 # the smallest fix standard deviation taken seriously (m): below it the weights 1/sigma^2 overflow
 MIN_FIX_SIGMA_M = 1e-6
-# channels every method reads sample by sample: a NaN there poisons the whole fit
-_CHECKED_CHANNELS = ("accelerometer", "gyroscope")
+# the fewest samples any method is given (the rests, rates and integrals need a few intervals)
+MIN_SAMPLES = 3
+# channels the methods read sample by sample: a NaN there poisons a fit, or (the magnetometer of the
+# heading methods) would be skipped without a word
+_CHECKED_CHANNELS = ("accelerometer", "gyroscope", "magnetometer")
 
 
 def check_inputs(recording: Recording, fixes: Fixes, options: dict) -> None:
@@ -367,6 +373,9 @@ def check_inputs(recording: Recording, fixes: Fixes, options: dict) -> None:
     bad_t = np.flatnonzero(~np.isfinite(t))
     if bad_t.size:
         raise NavinterpError(f"{source}: time not finite at sample {int(bad_t[0])}")
+    if t.size < MIN_SAMPLES:
+        raise NavinterpError(f"{source}: {t.size} sample{'' if t.size == 1 else 's'}; every method needs at least "
+                             f"{MIN_SAMPLES} (a recording of some duration)")
     for name in _CHECKED_CHANNELS:
         if name not in recording.channels:
             continue

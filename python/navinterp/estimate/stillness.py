@@ -52,11 +52,11 @@ def walking(recording: Recording, band_hz: tuple[float, float] = (1.3, 2.8), sha
     t = recording.t
     if len(t) < 64:
         return False
-    rate = (len(t) - 1) / (t[-1] - t[0])
+    rate = 1.0 / float(np.median(np.diff(t)))  # the median: a gap in the recording must not lower it
     acc = recording["accelerometer"].data
     # Welch-style: the mean spectrum of up to 64 windows of ~20 s spread over the recording, so
     # that a 37-hour log costs what a 20-minute one does
-    m = int(min(len(acc), 2 ** np.ceil(np.log2(20.0 * rate))))
+    m = int(min(len(acc), max(64, 2 ** np.ceil(np.log2(20.0 * rate)))))
     starts = np.unique(np.linspace(0, len(acc) - m, min(64, max(1, len(acc) // m))).astype(int))
     seg = np.stack([np.linalg.norm(acc[s0:s0 + m], axis=1) for s0 in starts])
     seg = seg - seg.mean(axis=1, keepdims=True)

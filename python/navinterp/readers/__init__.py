@@ -78,7 +78,13 @@ def read(path: str | Path, format: str | None = None, **options) -> Dataset:
         raise FormatError(p, f"unknown format {name!r}; formats are {', '.join(FORMATS)}") from None
     if not p.exists():
         raise FormatError(p, "no such file")
-    return info.read(p, **options)
+    ds = info.read(p, **options)
+    from ..model import gap_note
+
+    note = gap_note(ds.recording.t)
+    if note is not None:
+        ds.notes.append(note)
+    return ds
 
 
 def fixes_file_kind(path: str | Path) -> str | None:

@@ -90,8 +90,16 @@ def read_board_log(
         parsed = _core.parse_board_log(str(path), on_bad_line == "skip", progress)
     except _core.BoardLogError as e:
         message, bad = e.args
-        raise MalformedLinesError(path, [_bad_line(b) for b in bad], hint="; use skip mode (--skip-bad-lines) "
-                                  "to drop and report them" if "strict" in message else "") from None
+        lines = [_bad_line(b) for b in bad]
+        if "strict" in message:
+            raise MalformedLinesError(path, lines, hint="; use skip mode (--skip-bad-lines) to drop and report "
+                                      "them") from None
+        # no sample at all: an empty file has no line to name, else the lines and why they are bad
+        if not lines:
+            raise MalformedLinesError(path, lines, message=f"{path}: empty file (0 bytes): a board log needs at "
+                                      "least one sample line") from None
+        shown = "; ".join(str(b) for b in lines[:10])
+        raise MalformedLinesError(path, lines, message=f"{path}: no valid sample line: {shown}") from None
     counts: np.ndarray = parsed["counts"]
     line_numbers: np.ndarray = parsed["line_numbers"]
     dt, time_base = sample_period(line_numbers, rate, duration, board)
