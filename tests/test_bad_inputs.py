@@ -336,7 +336,7 @@ def test_nan_in_the_accelerometer_named_by_sample_and_time(method):
     with pytest.raises(navinterp.NavinterpError) as e:
         interpolate(rec, ds.fixes.select(ds.fixes.t >= 0), method)
     msg = str(e.value)
-    assert "accelerometer not finite at sample 2000" in msg and f"t = {rec.t[2000]!r} s" in msg
+    assert "accelerometer not finite at sample 2000" in msg and f"t = {float(rec.t[2000])!r} s" in msg
     assert str(EXAMPLE) in msg
 
 

@@ -320,7 +320,11 @@ def interpolate(recording: Recording, fixes: Fixes, method: str = "auto", *, his
     used, edge_notes, edges = fixes_inside(recording, fixes)
     with threadpool_limits(limits=1, user_api="blas"):
         try:
-            sol = _interpolate(recording, used, method, **options)
+            try:
+                sol = _interpolate(recording, used, method, **options)
+            except np.linalg.LinAlgError as e:  # degenerate inputs the checks above let through
+                raise NavinterpError(f"{method}: the least-squares problem broke down numerically ({e}); the "
+                                     "recording or the fixes are degenerate for this method") from None
         except NavinterpError as e:
             if edges["dropped"]:  # the error is about the fixes left: say which were not
                 raise type(e)(f"{e} ({edge_notes[-1]})") from None
@@ -354,6 +358,9 @@ def _parameter_history(sol: Solution, recording: Recording, fixes: Fixes, option
 
 # the smallest fix standard deviation taken seriously (m): below it the weights 1/sigma^2 overflow
 MIN_FIX_SIGMA_M = 1e-6
+# no sensor reads beyond this in any unit navinterp takes (m/s², rad/s, µT or counts): larger values
+# are corrupt, and would overflow the least-squares products
+MAX_SENSOR_VALUE = 1e9
 # the fewest samples any method is given (the rests, rates and integrals need a few intervals)
 MIN_SAMPLES = 3
 # channels the methods read sample by sample: a NaN there poisons a fit, or (the magnetometer of the
@@ -383,8 +390,13 @@ def check_inputs(recording: Recording, fixes: Fixes, options: dict) -> None:
         ok = np.isfinite(data).all(axis=1)
         if not ok.all():
             i = int(np.argmin(ok))
-            raise NavinterpError(f"{source}: {name} not finite at sample {i} (t = {t[i]!r} s): "
+            raise NavinterpError(f"{source}: {name} not finite at sample {i} (t = {float(t[i])!r} s): "
                                  f"{data[i].tolist()}; drop or repair that sample")
+        ok = (np.abs(data) <= MAX_SENSOR_VALUE).all(axis=1)
+        if not ok.all():
+            i = int(np.argmin(ok))
+            raise NavinterpError(f"{source}: {name} at sample {i} (t = {float(t[i])!r} s) is {data[i].tolist()} "
+                                 f"{recording[name].unit}, beyond ±{MAX_SENSOR_VALUE:g}: not a sensor reading")
     sigma = options.get("fix_sigma_m")
     if sigma is not None and not (np.isfinite(sigma) and sigma >= MIN_FIX_SIGMA_M):
         raise NavinterpError(f"fix_sigma_m = {sigma!r}: a standard deviation must be finite and at least "

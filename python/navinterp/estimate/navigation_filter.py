@@ -341,6 +341,15 @@ class NavigationSmoother:
         def mask(m):
             return None if m is None else np.ascontiguousarray(m[sl])
 
+        try:
+            return self._core_run(_core, prep, sl, mask, q0, p0, gyro_bias, sigma0, g, o, smooth, forward,
+                                  nonholonomic, vehicle_axes, time_offset, gate, magnetic)
+        except ValueError as e:  # the core's named errors (a covariance that is not positive definite, ...)
+            raise NavinterpError(f"smoother: {e}") from None
+
+    @staticmethod
+    def _core_run(_core, prep, sl, mask, q0, p0, gyro_bias, sigma0, g, o, smooth, forward, nonholonomic,
+                  vehicle_axes, time_offset, gate, magnetic) -> dict:
         return _core.navigation_filter(
             prep.t[sl], prep.gyro[sl], prep.accel[sl], prep.fix_t, prep.fix_position, prep.fix_sigma,
             prep.vel_t, prep.velocity, prep.velocity_sigma, list(q0), [0.0, 0.0, 0.0], list(p0),

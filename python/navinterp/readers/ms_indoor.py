@@ -38,16 +38,23 @@ def _sniff(path: Path) -> bool:
     return head_text(path, 1024).startswith("#\tstartTime")
 
 
-def _parse_header(text: str, meta: dict) -> None:
+def _header_int(kv: dict, key: str, path: Path | None, line: int | None) -> int:
+    v = kv[key].strip()
+    if not (v.isascii() and v.lstrip("-").isdigit()):
+        raise FormatError(path or "ms-indoor trace", f"header {key}:{v!r} is not an integer", line, key)
+    return int(v)
+
+
+def _parse_header(text: str, meta: dict, path: Path | None = None, line: int | None = None) -> None:
     parts = [p for p in text[1:].strip().split("\t") if p]
     kv = dict(p.split(":", 1) for p in parts if ":" in p)
     if "startTime" in kv:
-        meta["start_time_unix_ms"] = int(kv["startTime"])
+        meta["start_time_unix_ms"] = _header_int(kv, "startTime", path, line)
     elif "endTime" in kv:
-        meta["end_time_unix_ms"] = int(kv["endTime"])
+        meta["end_time_unix_ms"] = _header_int(kv, "endTime", path, line)
     elif "name" in kv and "type" in kv:
-        meta["sensors"][int(kv["type"])] = {k: kv[k] for k in ("name", "vendor", "resolution", "maximumRange")
-                                            if k in kv}
+        meta["sensors"][_header_int(kv, "type", path, line)] = {
+            k: kv[k] for k in ("name", "vendor", "resolution", "maximumRange") if k in kv}
     else:
         meta["header"].update(kv)
 
@@ -68,7 +75,7 @@ def read_ms_indoor(path: str | Path, *, on_bad_line: str = "strict") -> Dataset:
         for line, text in enumerate(f, start=1):
             text = text.rstrip("\r\n")
             if text.startswith("#"):
-                _parse_header(text, meta)
+                _parse_header(text, meta, path, line)
                 continue
             if not text.strip():
                 bad.append(BadLine(line, "empty line"))

@@ -357,10 +357,13 @@ def read_rtklib_pos(path: str | Path, origin: LocalFrame | None = None, *, epoch
                 if toks and toks[0] in ("GPST", "UTC", "JST") and len(toks) > 3:
                     if toks[0] != "GPST":
                         raise FormatError(path, f"solution time system {toks[0]}; only GPST is read", line)
-                    if toks[1] != "latitude(deg)":
-                        raise FormatError(path, f"position columns {toks[1]!r}; only latitude(deg)/longitude(deg)/"
-                                                "height(m) solutions are read", line)
+                    if toks[1:4] != ["latitude(deg)", "longitude(deg)", "height(m)"]:
+                        raise FormatError(path, f"position columns {' '.join(toks[1:4])!r}; only latitude(deg) "
+                                                "longitude(deg) height(m) solutions are read", line)
                     names = [_POS_COLUMNS.get(x, x) for x in toks[1:]]
+                    dup = sorted({n for n in names if names.count(n) > 1})
+                    if dup:
+                        raise FormatError(path, f"column header names {', '.join(dup)} twice", line)
                 continue
             if not s:
                 bad.append(BadLine(line, "empty line"))
