@@ -607,3 +607,82 @@ def test_nan_in_the_magnetometer_named(method):
     rec["magnetometer"].data[1500, 0] = np.nan
     with pytest.raises(navinterp.NavinterpError, match=r"magnetometer not finite at sample 1500 \(t = "):
         interpolate(rec, ds.fixes.select(ds.fixes.t >= 0), method, history=False)
+
+
+# ------------------------------------------------------------------ generated bad inputs, end to end
+
+NOT_NUMBERS = ["abc", "1_0", "1e", "--1", "0x10", "1.2.3", "1,5", "½", "+-2", "1e5e5"]
+NOT_HEX = ["G00", "1000", "FFFF", "-1", "1 2", "0x1", "", "zz", "1.5", "ÿ"]
+BAD_OPTIONS = [("--rate", v) for v in ("0", "-5", "nan", "inf", "1e300", "abc", "1_0")] + \
+              [("--duration", v) for v in ("0", "-1", "nan", "inf", "abc")]
+
+
+def _generated_cases(d: Path, board: Path, rate: float) -> list[tuple[str, list, list[str]]]:
+    """Bad inputs made by corrupting one field of a valid file at a time (every column, three rows,
+    every token above), and bad option values: (name, command line, what the error must name)."""
+    cases: list[tuple[str, list, list[str]]] = []
+    header = IMU_HEADER.strip().split(",")
+    rows = [[f"{i / 100!r}", "0", "0", "9.81", "0", "0", "0"] for i in range(20)]
+    for r in (0, 7, 19):
+        for c, name in enumerate(header):
+            for k, tok in enumerate(NOT_NUMBERS[:5] if c else NOT_NUMBERS):
+                bad = [row[:] for row in rows]
+                bad[r][c] = tok
+                p = d / f"imu_{r}_{c}_{k}.csv"
+                p.write_text(IMU_HEADER + "\n".join(",".join(x) for x in bad) + "\n")
+                cases.append((f"csv row {r} {name} {tok!r}", ["info", p, "--format", "generic-csv"],
+                              [str(p), f"line {r + 2}"]))
+    fx_rows = [["1.0", "0", "0", "0", "0.1"], ["30", "5", "3", "0", "0.1"], ["58", "1", "1", "0", "0.1"]]
+    fx_header = "t[s],x[m],y[m],z[m],sigma[m]"
+    for r in range(3):
+        for c, name in enumerate(fx_header.split(",")):
+            toks = NOT_NUMBERS + (["0", "-1", "inf", "1e-300"] if name == "sigma[m]" else ["inf"] if c else ["nan"])
+            for k, tok in enumerate(toks):
+                bad = [row[:] for row in fx_rows]
+                bad[r][c] = tok
+                p = d / f"fixes_{r}_{c}_{k}.csv"
+                p.write_text(fx_header + "\n" + "\n".join(",".join(x) for x in bad) + "\n")
+                cases.append((f"fixes row {r} {name} {tok!r}",  # info lists bad lines; run refuses them
+                              ["run", EXAMPLE, "--fixes", p, *FAST, "-o", d / "out"], [str(p), f"line {r + 2}"]))
+    lines = board.read_text().splitlines(keepends=True)[:40]
+    for r in (3, 20):
+        for field in (0, 5, 11):
+            for k, tok in enumerate(NOT_HEX):
+                bad = lines[:]
+                fields = bad[r].rstrip("\r\n").split(",")
+                fields[field] = tok
+                bad[r] = ",".join(fields) + "\n"
+                p = d / f"board_{r}_{field}_{k}.log"
+                p.write_text("".join(bad))
+                cases.append((f"board line {r + 1} field {field + 1} {tok!r}",
+                              ["info", p, "--format", "board-log", "--rate", rate], [str(p), f"line {r + 1}"]))
+    for k, (old, new, key, _) in enumerate(BAD_BOARD_CONSTANTS):
+        p = d / f"board_{k}.toml"
+        p.write_text(THESIS_TOML.replace(old, new, 1))
+        cases.append((f"board toml {new}", ["info", board, "--rate", rate, "--board", p], [str(p), key]))
+    for option, value in BAD_OPTIONS:
+        cases.append((f"info {option} {value}", ["info", board, option, value], [option]))
+    for value in ("0", "-1", "nan", "inf", "1e-300", "abc", "1_0"):
+        cases.append((f"run --fix-sigma {value}", ["run", EXAMPLE, *FAST, "--fix-sigma", value, "-o", d / "o"],
+                      ["--fix-sigma"]))
+    for option, value in [("--seed", "1_0"), ("--seed", "-1"), ("--seed", "x"), ("--duration", "1_0"),
+                          ("--duration", "nan")]:
+        cases.append((f"simulate {option} {value}", ["simulate", "circle", option, value, "-o", d / "sim"], [option]))
+    return cases
+
+
+def test_generated_bad_inputs_end_to_end(tmp_path, capsys, board_log):
+    """Over 300 generated bad inputs through the command line: each ends in exit 2 and one line
+    `navinterp: error: ...` naming the file and line (or the option), never a traceback."""
+    log, rate = board_log
+    cases = _generated_cases(tmp_path, log, rate)
+    failures = []
+    for name, args, names in cases:
+        code, _, err = cli(args, capsys)  # a traceback fails the test right here
+        line = err.strip()
+        if code != 2 or "\n" in line or not line.startswith("navinterp: error: ") or \
+                not all(n in line for n in names):
+            failures.append(f"{name}: exit {code}: {err.strip()[:300]}")
+    print(f"generated bad inputs: {len(cases)}, failures: {len(failures)}")
+    assert len(cases) >= 300
+    assert not failures, f"{len(failures)} of {len(cases)}:\n" + "\n".join(failures[:40])

@@ -57,6 +57,36 @@ def check_sigma(value: float | None, name: str) -> float | None:
     return value
 
 
+class PlainFloat(click.ParamType):
+    """A float written as numbers are in files: no `_` digit separators (Python's float() takes
+    "1_0" as 10, which no file format here does)."""
+
+    name = "float"
+
+    def convert(self, value, param, ctx):
+        if isinstance(value, float):
+            return value
+        text = str(value)
+        try:
+            if "_" in text:
+                raise ValueError
+            return float(text)
+        except ValueError:
+            self.fail(f"{text!r} is not a number", param, ctx)
+
+
+class PlainIntRange(click.IntRange):
+    """click's IntRange without `_` digit separators ("1_0" is not 10)."""
+
+    def convert(self, value, param, ctx):
+        if isinstance(value, str) and "_" in value:
+            self.fail(f"{value!r} is not an integer", param, ctx)
+        return super().convert(value, param, ctx)
+
+
+PLAIN_FLOAT = PlainFloat()
+
+
 def _finite_positive(limit: float, unit: str):
     """A click callback for a positive finite option up to `limit`."""
 
@@ -96,9 +126,9 @@ def reader_options(fn):
     opts = [
         click.option("--format", "fmt", type=click.Choice(sorted(FORMATS)), default=None,
                      help="Input format (default: detected from the file's content)."),
-        click.option("--rate", type=float, default=None, callback=_finite_positive(MAX_RATE_HZ, "Hz"),
+        click.option("--rate", type=PLAIN_FLOAT, default=None, callback=_finite_positive(MAX_RATE_HZ, "Hz"),
                      help="Sample rate in Hz, for logs without time stamps (board log)."),
-        click.option("--duration", type=float, default=None, callback=_finite_positive(MAX_DURATION_S, "s"),
+        click.option("--duration", type=PLAIN_FLOAT, default=None, callback=_finite_positive(MAX_DURATION_S, "s"),
                      help="Recording duration in s, for logs without time stamps: dt = duration / samples."),
         click.option("--board", type=click.Path(dir_okay=False, path_type=Path), default=None,
                      help="Board description TOML (default: the thesis board)."),

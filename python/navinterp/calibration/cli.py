@@ -8,7 +8,7 @@ from pathlib import Path
 import click
 import numpy as np
 
-from ..cli_options import load, reader_options
+from ..cli_options import PLAIN_FLOAT, load, reader_options
 from ..errors import NavinterpError
 from . import accelerometer, calfile, gyroscope, magnetometer, temperature
 
@@ -30,7 +30,7 @@ def _values(rec, name: str, path: Path) -> tuple[np.ndarray, str]:
 @click.argument("files", nargs=-1, required=True, type=click.Path(exists=True, dir_okay=False, path_type=Path))
 @click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=Path), required=True,
               help="Board description TOML to write (the --board file, or the thesis board, extended).")
-@click.option("--min-coverage", type=float, default=magnetometer.DEFAULT_MIN_COVERAGE, show_default=True,
+@click.option("--min-coverage", type=PLAIN_FLOAT, default=magnetometer.DEFAULT_MIN_COVERAGE, show_default=True,
               help="Magnetometer: fraction of the sphere of field directions the rotation must cover.")
 @reader_options
 def calibrate(kind, files, output, min_coverage, fmt, skip_bad_lines, **reader_opts):

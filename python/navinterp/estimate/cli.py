@@ -6,7 +6,7 @@ from pathlib import Path
 
 import click
 
-from ..cli_options import check_sigma, load, parse_origin_option, reader_options
+from ..cli_options import PLAIN_FLOAT, check_sigma, load, parse_origin_option, reader_options
 from .methods import METHODS
 
 # the methods' own defaults of fix_sigma_m (a test checks this against their options)
@@ -22,7 +22,7 @@ FIX_SIGMA_HELP = ("Standard deviation (m) of fixes that state none. Default per 
                    "Default: the fixes the recording's own format holds (waypoints, GPS).")
 @click.option("--method", type=click.Choice(["auto", *sorted(METHODS)]), default="auto", show_default=True,
               help="Interpolation method; auto picks the best the data supports and says why.")
-@click.option("--fix-sigma", type=float, default=None, callback=lambda c, p, v: check_sigma(v, "--fix-sigma"),
+@click.option("--fix-sigma", type=PLAIN_FLOAT, default=None, callback=lambda c, p, v: check_sigma(v, "--fix-sigma"),
               help=FIX_SIGMA_HELP)
 @click.option("-o", "--output", type=click.Path(file_okay=False, path_type=Path), required=True,
               help="Output folder: path.csv (t[s],x[m],y[m],z[m], velocity m/s, sigma m), residuals, calibration.")

@@ -6,16 +6,16 @@ from pathlib import Path
 
 import click
 
-from ..cli_options import MAX_DURATION_S, _finite_positive
+from ..cli_options import MAX_DURATION_S, PLAIN_FLOAT, PlainIntRange, _finite_positive
 
 
 @click.command()
 @click.argument("preset", required=False)
 @click.option("-o", "--output", type=click.Path(file_okay=False, path_type=Path), default=None,
               help="Output directory (created).")
-@click.option("--seed", type=click.IntRange(min=0, max=2**63 - 1), default=0, show_default=True,
+@click.option("--seed", type=PlainIntRange(min=0, max=2**63 - 1), default=0, show_default=True,
               help="Random seed (0 or more): same seed, identical files.")
-@click.option("--duration", type=float, default=None, callback=_finite_positive(MAX_DURATION_S, "s"),
+@click.option("--duration", type=PLAIN_FLOAT, default=None, callback=_finite_positive(MAX_DURATION_S, "s"),
               help="Duration in s (default: the preset's own).")
 @click.option("--imu", "board", type=click.Choice(["thesis", "mems"]), default=None,
               help="Sensor board: the thesis board (board.log, ~74 Hz) or a modern MEMS IMU (imu.csv).")
