@@ -283,3 +283,11 @@ def test_a_sensor_value_beyond_any_reading_is_named():
     fixes = Fixes(np.array([0.0, 0.02]), np.zeros((2, 3)))
     with pytest.raises(NavinterpError, match=r"fuzz: gyroscope at sample 1 \(t = 0.01 s\) is .* beyond ±1e\+09"):
         navinterp.interpolate(rec, fixes, "parallel-heading")
+
+
+@pytest.mark.parametrize("stamp", ["157415741574563469452", "1_574563469465", "+1574563469465"])
+def test_ms_indoor_time_stamp_not_unix_ms(tmp_path, stamp):
+    """A 21-digit stamp was an OverflowError (int64 arrays); int() took "1_..." and "+..."."""
+    text = MS_INDOOR.replace("1574563469465\t", f"{stamp}\t", 1)
+    with pytest.raises(navinterp.MalformedLinesError, match=r"line 4.*is not a time in ms"):
+        _read_text(tmp_path, "trace.txt", text, lambda p: navinterp.read(p, format="ms-indoor"))

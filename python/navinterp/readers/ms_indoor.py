@@ -95,11 +95,12 @@ def read_ms_indoor(path: str | Path, *, on_bad_line: str = "strict") -> Dataset:
             if len(p) < 2 + n:
                 bad.append(BadLine(line, f"{len(p)} fields, {kind} needs at least {2 + n}"))
                 continue
-            try:
-                ms = int(p[0])
-            except ValueError:
+            # unix ms: digits only (int() would take "1_0" and " +5") and below 1e15 ms (year 33658),
+            # so that the stamps fit the int64 arrays
+            if not (p[0].isascii() and p[0].isdigit() and len(p[0]) <= 15):
                 bad.append(BadLine(line, f'field 1 "{p[0]}" is not a time in ms', "unix_ms"))
                 continue
+            ms = int(p[0])
             vals = []
             for i in range(n):
                 try:
