@@ -291,3 +291,15 @@ def test_ms_indoor_time_stamp_not_unix_ms(tmp_path, stamp):
     text = MS_INDOOR.replace("1574563469465\t", f"{stamp}\t", 1)
     with pytest.raises(navinterp.MalformedLinesError, match=r"line 4.*is not a time in ms"):
         _read_text(tmp_path, "trace.txt", text, lambda p: navinterp.read(p, format="ms-indoor"))
+
+
+@pytest.mark.parametrize(("date", "time"), [("2025/00/08", "19:34:18.499"), ("2025/13/08", "19:34:18.499"),
+                                            ("2025/02/30", "19:34:18.499"), ("2025/07/40", "19:34:18.499"),
+                                            ("2025/07/08", "25:34:18.499"), ("2025/07/08", "19:61:18.499"),
+                                            ("2025/07/08", "19:34:75.000"), ("2370", "nan"), ("2370", "700000")])
+def test_rtklib_date_out_of_range(tmp_path, date, time):
+    """Month 0 was a ValueError from calendar.timegm (found by the long hypothesis run); day 40 was
+    taken as 9 August."""
+    text = POS.replace("2025/07/08 19:34:18.499", f"{date} {time}", 1)
+    with pytest.raises(navinterp.MalformedLinesError, match=r"line 3.*is not a GPST date and time"):
+        _read_text(tmp_path, "gnss.pos", text, navinterp.read_fixes)

@@ -324,14 +324,20 @@ def _pos_time(d: str, t: str) -> tuple[int, float] | None:
     """(whole GPST seconds since 1970, fraction) of "yyyy/mm/dd hh:mm:ss.sss", or of "week tow"."""
     md, mt = _DATE.match(d), _TIME.match(t)
     if md and mt:
+        year, month, day, hour, minute = (int(x) for x in (*md.groups(), *mt.groups()[:2]))
         s = float(mt.group(3))
-        whole = calendar.timegm((int(md.group(1)), int(md.group(2)), int(md.group(3)),
-                                 int(mt.group(1)), int(mt.group(2)), 0, 0, 0, 0))
+        # a calendar date and time of day (GPST has no leap seconds); timegm would wrap day 40
+        if not (1 <= month <= 12 and 1 <= day <= calendar.monthrange(year, month)[1] and hour < 24
+                and minute < 60 and s < 60):
+            return None
+        whole = calendar.timegm((year, month, day, hour, minute, 0, 0, 0, 0))
         return whole + int(s), s - int(s)
-    if d.isdigit():
+    if d.isascii() and d.isdigit() and len(d) <= 5:
         try:
             tow = float(t)
         except ValueError:
+            return None
+        if not 0 <= tow < 604800:  # seconds of the GPS week (also refuses nan, inf)
             return None
         whole = 315964800 + int(d) * 604800  # GPS week 0 began 1980-01-06
         return whole + int(tow), tow - int(tow)
