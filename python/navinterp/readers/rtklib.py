@@ -325,14 +325,20 @@ def _pos_time(d: str, t: str) -> tuple[int, float] | None:
     """(whole GPST seconds since 1970, fraction) of "yyyy/mm/dd hh:mm:ss.sss", or of "week tow"."""
     md, mt = _DATE.match(d), _TIME.match(t)
     if md and mt:
+        year, month, day, hour, minute = (int(x) for x in (*md.groups(), *mt.groups()[:2]))
         s = float(mt.group(3))
-        whole = calendar.timegm((int(md.group(1)), int(md.group(2)), int(md.group(3)),
-                                 int(mt.group(1)), int(mt.group(2)), 0, 0, 0, 0))
+        # a calendar date and time of day (GPST has no leap seconds); timegm would wrap day 40
+        if not (1 <= month <= 12 and 1 <= day <= calendar.monthrange(year, month)[1] and hour < 24
+                and minute < 60 and s < 60):
+            return None
+        whole = calendar.timegm((year, month, day, hour, minute, 0, 0, 0, 0))
         return whole + int(s), s - int(s)
-    if d.isdigit():
+    if d.isascii() and d.isdigit() and len(d) <= 5:
         try:
             tow = float(t)
         except ValueError:
+            return None
+        if not 0 <= tow < 604800:  # seconds of the GPS week (also refuses nan, inf)
             return None
         whole = 315964800 + int(d) * 604800  # GPS week 0 began 1980-01-06
         return whole + int(tow), tow - int(tow)
@@ -358,10 +364,13 @@ def read_rtklib_pos(path: str | Path, origin: LocalFrame | None = None, *, epoch
                 if toks and toks[0] in ("GPST", "UTC", "JST") and len(toks) > 3:
                     if toks[0] != "GPST":
                         raise FormatError(path, f"solution time system {toks[0]}; only GPST is read", line)
-                    if toks[1] != "latitude(deg)":
-                        raise FormatError(path, f"position columns {toks[1]!r}; only latitude(deg)/longitude(deg)/"
-                                                "height(m) solutions are read", line)
+                    if toks[1:4] != ["latitude(deg)", "longitude(deg)", "height(m)"]:
+                        raise FormatError(path, f"position columns {' '.join(toks[1:4])!r}; only latitude(deg) "
+                                                "longitude(deg) height(m) solutions are read", line)
                     names = [_POS_COLUMNS.get(x, x) for x in toks[1:]]
+                    dup = sorted({n for n in names if names.count(n) > 1})
+                    if dup:
+                        raise FormatError(path, f"column header names {', '.join(dup)} twice", line)
                 continue
             if not s:
                 bad.append(BadLine(line, "empty line"))
