@@ -10,16 +10,14 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use crate::vec_n as fixed;
+
 fn triples<'a>(a: &'a PyReadonlyArray2<'_, f64>, what: &str) -> PyResult<&'a [[f64; 3]]> {
     if a.shape()[1] != 3 {
         return Err(PyValueError::new_err(format!("{what} must have shape (N, 3), got {:?}", a.shape())));
     }
     let flat = a.as_slice().map_err(|_| PyValueError::new_err(format!("{what} must be a C-contiguous array")))?;
     Ok(flat.as_chunks::<3>().0)
-}
-
-fn fixed<const K: usize>(a: &[f64], what: &str) -> PyResult<[f64; K]> {
-    a.try_into().map_err(|_| PyValueError::new_err(format!("{what} must have {K} elements, got {}", a.len())))
 }
 
 fn mask<'a>(a: &'a Option<PyReadonlyArray1<'_, bool>>, what: &str) -> PyResult<Option<&'a [bool]>> {

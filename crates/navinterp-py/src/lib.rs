@@ -199,7 +199,7 @@ fn rows3(a: &PyReadonlyArray2<'_, f64>, what: &str) -> PyResult<Vec<[f64; 3]>> {
     Ok(a.as_array().rows().into_iter().map(|r| [r[0], r[1], r[2]]).collect())
 }
 
-fn vec_n<const K: usize>(a: &[f64], what: &str) -> PyResult<[f64; K]> {
+pub(crate) fn vec_n<const K: usize>(a: &[f64], what: &str) -> PyResult<[f64; K]> {
     a.try_into().map_err(|_| PyValueError::new_err(format!("{what} must have {K} elements, got {}", a.len())))
 }
 
