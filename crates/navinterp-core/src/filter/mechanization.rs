@@ -124,8 +124,12 @@ impl Mechanization {
             s.v[i] += dv_n[i] + (self.gravity_n[i] - 2.0 * cor[i]) * dt;
             s.p[i] += 0.5 * (v0[i] + s.v[i]) * dt;
         }
-        let earth = Quaternion::from_rotation_vector([-w_ie[0] * dt, -w_ie[1] * dt, -w_ie[2] * dt]);
-        s.q = (earth * s.q * Quaternion::from_rotation_vector(dth_c)).normalized();
+        let body = s.q * Quaternion::from_rotation_vector(dth_c);
+        s.q = if w_ie == [0.0; 3] {
+            body.normalized()
+        } else {
+            (Quaternion::from_rotation_vector([-w_ie[0] * dt, -w_ie[1] * dt, -w_ie[2] * dt]) * body).normalized()
+        };
         s.prev_dtheta = dth;
         s.prev_dv = dv;
         Interval { dt, rotation: r, specific_force_n: [dv_n[0] / dt, dv_n[1] / dt, dv_n[2] / dt] }

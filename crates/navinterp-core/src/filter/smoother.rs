@@ -181,8 +181,15 @@ fn diag(p: &Matrix) -> [f64; N] {
     std::array::from_fn(|i| p[(i, i)])
 }
 
+/// (P + Pᵀ)/2 in place (no temporaries: an epoch symmetrizes three times).
 fn symmetrize(p: &mut Matrix) {
-    *p = (*p + p.transpose()) * 0.5;
+    for j in 0..N {
+        for i in 0..j {
+            let m = 0.5 * (p[(i, j)] + p[(j, i)]);
+            p[(i, j)] = m;
+            p[(j, i)] = m;
+        }
+    }
 }
 
 /// One gated group of rows (≤ 3): the normalised innovation squared from the joint covariance,
