@@ -122,6 +122,20 @@ def _search_end(t: np.ndarray, fixes: Fixes, seconds: float = 120.0) -> int | No
     return int(np.searchsorted(t, ft[far[0]] + seconds, side="right"))
 
 
+def _earth_model(fixes: Fixes, notes: list[str]) -> tuple[np.ndarray, np.ndarray]:
+    """Gravity and the Earth's rotation in ENU: normal gravity and Ω at the geodetic origin's
+    latitude and height, or standard gravity and none in a frame without one."""
+    origin = fixes.geodetic_origin
+    if origin is None:
+        return np.array([0.0, 0.0, -STANDARD_GRAVITY]), np.zeros(3)
+    from .earth_model import earth_rate_enu, normal_gravity
+
+    lat = float(np.radians(origin.lat0))
+    g = normal_gravity(lat, origin.h0)
+    notes.append(f"normal gravity {g:.5f} m/s² and Earth rate at latitude {np.degrees(lat):.4f}°")
+    return np.array([0.0, 0.0, -g]), earth_rate_enu(lat)
+
+
 def _dense(fixes: Fixes, t: np.ndarray) -> bool:
     """At least 20 fixes inside the recording, at a median spacing of 1 s or less (GNSS)."""
     inside = fixes.t[(fixes.t >= t[0]) & (fixes.t <= t[-1])]
@@ -205,9 +219,6 @@ class NavigationSmoother:
 
     # -- preparation -----------------------------------------------------------------------
     def _prepare(self, recording: Recording, fixes: Fixes) -> _Prepared:
-        from .stance import foot_mounted, stance_mask
-        from .stillness import still_mask
-
         missing = [c for c in ("gyroscope", "accelerometer") if c not in recording]
         if missing:
             raise NavinterpError(f"smoother needs a gyroscope and an accelerometer; the recording has no "
@@ -229,8 +240,25 @@ class NavigationSmoother:
         known = np.isfinite(fixes.position).any(axis=1)
         if not known.any():
             raise NavinterpError("smoother needs at least 1 fix with a position; none has one")
-        sigma = np.where(np.isfinite(fixes.sigma), fixes.sigma, o.fix_sigma_m)
-        sigma = np.maximum(sigma, o.fix_sigma_floor_m)
+        sigma = np.maximum(np.where(np.isfinite(fixes.sigma), fixes.sigma, o.fix_sigma_m), o.fix_sigma_floor_m)
+        vel_t, vel, vel_s = self._velocity_fixes(fixes, t, notes)
+        gravity, earth = _earth_model(fixes, notes)
+        zv, zero_velocity, at_rest = self._zero_velocity(recording, fixes, notes)
+        if at_rest is not None:
+            # zero angular rate only where the board does not turn (a walker turning on the spot has
+            # zero velocity, not zero rate)
+            at_rest = at_rest & (np.linalg.norm(gyro - np.median(gyro, axis=0), axis=1) < 0.05)
+        gate = _dense(fixes, t) if o.gate == "auto" else bool(o.gate)
+        return _Prepared(t, gyro, accel, fixes.t.copy(), np.ascontiguousarray(fixes.position),
+                         np.ascontiguousarray(sigma), vel_t, np.ascontiguousarray(vel),
+                         np.ascontiguousarray(vel_s), gravity, earth, self._noise(recording, fixes, zv),
+                         zero_velocity, at_rest, notes, gate, self._epoch_interval(t, zv == "stance"),
+                         self._epoch_interval(t, True))
+
+    def _velocity_fixes(self, fixes: Fixes, t: np.ndarray, notes: list[str]):
+        """The fixes' velocities (m/s, σ 0.05 m/s where none is stated) and, where no fix has a
+        height, the level path's vertical velocity 0 ± level_sigma_m_s twice a second."""
+        o = self.o
         if fixes.velocity is not None:
             vk = np.isfinite(fixes.velocity).any(axis=1)
             vs = fixes.velocity_sigma if fixes.velocity_sigma is not None else np.full((len(fixes), 3), np.nan)
@@ -241,7 +269,7 @@ class NavigationSmoother:
         if not np.isfinite(fixes.position[:, 2]).any() and o.level_sigma_m_s > 0:
             # no fix has a height: the vertical channel of an INS is unstable (its error doubles every
             # few minutes) and an accelerometer z bias would wander to fit it; a level walk or drive
-            # holds its height: vertical velocity 0 ± level_sigma_m_s, twice a second
+            # holds its height
             lt = np.arange(t[0], t[-1], 0.5)
             lv = np.column_stack([np.full((len(lt), 2), np.nan), np.zeros(len(lt))])
             ls = np.full((len(lt), 3), o.level_sigma_m_s)
@@ -251,17 +279,15 @@ class NavigationSmoother:
             vel_s = np.concatenate([vel_s, ls])[order]
             notes.append(f"no fix has a height: vertical velocity held at 0 ± {o.level_sigma_m_s:g} m/s (a level "
                          "path; level_sigma_m_s=0 frees it)")
-        origin = fixes.geodetic_origin
-        if origin is not None:
-            from .earth_model import earth_rate_enu, normal_gravity
+        return vel_t, vel, vel_s
 
-            lat = float(np.radians(origin.lat0))
-            g = normal_gravity(lat, origin.h0)
-            gravity, earth = np.array([0.0, 0.0, -g]), earth_rate_enu(lat)
-            notes.append(f"normal gravity {g:.5f} m/s² and Earth rate at latitude {np.degrees(lat):.4f}°")
-        else:
-            gravity, earth = np.array([0.0, 0.0, -STANDARD_GRAVITY]), np.zeros(3)
-        zv = o.zero_velocity
+    def _zero_velocity(self, recording: Recording, fixes: Fixes, notes: list[str]):
+        """The zero-velocity mode (stance, rest, off) and the per-sample masks of zero velocity and
+        of rest (zero angular rate), None where not applied."""
+        from .stance import foot_mounted, stance_mask
+        from .stillness import still_mask, walking
+
+        zv = self.o.zero_velocity
         if zv not in ("auto", "stance", "rest", "off"):
             raise NavinterpError(f"smoother: zero_velocity must be auto, stance, rest or off, got {zv!r}")
         confirm = zv == "auto"
@@ -274,25 +300,23 @@ class NavigationSmoother:
             notes.append(f"zero velocity in the stances of a foot-mounted IMU (SHOE detector): "
                          f"{np.mean(zero_velocity):.0%} of the samples")
         elif zv == "rest":
-            from .stillness import walking
-
             rests, how = still_mask(recording), "as detected, zero_velocity='rest'"
             walker = confirm and walking(recording)
             if confirm:
-                rests, how = self._rests_the_fixes_allow(t, rests, fixes, walker)
+                rests, how = self._rests_the_fixes_allow(recording.t, rests, fixes, walker)
             zero_velocity = rests
             # zero angular rate too, but not for a sensor held in the hand: a person standing still
             # does not move it, but turns it a little
             at_rest = None if walker else rests
             if rests.any():
                 what = "zero velocity" if walker else "zero velocity and zero angular rate"
-                notes.append(f"{what} at rests ({how}): {np.sum(rests) / len(t):.0%} of the samples")
-        dense = _dense(fixes, t)
-        gate = dense if o.gate == "auto" else bool(o.gate)
-        if at_rest is not None:
-            # zero angular rate only where the board does not turn (a walker turning on the spot has
-            # zero velocity, not zero rate)
-            at_rest = at_rest & (np.linalg.norm(gyro - np.median(gyro, axis=0), axis=1) < 0.05)
+                notes.append(f"{what} at rests ({how}): {np.sum(rests) / len(recording.t):.0%} of the samples")
+        return zv, zero_velocity, at_rest
+
+    def _noise(self, recording: Recording, fixes: Fixes, zv: str) -> ImuGrade:
+        """The IMU grade's noise and priors, with the floors of a foot or a vehicle and the user's
+        overrides."""
+        o = self.o
         grade = _grade(recording, o.imu_grade)
         if zv == "stance" and o.accel_noise is None:
             # a foot's heel strikes (3–10 g in a few ms) and its rocking on the ground: accelerations
@@ -313,11 +337,7 @@ class NavigationSmoother:
                     raise NavinterpError(f"smoother: {name} must be finite and > 0, got {value}")
                 override: dict[str, Any] = {name: float(value)}
                 grade = replace(grade, **override)
-        return _Prepared(t, gyro, accel, fixes.t.copy(), np.ascontiguousarray(fixes.position),
-                         np.ascontiguousarray(sigma), vel_t, np.ascontiguousarray(vel),
-                         np.ascontiguousarray(vel_s), gravity, earth, grade,
-                         zero_velocity, at_rest, notes, gate, self._epoch_interval(t, zv == "stance"),
-                         self._epoch_interval(t, True))
+        return grade
 
     def _epoch_interval(self, t: np.ndarray, stances: bool) -> float:
         o = self.o
