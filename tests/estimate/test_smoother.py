@@ -140,3 +140,24 @@ def test_bad_inputs_are_clear_errors():
         interpolate(rec, fixes, "smoother", no_such_option=1)
     with pytest.raises(NavinterpError, match="unknown imu_grade"):
         interpolate(rec, fixes, "smoother", imu_grade="tactical")
+
+
+@pytest.mark.parametrize("side, marker", [("left_sensor", "L_FCC"), ("right_sensor", "R_FCC")])
+def test_gaitmap_foot_walk_with_start_turn_and_end_fixes(datasets, side, marker):
+    """A real foot-mounted walk (gaitmap, 2 × 20 m out and back, 204.8 Hz, no magnetometer): the
+    heel marker at the start, the turn and the end as fixes; the stances' zero-velocity updates
+    carry the path to within 0.6 m of the marker over the whole walk (measured 0.29 / 0.37 m; the
+    heading comes from the fixes' hypotheses; straight lines miss by 4 m)."""
+    ds = navinterp.read(datasets / "gaitmap-example" / "imu_sample.csv", sensor=side)
+    ref = ds.reference
+    p = ref.metadata["markers"][marker]
+    ok = np.flatnonzero(np.isfinite(p).all(axis=1))
+    far = ok[np.argmax(np.linalg.norm(p[ok, :2] - p[ok[0], :2], axis=1))]
+    idx = np.array([ok[0], far, ok[-1]])
+    fixes = ref.as_fixes(idx, sigma=0.02)
+    fixes.position[:] = p[idx]
+    sol = interpolate(ds.recording, fixes, "smoother")
+    est = np.column_stack([np.interp(ref.t, sol.t, sol.position[:, k]) for k in range(2)])
+    err = np.linalg.norm(est - p[:, :2], axis=1)
+    assert np.nanmax(err) < 0.6, np.nanmax(err)
+    assert any("SHOE" in n for n in sol.notes) and any("most likely of 12" in n for n in sol.notes)
