@@ -161,3 +161,18 @@ def test_gaitmap_foot_walk_with_start_turn_and_end_fixes(datasets, side, marker)
     err = np.linalg.norm(est - p[:, :2], axis=1)
     assert np.nanmax(err) < 0.6, np.nanmax(err)
     assert any("SHOE" in n for n in sol.notes) and any("most likely of 12" in n for n in sol.notes)
+
+
+def test_auto_by_rule_falls_back_when_dead_reckoning_failed():
+    """The 2006 board on a trolley, two fixes at the same spot: the smoother (what the rule picks)
+    dead-reckons hundreds of metres off and its σ says so; auto then takes straight lines, with a
+    warning naming why (1042 m → 20 m measured)."""
+    res, rec, fixes = simulate("trolley", seed=0)
+    sol = interpolate(rec, fixes)
+    assert sol.method == "straight-line"
+    assert any("dead reckoning failed" in n for n in sol.notes)
+    err = np.linalg.norm((sol.position - res.truth.p)[:, :2], axis=1)
+    assert err.max() < 25.0
+    # where the dead reckoning holds (the foot preset's stances) the smoother stays
+    res, rec, fixes = simulate("foot", seed=0)
+    assert interpolate(rec, fixes).method == "smoother"

@@ -296,6 +296,29 @@ def choose(recording: Recording, fixes: Fixes, options: dict | None = None) -> t
     return _rule(recording, fixes, options)
 
 
+# a smoother chosen by rule (too few fixes to cross-validate) is replaced by straight lines when its
+# dead reckoning plainly failed: its forward filter missed the fixes by 10σ (NIS per row > 100), or
+# its own σ grew beyond this many metres and the fixes' span (the 2006 board's strapdown: 560 m)
+FAILED_NIS_PER_ROW = 100.0
+FAILED_SIGMA_M = 100.0
+
+
+def _unless_dead_reckoning_failed(recording, fixes, sol, reason, options):
+    nis = float(sol.metadata.get("nis_per_row", np.nan))
+    sigma = float(np.nanmax(np.hypot(sol.position_sigma[:, 0], sol.position_sigma[:, 1])))
+    xy = fixes.position[np.isfinite(fixes.position[:, :2]).all(axis=1), :2]
+    span = float(np.max(np.linalg.norm(xy[:, None] - xy[None], axis=2))) if len(xy) else 0.0
+    if not (nis > FAILED_NIS_PER_ROW or sigma > max(FAILED_SIGMA_M, span)) or len(xy) < 2:
+        return "smoother", {}, sol, reason
+    why = (f"its forward filter missed the fixes by {np.sqrt(nis):.0f}σ (NIS per row {nis:.0f})"
+           if nis > FAILED_NIS_PER_ROW else f"its σ grew to {sigma:.0f} m between fixes {span:.0f} m apart")
+    line = _fit_variant(recording, fixes, "straight-line", _with_user_options("straight-line", {}, options))
+    line.notes.append(f"warning: the navigation smoother's dead reckoning failed here ({why}): straight lines "
+                      "between the fixes instead; more fixes would let auto cross-validate, and --method smoother "
+                      "gives its path anyway")
+    return "straight-line", {}, line, f"{reason}; but {why}"
+
+
 def _rule(recording: Recording, fixes: Fixes, options: dict) -> tuple[str, dict, str]:
     """Too few fixes to cross-validate: the method whose model fits what the recording has."""
     imu = "gyroscope" in recording and "accelerometer" in recording
@@ -453,6 +476,8 @@ def _interpolate(recording: Recording, fixes: Fixes, method: str, **options) -> 
                                  "navinterp.estimate.method_options.describe(name)")
         name, spec, reason = choose(recording, fixes, options)
         sol = _fit_variant(recording, fixes, name, spec)
+        if name == "smoother" and "cross-validation" not in reason and "withheld" not in reason:
+            name, spec, sol, reason = _unless_dead_reckoning_failed(recording, fixes, sol, reason, options)
         sol.method = name
         sol.notes.insert(0, f"method auto chose {name}: {reason}")
         base = name.split(" (")[0]
