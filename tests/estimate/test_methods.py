@@ -75,7 +75,10 @@ def test_run_refuses_too_few_fixes_naming_them(tmp_path, capsys):
                 str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err
     # the phone walk does not start at rest: start velocity unknown too, so 4 times are needed
-    assert "needs fixes at 4 or more distinct times" in err and "axis x has 2 (0.5 s, 30 s): add 2 more" in err
+    # told before fitting, from the method's requirements
+    assert err.count("\n") == 1
+    assert ("parallel-double needs fixes at 4 or more distinct times on x, y, z (2 given: 0.5 s, 30 s) — 4, not 3, "
+            "as the recording does not start at rest" in err)
 
 
 def test_run_on_a_simulated_board_log_with_origin_and_sensor_errors_over_time(tmp_path, capsys):

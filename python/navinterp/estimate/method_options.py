@@ -4,38 +4,19 @@ the user's options to the cross-validation candidates that take them.
 
 A method's options are the keyword parameters of its registered function (`attitude`, `heading`,
 `speed_values`, …) plus the fields of the options dataclasses it builds from `**options`
-(`OPTION_TYPES`, imported when asked: those modules load scipy)."""
+(each `Method`'s `options_type`, imported when asked: those modules load scipy)."""
 
 from __future__ import annotations
 
-import importlib
 import inspect
 from dataclasses import fields
 
 from ..errors import NavinterpError
 
-# method -> the options dataclasses ("module:Class" in navinterp.estimate) its **options go to
-OPTION_TYPES: dict[str, tuple[str, ...]] = {
-    "parallel-double": ("double_integration:Options",),
-    "free-double": ("double_integration:Options",),
-    "free-strapdown": ("double_integration:Options", "strapdown_fit:StrapdownOptions"),
-    "parallel-heading": ("heading_integration:HeadingOptions",),
-    "free-heading": ("heading_integration:HeadingOptions",),
-    "straight-line": ("baselines:BaselineOptions",),
-    "fit-tracks": ("baselines:BaselineOptions",),
-    "gundog": ("baselines:BaselineOptions",),
-    "smoother": ("navigation_filter:SmootherOptions",),
-}
-
-
-def _option_class(spec: str):
-    module, cls = spec.split(":")
-    return getattr(importlib.import_module(f"{__package__}.{module}"), cls)
-
 
 def accepted_options(method: str) -> dict[str, object] | None:
     """Option name -> default of `method` (a name in METHODS); None when they cannot be told (a
-    registered function taking `**options` without an entry in OPTION_TYPES)."""
+    registered function taking `**options` whose Method states no `option_specs`)."""
     from .methods import METHODS
 
     params = inspect.signature(METHODS[method].fit).parameters
@@ -47,10 +28,10 @@ def accepted_options(method: str) -> dict[str, object] | None:
         elif i >= 2 and p.kind in (inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY):
             out[name] = p.default
     if open_ended:
-        if method not in OPTION_TYPES:
+        if not METHODS[method].option_specs:
             return None
-        for spec in OPTION_TYPES[method]:
-            for f in fields(_option_class(spec)):
+        for cls in METHODS[method].options_type:
+            for f in fields(cls):
                 out.setdefault(f.name, f.default)
     return out
 

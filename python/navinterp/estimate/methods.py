@@ -1,6 +1,19 @@
 """The interpolation methods by name, and `auto`: the best method the data supports, with the
 reason. Each entry states its unknowns and the fixes it needs; the implementations live in their
-own modules (double_integration, heading_integration, baselines)."""
+own modules (double_integration, heading_integration, baselines).
+
+The method contract: each registered `Method` has
+- `options_type`: its typed options dataclasses (`option_specs`, "module:Class" in
+  navinterp.estimate, imported when asked: those modules load scipy); its options are their fields
+  plus the keyword parameters of `fit` (`method_options.accepted_options`, `check_options`);
+- `requirements(recording, fixes, options=None) -> Requirements`: what it needs that the data lacks
+  (`missing`, sentences such as "a gyroscope channel" or "fixes at 3 or more distinct times on x
+  (2 given)") and what it does without (`can_do_without`, "no magnetometer: …"), from the channels
+  and fix counts its fit code checks (`navinterp.estimate.requirements`); `ok` when nothing is
+  missing. `interpolate` with a named method fails with those sentences before fitting; `auto`
+  skips the candidates whose requirements fail and names them in its note; `explain` tabulates
+  them for every method;
+- `fit(recording, fixes, **options) -> Solution`."""
 
 from __future__ import annotations
 
@@ -14,26 +27,71 @@ from threadpoolctl import threadpool_limits
 from ..errors import NavinterpError
 from ..model import Fixes, Recording, gap_note
 from ..solution import Solution
+from . import requirements as req
+from .requirements import Requirements
 
 
 @dataclass(frozen=True)
 class Method:
+    """A registered method: its `--method` name, what it models, its options dataclasses
+    (`option_specs`, "module:Class"), what it needs of the data (`requirements`) and its `fit`."""
+
     name: str
     description: str
     unknowns: str
     minimum_fixes: str
     fit: Callable[..., Solution]
+    option_specs: tuple[str, ...] = ()
+    requirements: Callable[..., Requirements] = req.straight_line
+
+    @property
+    def options_type(self) -> tuple[type, ...]:
+        """The options dataclasses the method's `**options` go to (imports their modules)."""
+        import importlib
+
+        out = []
+        for spec in self.option_specs:
+            module, cls = spec.split(":")
+            out.append(getattr(importlib.import_module(f"{__package__}.{module}"), cls))
+        return tuple(out)
 
 
 METHODS: dict[str, Method] = {}
 
 
-def register(name: str, description: str, unknowns: str, minimum_fixes: str):
+def register(name: str, description: str, unknowns: str, minimum_fixes: str, *, options: tuple[str, ...],
+             requirements: Callable[..., Requirements]):
     def deco(fn: Callable[..., Solution]) -> Callable[..., Solution]:
-        METHODS[name] = Method(name, description, unknowns, minimum_fixes, fn)
+        METHODS[name] = Method(name, description, unknowns, minimum_fixes, fn, options, requirements)
         return fn
 
     return deco
+
+
+def explain(recording: Recording, fixes: Fixes, options: dict | None = None) -> str:
+    """One line per method: whether it can run on these data, what it lacks, what it does without."""
+    lines = []
+    for name, m in METHODS.items():
+        r = m.requirements(recording, fixes, options or {})
+        text = f"{name}: " + ("can run" if r.ok else "needs " + "; ".join(r.missing))
+        if r.can_do_without:
+            text += " (" + "; ".join(r.can_do_without) + ")"
+        lines.append(text)
+    return "\n".join(lines)
+
+
+def check_requirements(name: str, recording: Recording, fixes: Fixes, options: dict) -> None:
+    """An error naming what `name` needs and the data lack, before any fitting: a TooFewFixesError
+    when only fixes are lacking, else a NavinterpError."""
+    r = METHODS[name].requirements(recording, fixes, options)
+    if r.ok:
+        return
+    text = f"{name} needs {'; '.join(r.missing)}"
+    if all(m.startswith(("fixes ", "a fix ")) for m in r.missing):
+        from .double_integration import TooFewFixesError
+
+        raise TooFewFixesError(text)
+    raise NavinterpError(text)
 
 
 def _attitude(recording: Recording, smoothing: bool | str = "auto"):
@@ -66,7 +124,8 @@ def _with_attitude(sol: Solution, est) -> Solution:
 
 @register("parallel-double", "parallel board, double integration: the board keeps its orientation, its axes "
           "are those of the fixes' frame", "per axis: scale, offset, start position (start velocity 0 at rest)",
-          "3 distinct fix times per estimated axis (4 if not starting at rest)")
+          "3 distinct fix times per estimated axis (4 if not starting at rest)",
+          options=("double_integration:Options",), requirements=req.parallel_double)
 def _parallel_double(recording: Recording, fixes: Fixes, **options) -> Solution:
     from .double_integration import DoubleIntegration, Options
 
@@ -75,7 +134,8 @@ def _parallel_double(recording: Recording, fixes: Fixes, **options) -> Solution:
 
 @register("free-double", "free-moving board, double integration: attitude from the gyro-aided filter, specific "
           "force rotated into ENU before gravity is removed", "per body axis: scale, offset; start position and "
-          "velocity", "3 distinct fix times per estimated axis (4 if not starting at rest)")
+          "velocity", "3 distinct fix times per estimated axis (4 if not starting at rest)",
+          options=("double_integration:Options",), requirements=req.free_double)
 def _free_double(recording: Recording, fixes: Fixes, attitude: np.ndarray | None = None,
                  attitude_smoothing: bool | str = "auto", **options) -> Solution:
     from .double_integration import DoubleIntegration, Options
@@ -90,7 +150,8 @@ def _free_double(recording: Recording, fixes: Fixes, attitude: np.ndarray | None
 @register("free-strapdown", "free-moving board, strapdown: the gyro integrated once, its errors (initial attitude, "
           "offset, scale, misalignment) and the magnetometer's hard iron solved from the fixes and the compass "
           "with the accelerometer calibration (Levenberg–Marquardt)", "as free-double, plus initial attitude, gyro "
-          "offset, scale and cross-axis terms (priors), hard iron", "as free-double")
+          "offset, scale and cross-axis terms (priors), hard iron", "as free-double",
+          options=("double_integration:Options", "strapdown_fit:StrapdownOptions"), requirements=req.free_strapdown)
 def _free_strapdown(recording: Recording, fixes: Fixes, **options) -> Solution:
     from ..attitude import orient
     from ..attitude.options import FilterOptions
@@ -111,7 +172,8 @@ def _free_strapdown(recording: Recording, fixes: Fixes, **options) -> Solution:
 @register("parallel-heading", "parallel board, single integration with heading: speed × tilt-compensated compass "
           "heading", "speed (constant, scale of a speed channel, or scale/offset/start of the integrated "
           "along-track accelerometer), heading offset, start position, optional current",
-          "2 fixes with x and y (3 with speed from the accelerometer)")
+          "2 fixes with x and y (3 with speed from the accelerometer)",
+          options=("heading_integration:HeadingOptions",), requirements=req.parallel_heading)
 def _parallel_heading(recording: Recording, fixes: Fixes, heading: np.ndarray | None = None,
                       speed_values: np.ndarray | None = None, **options) -> Solution:
     from .heading_integration import HeadingIntegration, HeadingOptions
@@ -120,7 +182,8 @@ def _parallel_heading(recording: Recording, fixes: Fixes, heading: np.ndarray | 
 
 
 @register("free-heading", "free-moving board, single integration with heading: the travel axis's azimuth from the "
-          "attitude filter", "as parallel-heading", "as parallel-heading")
+          "attitude filter", "as parallel-heading", "as parallel-heading",
+          options=("heading_integration:HeadingOptions",), requirements=req.free_heading)
 def _free_heading(recording: Recording, fixes: Fixes, attitude: np.ndarray | None = None,
                   speed_values: np.ndarray | None = None, attitude_smoothing: bool | str = "auto",
                   **options) -> Solution:
@@ -136,7 +199,8 @@ def _free_heading(recording: Recording, fixes: Fixes, attitude: np.ndarray | Non
 @register("smoother", "navigation filter and smoother: error-state Kalman filter forward, Rauch–Tung–Striebel "
           "smoother backward, aided by the fixes, zero velocity (stances, rests), the non-holonomic constraint of "
           "vehicles and fix velocities; needs no magnetometer", "position, velocity, attitude, accelerometer and gyro "
-          "bias per sample (15 error states); heading by hypotheses; IMU-to-fix clock offset", "1 fix")
+          "bias per sample (15 error states); heading by hypotheses; IMU-to-fix clock offset", "1 fix",
+          options=("navigation_filter:SmootherOptions",), requirements=req.smoother)
 def _smoother(recording: Recording, fixes: Fixes, **options) -> Solution:
     from .navigation_filter import NavigationSmoother, options_from
 
@@ -144,7 +208,8 @@ def _smoother(recording: Recording, fixes: Fixes, **options) -> Solution:
 
 
 @register("straight-line", "baseline: straight lines between the fixes, linear in time", "none",
-          "2 fixes")
+          "2 fixes",
+          options=("baselines:BaselineOptions",), requirements=req.straight_line)
 def _straight_line(recording: Recording, fixes: Fixes, **options) -> Solution:
     from .baselines import BaselineOptions, StraightLine
 
@@ -152,7 +217,8 @@ def _straight_line(recording: Recording, fixes: Fixes, **options) -> Solution:
 
 
 @register("fit-tracks", "baseline: dead reckoning with the misfit spread linearly in time between fixes "
-          "(tagtools fit_tracks)", "none (speed given or assumed)", "2 fixes with x and y")
+          "(tagtools fit_tracks)", "none (speed given or assumed)", "2 fixes with x and y",
+          options=("baselines:BaselineOptions",), requirements=req.fit_tracks)
 def _fit_tracks(recording: Recording, fixes: Fixes, heading: np.ndarray | None = None, **options) -> Solution:
     from .baselines import BaselineOptions, DeadReckoningLinear
 
@@ -160,7 +226,8 @@ def _fit_tracks(recording: Recording, fixes: Fixes, heading: np.ndarray | None =
 
 
 @register("gundog", "baseline: dead reckoning rotated and scaled per segment onto the fixes (Gundog.Tracks)",
-          "per segment: rotation and scale", "2 fixes with x and y")
+          "per segment: rotation and scale", "2 fixes with x and y",
+          options=("baselines:BaselineOptions",), requirements=req.gundog)
 def _gundog(recording: Recording, fixes: Fixes, heading: np.ndarray | None = None,
             speed_values: np.ndarray | None = None, **options) -> Solution:
     from .baselines import BaselineOptions, RotateScale
@@ -466,6 +533,7 @@ def _interpolate(recording: Recording, fixes: Fixes, method: str, **options) -> 
     if method not in METHODS:
         raise NavinterpError(f"unknown method {method!r}; methods are auto, {', '.join(METHODS)}")
     check_options(method, options)
+    check_requirements(method, recording, fixes, options)
     try:
         sol = METHODS[method].fit(recording, fixes, **options)
     except TypeError as e:  # a method whose options cannot be told beforehand
