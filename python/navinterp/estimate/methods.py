@@ -306,6 +306,17 @@ MAX_CV_FIXES = {"free-strapdown": 400}
 GAP_S = 10.0
 
 
+def _unfit(recording: Recording, fixes: Fixes, cands: dict[str, dict]) -> dict[str, str]:
+    """The candidates whose method's requirements fail on these data: name -> what is missing."""
+    out = {}
+    for name, spec in cands.items():
+        flat = {k: v for k, v in spec.items() if k != "options"} | spec.get("options", {})
+        r = METHODS[name.split(" (")[0]].requirements(recording, fixes, flat)
+        if not r.ok:
+            out[name] = "; ".join(r.missing)
+    return out
+
+
 def _withheld_sets(fixes: Fixes, folds: np.ndarray) -> list[np.ndarray]:
     """The fixes each fold withholds: the fold's fix alone, or — where the fixes are dense (≥ 20,
     median spacing ≤ 1 s) — every fix within GAP_S / 2 of it (never the first or last)."""
@@ -336,6 +347,10 @@ def choose(recording: Recording, fixes: Fixes, options: dict | None = None) -> t
                           f"half a minute or more; run it with --method {n})" for n in costly)
         skipped += "".join(f"; {n} sat out ({len(fixes)} fixes: a fit would take a minute or more; run it with "
                            f"--method {n})" for n in many)
+        unfit = _unfit(recording, fixes, cands)
+        for name in unfit:
+            del cands[name]
+        skipped += "".join(f"; {n} skipped (needs {m})" for n, m in unfit.items())
         withheld = _withheld_sets(fixes, folds)
         scores = {}
         for name, spec in cands.items():
@@ -345,7 +360,8 @@ def choose(recording: Recording, fixes: Fixes, options: dict | None = None) -> t
                 keep[gone] = False
                 try:
                     sol = _fit_variant(recording, fixes.select(keep), name, spec)
-                except NavinterpError:
+                except NavinterpError as e:  # the fixes left in a fold, or their geometry
+                    skipped += f"; {name} failed with a fix withheld ({' '.join(str(e).split())})"
                     errs = []
                     break
                 miss = np.linalg.norm(sol.position_at(fixes.t[gone])[:, :2] - fixes.position[gone, :2], axis=1)

@@ -35,7 +35,7 @@ class Requirements:
 
 
 def _channels(recording: Recording, names: tuple[str, ...], why: str = "") -> list[str]:
-    return [f"a {n} channel{why}" for n in names if n not in recording]
+    return [f"{'an' if n[0] in 'aeiou' else 'a'} {n} channel{why}" for n in names if n not in recording]
 
 
 def _at(times: np.ndarray) -> str:
@@ -96,10 +96,12 @@ _NO_MAG_ATTITUDE = "no magnetometer: the attitude filter on the gyroscope and ac
 
 
 def parallel_double(recording: Recording, fixes: Fixes, options: dict | None = None) -> Requirements:
+    """parallel-double: an accelerometer; fixes per axis at 3 distinct times (4 not starting at rest)."""
     return Requirements(tuple(_double(recording, fixes, options or {}, ("accelerometer",))))
 
 
 def free_double(recording: Recording, fixes: Fixes, options: dict | None = None) -> Requirements:
+    """free-double: as parallel-double, plus the gyroscope for the attitude (unless `attitude` is given)."""
     options = options or {}
     if options.get("attitude") is not None:
         return Requirements(tuple(_double(recording, fixes, options, ("accelerometer",))))
@@ -109,6 +111,7 @@ def free_double(recording: Recording, fixes: Fixes, options: dict | None = None)
 
 
 def free_strapdown(recording: Recording, fixes: Fixes, options: dict | None = None) -> Requirements:
+    """free-strapdown: as free-double; the magnetometer when `compass=True`."""
     options = options or {}
     missing = _double(recording, fixes, options, ("accelerometer", "gyroscope"))
     without: tuple[str, ...] = ()
@@ -142,6 +145,7 @@ def _heading_speed(recording: Recording, options: dict) -> list[str]:
 
 
 def parallel_heading(recording: Recording, fixes: Fixes, options: dict | None = None) -> Requirements:
+    """parallel-heading: a heading (compass or gyro, with the accelerometer), a speed, fixes with x and y."""
     options = options or {}
     missing: list[str] = []
     without: tuple[str, ...] = ()
@@ -159,6 +163,7 @@ def parallel_heading(recording: Recording, fixes: Fixes, options: dict | None = 
 
 
 def free_heading(recording: Recording, fixes: Fixes, options: dict | None = None) -> Requirements:
+    """free-heading: the attitude's channels (unless `attitude` or `heading` is given), a speed, fixes."""
     options = options or {}
     missing: list[str] = []
     without: tuple[str, ...] = ()
@@ -172,6 +177,7 @@ def free_heading(recording: Recording, fixes: Fixes, options: dict | None = None
 
 
 def smoother(recording: Recording, fixes: Fixes, options: dict | None = None) -> Requirements:
+    """smoother: a gyroscope, an accelerometer and 1 fix with a position."""
     options = options or {}
     missing = _channels(recording, ("gyroscope", "accelerometer"))
     if not np.isfinite(fixes.position).any(axis=1).any():
@@ -186,6 +192,7 @@ def smoother(recording: Recording, fixes: Fixes, options: dict | None = None) ->
 
 
 def straight_line(recording: Recording, fixes: Fixes, options: dict | None = None) -> Requirements:
+    """straight-line: a fix time per axis it estimates; no channel."""
     return Requirements(tuple(_distinct_per_axis(fixes, 1)),
                         ("no sensor channel: straight lines between the fixes, linear in time",))
 
@@ -212,8 +219,10 @@ def _dead_reckoning(recording: Recording, fixes: Fixes, options: dict, relative_
 
 
 def fit_tracks(recording: Recording, fixes: Fixes, options: dict | None = None) -> Requirements:
+    """fit-tracks: a compass heading (or a given one), a speed, fixes with x and y at 2 times."""
     return _dead_reckoning(recording, fixes, options or {}, relative_heading=False)
 
 
 def gundog(recording: Recording, fixes: Fixes, options: dict | None = None) -> Requirements:
+    """gundog: a compass or gyro heading (or a given one), a speed, fixes with x and y at 2 times."""
     return _dead_reckoning(recording, fixes, options or {}, relative_heading=True)
