@@ -105,8 +105,7 @@ def test_a_named_method_fails_with_its_requirements_before_fitting():
     rec = _recording("accelerometer", "magnetometer")
     with pytest.raises(navinterp.NavinterpError, match=r"^free-double needs a gyroscope channel$"):
         interpolate(rec, _fixes(5), "free-double")
-    assert Options  # the double-integration options are those of parallel-double's options_type
-    assert Options in METHODS["parallel-double"].options_type
+    assert METHODS["parallel-double"].options_type == (Options,)
 
 
 def test_run_free_strapdown_on_two_fixes_fails_with_the_sentence(tmp_path, capsys):

@@ -42,7 +42,7 @@ class Method:
     minimum_fixes: str
     fit: Callable[..., Solution]
     option_specs: tuple[str, ...] = ()
-    requirements: Callable[..., Requirements] = req.straight_line
+    requirements: Callable[..., Requirements] = req.unstated
 
     @property
     def options_type(self) -> tuple[type, ...]:

@@ -34,6 +34,11 @@ class Requirements:
         return not self.missing
 
 
+def unstated(recording: Recording, fixes: Fixes, options: dict | None = None) -> Requirements:
+    """A method that states no requirements: nothing known to be missing (its fit tells)."""
+    return Requirements()
+
+
 def _channels(recording: Recording, names: tuple[str, ...], why: str = "") -> list[str]:
     return [f"{'an' if n[0] in 'aeiou' else 'a'} {n} channel{why}" for n in names if n not in recording]
 
