@@ -100,6 +100,28 @@ def test_recording_not_utf8(tmp_path, capsys):
     assert_one_line_error(code, err, str(p), "UTF-8")
 
 
+@pytest.mark.parametrize("folder, name, fmt", [
+    ("rtklib-gnss-imu/drive_0708", "gnss_1934_sf.pos", None),
+    ("ms-indoor-2.0", "site1_F1_5dd9efa7c5b77e0006b17367.txt", "ms-indoor"),
+    ("furseal-trackreconstruction", "rawdata.csv", "furseal"),
+])
+def test_dataset_readers_refuse_non_utf8(tmp_path, capsys, datasets, folder, name, fmt):
+    """A non-UTF-8 byte in the RTKLIB, ms-indoor or fur-seal files is named, not replaced by U+FFFD
+    and read on (those readers decoded with errors="replace")."""
+    src = (datasets / folder / name).read_bytes()
+    lines = src.split(b"\n")
+    lines[min(30, len(lines) - 2)] += b" caf\xe9"  # a Latin-1 byte late in the file
+    p = tmp_path / name
+    p.write_bytes(b"\n".join(lines))
+    if name.endswith(".pos"):
+        with pytest.raises(navinterp.NavinterpError, match="UTF-8"):
+            navinterp.read_fixes(p)
+        return
+    args = ["info", p] + (["--format", fmt] if fmt else [])
+    code, _, err = cli(args, capsys)
+    assert_one_line_error(code, err, str(p), "UTF-8")
+
+
 def test_board_toml_not_utf8(tmp_path, capsys, board_log):
     log, rate = board_log
     toml = tmp_path / "board.toml"

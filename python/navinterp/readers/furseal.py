@@ -17,6 +17,7 @@ unknown: NaN); the others are counted, before and after, in metadata and notes.
 from __future__ import annotations
 
 import calendar
+import io
 import math
 import time
 from pathlib import Path
@@ -27,6 +28,7 @@ import numpy as np
 from ..errors import BadLine, FormatError, MalformedLinesError
 from ..model import Channel, Dataset, Fixes, LocalFrame, Recording
 from . import check_on_bad_line, head_text, register
+from .text import read_text
 
 HEADER = "Date,Time,Depth,MagSurge,MagSway,MagHeave,AccSurge,AccSway,AccHeave"
 RATE_HZ = 16
@@ -65,7 +67,7 @@ def read_furseal_raw(path: Path, on_bad_line: str) -> tuple[np.ndarray, np.ndarr
     names = HEADER.split(",")
     bad: list[BadLine] = []
     secs, vals, lines = [], [], []
-    with open(path, encoding="utf-8", errors="replace") as f:
+    with io.StringIO(read_text(path, "TrackReconstruction rawdata")) as f:
         head = f.readline().strip().lstrip("\ufeff")
         if head != HEADER:
             raise FormatError(path, f"header {head[:80]!r} is not {HEADER!r}", 1)
@@ -144,7 +146,7 @@ def read_gps(path: Path, on_bad_line: str) -> tuple[np.ndarray, np.ndarray, np.n
     """(unix s, lat, lon (°), line numbers), and bad lines, of gpsdata02.csv."""
     bad: list[BadLine] = []
     rows: list[tuple[float, float, float, int]] = []
-    with open(path, encoding="utf-8", errors="replace") as f:
+    with io.StringIO(read_text(path, "TrackReconstruction GPS data")) as f:
         head = f.readline().strip().lstrip("\ufeff")
         if head.replace('"', "") != "DateTime,Latitude,Longitude":
             raise FormatError(path, f"header {head[:80]!r} is not 'DateTime,Latitude,Longitude'", 1)

@@ -12,6 +12,7 @@ BEACON, ...) are counted per type in metadata, not read.
 
 from __future__ import annotations
 
+import io
 import math
 from pathlib import Path
 
@@ -20,6 +21,7 @@ import numpy as np
 from ..errors import BadLine, FormatError, MalformedLinesError
 from ..model import Channel, Dataset, Fixes, Recording
 from . import check_on_bad_line, head_text, register
+from .text import read_text
 
 # type -> (channel name, number of values used, unit, axes)
 _SENSORS = {
@@ -71,7 +73,7 @@ def read_ms_indoor(path: str | Path, *, on_bad_line: str = "strict") -> Dataset:
     data: dict[str, tuple[list, list, list]] = {k: ([], [], []) for k in [*_SENSORS, _WAYPOINT]}
     want = {k: v[1] for k, v in _SENSORS.items()} | {_WAYPOINT: 2}
     other: dict[str, int] = {}
-    with open(path, encoding="utf-8", errors="replace") as f:
+    with io.StringIO(read_text(path, "ms-indoor log")) as f:
         for line, text in enumerate(f, start=1):
             text = text.rstrip("\r\n")
             if text.startswith("#"):

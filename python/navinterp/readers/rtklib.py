@@ -22,6 +22,7 @@ values is a malformed line.
 from __future__ import annotations
 
 import calendar
+import io
 import math
 import re
 import struct
@@ -33,6 +34,7 @@ from ..errors import BadLine, FormatError, MalformedLinesError
 from ..model import Channel, Dataset, Fixes, LocalFrame, Recording
 from ..units import to_si
 from . import check_on_bad_line, head_text, register
+from .text import read_text
 
 _FIELDS = ("acc_x", "acc_y", "acc_z", "gyr_x", "gyr_y", "gyr_z", "counter")
 _NUM = re.compile(r"^\s*-?\d+(\.\d*)?\s*$")
@@ -356,7 +358,7 @@ def read_rtklib_pos(path: str | Path, origin: LocalFrame | None = None, *, epoch
     names: list[str] | None = None
     bad: list[BadLine] = []
     rows, tsec, tfrac, numbers = [], [], [], []
-    with open(path, encoding="utf-8", errors="replace") as f:
+    with io.StringIO(read_text(path, "RTKLIB solution")) as f:
         for line, text in enumerate(f, start=1):
             s = text.strip()
             if s.startswith("%"):
