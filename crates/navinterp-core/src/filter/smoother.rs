@@ -612,6 +612,21 @@ mod tests {
         Case { t, gyro, accel, truth }
     }
 
+    /// The case's samples with these position fixes and no other aiding.
+    fn case_inputs<'a>(c: &'a Case, positions: &'a [PositionFix]) -> Inputs<'a> {
+        Inputs {
+            t: &c.t,
+            gyro: &c.gyro,
+            accel: &c.accel,
+            positions,
+            velocities: &[],
+            zero_velocity: None,
+            at_rest: None,
+            nonholonomic: None,
+            magnetometer: None,
+        }
+    }
+
     fn settings(smooth: bool) -> Settings {
         Settings {
             mechanization: Mechanization::default(),
@@ -672,17 +687,7 @@ mod tests {
                 }
             })
             .collect();
-        let inputs = Inputs {
-            t: &c.t,
-            gyro: &c.gyro,
-            accel: &c.accel,
-            positions: &positions,
-            velocities: &[],
-            zero_velocity: None,
-            at_rest: None,
-            nonholonomic: None,
-            magnetometer: None,
-        };
+        let inputs = case_inputs(&c, &positions);
         let out = run(&inputs, &Initial { state: guess, sigma }, &settings(true)).unwrap();
 
         // batch: positions at the fixes as a function of the initial error x
@@ -795,17 +800,7 @@ mod tests {
             PositionFix { t: -1.0, position: [0.0; 3], sigma: [1.0; 3] },
             PositionFix { t: 5.0, position: [0.0; 3], sigma: [1.0; 3] },
         ];
-        let inputs = Inputs {
-            t: &c.t,
-            gyro: &c.gyro,
-            accel: &c.accel,
-            positions: &positions,
-            velocities: &[],
-            zero_velocity: None,
-            at_rest: None,
-            nonholonomic: None,
-            magnetometer: None,
-        };
+        let inputs = case_inputs(&c, &positions);
         let init = Initial { state: c.truth[0], sigma: [1.0; N] };
         let out = run(&inputs, &init, &settings(true)).unwrap();
         assert_eq!(out.fixes[0].sample, None);
@@ -818,17 +813,7 @@ mod tests {
         let c = case(NominalState::new(Quaternion::IDENTITY, [0.0; 3], [0.0; 3], [0.0; 3], [0.0; 3]));
         let mut accel = c.accel.clone();
         accel[700][1] = f64::NAN;
-        let inputs = Inputs {
-            t: &c.t,
-            gyro: &c.gyro,
-            accel: &accel,
-            positions: &[],
-            velocities: &[],
-            zero_velocity: None,
-            at_rest: None,
-            nonholonomic: None,
-            magnetometer: None,
-        };
+        let inputs = Inputs { accel: &accel, ..case_inputs(&c, &[]) };
         let init = Initial { state: c.truth[0], sigma: [1.0; N] };
         let err = run(&inputs, &init, &settings(true)).unwrap_err();
         assert_eq!(err.to_string(), "accel is not finite at sample 700");
