@@ -104,8 +104,10 @@ def segments(imu_t: np.ndarray, kt: np.ndarray):
     return interval[keep], sample[keep], dt[keep]
 
 
-def gtsam_fit(rec, fixes, offset: float, q_heading, s: PeerSettings) -> dict:
-    """Fixes at IMU time t − offset; returns the key times and positions and the optimiser's seconds."""
+def steps(rec, fixes, offset: float, s: PeerSettings):
+    """What both peers step through: the IMU samples, the fixes inside the recording at IMU time
+    t − offset with their σ (floored), the key times, each IMU piece between keys and where each
+    key's pieces begin."""
     acc = rec.channels["accelerometer"].data
     gyr = rec.channels["gyroscope"].data
     ft = fixes.t - offset
@@ -115,6 +117,12 @@ def gtsam_fit(rec, fixes, offset: float, q_heading, s: PeerSettings) -> dict:
     kt, fix_key = key_times(ft, s.key_step)
     interval, sample, dt = segments(rec.t, kt)
     bounds = np.searchsorted(interval, np.arange(len(kt)))
+    return acc, gyr, ft, fp, fsig, kt, fix_key, sample, dt, bounds
+
+
+def gtsam_fit(rec, fixes, offset: float, q_heading, s: PeerSettings) -> dict:
+    """Fixes at IMU time t − offset; returns the key times and positions and the optimiser's seconds."""
+    acc, gyr, ft, fp, fsig, kt, fix_key, sample, dt, bounds = steps(rec, fixes, offset, s)
 
     p = gtsam.PreintegrationCombinedParams.MakeSharedU(GRAVITY)
     eye = np.eye(3)
@@ -253,15 +261,7 @@ def filterpy_fit(rec, fixes, offset: float, q_heading, s: PeerSettings) -> dict:
     (filterpy's `rts_smoother` assumes a state that is never reset)."""
     from filterpy.kalman import KalmanFilter
 
-    acc = rec.channels["accelerometer"].data
-    gyr = rec.channels["gyroscope"].data
-    ft = fixes.t - offset
-    inside = (ft >= rec.t[0]) & (ft <= rec.t[-1])
-    ft, fp = ft[inside], fixes.position[inside]
-    fsig = np.maximum(fixes.sigma[inside], s.fix_sigma_floor)
-    kt, fix_key = key_times(ft, s.key_step)
-    interval, sample, dt = segments(rec.t, kt)
-    bounds = np.searchsorted(interval, np.arange(len(kt)))
+    acc, gyr, ft, fp, fsig, kt, fix_key, sample, dt, bounds = steps(rec, fixes, offset, s)
     gps = np.full(len(kt), -1)
     gps[fix_key] = np.arange(len(ft))
 
