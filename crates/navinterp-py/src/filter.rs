@@ -20,6 +20,25 @@ fn triples<'a>(a: &'a PyReadonlyArray2<'_, f64>, what: &str) -> PyResult<&'a [[f
     Ok(flat.as_chunks::<3>().0)
 }
 
+/// Times (M, s), values and σ (M × 3 each): the rows of one kind of fix.
+type TimedRows<'a> = (Vec<f64>, &'a [[f64; 3]], &'a [[f64; 3]]);
+
+/// One kind of fix from its three arrays, named `names` (times, values, σ) in errors.
+fn timed_triples<'a>(
+    t: &PyReadonlyArray1<'_, f64>,
+    values: &'a PyReadonlyArray2<'_, f64>,
+    sigma: &'a PyReadonlyArray2<'_, f64>,
+    names: [&str; 3],
+) -> PyResult<TimedRows<'a>> {
+    let times = t.as_array().to_vec();
+    let (v, s) = (triples(values, names[1])?, triples(sigma, names[2])?);
+    if v.len() != times.len() || s.len() != times.len() {
+        let [a, b, c] = names;
+        return Err(PyValueError::new_err(format!("{a}, {b} and {c} must have the same length")));
+    }
+    Ok((times, v, s))
+}
+
 fn mask<'a>(a: &'a Option<PyReadonlyArray1<'_, bool>>, what: &str) -> PyResult<Option<&'a [bool]>> {
     a.as_ref()
         .map(|m| m.as_slice().map_err(|_| PyValueError::new_err(format!("{what} must be a C-contiguous array"))))
@@ -118,18 +137,11 @@ pub fn navigation_filter<'py>(
     let ts = t.as_slice().map_err(|_| PyValueError::new_err("t must be a C-contiguous array"))?;
     let gyro = triples(&gyro, "gyro")?;
     let accel = triples(&accel, "accel")?;
-    let fix_times = fix_t.as_array();
-    let (fp, fs) = (triples(&fix_position, "fix_position")?, triples(&fix_sigma, "fix_sigma")?);
-    if fp.len() != fix_times.len() || fs.len() != fix_times.len() {
-        return Err(PyValueError::new_err("fix_t, fix_position and fix_sigma must have the same length"));
-    }
+    let (fix_times, fp, fs) = timed_triples(&fix_t, &fix_position, &fix_sigma, ["fix_t", "fix_position", "fix_sigma"])?;
     let positions: Vec<PositionFix> =
         (0..fp.len()).map(|i| PositionFix { t: fix_times[i], position: fp[i], sigma: fs[i] }).collect();
-    let vel_times = velocity_t.as_array();
-    let (vp, vs) = (triples(&velocity, "velocity")?, triples(&velocity_sigma, "velocity_sigma")?);
-    if vp.len() != vel_times.len() || vs.len() != vel_times.len() {
-        return Err(PyValueError::new_err("velocity_t, velocity and velocity_sigma must have the same length"));
-    }
+    let (vel_times, vp, vs) =
+        timed_triples(&velocity_t, &velocity, &velocity_sigma, ["velocity_t", "velocity", "velocity_sigma"])?;
     let velocities: Vec<VelocityFix> =
         (0..vp.len()).map(|i| VelocityFix { t: vel_times[i], velocity: vp[i], sigma: vs[i] }).collect();
     let axes = match &vehicle_axes {
