@@ -490,7 +490,7 @@ def test_no_traceback_in_a_subprocess(tmp_path, args):
 
 # ------------------------------------------------------------------ Ctrl-C at random moments
 
-SIGINT_TRIES = int(os.environ.get("NAVINTERP_SIGINT_TRIES", "30"))
+SIGINT_TRIES = int(os.environ.get("NAVINTERP_SIGINT_TRIES", "50"))
 
 
 def test_sigint_never_leaves_a_set_that_report_accepts(tmp_path, capsys):
@@ -532,7 +532,8 @@ def test_sigint_never_leaves_a_set_that_report_accepts(tmp_path, capsys):
 
 
 def test_a_three_hour_gap_is_reported(tmp_path, capsys):
-    """A 3-hour gap in a recording: `info` lists it, the reader notes it, and the estimators warn."""
+    """A 3-hour gap in a recording: `info` lists it, the reader notes it, and the estimators solve the
+    pieces on either side apart (tests/estimate/test_gaps.py measures what that is worth)."""
     rows = [f"{i / 100 + (10800 if i >= 100 else 0)!r},0,0,9.81,0,0,0" for i in range(200)]
     p = tmp_path / "gap.csv"
     p.write_text(IMU_HEADER + "\n".join(rows) + "\n")
@@ -547,9 +548,9 @@ def test_a_three_hour_gap_is_reported(tmp_path, capsys):
     for method in ("straight-line", "free-double"):
         code, out, err = cli(["run", p, "--fixes", fx, "--method", method, "-o", tmp_path / method], capsys)
         assert code == 0, err
-        assert "warning: 1 gap in the recording" in out, out
+        assert "the recording has 1 gap of at least 1 s" in out and "solved in 2 pieces" in out, out
     sol = interpolate(ds.recording, navinterp.read_fixes(fx), "straight-line")
-    assert any(n.startswith("warning: 1 gap") for n in sol.notes)
+    assert [p["samples"] for p in sol.metadata["pieces"]] == [100, 100]
 
 
 def test_no_gap_note_on_a_regular_recording():

@@ -148,3 +148,24 @@ def test_auto_leaves_a_costly_candidate_out_of_long_cross_validations(walk, monk
     assert "free-strapdown sat out (3000 samples × " in reason and "--method free-strapdown" in reason
     assert "free-strapdown " not in reason.split("median horizontal error: ")[1].split(";")[0]
     assert sol.method != "free-strapdown"
+
+
+def test_auto_by_rule_never_picks_a_method_that_cannot_run():
+    """A board that does not turn, with fixes at two times: the rule's model is parallel-double,
+    which needs 3; auto says so and takes the next method that runs (issue 13: `_rule` now checks
+    the requirements)."""
+    from navinterp import interpolate
+    from navinterp.model import Channel, Fixes, Recording
+
+    n = 300
+    t = np.arange(n) / 100.0
+    rng = np.random.default_rng(3)
+    accel = np.column_stack([0.2 * np.sin(t), np.zeros(n), np.full(n, 9.81)]) + 0.01 * rng.standard_normal((n, 3))
+    gyro = 0.001 * rng.standard_normal((n, 3))
+    rec = Recording(t, {"accelerometer": Channel("accelerometer", accel, "m/s^2", ("x", "y", "z")),
+                        "gyroscope": Channel("gyroscope", gyro, "rad/s", ("x", "y", "z"))})
+    fixes = Fixes(np.array([0.0, 2.99]), np.array([[0.0, 0.0, 0.0], [0.4, 0.0, 0.0]]), np.full((2, 3), 0.05))
+    sol = interpolate(rec, fixes)
+    assert sol.method in ("smoother", "straight-line")
+    assert "but parallel-double needs fixes at 3 or more distinct times" in sol.notes[0], sol.notes[0]
+    assert np.isfinite(sol.position[:, :2]).all()

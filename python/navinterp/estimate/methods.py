@@ -403,7 +403,25 @@ def _unless_dead_reckoning_failed(recording, fixes, sol, reason, options):
 
 
 def _rule(recording: Recording, fixes: Fixes, options: dict) -> tuple[str, dict, str]:
-    """Too few fixes to cross-validate: the method whose model fits what the recording has."""
+    """Too few fixes to cross-validate: the method whose model fits what the recording has; where its
+    requirements fail on these data (e.g. parallel-double with fixes at 2 times), the first of the
+    smoother and straight lines that can run, with the reason saying so."""
+    name, spec, reason = _rule_by_model(recording, fixes, options)
+    lacking = METHODS[name].requirements(recording, fixes, options)
+    if lacking.ok:
+        return name, spec, reason
+    for fallback in RULE_FALLBACKS:
+        if fallback != name and METHODS[fallback].requirements(recording, fixes, options).ok:
+            return (fallback, _with_user_options(fallback, {}, options),
+                    f"{reason}; but {name} needs {'; '.join(lacking.missing)}, so {fallback}")
+    return name, spec, reason  # nothing runs: the named method's own error says what is missing
+
+
+# the rule's fallbacks, in order, where the model's method cannot run on the fixes given
+RULE_FALLBACKS = ("smoother", "straight-line")
+
+
+def _rule_by_model(recording: Recording, fixes: Fixes, options: dict) -> tuple[str, dict, str]:
     imu = "gyroscope" in recording and "accelerometer" in recording
     if not _turning(recording):
         why = ("no gyroscope" if "gyroscope" not in recording
@@ -454,7 +472,9 @@ def interpolate(recording: Recording, fixes: Fixes, method: str = "auto", *, his
     with threadpool_limits(limits=1, user_api="blas"):
         try:
             try:
-                sol = _interpolate(recording, used, method, **options)
+                sol = _in_pieces(recording, used, method, options)
+                if sol is None:
+                    sol = _interpolate(recording, used, method, **options)
             except np.linalg.LinAlgError as e:  # degenerate inputs the checks above let through
                 raise NavinterpError(f"{method}: the least-squares problem broke down numerically ({e}); the "
                                      "recording or the fixes are degenerate for this method") from None
@@ -464,12 +484,32 @@ def interpolate(recording: Recording, fixes: Fixes, method: str = "auto", *, his
             raise
         sol.notes[1 if method == "auto" else 0:0] = edge_notes
         gaps = gap_note(recording.t)
-        if gaps is not None:
+        if gaps is not None and "pieces" not in sol.metadata:
             sol.notes.append(f"warning: {gaps}; the path across a gap is the model's extrapolation, not measured")
         sol.metadata["fix_edges"] = edges
-        if history and sol.method in DOUBLE_INTEGRATION:
+        if history and sol.method in DOUBLE_INTEGRATION and "pieces" not in sol.metadata:
             _parameter_history(sol, recording, used, options)
     return sol
+
+
+def _in_pieces(recording: Recording, fixes: Fixes, method: str, options: dict) -> Solution | None:
+    """The solution solved piece by piece between the recording's gaps (`navinterp.estimate.gaps`),
+    or None when it has none to split at."""
+    from .edges import fixes_inside
+    from .gaps import solve_in_pieces
+    from .method_options import check_options
+
+    if method != "auto":
+        if method not in METHODS:
+            return None  # _interpolate names the methods there are
+        check_options(method, options)
+
+    def lacks(name: str, piece: Recording, used: Fixes, opts: dict) -> str | None:
+        r = METHODS[name].requirements(piece, used, opts)
+        return None if r.ok else "needs " + "; ".join(r.missing)
+
+    return solve_in_pieces(recording, fixes, method, options, solve=lambda r, f, m, o: _interpolate(r, f, m, **o),
+                           fixes_inside=fixes_inside, meets=lacks)
 
 
 def _parameter_history(sol: Solution, recording: Recording, fixes: Fixes, options: dict) -> None:
