@@ -169,3 +169,30 @@ def test_auto_by_rule_never_picks_a_method_that_cannot_run():
     assert sol.method in ("smoother", "straight-line")
     assert "but parallel-double needs fixes at 3 or more distinct times" in sol.notes[0], sol.notes[0]
     assert np.isfinite(sol.position[:, :2]).all()
+
+
+def test_typed_options_reach_the_method_as_keywords_do(tmp_path):
+    """`options=` takes a method's options dataclass (issue 13): the same solution as the keywords;
+    a dataclass of another method is an error naming the method and its options; two values for one
+    field are an error."""
+    from navinterp import NavinterpError, interpolate
+    from navinterp.estimate.double_integration import Options
+    from navinterp.estimate.methods import METHODS
+    from navinterp.estimate.navigation_filter import SmootherOptions
+    from navinterp.sim import presets
+
+    presets.write(presets.run(presets.scenario("thesis-walk-mems"), seed=2), tmp_path)
+    rec = navinterp.read(tmp_path / "imu.csv").recording
+    fixes = navinterp.read_fixes(tmp_path / "fixes.csv")
+    typed = interpolate(rec, fixes, "smoother", options=SmootherOptions(imu_grade="industrial"))
+    keywords = interpolate(rec, fixes, "smoother", imu_grade="industrial")
+    default = METHODS["smoother"].solve(rec, fixes)
+    np.testing.assert_array_equal(typed.position, keywords.position)
+    assert np.abs(typed.position - default.position).max() > 1e-4  # the grade changed the solution
+    assert METHODS["smoother"].options_type == (SmootherOptions,)
+    with pytest.raises(NavinterpError, match=r"smoother takes no option .*its options are"):
+        interpolate(rec, fixes, "smoother", options=Options())
+    with pytest.raises(NavinterpError, match="'imu_grade' given twice"):
+        interpolate(rec, fixes, "smoother", options=[SmootherOptions(), {"imu_grade": "thesis"}])
+    with pytest.raises(NavinterpError, match="options must be a dict"):
+        interpolate(rec, fixes, "smoother", options=3)

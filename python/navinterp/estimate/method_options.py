@@ -9,7 +9,8 @@ A method's options are the keyword parameters of its registered function (`attit
 from __future__ import annotations
 
 import inspect
-from dataclasses import fields
+from collections.abc import Mapping
+from dataclasses import fields, is_dataclass
 
 from ..errors import NavinterpError
 
@@ -59,3 +60,26 @@ def options_for(method: str, options: dict) -> dict:
     """The part of `options` that `method` takes (all of them when that cannot be told)."""
     opts = accepted_options(method)
     return dict(options) if opts is None else {k: v for k, v in options.items() if k in opts}
+
+
+def as_option_dict(options: object) -> dict:
+    """`options` as the keyword options `interpolate` takes: None → {}; a mapping → a copy; an
+    options dataclass instance (e.g. `SmootherOptions(imu_grade="industrial")`, a method's
+    `options_type`) → its fields; a list or tuple of them → their fields together (a field given
+    twice with different values is an error)."""
+    if options is None:
+        return {}
+    if isinstance(options, Mapping):
+        return dict(options)
+    if is_dataclass(options) and not isinstance(options, type):
+        return {f.name: getattr(options, f.name) for f in fields(options)}
+    if isinstance(options, list | tuple):
+        out: dict = {}
+        for part in options:
+            for k, v in as_option_dict(part).items():
+                if k in out and out[k] is not v and out[k] != v:
+                    raise NavinterpError(f"option {k!r} given twice with different values ({out[k]!r}, {v!r})")
+                out[k] = v
+        return out
+    raise NavinterpError(f"options must be a dict, an options dataclass (a method's options_type) or a list of "
+                         f"them, got {type(options).__name__}")

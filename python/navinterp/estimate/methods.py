@@ -13,7 +13,9 @@ The method contract: each registered `Method` has
   missing. `interpolate` with a named method fails with those sentences before fitting; `auto`
   skips the candidates whose requirements fail and names them in its note; `explain` tabulates
   them for every method;
-- `fit(recording, fixes, **options) -> Solution`."""
+- `fit(recording, fixes, **options) -> Solution` (the bare fit), and `solve(recording, fixes,
+  options)` with `options` an instance of its options dataclasses (or a dict, or a list of them),
+  checked against the method's options and requirements first, as `interpolate` does."""
 
 from __future__ import annotations
 
@@ -54,6 +56,11 @@ class Method:
             module, cls = spec.split(":")
             out.append(getattr(importlib.import_module(f"{__package__}.{module}"), cls))
         return tuple(out)
+
+    def solve(self, recording: Recording, fixes: Fixes, options: object = None) -> Solution:
+        """This method's path through `fixes` (`interpolate(recording, fixes, self.name, options=options)`):
+        `options` an instance of one of `options_type` (or a dict, or a list of them)."""
+        return interpolate(recording, fixes, self.name, options=options)
 
 
 METHODS: dict[str, Method] = {}
@@ -442,11 +449,13 @@ def _rule_by_model(recording: Recording, fixes: Fixes, options: dict) -> tuple[s
             "no gyroscope: the parallel-board model")
 
 
-def interpolate(recording: Recording, fixes: Fixes, method: str = "auto", *, history: bool = True,
-                **options) -> Solution:
+def interpolate(recording: Recording, fixes: Fixes, method: str = "auto", *, options: object = None,
+                history: bool = True, **kw_options) -> Solution:
     """The path travelled during `recording`, through `fixes`, by `method` (a `--method` name, see
-    METHODS, or "auto"); `options` are the method's (units in their names; an option it does not
-    take is an error that lists the ones it does). Under "auto" each cross-validated candidate gets
+    METHODS, or "auto"); the method's options (units in their names; an option it does not take is
+    an error that lists the ones it does) as keywords, or as `options`: a dict, the method's typed
+    options dataclass (`METHODS[name].options_type`, e.g. `SmootherOptions(imu_grade="industrial")`)
+    or a list of them; keywords override `options`. Under "auto" each cross-validated candidate gets
     those of the options its method takes. This is what `navinterp run` does, step for step:
 
     1. fixes at the recording's edges (`navinterp.estimate.edges`): within half a median sample
@@ -465,6 +474,9 @@ def interpolate(recording: Recording, fixes: Fixes, method: str = "auto", *, his
     rows × hundreds of unknowns at most), and on them BLAS's threads cost more than they give — on
     a 2-core machine QR and SVD of 3600 × 200 are 1.25× faster on one thread, and the free-strapdown
     fit of a 10-minute walk is 1.5–2× faster (benchmarks/README.md). The caller's setting is restored after."""
+    from .method_options import as_option_dict
+
+    options = {**as_option_dict(options), **kw_options}
     check_inputs(recording, fixes, options)
     from .edges import fixes_inside
 
