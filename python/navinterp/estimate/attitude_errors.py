@@ -29,6 +29,10 @@ import numpy as np
 from .. import _core
 
 AXES = "xyz"
+# the attitude-error vector's layout: ψ0 (rad, navigation frame), the gyro offset δb (rad/s, body),
+# then the δM terms (`gyro_terms`), then the offset's changes over its knots' intervals (3 each)
+PSI0, GYRO_OFFSET = slice(0, 3), slice(3, 6)
+GYRO_TERMS_START = 6
 
 
 def rotate(C: np.ndarray, v: np.ndarray) -> np.ndarray:
@@ -51,10 +55,10 @@ def gyro_calibration(x: np.ndarray, terms: list[tuple[int, int]], knots: np.ndar
     far; piecewise linear between), and M (3 × 3)."""
     M = np.zeros((3, 3))
     for k, (i, j) in enumerate(terms):
-        M[i, j] = x[6 + k]
+        M[i, j] = x[GYRO_TERMS_START + k]
     if knots is None:
         return np.array([t0]), np.asarray(offset, dtype=float)[None, :], M
-    n = 6 + len(terms)
+    n = GYRO_TERMS_START + len(terms)
     changes = np.cumsum(np.asarray(x[n:n + 3 * (len(knots) - 1)], dtype=float).reshape(-1, 3), axis=0)
     return knots, offset + np.vstack([np.zeros(3), changes]), M
 
@@ -251,11 +255,11 @@ class AttitudeErrors:
         δω = δb + δM·ω + the offset's changes (body, rad/s), one integral for all unknowns."""
         x = np.asarray(x, dtype=float)
         # δb(t): the ramps' changes summed are piecewise linear through the knots
-        knots, at_knots, M = gyro_calibration(x, self.gyro_terms, self.offset_knots, self.t[0], x[3:6])
+        knots, at_knots, M = gyro_calibration(x, self.gyro_terms, self.offset_knots, self.t[0], x[GYRO_OFFSET])
         rate = np.ascontiguousarray(self.rate, dtype=float)
         offset = rate - _core.gyro_rate_corrected(self.t, rate, np.ascontiguousarray(knots, dtype=float),
                                                   np.ascontiguousarray(at_knots))
-        return x[:3] - cumulative(self.t, rotate(self.rotation, offset + rate @ M.T))
+        return x[PSI0] - cumulative(self.t, rotate(self.rotation, offset + rate @ M.T))
 
     def add_to(self, t: np.ndarray, x: np.ndarray, position: np.ndarray, velocity: np.ndarray) -> None:
         """Add the correction for unknowns `x` to (N, 3) position and velocity at the samples `t`."""

@@ -41,6 +41,10 @@ GRAVITY = np.array([0.0, 0.0, -9.80665])  # m/s², ENU (z up)
 AXES = ("x", "y", "z")
 NAMES = tuple([f"scale_{a}" for a in AXES] + [f"c_{a}" for a in AXES] + [f"s0_{a}" for a in AXES]
               + [f"v0_{a}" for a in AXES])
+# where each group of the 12 linear unknowns sits in x (one entry per axis x, y, z): the accelerometer
+# scale σ and c = σ⊙δo (body axes), the start position s0 and start velocity v0 (navigation axes)
+SCALE, OFFSET_C, S0, V0 = slice(0, 3), slice(3, 6), slice(6, 9), slice(9, 12)
+LINEAR = slice(0, 12)  # the 12 together; further unknowns (segment biases, attitude errors) follow
 
 
 class Unknowns(Protocol):
@@ -320,14 +324,14 @@ class DoubleIntegration:
         centered = np.ascontiguousarray(prepared.accel - center)
         o = self.options
         mean = np.zeros(12)
-        mean[:3] = 1.0
+        mean[SCALE] = 1.0
         sigma = np.full(12, np.inf)
-        sigma[:3] = o.scale_sigma
+        sigma[SCALE] = o.scale_sigma
         if prepared.at_rest:
-            sigma[9:] = o.rest_velocity_sigma_m_s
+            sigma[V0] = o.rest_velocity_sigma_m_s
         # navigation axes no fix constrains are not estimated (their s0, v0 columns are zero)
         axes = prepared.axes
-        unused = [6 + a for a in range(3) if a not in axes] + [9 + a for a in range(3) if a not in axes]
+        unused = [S0.start + a for a in range(3) if a not in axes] + [V0.start + a for a in range(3) if a not in axes]
         return Setup(prepared, attitude, center, centered, Prior(mean, sigma), unused)
 
     def system(self, recording: Recording, fixes: Fixes, attitude: np.ndarray | None = None,
@@ -484,8 +488,8 @@ class DoubleIntegration:
         # unknowns' variance comes from `_variance_with_blocks`
         rate = (len(t) - 1) / (t[-1] - t[0])
         stride = max(1, int(rate / 25.0))
-        cov12 = np.zeros((12, 12)) if est.blocks else np.ascontiguousarray(cov[:12, :12])
-        pos, vel, sig = _core.double_integration_path(t, centered, attitude, x[:12].tolist(), cov12,
+        cov12 = np.zeros((12, 12)) if est.blocks else np.ascontiguousarray(cov[LINEAR, LINEAR])
+        pos, vel, sig = _core.double_integration_path(t, centered, attitude, x[LINEAR].tolist(), cov12,
                                                       GRAVITY.tolist(), stride, np.ascontiguousarray(fixes.t),
                                                       self.options.accel_noise_density)
         pos, vel, sig = pos.T, vel.T, sig.T  # (N, 3) views, each axis contiguous
@@ -547,7 +551,7 @@ class DoubleIntegration:
         if attitude is not None or blocks:
             return False
         for a in setup.prepared.axes:
-            free = sum(not setup.prior.has[i] for i in (3 + a, 6 + a, 9 + a))  # c, s0, v0 of the axis
+            free = sum(not setup.prior.has[g.start + a] for g in (OFFSET_C, S0, V0))  # c, s0, v0 of the axis
             if int(np.sum(row_axis == a)) < free + 2:
                 return False
         return True
@@ -648,7 +652,8 @@ def _variance_with_blocks(t, centered, attitude, cov, blocks: tuple[Block, ...],
     te = np.ascontiguousarray(t[idx])
     rows_p, _, _ = _core.double_integration_rows(t, centered, attitude, te)  # (M, 3, 12)
     out = np.zeros((3, len(t)))
-    c12, c12s, css = cov[:12, :12], cov[:12, 12:], cov[12:, 12:]
+    rest = slice(LINEAR.stop, None)
+    c12, c12s, css = cov[LINEAR, LINEAR], cov[LINEAR, rest], cov[rest, rest]
     # every axis's columns in one call per block (a block may integrate the whole recording per call)
     S = np.zeros((3, len(te), css.shape[0]))
     start = 0
@@ -676,25 +681,27 @@ def _parameters(x, cov, center, keep, prior, fit) -> dict[str, Parameter]:
     info[keep] = fit.information_from_fixes
     out = {}
     for j, a in enumerate(AXES):
-        src = _source(info[j])
-        out[f"scale_{a}"] = Parameter(f"scale_{a}", x[j], float(np.sqrt(cov[j, j])), "1", src, 1.0,
-                                      float(prior.sigma[j]), float(info[j]), f"accelerometer scale factor, body {a}")
-        if keep[3 + j]:
+        i_s, i_c, i_p, i_v = (g.start + j for g in (SCALE, OFFSET_C, S0, V0))
+        src = _source(info[i_s])
+        out[f"scale_{a}"] = Parameter(f"scale_{a}", x[i_s], float(np.sqrt(cov[i_s, i_s])), "1", src, 1.0,
+                                      float(prior.sigma[i_s]), float(info[i_s]),
+                                      f"accelerometer scale factor, body {a}")
+        if keep[i_c]:
             # offset o = ō + c/σ; its variance by the delta method
-            s, c = x[j], x[3 + j]
+            s, c = x[i_s], x[i_c]
             g = np.array([-c / s**2, 1.0 / s])
-            sub = cov[np.ix_([j, 3 + j], [j, 3 + j])]
+            sub = cov[np.ix_([i_s, i_c], [i_s, i_c])]
             out[f"offset_{a}"] = Parameter(f"offset_{a}", float(center[j] + c / s), float(np.sqrt(g @ sub @ g)),
                                            "m/s^2", "fixes", description=f"accelerometer offset, body {a}")
-        if keep[6 + j]:
-            out[f"s0_{a}"] = Parameter(f"s0_{a}", x[6 + j], float(np.sqrt(cov[6 + j, 6 + j])), "m", "fixes",
+        if keep[i_p]:
+            out[f"s0_{a}"] = Parameter(f"s0_{a}", x[i_p], float(np.sqrt(cov[i_p, i_p])), "m", "fixes",
                                        description=f"start position, {a}")
-        if keep[9 + j]:
-            src = "fixes" if not np.isfinite(prior.sigma[9 + j]) else _source(info[9 + j])
-            out[f"v0_{a}"] = Parameter(f"v0_{a}", x[9 + j], float(np.sqrt(cov[9 + j, 9 + j])), "m/s", src,
-                                       0.0 if np.isfinite(prior.sigma[9 + j]) else None,
-                                       float(prior.sigma[9 + j]) if np.isfinite(prior.sigma[9 + j]) else None,
-                                       float(info[9 + j]), f"start velocity, {a}")
+        if keep[i_v]:
+            held = bool(np.isfinite(prior.sigma[i_v]))  # by the rest prior
+            out[f"v0_{a}"] = Parameter(f"v0_{a}", x[i_v], float(np.sqrt(cov[i_v, i_v])), "m/s",
+                                       _source(info[i_v]) if held else "fixes", 0.0 if held else None,
+                                       float(prior.sigma[i_v]) if held else None, float(info[i_v]),
+                                       f"start velocity, {a}")
     return out
 
 

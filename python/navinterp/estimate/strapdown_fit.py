@@ -27,8 +27,18 @@ from .. import _core
 from ..errors import NavinterpError
 from ..model import Fixes, Recording
 from ..solution import Parameter, Solution
-from .attitude_errors import AttitudeErrors, Compass, gyro_calibration, gyro_terms, offset_knots, rotate
-from .double_integration import Block, DoubleIntegration, Estimate, Options, System
+from .attitude_errors import (
+    GYRO_OFFSET,
+    GYRO_TERMS_START,
+    PSI0,
+    AttitudeErrors,
+    Compass,
+    gyro_calibration,
+    gyro_terms,
+    offset_knots,
+    rotate,
+)
+from .double_integration import OFFSET_C, SCALE, Block, DoubleIntegration, Estimate, Options, System
 from .least_squares import Prior
 from .segment_bias import AccelerationError
 
@@ -214,14 +224,14 @@ class _Problem:
             error = AccelerationError.between_knots(self.knots, tuple(self.prepared.axes))
             self.blocks = (Block(error, np.zeros(len(error)), np.full(len(error), o.acceleration_error_sigma_m_s2)),)
         self.n_att = len(self.sigma) - (4 if compass is not None else 0)
-        self.n_fixed = 6 + len(self.terms)
+        self.n_fixed = GYRO_TERMS_START + len(self.terms)
         self.rates = np.abs(self.w).mean(axis=0).max()  # for judging a δM step as an angle
         self.span = self.t[-1] - self.t[0]
 
     def calibration(self, theta) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """θ's gyro calibration: the offset's knot times (s) and values there (rad/s; piecewise
         linear between them) and M (ω = (I + M)⁻¹(ω_m − b) to first order)."""
-        return gyro_calibration(theta, self.terms, self.knots, self.t[0], self.b0 + theta[3:6])
+        return gyro_calibration(theta, self.terms, self.knots, self.t[0], self.b0 + theta[GYRO_OFFSET])
 
     def offset_corrected_rate(self, theta) -> np.ndarray:
         """ω_m − b(t) at the samples (rad/s), what the attitude errors' rate terms are linear in."""
@@ -232,7 +242,7 @@ class _Problem:
         """θ's attitude: quaternions and rotation matrices (the calibration applied in the Rust
         integration's loop, to the samples and to the RK4 midpoint rates interpolated once)."""
         self.integrations += 1
-        r0 = Rotation.from_rotvec(theta[:3]) * self.r_start
+        r0 = Rotation.from_rotvec(theta[PSI0]) * self.r_start
         knots, offsets, M = self.calibration(theta)
         return _core.strapdown_attitude(self.t, self.w, r0.as_quat()[[3, 0, 1, 2]].tolist(), midpoints=self.w_mid,
                                         offset_knots=np.ascontiguousarray(knots), offsets=np.ascontiguousarray(offsets),
@@ -262,7 +272,7 @@ class _Problem:
         return self.state(np.zeros(len(self.sigma)))
 
     def linearised(self, s: _State) -> AttitudeErrors:
-        accel = s.base.x[:3] * (self.a - s.base.setup.center) - s.base.x[3:6]  # calibrated, to linearise about
+        accel = s.base.x[SCALE] * (self.a - s.base.setup.center) - s.base.x[OFFSET_C]  # calibrated, to linearise about
         return AttitudeErrors(self.t, s.C, rotate(s.C, accel), self.offset_corrected_rate(s.theta),
                               self.o.misalignment, self.compass_at(s.theta), self.knots)
 
@@ -303,7 +313,7 @@ class _Problem:
     def _step(self, dx: np.ndarray) -> float:
         """A correction of θ as the largest angle it makes over the recording (rad)."""
         n, m = self.n_fixed, self.n_att
-        return float(max(np.abs(dx[:3]).max(), np.abs(dx[3:6]).max() * self.span,
+        return float(max(np.abs(dx[PSI0]).max(), np.abs(dx[GYRO_OFFSET]).max() * self.span,
                          np.abs(dx[6:n]).max() * self.rates * self.span, np.abs(dx[n:m]).max(initial=0.0) * self.span))
 
     def solution(self, s: _State) -> tuple[Solution, bool]:
