@@ -253,3 +253,23 @@ def test_the_readme_from_python_example_runs(tmp_path, monkeypatch):
     exec(compile(code, "README.md", "exec"), namespace)
     assert (tmp_path / "out" / "path.csv").exists() and (tmp_path / "out" / "calibration.json").exists()
     assert isinstance(namespace["sol"], navinterp.Solution)
+
+
+def test_the_readme_from_python_example_type_checks(tmp_path):
+    """A user's mypy accepts the README example as written (`Dataset.fixes` may be None: `interpolate`
+    takes it and says so at run time)."""
+    import subprocess
+    import sys
+
+    text = (REPO / "README.md").read_text(encoding="utf-8")
+    section = text.split("## From Python", 1)[1].split("\n## ", 1)[0]
+    (tmp_path / "example.py").write_text(re.findall(r"```python\n(.*?)```", section, re.S)[0])
+    r = subprocess.run([sys.executable, "-m", "mypy", "--strict", "--no-incremental", "--config-file", "/dev/null",
+                        str(tmp_path / "example.py")], capture_output=True, text=True, cwd=tmp_path, timeout=300)
+    assert r.returncode == 0, r.stdout + r.stderr
+
+
+def test_interpolate_without_fixes_says_so():
+    ds = navinterp.read(REPO / "examples/ms-indoor-walk/site1_F1_5dd9efa7c5b77e0006b17367.txt")
+    with pytest.raises(navinterp.NavinterpError, match="no fixes given"):
+        navinterp.interpolate(ds.recording, None)

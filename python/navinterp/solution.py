@@ -7,6 +7,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from .model import Fixes, LocalFrame
 
@@ -62,7 +63,7 @@ class Solution:
         """Mask of the samples after the last fix."""
         return self.t > self.last_fix_time
 
-    def position_at(self, t: np.ndarray) -> np.ndarray:
+    def position_at(self, t: ArrayLike) -> np.ndarray:
         """The path linearly interpolated at times `t` (s, on the fixes' clock), NaN outside the
         recording. A method that estimated an IMU-to-fix clock offset (`metadata["time_offset_s"]`:
         a fix at time t belongs to IMU time t − offset) is read at t − offset."""

@@ -449,7 +449,7 @@ def _rule_by_model(recording: Recording, fixes: Fixes, options: dict) -> tuple[s
             "no gyroscope: the parallel-board model")
 
 
-def interpolate(recording: Recording, fixes: Fixes, method: str = "auto", *, options: object = None,
+def interpolate(recording: Recording, fixes: Fixes | None, method: str = "auto", *, options: object = None,
                 history: bool = True, **kw_options) -> Solution:
     """The path travelled during `recording`, through `fixes`, by `method` (a `--method` name, see
     METHODS, or "auto"); the method's options (units in their names; an option it does not take is
@@ -478,6 +478,7 @@ def interpolate(recording: Recording, fixes: Fixes, method: str = "auto", *, opt
 
     options = {**as_option_dict(options), **kw_options}
     check_inputs(recording, fixes, options)
+    assert isinstance(fixes, Fixes)  # check_inputs raised otherwise
     from .edges import fixes_inside
 
     used, edge_notes, edges = fixes_inside(recording, fixes)
@@ -553,11 +554,14 @@ MIN_SAMPLES = 3
 _CHECKED_CHANNELS = ("accelerometer", "gyroscope", "magnetometer")
 
 
-def check_inputs(recording: Recording, fixes: Fixes, options: dict) -> None:
+def check_inputs(recording: Recording, fixes: Fixes | None, options: dict) -> None:
     """The checks at the API's boundary, each a NavinterpError naming what is wrong: the types, a
     non-finite time or sensor sample (by its index and time), a fix sigma that is not > 1e-6 m."""
     if not isinstance(recording, Recording):
         raise NavinterpError(f"interpolate needs a Recording as its first argument, got {type(recording).__name__}")
+    if fixes is None:  # a Dataset read from a file without fixes (`Dataset.fixes` is then None)
+        raise NavinterpError(f"{recording.metadata.get('source', 'the recording')}: no fixes given (the file holds "
+                             "none): read them from a fixes file (navinterp.read_fixes) and pass them")
     if not isinstance(fixes, Fixes):
         raise NavinterpError(f"interpolate needs Fixes as its second argument, got {type(fixes).__name__}")
     source = recording.metadata.get("source", "recording")
