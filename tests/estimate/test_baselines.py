@@ -17,7 +17,7 @@ from navinterp.estimate.baselines import (
     heading_from_attitude,
     unwrap,
 )
-from navinterp.estimate.double_integration import TooFewFixesError
+from navinterp.estimate.fix_checks import TooFewFixesError
 from navinterp.model import Channel, Fixes, Recording
 from navinterp.sim import presets
 

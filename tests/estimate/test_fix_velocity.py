@@ -60,7 +60,7 @@ def test_stops_stated_at_the_marks_bring_the_trolley_within_20_cm(tmp_path, seed
 def test_rest_detected_at_either_end_only_where_the_board_is_still(tmp_path):
     """detect_rest looks at the first or the last second: the trolley stands at both ends; the
     thesis walker, cut out of the middle of the walk, is stepping at both ends of the cut."""
-    from navinterp.estimate.double_integration import detect_rest
+    from navinterp.estimate.fix_checks import detect_rest
 
     _, rec, _ = _trolley(tmp_path, 0)
     assert detect_rest(rec, at="start") and detect_rest(rec, at="end")

@@ -9,7 +9,7 @@ from scipy.spatial.transform import Rotation
 
 import navinterp
 from navinterp.estimate.baselines import BaselineOptions, DeadReckoningLinear, RotateScale, StraightLine
-from navinterp.estimate.double_integration import TooFewFixesError
+from navinterp.estimate.fix_checks import TooFewFixesError
 from navinterp.estimate.heading_integration import (
     FreeHeadingIntegration,
     HeadingIntegration,

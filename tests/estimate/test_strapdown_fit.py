@@ -109,8 +109,9 @@ def test_many_compass_equations_folded_into_their_triangle_solve_alike(tmp_path)
     """A compass at 2 Hz gives thousands of equations on a few unknowns: the system keeps their
     weighted QR triangle instead (factored once, not in every solve). The estimate, its covariance,
     χ² and the degrees of freedom equal those from the equations themselves."""
-    from navinterp.estimate.double_integration import Block, DoubleIntegration
+    from navinterp.estimate.double_integration import DoubleIntegration
     from navinterp.estimate.least_squares import Prior, solve
+    from navinterp.estimate.linear_model import Block
 
     sc, res, rec, fixes = _sim("circle", tmp_path, fix_every=30.0)
     t = rec.t

@@ -13,7 +13,8 @@ import importlib
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:  # for type checkers; imported on first use at run time
-    from .double_integration import DoubleIntegration, Options, TooFewFixesError
+    from .double_integration import DoubleIntegration, Options
+    from .fix_checks import TooFewFixesError
     from .least_squares import Prior, RecursiveLinear, UndeterminedError, solve
     from .methods import METHODS, interpolate
     from .solution import Parameter, Solution

@@ -22,7 +22,8 @@ import numpy as np
 from ..errors import NavinterpError
 from ..model import Fixes, Recording
 from ..solution import Solution
-from .double_integration import AXES, TooFewFixesError, check_fixes
+from .fix_checks import TooFewFixesError, check_fixes
+from .linear_model import AXES
 
 FORWARD_AXIS_ANGLE = {0: 0.0, 1: np.pi / 2}
 HEADING_SOURCES = ("compass", "gyro")  # body axis of travel → its angle from body x in the body xy plane

@@ -21,12 +21,16 @@ board also lets the offset's drift be estimated. Hence the minimum: fixes at 3 d
 every estimated axis (start position, scale and offset), 4 when the start velocity is unknown.
 A board moving smoothly at constant velocity looks still too: say `start_at_rest=False`,
 `end_at_rest=False` for a recording cut out of a drive.
+
+This module holds the method (`Options`, `DoubleIntegration`: prepare → system → solve → solution);
+the model's parts are in `linear_model` (the unknowns' layout, blocks, the system), the checks of
+fixes and rests in `fix_checks`, the reported parameters in `parameters`.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
-from typing import Any, Protocol
+from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 
@@ -34,132 +38,28 @@ from .. import _core
 from ..errors import NavinterpError
 from ..model import Fixes, Recording
 from ..solution import Parameter, Solution
-from .least_squares import LinearFit, Prior, RecursiveLinear, Reduced, UndeterminedError, fold_rows, solve
+from .fix_checks import TooFewFixesError, check_fixes, detect_rest, first_offset
+from .least_squares import Prior, RecursiveLinear, Reduced, UndeterminedError, fold_rows, solve
+from .linear_model import (
+    AXES,
+    GRAVITY,
+    LINEAR,
+    NAMES,
+    OFFSET_C,
+    S0,
+    SCALE,
+    V0,
+    Block,
+    Estimate,
+    Prepared,
+    Setup,
+    System,
+    estimated_mask,
+    fix_equations,
+    variance_with_blocks,
+)
+from .parameters import parameters_of, source_of
 from .segment_bias import OffsetDrift, SegmentBias
-
-GRAVITY = np.array([0.0, 0.0, -9.80665])  # m/s², ENU (z up)
-AXES = ("x", "y", "z")
-NAMES = tuple([f"scale_{a}" for a in AXES] + [f"c_{a}" for a in AXES] + [f"s0_{a}" for a in AXES]
-              + [f"v0_{a}" for a in AXES])
-# where each group of the 12 linear unknowns sits in x (one entry per axis x, y, z): the accelerometer
-# scale σ and c = σ⊙δo (body axes), the start position s0 and start velocity v0 (navigation axes)
-SCALE, OFFSET_C, S0, V0 = slice(0, 3), slice(3, 6), slice(6, 9), slice(9, 12)
-LINEAR = slice(0, 12)  # the 12 together; further unknowns (segment biases, attitude errors) follow
-
-
-class Unknowns(Protocol):
-    """Further unknowns of the linear model (segment biases, attitude errors): their names, units
-    and descriptions; their design columns at equation rows; their contribution to a path."""
-
-    @property
-    def names(self) -> list[str]: ...
-    @property
-    def units(self) -> list[str]: ...
-    @property
-    def descriptions(self) -> list[str]: ...
-
-    def columns(self, t: np.ndarray, axis: np.ndarray, velocity: np.ndarray) -> np.ndarray: ...
-
-    # the position columns on every navigation axis at sorted times t: (3, len(t), len(names))
-    def position_columns(self, t: np.ndarray) -> np.ndarray: ...
-
-    def add_to(self, t: np.ndarray, x: np.ndarray, position: np.ndarray, velocity: np.ndarray) -> None: ...
-
-    # optionally, equations of their own: equations() -> (A (rows, len(names)), y, sigma, times)
-
-
-@dataclass
-class Block:
-    """A block of further unknowns with its Gaussian prior (mean, std per unknown)."""
-
-    unknowns: Unknowns
-    mean: np.ndarray
-    sigma: np.ndarray
-
-
-@dataclass
-class Prepared:
-    """What the model takes from a recording and its fixes before any attitude: times (s), the raw
-    specific force (body, m/s²), the navigation axes the fixes constrain, the rests at the ends, and
-    the still periods with their zero-velocity times (None when zero velocity is not used)."""
-
-    t: np.ndarray
-    accel: np.ndarray
-    axes: list[int]
-    at_rest: bool
-    end_at_rest: bool
-    still: tuple | None
-
-
-@dataclass
-class Setup:
-    """The model for one attitude (None: a parallel board): the first offset estimate (body, m/s²)
-    and the specific force centered on it, the prior of the 12 unknowns, those not estimated."""
-
-    prepared: Prepared
-    attitude: np.ndarray | None
-    center: np.ndarray
-    centered: np.ndarray
-    prior: Prior
-    unused: list[int]
-
-
-@dataclass
-class System:
-    """The equations H·x = y (σ s) of one attitude, each row's time, where the fix rows came from,
-    the blocks of further unknowns, the prior, which unknowns are estimated and all their names."""
-
-    setup: Setup
-    H: np.ndarray
-    y: np.ndarray
-    s: np.ndarray
-    row_t: np.ndarray
-    where: list
-    velocity_where: list
-    zupt: tuple | None
-    blocks: tuple[Block, ...]
-    prior: Prior
-    keep: np.ndarray
-    names: list[str]
-    row_axis: np.ndarray  # the model rows' navigation axis (0 x … 2 z) …
-    is_velocity: np.ndarray  # … and kind (velocity, else position): what a block's columns depend on
-    folded: int = 0  # a block's equations folded into their triangle: rows fewer than equations
-    reduced: Reduced | None = None  # the equations' triangle, once solved (re-solving with other priors)
-
-    @property
-    def n_model(self) -> int:
-        """Rows of the model's equations (the fixes, the end, zero velocity); the blocks' own follow."""
-        return len(self.row_axis)
-
-
-@dataclass
-class Estimate:
-    """A least-squares solution of the double-integration model before the path is computed."""
-
-    setup: Setup
-    x: np.ndarray
-    covariance: np.ndarray
-    fit: LinearFit
-    keep: np.ndarray
-    prior: Prior
-    where: list
-    zupt: tuple | None
-    blocks: tuple[Block, ...]
-    names: list[str]
-    velocity_where: list = field(default_factory=list)  # (fix, axis) of the fix-velocity rows
-
-    @property
-    def slices(self) -> list[slice]:
-        """Where each block's unknowns sit in x."""
-        out, start = [], 12
-        for b in self.blocks:
-            out.append(slice(start, start + len(b.unknowns.names)))
-            start = out[-1].stop
-        return out
-
-
-class TooFewFixesError(NavinterpError):
-    """A method needs more fixes than it was given; the message says which are missing."""
 
 
 @dataclass
@@ -190,94 +90,6 @@ class Options:
     offset_drift: bool | str = "auto"
     offset_drift_sigma_m_s2: float = 0.03  # prior std of the drift over the recording (m/s², 3 mg)
     accel_noise_density: float = 2.5e-3  # (m/s²)/√Hz, white noise for the path's σ between fixes (ADXL320: 250 µg/√Hz)
-
-
-def detect_rest(recording: Recording, seconds: float = 1.0, at: str = "start") -> bool:
-    """True when the first (`at="start"`) or last (`at="end"`) `seconds` look static: the
-    accelerometer norm varies by less than 0.6 m/s² and (if there is a gyro) the angular rate
-    varies by less than 0.02 rad/s (std per axis; the rate itself may carry an uncalibrated offset).
-    A board moving smoothly at constant velocity looks the same: `Options.start_at_rest` and
-    `end_at_rest` say otherwise."""
-    t = recording.t
-    if at == "start":
-        part = slice(0, max(2, int(np.searchsorted(t, t[0] + seconds))))
-    elif at == "end":
-        part = slice(min(len(t) - 2, int(np.searchsorted(t, t[-1] - seconds, side="right"))), len(t))
-    else:
-        raise ValueError(f"at must be 'start' or 'end', got {at!r}")
-    a = recording["accelerometer"].data[part]
-    still = np.ptp(np.linalg.norm(a, axis=1)) < 0.6
-    if "gyroscope" in recording:
-        still &= bool(np.all(recording["gyroscope"].data[part].std(axis=0) < 0.02))
-    return bool(still)
-
-
-def first_offset(accel: np.ndarray, attitude: np.ndarray | None) -> np.ndarray:
-    """A first estimate of the accelerometer offset (body, m/s²): the mean measured specific force
-    minus the mean of gravity seen in the body frame, i.e. assuming the mean acceleration over the
-    recording is small. Only centers the sums; the fit finds the rest."""
-    up = -GRAVITY
-    if attitude is None:
-        return accel.mean(axis=0) - up
-    # up seen in the body frame: Cᵀ·e_z, the last row of C(q) (q = w, x, y, z; body → navigation)
-    w, x, y, z = (attitude[:, i] for i in range(4))
-    n2 = w * w + x * x + y * y + z * z
-    body_up = np.column_stack([2 * (x * z - w * y), 2 * (y * z + w * x), w * w - x * x - y * y + z * z]) / n2[:, None]
-    return accel.mean(axis=0) - up[2] * body_up.mean(axis=0)
-
-
-def check_fixes(fixes: Fixes, recording: Recording, needed: int, method: str, why: str) -> list[int]:
-    """The navigation axes the fixes constrain; errors naming what is missing."""
-    t0, t1 = recording.t[0], recording.t[-1]
-    out = fixes.outside(t0, t1)
-    if out.size:
-        times = ", ".join(f"{fixes.t[i]:.3f} s" for i in out[:5])
-        raise NavinterpError(f"{method}: {out.size} fixes lie outside the recording ({t0:.3f} .. {t1:.3f} s): "
-                             f"{times}{' …' if out.size > 5 else ''}; drop them or choose fixes inside it")
-    axes = []
-    for a, name in enumerate(AXES):
-        known = np.isfinite(fixes.position[:, a])
-        if not known.any():
-            continue
-        distinct = np.unique(fixes.t[known])
-        if len(distinct) < needed:
-            have = ", ".join(f"{v:g} s" for v in distinct)
-            raise TooFewFixesError(
-                f"{method} needs fixes at {needed} or more distinct times on every axis it estimates ({why}); "
-                f"axis {name} has {len(distinct)} ({have}): add {needed - len(distinct)} more, e.g. a point passed "
-                f"at a known time between them")
-        axes.append(a)
-    if not axes:
-        raise TooFewFixesError(f"{method}: no fix gives any coordinate")
-    return axes
-
-
-def _equations(fixes: Fixes, rows_p: np.ndarray, rows_v: np.ndarray, tau: np.ndarray, axes: list[int],
-               fix_sigma: float, velocity_sigma: float):
-    """Stack the fix equations: per fix and known axis P·x = fix − g·τ²/2; then, where a fix states
-    a velocity (a trolley stopped at the mark: 0), V·x = v − g·τ. Returns the rows and where each
-    came from: (fix, axis) of the position rows, then of the velocity rows."""
-    H, y, s, where, velocity_where = [], [], [], [], []
-    for k in range(len(fixes)):
-        for a in axes:
-            v = fixes.position[k, a]
-            if np.isfinite(v):
-                H.append(rows_p[k, a])
-                y.append(v - GRAVITY[a] * tau[k] ** 2 / 2)
-                sig = fixes.sigma[k, a]
-                s.append(sig if np.isfinite(sig) else fix_sigma)
-                where.append((k, a))
-    if fixes.velocity is not None:
-        vs = fixes.velocity_sigma if fixes.velocity_sigma is not None else np.full_like(fixes.velocity, np.nan)
-        for k in range(len(fixes)):
-            for a in axes:
-                v = fixes.velocity[k, a]
-                if np.isfinite(v):
-                    H.append(rows_v[k, a])
-                    y.append(v - GRAVITY[a] * tau[k])
-                    s.append(vs[k, a] if np.isfinite(vs[k, a]) else velocity_sigma)
-                    velocity_where.append((k, a))
-    return np.array(H), np.array(y), np.array(s), where, velocity_where
 
 
 class DoubleIntegration:
@@ -359,7 +171,7 @@ class DoubleIntegration:
         n_fix = len(fixes) + 1  # with the end
         zero_rows = (rows_v[n_fix:], tau[n_fix:])
         rows_p, rows_v, tau = rows_p[:n_fix], rows_v[:n_fix], tau[:n_fix]
-        H, y, s, where, velocity_where = _equations(fixes, rows_p[:-1], rows_v[:-1], tau[:-1], axes, o.fix_sigma_m,
+        H, y, s, where, velocity_where = fix_equations(fixes, rows_p[:-1], rows_v[:-1], tau[:-1], axes, o.fix_sigma_m,
                                                     o.fix_velocity_sigma_m_s)
         row_t = np.array([fixes.t[k] for k, _ in where + velocity_where])
         row_axis = np.array([a for _, a in where + velocity_where], dtype=int)
@@ -388,7 +200,7 @@ class DoubleIntegration:
             blocks.append(Block(drift, np.zeros(len(drift)), drift.prior_sigma(o.offset_drift_sigma_m_s2)))
         blocks.extend(extra)
         system = System(setup, H, y, s, row_t, where, velocity_where, zupt, (), prior,
-                        _estimated(H, prior, setup.unused), list(NAMES), row_axis, is_velocity)
+                        estimated_mask(H, prior, setup.unused), list(NAMES), row_axis, is_velocity)
         for b in blocks:
             system = self.extended(system, b)
         return system
@@ -419,7 +231,8 @@ class DoubleIntegration:
         prior = Prior(np.concatenate([system.prior.mean, block.mean]),
                       np.concatenate([system.prior.sigma, block.sigma]))
         return replace(system, H=H, y=y, s=s, row_t=row_t, blocks=(*system.blocks, block), prior=prior,
-                       keep=_estimated(H, prior, system.setup.unused), names=system.names + list(block.unknowns.names),
+                       keep=estimated_mask(H, prior, system.setup.unused),
+                       names=system.names + list(block.unknowns.names),
                        folded=folded, reduced=None)
 
     def solve(self, system: System, prior: Prior | None = None, check: bool = True,
@@ -485,7 +298,7 @@ class DoubleIntegration:
         x, cov, fit, keep, prior, where = est.x, est.covariance, est.fit, est.keep, est.prior, est.where
         # σ changes slowly: propagate it at about 25 Hz and interpolate (the quadratic form is most of the
         # cost). With blocks, the kernel gives the white-noise term alone (a zero covariance) and the
-        # unknowns' variance comes from `_variance_with_blocks`
+        # unknowns' variance comes from `variance_with_blocks`
         rate = (len(t) - 1) / (t[-1] - t[0])
         stride = max(1, int(rate / 25.0))
         cov12 = np.zeros((12, 12)) if est.blocks else np.ascontiguousarray(cov[LINEAR, LINEAR])
@@ -496,7 +309,7 @@ class DoubleIntegration:
         if est.blocks:
             for b, sl in zip(est.blocks, est.slices, strict=True):
                 b.unknowns.add_to(t, x[sl], pos, vel)
-            variance = _variance_with_blocks(t, centered, attitude, cov, est.blocks, axes, fixes.t)
+            variance = variance_with_blocks(t, centered, attitude, cov, est.blocks, axes, fixes.t)
             for a in axes:  # per axis: each a contiguous row of the kernel's (3, N) output
                 sig[:, a] = np.sqrt(variance[a] + sig[:, a] ** 2)
         for a in range(3):
@@ -511,13 +324,13 @@ class DoubleIntegration:
             rows = fit.residuals[len(where):len(where) + len(est.velocity_where)]
             for (k, a), r in zip(est.velocity_where, rows, strict=True):
                 velocity_residuals[k, a] = r
-        params = _parameters(x, cov, center, keep, prior, fit)
+        params = parameters_of(x, cov, center, keep, prior, fit)
         info = np.ones(len(x))
         info[keep] = fit.information_from_fixes
         for b, sl in zip(est.blocks, est.slices, strict=True):
             u = b.unknowns
             for i, name, unit, what in zip(range(sl.start, sl.stop), u.names, u.units, u.descriptions, strict=True):
-                params[name] = Parameter(name, float(x[i]), float(np.sqrt(cov[i, i])), unit, _source(info[i]),
+                params[name] = Parameter(name, float(x[i]), float(np.sqrt(cov[i, i])), unit, source_of(info[i]),
                                          float(prior.mean[i]), float(prior.sigma[i]), float(info[i]), what)
         notes = []
         from_prior = [p.name for p in params.values() if p.source == "prior"]
@@ -613,101 +426,3 @@ class DoubleIntegration:
                 history.append({"t": float(row_t[order[-1]]), "x": est[0], "covariance": est[1], "names": names})
         return history
 
-
-def parameter_history(history: list[dict], center: np.ndarray) -> dict:
-    """The accelerometer scale factors and offsets (with σ) after each fix of `ongoing`, in the
-    form the report plots ("estimated sensor errors over time"); offset = centering + c/σ."""
-    out: dict[str, Any] = {"t": [], "values": {}, "sigmas": {}}
-    for entry in history:
-        if entry["x"] is None:
-            continue
-        names, x, cov = entry["names"], entry["x"], entry["covariance"]
-        out["t"].append(entry["t"])
-        for j, a in enumerate(AXES):
-            if f"scale_{a}" not in names:
-                continue
-            i = names.index(f"scale_{a}")
-            out["values"].setdefault(f"scale_{a}", []).append(float(x[i]))
-            out["sigmas"].setdefault(f"scale_{a}", []).append(float(np.sqrt(cov[i, i])))
-            if f"c_{a}" in names:
-                k = names.index(f"c_{a}")
-                g = np.array([-x[k] / x[i] ** 2, 1.0 / x[i]])
-                sub = cov[np.ix_([i, k], [i, k])]
-                out["values"].setdefault(f"offset_{a}", []).append(float(center[j] + x[k] / x[i]))
-                out["sigmas"].setdefault(f"offset_{a}", []).append(float(np.sqrt(g @ sub @ g)))
-    return out
-
-
-def _variance_with_blocks(t, centered, attitude, cov, blocks: tuple[Block, ...], axes, fix_times) -> np.ndarray:
-    """The position variance (3, N) of all the unknowns, the model's 12 and the blocks', with their
-    covariances (the blocks' often negative: a fix constrains the sum). Evaluated at about 5 Hz (at
-    most ~20 000 points) and at the fixes and the samples before them, where σ dips, all on the one
-    grid — each point a positive semi-definite quadratic form, so the linear interpolation between
-    them stays ≥ 0 (the parts on grids of their own made σ 0 beside fixes). The blocks' columns cost
-    points × unknowns; between the fixes the variance changes over seconds."""
-    rate = (len(t) - 1) / (t[-1] - t[0]) if t[-1] > t[0] else 1.0
-    stride = max(1, int(rate / 5.0), -(-len(t) // 20000))
-    at_fixes = np.searchsorted(t, np.asarray(fix_times, dtype=float)).clip(0, len(t) - 1)
-    idx = np.unique(np.concatenate([np.arange(0, len(t), stride), [len(t) - 1], at_fixes, (at_fixes - 1).clip(0)]))
-    te = np.ascontiguousarray(t[idx])
-    rows_p, _, _ = _core.double_integration_rows(t, centered, attitude, te)  # (M, 3, 12)
-    out = np.zeros((3, len(t)))
-    rest = slice(LINEAR.stop, None)
-    c12, c12s, css = cov[LINEAR, LINEAR], cov[LINEAR, rest], cov[rest, rest]
-    # every axis's columns in one call per block (a block may integrate the whole recording per call)
-    S = np.zeros((3, len(te), css.shape[0]))
-    start = 0
-    for b in blocks:
-        p = len(b.unknowns.names)
-        S[:, :, start:start + p] = b.unknowns.position_columns(te)
-        start += p
-    for a in axes:
-        R, B = rows_p[:, a, :], S[a]
-        var = (np.einsum("ij,ij->i", R @ c12, R) + 2.0 * np.einsum("ij,ij->i", R @ c12s, B)
-               + np.einsum("ij,ij->i", B @ css, B))
-        out[a] = np.interp(t, te, np.maximum(var, 0.0))  # ≥ 0 but for rounding
-    return out
-
-
-def _estimated(H: np.ndarray, prior: Prior, unused: list[int]) -> np.ndarray:
-    """Which unknowns are estimated: not on an axis without fixes, and either seen by some fix
-    equation or held by a prior (a parallel board's c_y does not enter x-only fixes at all)."""
-    seen = np.any(H != 0, axis=0) | prior.has
-    return np.array([seen[i] and i not in unused for i in range(H.shape[1])])
-
-
-def _parameters(x, cov, center, keep, prior, fit) -> dict[str, Parameter]:
-    info = np.ones(len(x))
-    info[keep] = fit.information_from_fixes
-    out = {}
-    for j, a in enumerate(AXES):
-        i_s, i_c, i_p, i_v = (g.start + j for g in (SCALE, OFFSET_C, S0, V0))
-        src = _source(info[i_s])
-        out[f"scale_{a}"] = Parameter(f"scale_{a}", x[i_s], float(np.sqrt(cov[i_s, i_s])), "1", src, 1.0,
-                                      float(prior.sigma[i_s]), float(info[i_s]),
-                                      f"accelerometer scale factor, body {a}")
-        if keep[i_c]:
-            # offset o = ō + c/σ; its variance by the delta method
-            s, c = x[i_s], x[i_c]
-            g = np.array([-c / s**2, 1.0 / s])
-            sub = cov[np.ix_([i_s, i_c], [i_s, i_c])]
-            out[f"offset_{a}"] = Parameter(f"offset_{a}", float(center[j] + c / s), float(np.sqrt(g @ sub @ g)),
-                                           "m/s^2", "fixes", description=f"accelerometer offset, body {a}")
-        if keep[i_p]:
-            out[f"s0_{a}"] = Parameter(f"s0_{a}", x[i_p], float(np.sqrt(cov[i_p, i_p])), "m", "fixes",
-                                       description=f"start position, {a}")
-        if keep[i_v]:
-            held = bool(np.isfinite(prior.sigma[i_v]))  # by the rest prior
-            out[f"v0_{a}"] = Parameter(f"v0_{a}", x[i_v], float(np.sqrt(cov[i_v, i_v])), "m/s",
-                                       _source(info[i_v]) if held else "fixes", 0.0 if held else None,
-                                       float(prior.sigma[i_v]) if held else None, float(info[i_v]),
-                                       f"start velocity, {a}")
-    return out
-
-
-def _source(info: float) -> str:
-    if info >= 0.9:
-        return "fixes"
-    if info <= 0.5:
-        return "prior"
-    return "fixes+prior"

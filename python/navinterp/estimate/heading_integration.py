@@ -40,8 +40,9 @@ from .baselines import (
     linear_z,
     resolve_heading,
 )
-from .double_integration import TooFewFixesError, _source
+from .fix_checks import TooFewFixesError
 from .least_squares import RANK_TOLERANCE
+from .parameters import source_of
 
 SPEED_MODES = ("constant", "channel", "accelerometer")
 
@@ -466,7 +467,7 @@ class HeadingIntegration:
             sd = float(np.sqrt(max(cov[i, i], 0.0)))
             if np.isfinite(prior_sigma[i]):
                 info = float(np.clip(1.0 - cov[i, i] / prior_sigma[i] ** 2, 0.0, 1.0))
-                out[n] = Parameter(n, float(x[i]), sd, units[n], _source(info), float(prior_mean[i]),
+                out[n] = Parameter(n, float(x[i]), sd, units[n], source_of(info), float(prior_mean[i]),
                                    float(prior_sigma[i]), info, desc[n])
             else:
                 out[n] = Parameter(n, float(x[i]), sd, units[n], "fixes", description=desc[n])

@@ -95,7 +95,7 @@ def check_requirements(name: str, recording: Recording, fixes: Fixes, options: d
         return
     text = f"{name} needs {'; '.join(r.missing)}"
     if all(m.startswith(("fixes ", "a fix ")) for m in r.missing):
-        from .double_integration import TooFewFixesError
+        from .fix_checks import TooFewFixesError
 
         raise TooFewFixesError(text)
     raise NavinterpError(text)
@@ -530,7 +530,8 @@ def _parameter_history(sol: Solution, recording: Recording, fixes: Fixes, option
     free-strapdown the accelerometer's, with the final attitude held."""
     from dataclasses import fields
 
-    from .double_integration import DoubleIntegration, Options, parameter_history
+    from .double_integration import DoubleIntegration, Options
+    from .parameters import parameter_history
 
     names = {f.name for f in fields(Options)}
     di = Options(**{k: v for k, v in options.items() if k in names})

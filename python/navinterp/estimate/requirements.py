@@ -88,7 +88,7 @@ def _double(recording: Recording, fixes: Fixes, options: dict, channels: tuple[s
     missing = _channels(recording, channels)
     if "accelerometer" not in recording:
         return missing
-    from .double_integration import detect_rest
+    from .fix_checks import detect_rest
 
     at_rest = options.get("start_at_rest")
     at_rest = detect_rest(recording) if at_rest is None else bool(at_rest)

@@ -38,8 +38,9 @@ from .attitude_errors import (
     offset_knots,
     rotate,
 )
-from .double_integration import OFFSET_C, SCALE, Block, DoubleIntegration, Estimate, Options, System
+from .double_integration import DoubleIntegration, Options
 from .least_squares import Prior
+from .linear_model import OFFSET_C, SCALE, Block, Estimate, System
 from .segment_bias import AccelerationError
 
 
