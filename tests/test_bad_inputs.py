@@ -346,8 +346,10 @@ def test_interpolate_none():
     ds = navinterp.read(EXAMPLE)
     with pytest.raises(navinterp.NavinterpError, match="needs a Recording"):
         interpolate(None, ds.fixes)
-    with pytest.raises(navinterp.NavinterpError, match="needs Fixes"):
+    with pytest.raises(navinterp.NavinterpError, match="no fixes given"):
         interpolate(ds.recording, None)
+    with pytest.raises(navinterp.NavinterpError, match="needs Fixes"):
+        interpolate(ds.recording, "fixes.csv")  # type: ignore[arg-type]
 
 
 @pytest.mark.parametrize("method", ["straight-line", "parallel-heading", "free-heading", "free-double"])
