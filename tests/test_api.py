@@ -104,12 +104,19 @@ def test_edge_tolerance_and_its_limits():
     from navinterp.model import Channel, Recording
 
     rec = Recording(t, {"accelerometer": Channel("accelerometer", np.zeros((10, 3)), "m/s^2", ("x", "y", "z"))})
-    assert edge_tolerance(rec) == pytest.approx(0.05)
-    used, notes, rec_ = fixes_inside(rec, _fixes([-0.04, 0.5, 0.95], [0, 1, 2]))
+    assert edge_tolerance(rec) == pytest.approx(0.2)  # two sample intervals
+    used, notes, rec_ = fixes_inside(rec, _fixes([-0.19, 0.5, 1.05], [0, 1, 2]))
     assert used.t.tolist() == [0.0, 0.5, 0.9] and len(notes) == 2
-    used, notes, rec_ = fixes_inside(rec, _fixes([-0.06, 0.5, 0.96], [0, 1, 2]))  # beyond half an interval
-    assert used.t.tolist() == [0.5] and rec_["dropped"] == [-0.06, 0.96]
-    assert "2 of 3 fixes lie outside the recording" in notes[-1] and "-0.06 s, 0.96 s" in notes[-1]
+    assert "the fix at -0.19 s, 190 ms outside the recording, is taken at its first sample" in notes[0]
+    used, notes, rec_ = fixes_inside(rec, _fixes([-0.21, 0.5, 1.11], [0, 1, 2]))  # beyond two intervals
+    assert used.t.tolist() == [0.5] and rec_["dropped"] == [-0.21, 1.11]
+    assert "2 of 3 fixes lie outside the recording" in notes[-1] and "-0.21 s, 1.11 s" in notes[-1]
+    # a 1 Hz tag: a GPS fix 0.2 s before its first sample is taken there; at most 1 s, even at 0.2 Hz
+    tag = Recording(np.arange(0.0, 60.0, 1.0), {})
+    used, notes, _ = fixes_inside(tag, _fixes([-0.2, 30.0], [0, 1]))
+    assert used.t.tolist() == [0.0, 30.0]
+    slow = Recording(np.arange(0.0, 60.0, 5.0), {})
+    assert edge_tolerance(slow) == 1.0
     # a fix already at the first sample: the one just before it is not moved onto it (it is dropped)
     used, _, rec_ = fixes_inside(rec, _fixes([-0.01, 0.0, 0.5], [0, 1, 2]))
     assert used.t.tolist() == [0.0, 0.5] and rec_["dropped"] == [-0.01]

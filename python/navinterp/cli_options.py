@@ -135,6 +135,10 @@ def reader_options(fn):
         click.option("--unit", "units", multiple=True, callback=_unit_pairs,
                      help="Unit of a generic-CSV column or channel prefix the header lacks, NAME=UNIT "
                           "(e.g. acc=g, gyr=deg/s, t=ms); repeatable."),
+        click.option("--axes", default=None, metavar="NAME",
+                     help="Axes of the vector channels by name, one letter per file axis x, y, z: F/B, L/R, U/D "
+                          "(or N/S, E/W), e.g. FRU (left-handed, tagtools), NED, FLU; converted to forward-left-up "
+                          "(generic CSV; overrides a '# axes:' preamble line)."),
         click.option("--sensor", default=None, help="Which sensor of a multi-sensor file (gaitmap: "
                      "left_sensor or right_sensor)."),
         click.option("--skip-bad-lines", is_flag=True,
@@ -147,7 +151,7 @@ def reader_options(fn):
 
 # CLI option name of each reader keyword, for messages.
 _OPTION_NAMES = {"rate": "--rate", "duration": "--duration", "board": "--board", "units": "--unit",
-                 "sensor": "--sensor", "on_bad_line": "--skip-bad-lines"}
+                 "sensor": "--sensor", "axes": "--axes", "on_bad_line": "--skip-bad-lines"}
 
 
 def load(path: Path, fmt, skip_bad_lines=False, **given):

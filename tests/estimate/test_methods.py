@@ -50,7 +50,7 @@ def test_run_writes_the_path_and_the_report(tmp_path, capsys):
     out = tmp_path / "out"
     assert run(["run", str(EXAMPLE), "-o", str(out), "--report"]) == 0
     text = capsys.readouterr().out
-    assert ("1 of 13 fixes lie outside the recording (0 .. 59.569 s) by more than 10 ms and are not used: -0.113 s"
+    assert ("1 of 13 fixes lie outside the recording (0 .. 59.569 s) by more than 40 ms and are not used: -0.113 s"
             in text)
     assert "method auto chose" in text
     header = next(ln for ln in (out / "path.csv").read_text().splitlines() if not ln.startswith("#"))

@@ -63,7 +63,7 @@ def test_without_magnetometer():
         "fixes with both x and y at 3 or more distinct times (2 given: 0 s, 9 s)",)
     # a current has a prior (1 m/s): still 2
     assert _req("parallel-heading", rec, two, current=True).ok
-    assert _req("gundog", rec, two).missing == ("a 'speed' channel in m/s or a constant speed (speed_m_s)",)
+    assert _req("gundog", rec, two).missing == ("a 'speed' channel in m/s or a constant speed (speed_m_s, --speed)",)
     assert _req("gundog", rec, two, speed_m_s=1.0).ok
     assert _req("fit-tracks", rec, two, speed_m_s=1.0).missing == (
         "a magnetometer channel (for the compass heading)",)

@@ -36,7 +36,9 @@ class BaselineOptions:
     assumed_speed_m_s: float = 1.4  # StraightLine: the fastest plausible speed, bounds the excursion off the chord
     fix_sigma_m: float = 0.5  # std of a fix that gives none (m)
     speed_m_s: float | None = None  # dead reckoning: constant speed when no speed channel is given
-    speed_channel: str = "speed"  # dead reckoning: channel name of a measured speed (m/s), used if present
+    speed_channel: str = "speed"  # dead reckoning: channel of a measured speed (m/s), used if present; "depth-rate":
+    # the speed from the depth rate over sin(pitch) (estimate/animal_speed.py)
+    horizontal_speed: str = "auto"  # speed × cos(pitch): "on", "off", "auto" (on with a depth channel)
     forward_axis: int = 0  # body axis along which the board travels (0 = x, 1 = y; phone held flat: 1)
     declination_deg: float = 0.0  # ° east of true north, added to a magnetic heading computed from the recording
     tilt_window_s: float = 1.0  # moving-average window of the accelerometer for the compass tilt
@@ -135,24 +137,41 @@ def unwrap(psi: np.ndarray) -> np.ndarray:
 
 
 def resolve_speed(recording: Recording, speed: float | None, channel: str, method: str,
-                  values: np.ndarray | None = None) -> tuple[np.ndarray, str]:
+                  values: np.ndarray | None = None, forward_axis: int = 0,
+                  horizontal_speed: str = "auto") -> tuple[np.ndarray, str]:
+    """The speed and its note of `resolve_speed_bridged` (without the mask)."""
+    u, note, _ = resolve_speed_bridged(recording, speed, channel, method, values, forward_axis, horizontal_speed)
+    return u, note
+
+
+def resolve_speed_bridged(recording: Recording, speed: float | None, channel: str, method: str,
+                          values: np.ndarray | None = None, forward_axis: int = 0,
+                          horizontal_speed: str = "auto") -> tuple[np.ndarray, str, np.ndarray]:
     """Speed per sample (m/s): `values` if given (a speed or, for rotate-scale, any speed proxy such
-    as `step_activity`: its scale is solved per segment), else the named channel if present, else
-    the constant."""
+    as `step_activity`: its scale is solved per segment), else the named channel if present (its
+    NaN spans filled, `animal_speed.speed_channel`; "depth-rate": the speed from the depth rate),
+    else the constant (along the body's travel axis); then its horizontal part
+    (`animal_speed.horizontal`: × cos(pitch) for a diving animal). The mask: the samples of a
+    channel's long gaps bridged by its median (`animal_speed.fill_gaps`)."""
+    from .animal_speed import DEPTH_RATE, horizontal, speed_channel
+
+    bridged = np.zeros(len(recording), dtype=bool)
     if values is not None:
         u = np.asarray(values, dtype=float)
         if u.shape != (len(recording),) or not np.all(np.isfinite(u)):
             raise NavinterpError(f"{method}: speed must be a finite ({len(recording)},) array, got shape {u.shape}")
-        return u, "speed (or speed proxy) given by the caller"
-    if channel in recording:
-        ch = recording[channel]
-        if ch.unit != "m/s":
-            raise NavinterpError(f"{method}: speed channel {channel!r} must be in m/s, got {ch.unit}")
-        return np.asarray(ch.data, dtype=float).reshape(-1), f"speed from channel {channel!r}"
-    if speed is None:
+        notes = ["speed (or speed proxy) given by the caller"]
+    elif channel in recording or channel == DEPTH_RATE:
+        u, bridged, notes = speed_channel(recording, channel, method, forward_axis)
+    elif speed is None:
         raise NavinterpError(f"{method}: the recording has no {channel!r} channel and no constant speed was given "
-                             f"(options.speed_m_s)")
-    return np.full(len(recording), float(speed)), f"constant speed {speed:g} m/s"
+                             f"(options.speed_m_s, --speed)")
+    else:
+        if not (np.isfinite(speed) and speed > 0):
+            raise NavinterpError(f"{method}: the constant speed must be a finite number > 0 m/s, got {speed!r}")
+        u, notes = np.full(len(recording), float(speed)), [f"constant speed {speed:g} m/s"]
+    u, hnote = horizontal(recording, u, forward_axis, horizontal_speed)
+    return u, "; ".join(notes + ([hnote] if hnote else [])), bridged
 
 
 def dead_reckon(t: np.ndarray, speed: np.ndarray, psi: np.ndarray) -> np.ndarray:
@@ -335,7 +354,13 @@ class _SegmentDR:
         else:
             psi, hnote = resolve_heading(recording, heading, o.forward_axis, float(np.radians(o.declination_deg)),
                                          o.tilt_window_s, self.name)
-        u, snote = resolve_speed(recording, o.speed_m_s, o.speed_channel, self.name, speed)
+        u, snote, bridged = resolve_speed_bridged(recording, o.speed_m_s, o.speed_channel, self.name, speed,
+                                                  o.forward_axis, o.horizontal_speed)
+        if bridged.any():  # a speed channel's long gaps: their speed solved per segment from the fixes
+            from .animal_speed import bridge_segments
+
+            u, bnote = bridge_segments(recording.t, u, bridged, psi, fixes.t[idx], fixes.position[idx, :2])
+            snote += f"; {bnote}" if bnote else ""
         d = dead_reckon(recording.t, u, psi)
         return idx, d, [hnote, snote]
 
@@ -343,6 +368,8 @@ class _SegmentDR:
             speed: np.ndarray | None = None) -> Solution:
         """`heading` (N,) rad and `speed` (N,) per sample instead of the compass and the options'
         speed."""
+        from .depth import height
+
         idx, d, notes = self._track(recording, fixes, heading, speed)
         t = recording.t
         ft = fixes.t[idx]
@@ -359,7 +386,8 @@ class _SegmentDR:
         for a in (0, 1):
             _, sf = _interp_with_sigma(t, ft, F[:, a], s[idx, a])
             sig[:, a] = np.sqrt(sf**2 + bridge_variance(t, ft, q))
-        pos[:, 2], sig[:, 2] = linear_z(recording, fixes, self.options.fix_sigma_m)
+        pos[:, 2], sig[:, 2], znote = height(recording, fixes, self.options.fix_sigma_m)
+        notes += [znote] if znote else []
         notes.append(f"dead-reckoning error as a random walk of {q:.3g} m²/s per axis (from the segment misfits)")
         return _solution(self.name, recording, fixes, pos, sig, notes,
                          {"segment_misfit_m": misfit.tolist(), "drift_m2_s": q})

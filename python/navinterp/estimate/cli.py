@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import click
@@ -13,6 +14,20 @@ from .methods import METHODS
 FIX_SIGMA_HELP = ("Standard deviation (m) of fixes that state none. Default per method: 0.05 m for parallel-double, "
                   "free-double and free-strapdown; 0.5 m for parallel-heading, free-heading, straight-line, "
                   "fit-tracks and gundog; 0.05 m for smoother (under auto each candidate its own).")
+
+
+def _positive(value, name, unit, limit):
+    if value is not None and not (math.isfinite(value) and 0 < value <= limit):
+        raise click.BadParameter(f"{value!r} {unit}: must be a finite number > 0 and at most {limit:g} {unit}",
+                                 param_hint=name)
+    return value
+
+
+def _in_range(value, name, limit):
+    if value is not None and not (math.isfinite(value) and -limit <= value <= limit):
+        raise click.BadParameter(f"{value!r}: must be a finite number of degrees in -{limit:g} .. {limit:g}",
+                                 param_hint=name)
+    return value
 
 
 @click.command("run")
@@ -32,9 +47,18 @@ FIX_SIGMA_HELP = ("Standard deviation (m) of fixes that state none. Default per 
 @click.option("--origin", default=None, metavar="LAT,LON[,H]",
               help="Geodetic origin (degrees, m) of local ENU fixes, for path.geojson and path.gpx; fixes "
                    "given as latitude/longitude carry their own.")
+@click.option("--speed", "speed_m_s", type=PLAIN_FLOAT, default=None, metavar="M_S",
+              callback=lambda c, p, v: _positive(v, "--speed", "m/s", 1e3),
+              help="Constant speed (m/s) along the body's travel axis, for the dead-reckoning methods without a "
+                   "speed channel (fit-tracks, gundog); the prior mean of parallel-heading's and free-heading's "
+                   "speed (± half of it). Under auto: the candidates that take it.")
+@click.option("--declination", "declination_deg", type=PLAIN_FLOAT, default=None, metavar="DEG",
+              callback=lambda c, p, v: _in_range(v, "--declination", 180.0),
+              help="Magnetic declination (degrees east of true north) added to every heading computed from the "
+                   "magnetometer (fit-tracks, gundog, parallel-heading, free-heading, free-strapdown, smoother).")
 @reader_options
-def run_command(recording, fixes_path, method, fix_sigma, output, make_report, overwrite, origin, fmt,
-                **reader_opts):
+def run_command(recording, fixes_path, method, fix_sigma, output, make_report, overwrite, origin, speed_m_s,
+                declination_deg, fmt, **reader_opts):
     """Reconstruct the path between the fixes with the sensor calibration solved from them, and
     carry it past the last fix. Positions in m in the fixes' frame (ENU unless they say otherwise)."""
     from .. import read_fixes
@@ -54,7 +78,8 @@ def run_command(recording, fixes_path, method, fix_sigma, output, make_report, o
         fixes = ds.fixes
     else:
         raise click.UsageError(f"{recording} holds no fixes: give them with --fixes FILE")
-    options = {} if fix_sigma is None else {"fix_sigma_m": fix_sigma}
+    given = {"fix_sigma_m": fix_sigma, "speed_m_s": speed_m_s, "declination_deg": declination_deg}
+    options = {k: v for k, v in given.items() if v is not None}
     # everything between reading and writing is the API's: what `run` does, a Python caller gets
     sol = interpolate(ds.recording, fixes, method, **options)
     with out:

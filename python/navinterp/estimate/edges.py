@@ -1,7 +1,8 @@
 """Fixes at the recording's edges, handled in one place for every method (`navinterp.interpolate`).
 
-A fix within `edge_tolerance` of the first or last sample — half the median sample interval, or
-1 ms, whichever is larger — but outside the recording is taken at that sample: a fix written to
+A fix within `edge_tolerance` of the first or last sample — two median sample intervals, at least
+1 ms and at most 1 s — but outside the recording is taken at that sample: a GPS fix 0.2 s before
+the first sample of a 1–5 Hz animal tag (the tag and the GPS start on their own clocks), a fix written to
 the µs (37.986568 s for a last sample at 37.98656769 s), or a board log's end fix at its duration
 (the board log has no time stamps: sample i stands for [iΔt, (i+1)Δt), so its span ends at the
 duration, one Δt after its last sample — a fix up to there, plus the tolerance, is taken at the last
@@ -17,6 +18,8 @@ from ..errors import NavinterpError
 from ..model import Fixes, Recording
 
 EDGE_TOLERANCE_MIN_S = 1e-3
+EDGE_TOLERANCE_MAX_S = 1.0  # beyond a second the mover has gone too far for the fix to stand at the edge
+EDGE_TOLERANCE_INTERVALS = 2.0
 # formats without time stamps, whose span ends one sample interval after the last sample (the duration)
 SPAN_TO_DURATION = ("board-log",)
 
@@ -24,8 +27,8 @@ SPAN_TO_DURATION = ("board-log",)
 def edge_tolerance(recording: Recording) -> float:
     """How far (s) outside the first or last sample a fix is still taken at that sample."""
     t = recording.t
-    half = 0.5 * float(np.median(np.diff(t))) if len(t) > 1 else 0.0
-    return max(half, EDGE_TOLERANCE_MIN_S)
+    reach = EDGE_TOLERANCE_INTERVALS * float(np.median(np.diff(t))) if len(t) > 1 else 0.0
+    return min(max(reach, EDGE_TOLERANCE_MIN_S), EDGE_TOLERANCE_MAX_S)
 
 
 def _times(t: np.ndarray) -> str:
@@ -56,7 +59,7 @@ def fixes_inside(recording: Recording, fixes: Fixes) -> tuple[Fixes, list[str], 
         span = " (the log's span ends one sample interval after it)" if beyond and now == t1 else ""
         notes.append(f"the fix at {was:.9g} s, {abs(was - now) * 1e3:.3g} ms outside the recording, is taken at its "
                      f"{'first' if now == t0 else 'last'} sample ({now:.9g} s{span}; edge tolerance {tol * 1e3:.3g} "
-                     "ms: half the median sample interval, at least 1 ms)")
+                     "ms: two median sample intervals, at least 1 ms and at most 1 s)")
     dropped = fixes.t[~inside]
     record = {"moved": moved, "dropped": dropped.tolist(), "tolerance_s": tol}
     if dropped.size:

@@ -37,22 +37,25 @@ from .baselines import (
     fix_sigma,
     heading_from_attitude,
     horizontal_fixes,
-    linear_z,
     resolve_heading,
 )
 from .fix_checks import TooFewFixesError
 from .least_squares import RANK_TOLERANCE
 from .parameters import source_of
 
-SPEED_MODES = ("constant", "channel", "accelerometer")
+SPEED_MODES = ("constant", "channel", "accelerometer", "segments")
 
 
 @dataclass
 class HeadingOptions:
     """Settings of the heading-integration methods (units in the names)."""
 
-    speed: str = "constant"  # "constant", "channel" or "accelerometer"
-    speed_channel: str = "speed"  # channel (m/s) for speed="channel"
+    speed: str = "constant"  # "constant", "channel", "accelerometer" or "segments" (one speed per segment)
+    speed_channel: str = "speed"  # channel (m/s) for speed="channel"; "depth-rate": from the depth rate
+    speed_m_s: float | None = None  # prior mean of the constant or per-segment speeds (m/s); None: none, or
+    # for speed="segments" the constant-speed fit's
+    speed_sigma_m_s: float | None = None  # prior std of those speeds (m/s); None: half the prior mean
+    horizontal_speed: str = "auto"  # a channel speed × cos(pitch): "on", "off", "auto" (on with a depth channel)
     current: bool = False  # estimate a constant drift c (2 unknowns)
     current_sigma_m_s: float = 1.0  # prior std of each current component (m/s); inf = none
     scale_sigma: float = float("inf")  # prior std of the speed scale about 1 (channel/accelerometer); inf = none
@@ -65,9 +68,10 @@ class HeadingOptions:
     max_iterations: int = 100
 
 
-def _names(mode: str, current: bool) -> list[str]:
+def _names(mode: str, current: bool, segments: int = 1) -> list[str]:
     theta = {"constant": ["speed"], "channel": ["speed_scale"],
-             "accelerometer": ["speed_scale", "b", "u0"]}[mode]
+             "accelerometer": ["speed_scale", "b", "u0"],
+             "segments": [f"speed_{k}" for k in range(segments)]}[mode]
     return ["s0_x", "s0_y", "heading_offset", *theta] + (["current_x", "current_y"] if current else [])
 
 
@@ -272,11 +276,32 @@ class HeadingIntegration:
         parallel board stays level)."""
         return np.asarray(recording["accelerometer"].data[:, self.options.forward_axis], dtype=float)
 
-    def _basis(self, recording, attitude, speed=None) -> tuple[list[np.ndarray], dict, str]:
+    def _basis(self, recording, attitude, speed=None, ft=None) -> tuple[list[np.ndarray], dict, list[str]]:
         """Speed basis columns B_j (each (N,); u = Σ_j θ_j·B_j), plus what is needed to report the
-        parameters. A column of ones is a zero-stride view (`_is_one`): no array, no product."""
+        parameters, and notes. A column of ones is a zero-stride view (`_is_one`): no array, no
+        product. speed="segments": column k is 1 on the samples of segment k between the fixes at
+        `ft` (before the first fix: segment 0; after the last: the last), times cos(pitch) for a
+        diving animal (`animal_speed.horizontal`)."""
+        cols, extra, note = self._basis_columns(recording, attitude, speed, ft)
+        o = self.options
+        notes = [note]
+        if o.speed in ("channel", "segments", "constant") and o.horizontal_speed != "off" and speed is None:
+            from .animal_speed import horizontal
+
+            c, hnote = horizontal(recording, np.ones(len(recording.t)), o.forward_axis, o.horizontal_speed)
+            if hnote is not None and not np.all(c == 1.0):
+                cols = [c if _is_one(col) else col * c for col in cols]
+            if hnote is not None:
+                notes.append(hnote)
+        return cols, extra, notes
+
+    def _basis_columns(self, recording, attitude, speed=None, ft=None):
         o = self.options
         t = recording.t
+        if o.speed == "segments":
+            k = np.clip(np.searchsorted(ft, t, side="right") - 1, 0, len(ft) - 2)
+            return [(k == j).astype(float) for j in range(len(ft) - 1)], {}, \
+                f"one speed per segment between the {len(ft)} fixes (unknown)"
         if o.speed == "channel" and speed is not None:
             u = np.asarray(speed, dtype=float)
             if u.shape != (len(t),) or not np.all(np.isfinite(u)):
@@ -285,14 +310,13 @@ class HeadingIntegration:
         if o.speed == "constant":
             return [_ones(len(t))], {}, "constant speed (unknown)"
         if o.speed == "channel":
-            if o.speed_channel not in recording:
+            from .animal_speed import DEPTH_RATE, speed_channel
+
+            if o.speed_channel not in recording and o.speed_channel != DEPTH_RATE:
                 raise NavinterpError(f"{self.name}: speed='channel' needs a {o.speed_channel!r} channel; the "
                                      f"recording has {sorted(recording.channels)}")
-            ch = recording[o.speed_channel]
-            if ch.unit != "m/s":
-                raise NavinterpError(f"{self.name}: speed channel {o.speed_channel!r} must be in m/s, got {ch.unit}")
-            return [np.asarray(ch.data, dtype=float).reshape(-1)], {}, \
-                f"speed channel {o.speed_channel!r} × unknown scale"
+            u, _, unotes = speed_channel(recording, o.speed_channel, self.name, o.forward_axis)
+            return [u], {}, "; ".join([*unotes, "× unknown scale"])
         if "accelerometer" not in recording or recording["accelerometer"].unit != "m/s^2":
             raise NavinterpError(f"{self.name}: speed='accelerometer' needs an accelerometer channel in m/s^2")
         a = self._along_track(recording, attitude)
@@ -313,15 +337,27 @@ class HeadingIntegration:
         from scipy.optimize import least_squares
 
         o = self.options
-        names = _names(o.speed, o.current)
-        prior_mean, prior_sigma = self._prior(names)
-        free = int(np.sum(~np.isfinite(prior_sigma)))
-        needed = max(2, -(-free // 2))
-        unknown = [n for n, s in zip(names, prior_sigma, strict=True) if not np.isfinite(s)]
-        why = f"unknowns without a prior: {', '.join(unknown)}"
-        idx = horizontal_fixes(fixes, recording, needed, self.name, why)
+        constant = None
+        if o.speed == "segments":
+            idx = horizontal_fixes(fixes, recording, 2, self.name, "a segment between two fixes")
+            names = _names(o.speed, o.current, len(idx) - 1)
+            if o.speed_m_s is None:  # the prior of every segment's speed: the constant-speed fit's
+                from dataclasses import replace
+
+                constant = HeadingIntegration(replace(o, speed="constant"), self.name).fit(
+                    recording, fixes, heading=heading, attitude=attitude)
+            prior_mean, prior_sigma = self._prior(names, constant)
+            why = "a segment between two fixes"
+        else:
+            names = _names(o.speed, o.current)
+            prior_mean, prior_sigma = self._prior(names)
+            free = int(np.sum(~np.isfinite(prior_sigma)))
+            needed = max(2, -(-free // 2))
+            unknown = [n for n, s in zip(names, prior_sigma, strict=True) if not np.isfinite(s)]
+            why = f"unknowns without a prior: {', '.join(unknown)}"
+            idx = horizontal_fixes(fixes, recording, needed, self.name, why)
         psi, hnote = self._heading(recording, heading, attitude)
-        cols, extra, snote = self._basis(recording, attitude, speed)
+        cols, extra, snote = self._basis(recording, attitude, speed, fixes.t[idx])
         n_theta = len(cols)
         t = recording.t
         trig = np.cos(psi), np.sin(psi)  # once: the sums and the velocity share them
@@ -343,6 +379,9 @@ class HeadingIntegration:
             return np.vstack([J, np.eye(model.n_params)[hasp] / prior_sigma[hasp, None]])
 
         x0 = self._initial(model, F, w, extra)
+        if constant is not None:  # start from the constant-speed fit
+            x0[:3] = [constant.parameters[n].value for n in ("s0_x", "s0_y", "heading_offset")]
+            x0[3:3 + n_theta] = constant.parameters["speed"].value
         self._check_rank(jac(x0), names, "at the initial guess")
         if len(resid(x0)) < model.n_params:
             raise TooFewFixesError(f"{self.name}: {len(resid(x0))} equations for {model.n_params} unknowns ({why})")
@@ -371,19 +410,25 @@ class HeadingIntegration:
             q = excess / max(float(np.mean(np.diff(ft))), 1e-9) * 4.0
         # the path, velocity and σ (parameters + a random walk pinned at the fixes) at every sample
         pos, vel, sig = _path_outputs(t, S, cols, trig, x, cov, o.current, bridge_variance(t, ft, q))
-        if np.isfinite(fixes.position[:, 2]).any():
-            pos[:, 2], sig[:, 2] = linear_z(recording, fixes, o.fix_sigma_m)
-        else:
-            pos[:, 2] = sig[:, 2] = np.nan
+        from .depth import height
+
+        pos[:, 2], sig[:, 2], znote = height(recording, fixes, o.fix_sigma_m)
         residuals = np.full((len(fixes), 3), np.nan)
         residuals[idx, :2] = fit_res
         if np.isfinite(fixes.position[:, 2]).any():
             residuals[:, 2] = fixes.position[:, 2] - np.interp(fixes.t, t, pos[:, 2])
         params = self._parameters(names, x, cov, prior_mean, prior_sigma, extra)
-        notes = [hnote, snote, f"Levenberg–Marquardt (scipy least_squares, analytic Jacobian): {res.nfev} "
+        notes = [hnote, *snote, *([znote] if znote else []),
+                 f"Levenberg–Marquardt (scipy least_squares, analytic Jacobian): {res.nfev} "
                  f"evaluations, chi²/dof = {chi2:.3g}/{dof}",
                  f"path between fixes: random walk of {q:.3g} m²/s per axis"
                  f"{' (from the residuals)' if o.path_noise_m2_s is None else ''}"]
+        if o.speed == "segments":
+            v = o.speed_m_s if constant is None else abs(constant.parameters["speed"].value)
+            sv = o.speed_sigma_m_s if o.speed_sigma_m_s is not None else 0.5 * v if v is not None else None
+            notes.append(f"{n_theta} per-segment speeds, prior " + (
+                "none" if v is None else f"{v:.3g} ± {sv:.3g} m/s (" + (
+                    "the constant-speed fit's" if constant is not None else "given") + ")"))
         from_prior = [p.name for p in params.values() if p.source == "prior"]
         if from_prior:
             notes.append("not determined by the fixes, taken from the prior: " + ", ".join(from_prior))
@@ -399,12 +444,19 @@ class HeadingIntegration:
                                   "path_noise_m2_s": q, **extra})
 
     # -- pieces -------------------------------------------------------------------------------
-    def _prior(self, names):
+    def _prior(self, names, constant=None):
+        """Prior means and σ of the unknowns (σ = inf: none); `constant`: the constant-speed fit
+        whose speed is the prior of the per-segment speeds."""
         o = self.options
         mean = np.zeros(len(names))
         sigma = np.full(len(names), np.inf)
+        v = o.speed_m_s if constant is None else abs(constant.parameters["speed"].value)
         for i, n in enumerate(names):
-            if n == "speed_scale":
+            if n == "speed" or (n.startswith("speed_") and n[6:].isdigit()):
+                if v is not None:
+                    mean[i] = v
+                    sigma[i] = o.speed_sigma_m_s if o.speed_sigma_m_s is not None else 0.5 * v
+            elif n == "speed_scale":
                 mean[i], sigma[i] = 1.0, o.scale_sigma
             elif n.startswith("current_"):
                 sigma[i] = o.current_sigma_m_s
@@ -456,12 +508,15 @@ class HeadingIntegration:
 
     def _parameters(self, names, x, cov, prior_mean, prior_sigma, extra) -> dict[str, Parameter]:
         units = {"s0_x": "m", "s0_y": "m", "heading_offset": "rad", "speed": "m/s", "speed_scale": "1",
+                 **{n: "m/s" for n in names if n.startswith("speed_") and n[6:].isdigit()},
                  "b": "m/s^2", "u0": "m/s", "current_x": "m/s", "current_y": "m/s"}
         desc = {"s0_x": "start position, x", "s0_y": "start position, y",
                 "heading_offset": "constant added to the heading (ENU yaw, counter-clockwise)",
                 "speed": "constant speed", "speed_scale": "speed scale factor",
                 "b": "σ·(−offset residual) of the along-track accelerometer", "u0": "speed at the first sample",
-                "current_x": "constant drift, x", "current_y": "constant drift, y"}
+                "current_x": "constant drift, x", "current_y": "constant drift, y",
+                **{n: f"speed on segment {n[6:]} between fixes" for n in names if n.startswith("speed_")
+                   and n[6:].isdigit()}}
         out = {}
         for i, n in enumerate(names):
             sd = float(np.sqrt(max(cov[i, i], 0.0)))

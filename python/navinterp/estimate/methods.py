@@ -101,7 +101,7 @@ def check_requirements(name: str, recording: Recording, fixes: Fixes, options: d
     raise NavinterpError(text)
 
 
-def _attitude(recording: Recording, smoothing: bool | str = "auto"):
+def _attitude(recording: Recording, smoothing: bool | str = "auto", declination_deg: float = 0.0):
     """Attitude body → ENU per sample from the gyro-aided filter (with magnetic-disturbance
     detection), as the orient stage gives it. `smoothing` "auto": the forward-backward smoother
     when the recording starts and ends at rest and never moves for more than 45 s without a rest
@@ -116,7 +116,9 @@ def _attitude(recording: Recording, smoothing: bool | str = "auto"):
         ends = bool(rests) and rests[0][0] <= t0 + 0.5 and rests[-1][1] >= t1 - 0.5
         gaps = [b[0] - a[1] for a, b in pairwise(rests)]
         smoothing = ends and max(gaps, default=0.0) <= 45.0
-    est = orient(recording, smooth=bool(smoothing))
+    from ..attitude.options import FilterOptions
+
+    est = orient(recording, smooth=bool(smoothing), options=FilterOptions(declination_deg=declination_deg))
     est.notes.append("forward-backward smoothed between rests" if smoothing else "forward filter (not smoothed)")
     return est
 
@@ -199,7 +201,8 @@ def _free_heading(recording: Recording, fixes: Fixes, attitude: np.ndarray | Non
     method = FreeHeadingIntegration(HeadingOptions(**options))
     if attitude is not None:
         return method.fit(recording, fixes, attitude=attitude, speed=speed_values)
-    est = _attitude(recording, attitude_smoothing)
+    # the declination turns the filter's magnetic heading into a true one
+    est = _attitude(recording, attitude_smoothing, float(options.get("declination_deg", 0.0)))
     return _with_attitude(method.fit(recording, fixes, attitude=est.q, speed=speed_values), est)
 
 
@@ -265,6 +268,12 @@ def candidates(recording: Recording) -> dict[str, dict]:
             "speed_values": steps, "options": {"speed": "channel", "current": True}}
         if "gyroscope" in recording:
             out["free-heading (step activity)"] = {"speed_values": steps, "options": {"speed": "channel"}}
+        if "magnetometer" in recording:  # dead reckoning with the misfit spread linearly; skipped without a speed
+            out["fit-tracks"] = {}
+        if "depth" in recording and "accelerometer" in recording and "magnetometer" in recording:
+            # a diving animal: a speed per segment between the surface fixes, and the depth-rate speed
+            out["parallel-heading (speed per segment)"] = {"options": {"speed": "segments"}}
+            out["fit-tracks (depth-rate speed)"] = {"options": {"speed_channel": "depth-rate"}}
         # per-segment rotate-and-scale: its scale absorbs the speed, so any constant will do
         out["gundog (1 m/s)"] = {"options": {"speed_m_s": 1.0}}
         if "gyroscope" in recording:
@@ -458,8 +467,8 @@ def interpolate(recording: Recording, fixes: Fixes | None, method: str = "auto",
     or a list of them; keywords override `options`. Under "auto" each cross-validated candidate gets
     those of the options its method takes. This is what `navinterp run` does, step for step:
 
-    1. fixes at the recording's edges (`navinterp.estimate.edges`): within half a median sample
-       interval (at least 1 ms) of the first or last sample they are taken at that sample; farther
+    1. fixes at the recording's edges (`navinterp.estimate.edges`): within two median sample
+       intervals (at least 1 ms, at most 1 s) of the first or last sample they are taken at that sample; farther
        outside they are dropped with a note; an error only when none is left inside (or fewer than
        the method needs: its error says how many);
     2. the fit;

@@ -139,11 +139,19 @@ def _heading_fix_count(fixes: Fixes, options: dict) -> list[str]:
     return _horizontal(fixes, max(2, -(-free // 2)))
 
 
+def _speed_channel_missing(recording: Recording, channel: str) -> list[str]:
+    """A speed channel, or for "depth-rate" (the speed from the depth rate) a depth channel and an
+    accelerometer."""
+    if channel == "depth-rate":
+        return _channels(recording, ("depth", "accelerometer"), " (for the depth-rate speed)")
+    return [] if channel in recording else [f"a {channel!r} channel in m/s"]
+
+
 def _heading_speed(recording: Recording, options: dict) -> list[str]:
     speed = options.get("speed", "constant")
     if speed == "channel" and options.get("speed_values") is None:
         ch = options.get("speed_channel", "speed")
-        return [] if ch in recording else [f"a {ch!r} channel in m/s (speed='channel'; or speed_values)"]
+        return [f"{m} (speed='channel'; or speed_values)" for m in _speed_channel_missing(recording, ch)]
     if speed == "accelerometer":
         return _channels(recording, ("accelerometer",), " (speed='accelerometer')")
     return []
@@ -217,8 +225,9 @@ def _dead_reckoning(recording: Recording, fixes: Fixes, options: dict, relative_
         elif source == "compass":
             missing += _channels(recording, ("magnetometer", "accelerometer"), " (for the compass heading)")
     channel = options.get("speed_channel", "speed")
-    if (options.get("speed_values") is None and channel not in recording and options.get("speed_m_s") is None):
-        missing.append(f"a {channel!r} channel in m/s or a constant speed (speed_m_s)")
+    lacking = _speed_channel_missing(recording, channel)
+    if options.get("speed_values") is None and lacking and options.get("speed_m_s") is None:
+        missing.append(f"{' and '.join(lacking)} or a constant speed (speed_m_s, --speed)")
     missing += _horizontal(fixes, 2)
     return Requirements(tuple(missing), without)
 

@@ -139,6 +139,7 @@ _MODULES = (
     "rtklib",
     "ms_indoor",
     "furseal",
+    "tagtools_nc",
     "broad",
     "gaitmap",
     "generic_csv",

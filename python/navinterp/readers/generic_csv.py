@@ -12,7 +12,7 @@ from __future__ import annotations
 import json
 import re
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -418,10 +418,13 @@ def _sniff_csv(path: Path) -> bool:
 @register("generic-csv", "generic recording CSV: header `t[s],acc_x[m/s^2],...` with units in brackets",
           _sniff_csv)
 def read_generic_csv(path: str | Path, *, units: Mapping[str, str] | None = None,
-                     on_bad_line: str = "strict") -> Dataset:
+                     on_bad_line: str = "strict", axes: str | None = None) -> Dataset:
     """Read a generic recording CSV (docs/formats.md). `units` declares units the header lacks, by
     prefix (`{"acc": "g"}`), channel name or column name. `on_bad_line`: "strict" (error naming the
-    first bad lines) or "skip" (drop them, reported in `metadata["bad_lines"]`)."""
+    first bad lines) or "skip" (drop them, reported in `metadata["bad_lines"]`). `axes`: the
+    vector channels' axes by name (`FRU`, `NED`, …; or a `# axes: FRU` preamble line), converted
+    to forward-left-up (`readers.axes`). The units are checked against the readings
+    (`readers.plausibility`: a warning in the notes)."""
     path = Path(path)
     check_on_bad_line(on_bad_line)
     lines = read_text(path, "text").splitlines()
@@ -429,8 +432,33 @@ def read_generic_csv(path: str | Path, *, units: Mapping[str, str] | None = None
     header = _csv_header(path, lines[h], h + 1)
     plan = _plan(path, header, units)
     table = parse_numeric_lines(lines[h + 1:], h + 2, plan.names, plan.required)
-    return build_recording(path, plan, table.data, table.line_numbers, table.bad_lines, meta, on_bad_line,
-                           "generic-csv")
+    ds = build_recording(path, plan, table.data, table.line_numbers, table.bad_lines, meta, on_bad_line,
+                         "generic-csv")
+    return declared_axes(path, ds, axes if axes is not None else meta.get("axes"))
+
+
+def declared_axes(path: Path, ds: Dataset, axes: object) -> Dataset:
+    """The dataset with its vector channels converted from the declared `axes` (None: as they
+    are) and the unit plausibility warnings in its notes."""
+    from ..errors import NavinterpError
+    from ..model import VECTOR_CHANNELS
+    from .axes import conversion_note, to_body
+    from .plausibility import unit_warnings
+
+    rec = ds.recording
+    if axes is not None:
+        vectors = [c for c in VECTOR_CHANNELS if c in rec and rec[c].axes and len(rec[c].axes) == 3]
+        try:
+            for c in vectors:
+                rec.channels[c] = replace(rec[c], data=to_body(rec[c].data, str(axes)))
+            note = conversion_note(str(axes), vectors)
+        except NavinterpError as e:
+            raise FormatError(path, str(e), field="axes") from None
+        rec.metadata["axes_declared"] = str(axes).upper()
+        if note and vectors:
+            ds.notes.append(note)
+    ds.notes.extend(unit_warnings(rec))
+    return ds
 
 
 # ---------------------------------------------------------------- Parquet

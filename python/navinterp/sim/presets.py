@@ -344,3 +344,11 @@ def scenario(name: str, duration: float | None = None, board: str | None = None)
     if name not in PRESETS:
         raise KeyError(f"no preset {name!r}; presets are {', '.join(PRESETS)}")
     return PRESETS[name].build(duration, board)
+
+
+# presets that are not a board on a Trajectory: a function of the seed giving the recording, fixes and truth
+from .dive import whale_dive  # noqa: E402
+
+ANIMAL_PRESETS: dict[str, Callable[..., Any]] = {
+    "whale-dive": whale_dive,  # tag on a diving whale: acc + mag 5 Hz, depth 1 Hz, GPS at the surface only
+}
