@@ -3,7 +3,7 @@
 best method ≤ 0.7 × its error at the interior fixes).
 
     python benchmarks/bench_animals.py                 # fur seal and 3 seeds of the whale dive
-    python benchmarks/bench_animals.py --seeds 1 --cases whale-dive
+    python benchmarks/bench_animals.py --seeds 1 --cases whale-dive [--auto]
 
 - fur seal (shared/datasets/furseal-trackreconstruction, 6 GPS fixes inside 2.3 h): the raw
   magnetometer calibrated by the ellipsoid fit, the raw accelerometer (about g in m/s² already)
@@ -96,13 +96,17 @@ def furseal() -> None:
     table("Fur seal: interior fixes 1–4 withheld in turn (m, against the GPS fix)", errs, "fit-tracks (1.5 m/s)")
 
 
-def whale(seeds: int) -> None:
+def whale(seeds: int, auto: bool) -> None:
     merged: dict[str, list[float]] = {}
     for seed in range(seeds):
         sim = ANIMAL_PRESETS["whale-dive"](seed)
+        methods = variants(sim.declination_deg, 1.5)
+        if not auto:  # its cross-validation refits every candidate 10 times per withheld fix: slow here
+            del methods["auto"]
         errs = withheld(sim.recording, sim.fixes,
-                        lambda k, s=sim: s.truth_p[np.searchsorted(s.recording.t, s.fixes.t[k]), :2],
-                        variants(sim.declination_deg, 1.5))
+                        lambda k, s=sim: s.truth_p[np.searchsorted(s.recording.t, s.fixes.t[k]), :2], methods)
+        print(f"  whale-dive seed {seed}: {len(sim.fixes)} fixes; " + "; ".join(
+            f"{k} median {np.median(v):.1f}" for k, v in errs.items()), flush=True)
         for label, e in errs.items():
             merged.setdefault(label, []).extend(e.tolist())
     table(f"whale-dive, {seeds} seeds, every interior fix withheld in turn (m, against the truth)",
@@ -113,11 +117,12 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--seeds", type=int, default=3)
     ap.add_argument("--cases", nargs="*", default=["furseal", "whale-dive"])
+    ap.add_argument("--auto", action="store_true", help="also auto on the whale dive (slow: its cross-validation)")
     args = ap.parse_args()
     if "furseal" in args.cases:
         furseal()
     if "whale-dive" in args.cases:
-        whale(args.seeds)
+        whale(args.seeds, args.auto)
 
 
 if __name__ == "__main__":

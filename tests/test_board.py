@@ -70,3 +70,28 @@ def test_calibration_matrices_fitted_in_counts_are_applied(tmp_path):
     bad.write_text(base + "\n[magnetometer.calibration]\nunit = \"count\"\nsoft_iron = [[1.0, 0.0], [0.0, 1.0]]\n")
     with pytest.raises(FormatError, match=r"magnetometer\.calibration\.soft_iron must be a finite 3x3 matrix"):
         BoardDescription.load(bad)
+
+
+def test_axes_declared_by_name_are_converted(tmp_path):
+    """`axes = "FRU"` (forward-right-up, left-handed): the SI values on forward-left-up (y negated),
+    the raw counts as logged, and a note; a name that is not three axis letters names the key."""
+    from importlib import resources
+
+    import numpy as np
+
+    import navinterp
+
+    base = (resources.files("navinterp") / "boards" / "thesis.toml").read_text()
+    board = tmp_path / "fru.toml"
+    board.write_text(base.replace("frame = ", 'axes = "FRU"\nframe = ', 1))
+    log = tmp_path / "x.log"
+    log.write_text("933,7F5,7F9,840,886,7FD,7FB,224,269,58E,7CC,5D9\r\n" * 3)
+    plain = navinterp.read(log, rate=10.0)
+    fru = navinterp.read(log, rate=10.0, board=board)
+    for name in ("accelerometer", "gyroscope", "magnetometer"):
+        np.testing.assert_allclose(fru.recording[name].data, plain.recording[name].data * [1.0, -1.0, 1.0])
+        np.testing.assert_array_equal(fru.recording[name].raw, plain.recording[name].raw)
+    assert any("axes FRU (left-handed) converted to forward-left-up" in n for n in fru.notes)
+    board.write_text(base.replace("frame = ", 'axes = "FRX"\nframe = ', 1))
+    with pytest.raises(FormatError, match=r"fru.toml, field axes: axes 'FRX'"):
+        BoardDescription.load(board)

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import FormatError
+from .errors import FormatError, NavinterpError
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -73,7 +73,8 @@ class BoardDescription:
     thesis board's): the board log's columns (1-based), the ADC (`volts_per_count` V per count,
     counts 0..`adc_max`), the temperature sensor, each three-axis sensor's columns, signs, zero
     counts and SI scale per count (m/s², rad/s, µT) in the body axes x, y, z (`frame` says which
-    way they point), optionally the sample rate `rate_hz` (Hz) and extra columns."""
+    way they point; `axes`, optional: their names, e.g. "FRU", converted to forward-left-up on
+    reading, `readers.axes`), optionally the sample rate `rate_hz` (Hz) and extra columns."""
 
     name: str
     source: str
@@ -86,6 +87,7 @@ class BoardDescription:
     rate_hz: float | None = None
     description: str = ""
     frame: str = ""
+    axes: str = ""
 
     @classmethod
     def thesis(cls) -> BoardDescription:
@@ -154,6 +156,14 @@ class BoardDescription:
             raise FormatError(source, f"columns {bad} are outside 1..{min(n_columns, BOARD_LOG_COLUMNS)} "
                                       f"(a board log has {BOARD_LOG_COLUMNS} columns)")
         rate = r.number(doc, "rate_hz", "positive", hi=1e6) if "rate_hz" in doc else None
+        axes = str(doc.get("axes", "")).strip()
+        if axes:
+            from .readers.axes import axes_matrix
+
+            try:
+                axes_matrix(axes)
+            except NavinterpError as e:
+                raise FormatError(source, str(e), field="axes") from None
         return cls(
             name=str(doc.get("name", Path(source).stem)),
             source=source,
@@ -166,6 +176,7 @@ class BoardDescription:
             rate_hz=rate,
             description=str(doc.get("description", "")),
             frame=str(doc.get("frame", "")),
+            axes=axes.upper(),
         )
 
 

@@ -56,9 +56,20 @@ def _in_range(value, name, limit):
               callback=lambda c, p, v: _in_range(v, "--declination", 180.0),
               help="Magnetic declination (degrees east of true north) added to every heading computed from the "
                    "magnetometer (fit-tracks, gundog, parallel-heading, free-heading, free-strapdown, smoother).")
+@click.option("--speed-channel", "speed_channel", default=None, metavar="NAME",
+              help="Channel (m/s) of a measured speed for fit-tracks and gundog (default: 'speed' when the recording "
+                   "has it; its NaN spans interpolated up to 5 s, longer ones bridged, with a note), or 'depth-rate': "
+                   "the speed from the depth rate over sin(pitch) where the animal dives steeply (|pitch| >= 20 deg, "
+                   ">= 1 m deep), level spans scaled per segment between fixes. parallel-heading and free-heading "
+                   "use it with --heading-speed channel.")
+@click.option("--heading-speed", "heading_speed", type=click.Choice(["constant", "channel", "segments",
+                                                                     "accelerometer"]), default=None,
+              help="Speed model of parallel-heading and free-heading: one constant (default), a channel x a scale, "
+                   "one speed per segment between fixes (prior: the constant fit's, or --speed, +- 50 %), or the "
+                   "integrated accelerometer.")
 @reader_options
 def run_command(recording, fixes_path, method, fix_sigma, output, make_report, overwrite, origin, speed_m_s,
-                declination_deg, fmt, **reader_opts):
+                declination_deg, speed_channel, heading_speed, fmt, **reader_opts):
     """Reconstruct the path between the fixes with the sensor calibration solved from them, and
     carry it past the last fix. Positions in m in the fixes' frame (ENU unless they say otherwise)."""
     from .. import read_fixes
@@ -78,7 +89,8 @@ def run_command(recording, fixes_path, method, fix_sigma, output, make_report, o
         fixes = ds.fixes
     else:
         raise click.UsageError(f"{recording} holds no fixes: give them with --fixes FILE")
-    given = {"fix_sigma_m": fix_sigma, "speed_m_s": speed_m_s, "declination_deg": declination_deg}
+    given = {"fix_sigma_m": fix_sigma, "speed_m_s": speed_m_s, "declination_deg": declination_deg,
+             "speed_channel": speed_channel, "speed": heading_speed}
     options = {k: v for k, v in given.items() if v is not None}
     # everything between reading and writing is the API's: what `run` does, a Python caller gets
     sol = interpolate(ds.recording, fixes, method, **options)

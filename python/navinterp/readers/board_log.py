@@ -127,6 +127,10 @@ def read_board_log(
         si = s.convert(counts, comp)
         if s.matrix is not None:
             corrections.append(f"{name}: calibration matrix from {board.source} applied")
+        if board.axes:  # declared axes (e.g. FRU): the SI values on forward-left-up, raw counts as logged
+            from .axes import to_body
+
+            si = to_body(si, board.axes)
         channels[name] = Channel(name, si, s.unit, _AXES, raw=raw, raw_unit="count",
                                  saturated=(raw == 0) | (raw == board.adc_max))
     for name, cols in board.extra_columns.items():
@@ -149,6 +153,13 @@ def read_board_log(
         "line_numbers": line_numbers,
     }
     notes = [str(b) for b in bad[:10]]
+    if board.axes:
+        from .axes import conversion_note
+
+        note = conversion_note(board.axes, list(board.sensors))
+        if note:
+            notes.append(f"{note} (board description {board.source}; raw counts as logged)")
+            corrections.append(note)
     if parsed["n_bad_lines"] > 10:
         notes.append(f"... {parsed['n_bad_lines'] - 10} more malformed lines")
     return Dataset(recording=Recording(t, channels, meta), notes=notes)

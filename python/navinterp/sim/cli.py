@@ -27,14 +27,21 @@ def simulate(preset, output, seed, duration, board, list_, overwrite):
     sigma m) with fixes_truth.csv, truth.csv (position m, velocity m/s, quaternion body->ENU, body rate
     rad/s, specific force m/s^2) and params.json (every error parameter)."""
     from ..export.manifest import OutputSet
-    from .presets import PRESETS, SIMULATED_FILES, run, scenario, write
+    from .presets import ANIMAL_PRESETS, PRESETS, SIMULATED_FILES, run, scenario, write
 
     if list_:
         for known in PRESETS.values():
             click.echo(f"{known.name:18s} {known.description}")
+        for name, fn in ANIMAL_PRESETS.items():
+            click.echo(f"{name:18s} {(fn.__doc__ or '').strip().splitlines()[0].rstrip('.')}")
         return
     if preset is None or output is None:
         raise click.UsageError("give a PRESET and -o DIR (or --list)")
+    if preset in ANIMAL_PRESETS:
+        if board is not None:
+            raise click.UsageError(f"--imu does not apply to {preset} (its tag is its own)")
+        _animal(preset, output, seed, duration, overwrite)
+        return
     if preset not in PRESETS:
         raise click.UsageError(f"no preset {preset!r}; `navinterp simulate --list` lists them")
     out = OutputSet(output, command="simulate", names=SIMULATED_FILES, overwrite=overwrite)
@@ -53,3 +60,25 @@ def simulate(preset, output, seed, duration, board, list_, overwrite):
     click.echo(f"wrote {output / 'manifest.json'}")
     if sc.board == "thesis":
         click.echo(f"read back with: navinterp info {output / 'board.log'} --rate {sc.rate_hz!r}")
+
+
+def _animal(preset: str, output: Path, seed: int, duration: float | None, overwrite: bool) -> None:
+    """An animal preset: imu.csv (generic CSV: accelerometer m/s^2, magnetometer uT, depth m),
+    fixes.csv (the surface GPS fixes), truth.csv (t s, x y z m ENU)."""
+    from ..export import write_recording
+    from ..export.manifest import OutputSet
+    from .fixes import write_fixes_csv, write_positions_csv
+    from .presets import ANIMAL_PRESETS, SIMULATED_FILES
+
+    out = OutputSet(output, command="simulate", names=SIMULATED_FILES, overwrite=overwrite)
+    sim = ANIMAL_PRESETS[preset](seed, **({} if duration is None else {"duration_s": duration}))
+    with out:
+        written = [out.file("imu.csv"), out.file("fixes.csv"), out.file("truth.csv")]
+        write_recording(sim.recording, written[0])
+        write_fixes_csv(written[1], sim.fixes)
+        write_positions_csv(written[2], sim.recording.t, sim.truth_p)
+    for p in written:
+        click.echo(f"wrote {p}")
+    click.echo(f"wrote {output / 'manifest.json'}")
+    click.echo(f"run with: navinterp run {written[0]} --fixes {written[1]} --declination {sim.declination_deg:g} "
+               f"--method fit-tracks --speed-channel depth-rate -o DIR")

@@ -43,8 +43,10 @@ def whale_dive(seed: int = 0, duration_s: float = 7200.0, rate_hz: float = 5.0, 
                pitch_deg: float = 60.0, surface_s: float = 240.0, bottom_s: float = 300.0,
                fix_every_s: float = 60.0, fix_sigma_m: float = 5.0, current_m_s: tuple[float, float] = (0.05, -0.03),
                field: EarthField = FIELD) -> DiveSim:
-    """Simulate the preset (see the module). GPS: a fix every `fix_every_s` while shallower than
-    0.5 m, with white noise of `fix_sigma_m` per axis (their stated σ)."""
+    """A tag on a diving whale, 2 h: acc + mag 5 Hz, depth 1 Hz, GPS fixes at the surface only.
+
+    See the module. GPS: a fix every `fix_every_s` while shallower than 0.5 m, with white noise of
+    `fix_sigma_m` per axis (their stated σ)."""
     rng = np.random.default_rng(seed)
     t = np.arange(0.0, duration_s, 1.0 / rate_hz)
     n = len(t)
