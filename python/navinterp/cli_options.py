@@ -138,7 +138,7 @@ def reader_options(fn):
         click.option("--axes", default=None, metavar="NAME",
                      help="Axes of the vector channels by name, one letter per file axis x, y, z: F/B, L/R, U/D "
                           "(or N/S, E/W), e.g. FRU (left-handed, tagtools), NED, FLU; converted to forward-left-up "
-                          "(generic CSV; overrides a '# axes:' preamble line)."),
+                          "(generic CSV; overrides a '# body_axes:' preamble line)."),
         click.option("--sensor", default=None, help="Which sensor of a multi-sensor file (gaitmap: "
                      "left_sensor or right_sensor)."),
         click.option("--skip-bad-lines", is_flag=True,

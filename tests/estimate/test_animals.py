@@ -145,10 +145,12 @@ def test_parallel_heading_one_speed_per_segment(dive):
     assert np.median(e_seg) < 0.5 * np.median(e_one)
 
 
-def _write_dive(sim, tmp_path, with_speed=False):
+def _write_dive(sim, tmp_path, speed=None):
     rec = sim.recording
-    if not with_speed:
-        rec = Recording(rec.t, {k: c for k, c in rec.channels.items()}, {})
+    channels = dict(rec.channels)
+    if speed is not None:
+        channels["speed"] = Channel("speed", speed, "m/s")
+    rec = Recording(rec.t, channels, {})
     path = tmp_path / "dive.csv"
     write_recording(rec, path)
     fx = tmp_path / "fixes.csv"
@@ -193,3 +195,46 @@ def test_run_speed_and_declination_on_the_command_line(dive, tmp_path, capsys):
     assert run(["run", "--help"]) == 0
     helptext = capsys.readouterr().out
     assert "--speed M_S" in helptext and "--declination DEG" in helptext
+
+
+def test_run_on_a_csv_whose_speed_column_has_empty_fields(dive, tmp_path, capsys):
+    """The issue's case end to end: `speed[m/s]` with empty fields, fit-tracks and gundog via `run`."""
+    u = dive.speed.copy()
+    u[3000:3015] = np.nan  # 3 s
+    u[9000:12000] = np.nan  # 600 s
+    path, fx = _write_dive(dive, tmp_path, speed=u)
+    text = path.read_text().splitlines()
+    head = text[0].split(",")
+    col = head.index("speed[m/s]")
+    assert text[3001].split(",")[col] in ("", "nan", "NaN")  # written as a gap
+    for method in ("fit-tracks", "gundog"):
+        out = tmp_path / method
+        assert run(["run", str(path), "--fixes", str(fx), "--method", method, "--declination", "10.2",
+                    "-o", str(out)]) == 0
+        printed = capsys.readouterr().out
+        assert "nan m" not in printed.lower()
+        assert "NaN span up to 5 s interpolated linearly: 600–602.8 s" in printed
+        assert "NaN span longer than 5 s bridged" in printed and "1800–2399.8 s" in printed
+        xy = _path_xy(out)
+        assert np.isfinite(xy).all() and len(xy) == len(dive.recording)
+        err = np.hypot(*(xy - dive.truth_p[:, :2]).T)
+        assert np.median(err) < 15.0, method
+
+
+def test_simulate_whale_dive_from_the_command_line(tmp_path, capsys):
+    out = tmp_path / "sim"
+    assert run(["simulate", "whale-dive", "--duration", "900", "--seed", "3", "-o", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "--speed-channel depth-rate" in printed
+    ds = navinterp.read(out / "imu.csv")
+    sim = ANIMAL_PRESETS["whale-dive"](3, duration_s=900.0)
+    assert np.allclose(ds.recording["accelerometer"].data, sim.recording["accelerometer"].data)
+    d = ds.recording["depth"].data
+    assert np.array_equal(np.isfinite(d), np.isfinite(sim.recording["depth"].data))
+    fx = navinterp.read_fixes(out / "fixes.csv")
+    assert np.allclose(fx.t, sim.fixes.t) and np.allclose(fx.position[:, :2], sim.fixes.position[:, :2])
+    assert (out / "truth.csv").is_file()
+    assert run(["simulate", "whale-dive", "--imu", "mems", "-o", str(tmp_path / "x")]) == 2
+    assert "--imu does not apply to whale-dive" in capsys.readouterr().err
+    assert run(["simulate", "--list"]) == 0
+    assert "whale-dive" in capsys.readouterr().out

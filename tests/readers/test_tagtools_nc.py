@@ -163,7 +163,7 @@ def test_errors_name_the_variable(dive, tmp_path):
 
 def test_generic_csv_axes_by_name(tmp_path):
     t = np.arange(0.0, 10.0, 0.1)
-    lines = ["# axes: FRU", "t[s],acc_x[m/s^2],acc_y[m/s^2],acc_z[m/s^2],mag_x[uT],mag_y[uT],mag_z[uT]"]
+    lines = ["# body_axes: FRU", "t[s],acc_x[m/s^2],acc_y[m/s^2],acc_z[m/s^2],mag_x[uT],mag_y[uT],mag_z[uT]"]
     lines += [f"{v:.1f},0.5,1.5,9.7,20,-5,-40" for v in t]
     p = tmp_path / "rec.csv"
     p.write_text("\n".join(lines) + "\n")
@@ -172,6 +172,12 @@ def test_generic_csv_axes_by_name(tmp_path):
     assert np.allclose(ds.recording["magnetometer"].data[0], [20.0, 5.0, -40.0])
     assert any("axes FRU (left-handed) converted to forward-left-up" in n and "accelerometer, magnetometer" in n
                for n in ds.notes)
+    # written back and read again: not converted a second time
+    back = tmp_path / "back.csv"
+    navinterp.export.write_recording(ds.recording, back)
+    again = navinterp.read(back)
+    assert np.allclose(again.recording["accelerometer"].data, ds.recording["accelerometer"].data)
+    assert again.recording.metadata["body_axes"] == "FLU"
     # the reader option wins over the preamble
     ds = navinterp.read(p, axes="NED")
     assert np.allclose(ds.recording["accelerometer"].data[0], [0.5, -1.5, -9.7])

@@ -422,9 +422,10 @@ def read_generic_csv(path: str | Path, *, units: Mapping[str, str] | None = None
     """Read a generic recording CSV (docs/formats.md). `units` declares units the header lacks, by
     prefix (`{"acc": "g"}`), channel name or column name. `on_bad_line`: "strict" (error naming the
     first bad lines) or "skip" (drop them, reported in `metadata["bad_lines"]`). `axes`: the
-    vector channels' axes by name (`FRU`, `NED`, …; or a `# axes: FRU` preamble line), converted
-    to forward-left-up (`readers.axes`). The units are checked against the readings
-    (`readers.plausibility`: a warning in the notes)."""
+    vector channels' axes by name (`FRU`, `NED`, …; or a `# body_axes: FRU` preamble line),
+    converted to forward-left-up (`readers.axes`); the metadata then says `body_axes: FLU` (so a
+    file written back and read again is not converted twice) and `body_axes_converted_from`. The
+    units are checked against the readings (`readers.plausibility`: a warning in the notes)."""
     path = Path(path)
     check_on_bad_line(on_bad_line)
     lines = read_text(path, "text").splitlines()
@@ -434,7 +435,10 @@ def read_generic_csv(path: str | Path, *, units: Mapping[str, str] | None = None
     table = parse_numeric_lines(lines[h + 1:], h + 2, plan.names, plan.required)
     ds = build_recording(path, plan, table.data, table.line_numbers, table.bad_lines, meta, on_bad_line,
                          "generic-csv")
-    return declared_axes(path, ds, axes if axes is not None else meta.get("axes"))
+    return declared_axes(path, ds, axes if axes is not None else meta.get(AXES_KEY))
+
+
+AXES_KEY = "body_axes"  # the preamble key that names the vector channels' axes
 
 
 def declared_axes(path: Path, ds: Dataset, axes: object) -> Dataset:
@@ -454,7 +458,8 @@ def declared_axes(path: Path, ds: Dataset, axes: object) -> Dataset:
             note = conversion_note(str(axes), vectors)
         except NavinterpError as e:
             raise FormatError(path, str(e), field="axes") from None
-        rec.metadata["axes_declared"] = str(axes).upper()
+        rec.metadata[AXES_KEY] = "FLU"
+        rec.metadata["body_axes_converted_from"] = str(axes).upper()
         if note and vectors:
             ds.notes.append(note)
     ds.notes.extend(unit_warnings(rec))

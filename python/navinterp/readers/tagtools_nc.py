@@ -175,7 +175,7 @@ def read_tagtools_nc(path: str | Path, *, on_bad_line: str = "strict") -> Datase
     if other:
         notes.append(f"variables not read (no navinterp channel for them): {', '.join(other)}")
     meta.update({"source": str(path), "format": "tagtools-nc", "time_base": f"sample k of {base} at k / {fs:g} Hz",
-                 "frames": frames, "axes_declared": {c: a for a, cs in converted.items() for c in cs}})
+                 "frames": frames, "body_axes_converted_from": {c: a for a, cs in converted.items() for c in cs}})
     rec = Recording(t, channels, meta)
     notes += unit_warnings(rec)
     fixes = None
