@@ -238,3 +238,19 @@ def test_simulate_whale_dive_from_the_command_line(tmp_path, capsys):
     assert "--imu does not apply to whale-dive" in capsys.readouterr().err
     assert run(["simulate", "--list"]) == 0
     assert "whale-dive" in capsys.readouterr().out
+
+
+def test_free_heading_one_speed_per_segment_with_an_attitude(dive):
+    """free-heading's prior fit is its own (with the attitude), not the parallel board's."""
+    from scipy.spatial.transform import Rotation
+
+    from navinterp.estimate.heading_integration import FreeHeadingIntegration, HeadingOptions
+
+    rec = dive.recording
+    v = np.gradient(dive.truth_p, rec.t, axis=0)
+    yaw = np.arctan2(v[:, 1] + 0.03, v[:, 0] - 0.05)
+    q = Rotation.from_euler("ZYX", np.column_stack([yaw, -dive.pitch, np.zeros(len(yaw))])).as_quat()[:, [3, 0, 1, 2]]
+    seg = FreeHeadingIntegration(HeadingOptions(speed="segments")).fit(rec, dive.fixes, attitude=q)
+    one = FreeHeadingIntegration(HeadingOptions()).fit(rec, dive.fixes, attitude=q)
+    assert any("per-segment speeds, prior" in n for n in seg.notes)
+    assert np.median(np.hypot(*seg.residuals[:, :2].T)) < 0.5 * np.median(np.hypot(*one.residuals[:, :2].T))

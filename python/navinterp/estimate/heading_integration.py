@@ -344,7 +344,7 @@ class HeadingIntegration:
             if o.speed_m_s is None:  # the prior of every segment's speed: the constant-speed fit's
                 from dataclasses import replace
 
-                constant = HeadingIntegration(replace(o, speed="constant"), self.name).fit(
+                constant = type(self)(replace(o, speed="constant"), self.name).fit(
                     recording, fixes, heading=heading, attitude=attitude)
             prior_mean, prior_sigma = self._prior(names, constant)
             why = "a segment between two fixes"
