@@ -20,6 +20,7 @@ __all__ = [
     "ad22103_celsius",
     "attitude_error_columns",
     "attitude_filter",
+    "attitude_realtime",
     "attitude_smoother",
     "block_average",
     "compensate_linear",
@@ -172,6 +173,36 @@ def attitude_error_columns(
     body (rad/s). Each unknown is (kind, axis, rate_axis, start, end): kind 0 initial error about
     navigation `axis`, 1 gyro offset on body `axis`, 2 its sensitivity to the rate about
     `rate_axis`, 3 an offset change ramping from `start` to `end` (s)."""
+
+def attitude_realtime(
+    t: _F64,
+    gyro: _F64,
+    accel: _F64,
+    mag: _F64 | None,
+    mag_weight: _F64 | None,
+    q0: _Floats,
+    b0: _Floats,
+    tau_acc: float = 3.0,
+    tau_mag: float = 20.0,
+    tau_bias: float = 100.0,
+    gravity: float = 9.80665,
+    acc_tolerance: float = 1.0,
+    declination: float = 0.0,
+    bias_limit: float = 0.2,
+    rest_gyro: float = 0.03490658503988659,
+    rest_acc: float = 0.5,
+    rest_time: float = 1.5,
+    mag_norm_tol: float = 0.1,
+    mag_dip_tol: float = 0.17453292519943295,
+    tau_mag_ref: float = 20.0,
+    mag_new_time: float = 20.0,
+    mag_new_min_turn: float = 1.0,
+    min_horizontal: float = 0.05,
+) -> tuple[_F64, _F64, _F64, _F64, _Bool]:
+    """The real-time (causal) attitude filter: inputs as `attitude_filter`; time constants in s,
+    `acc_tolerance`/`rest_acc` in m/s², `rest_gyro` and `bias_limit` in rad/s, `mag_dip_tol`,
+    `mag_new_min_turn` and `declination` in rad, `mag_norm_tol` relative. Returns (q N×4 body →
+    ENU, bias N×3 rad/s, acc_weight N, mag_weight N, rest N bool)."""
 
 def attitude_filter(
     t: _F64,

@@ -15,6 +15,7 @@ from navinterp.attitude.known_heading import (
     offset_from_heading_changes,
     remove_offset,
 )
+from navinterp.attitude.realtime import RealtimeOptions, realtime_attitude
 from navinterp.attitude.tilt import attitude_errors, static_gyro_offset, tilt_quaternion, triad, yaw
 from navinterp.errors import NavinterpError
 from navinterp.model import Channel, Recording
@@ -116,7 +117,7 @@ def test_filter_attitude_against_truth(which, tilt_rms, tilt_max, hdg_rms, hdg_m
     assert s["heading_rms_deg"] < hdg_rms and s["heading_max_deg"] < hdg_max, s
     assert est.q.shape == (len(rec), 4) and est.bias.shape == (len(rec), 3)
     # without the magnetometer: heading relative to the start (the walk starts facing east, yaw 0)
-    nomag = orient(rec, use_magnetometer=False)
+    nomag = orient(rec, use_magnetometer=False, realtime=False)
     s2 = attitude_errors(nomag.q, res.truth.q).summary()
     assert s2["tilt_rms_deg"] < tilt_rms and s2["heading_max_deg"] < (1.0 if which == "mems" else 4.0), s2
 
@@ -231,7 +232,7 @@ def broad(datasets):
     out = {}
     for name in [*BROAD_TILT, "30_disturbed_stationary_magnet_C", "32_disturbed_attached_magnet_1cm"]:
         ds = navinterp.read(datasets / "broad" / f"{name}.hdf5")
-        out[name] = (ds, orient(ds.recording))
+        out[name] = (ds, orient(ds.recording, realtime=False))
     return out
 
 
@@ -266,3 +267,73 @@ def test_free_double_integration_with_filter_attitude(thesis, mems):
         true_att = DoubleIntegration("free-double").fit(rec, fx, attitude=res.truth.q)
         err_true = np.linalg.norm(true_att.position - res.truth.p, axis=1).max()
         assert err_true < 0.6 and err_true < err < bound, (err, err_true)
+
+
+# --- the real-time (causal) filter ---------------------------------------------------------------
+
+REALTIME_ZURICH = RealtimeOptions(declination_deg=3.0)
+
+
+def test_realtime_is_causal(mems):
+    """Each output sample depends on the samples up to it only: the filter run on the first half
+    of the recording gives exactly the first half of the full run."""
+    _, rec = mems
+    t, w, a, m = rec.t, rec["gyroscope"].data, rec["accelerometer"].data, rec["magnetometer"].data
+    full = realtime_attitude(t, w, a, m, options=REALTIME_ZURICH)
+    h = len(t) // 2
+    half = realtime_attitude(t[:h], w[:h], a[:h], m[:h], options=REALTIME_ZURICH)
+    # the filter coefficients come from the mean interval: equal here (uniform sampling)
+    np.testing.assert_allclose(half.q, full.q[:h], atol=1e-9)
+    np.testing.assert_allclose(half.bias, full.bias[:h], atol=1e-12)
+
+
+@pytest.mark.parametrize("which, tilt_rms, hdg_max_nomag, bias_tol", [
+    ("mems", 2.0, 1.6, 1e-3),  # measured 1.56 / 1.25 (complementary filter, static start: 1.22 / 3.2)
+    ("thesis", 2.6, 4.0, 2e-3),  # the thesis board's counts are coarser
+])
+def test_realtime_attitude_against_truth(which, tilt_rms, hdg_max_nomag, bias_tol, request):
+    """The simulated hand-held walk: the real-time filter, starting from the first sample with no
+    offset, learns the offset at the initial rest (the turn integrated before rest was detected is
+    undone), so that without magnetometer the heading holds to ~1° over 38 s."""
+    res, rec = request.getfixturevalue(which)
+    est = orient(rec, realtime_options=REALTIME_ZURICH)
+    assert est.rest is not None and est.rest[: int(0.5 / np.diff(rec.t).mean())].sum() == 0
+    s = attitude_errors(est.q, res.truth.q).summary()
+    assert s["tilt_rms_deg"] < tilt_rms, s
+    nomag = orient(rec, use_magnetometer=False, realtime_options=REALTIME_ZURICH)
+    s2 = attitude_errors(nomag.q, res.truth.q).summary()
+    assert s2["tilt_rms_deg"] < tilt_rms and s2["heading_max_deg"] < hdg_max_nomag, s2
+    # the offset kept from the initial rest (its last 0.5 s, maybe the motion's start, left out):
+    # within 1–2 mrad/s of the simulated one on x and y
+    k = int(np.flatnonzero(est.rest[:-1] & ~est.rest[1:])[0]) + 1
+    assert np.abs(est.bias[k] - _true_bias(res)[k])[:2].max() < bias_tol, (est.bias[k], _true_bias(res)[k])
+
+
+def _broad_total_rmse(ds, q):
+    ref = ds.reference.quaternion / np.linalg.norm(ds.reference.quaternion, axis=1)[:, None]
+    angle = 2 * np.arccos(np.clip(np.abs(np.sum(q * ref, axis=1)), 0, 1))
+    mv = ds.recording["movement"].data > 0.5
+    return float(np.degrees(np.sqrt(np.nanmean(angle[mv] ** 2))))
+
+
+@pytest.mark.parametrize("name, new_max, old_min", [
+    # fast translation: the accelerometer trusted sample by sample tilts the old filter (20°)
+    ("16_undisturbed_fast_translation_B", 1.2, 10.0),
+    # a magnet 1 cm from the sensor: the field moves with the board and is rejected on line
+    ("32_disturbed_attached_magnet_1cm", 2.6, 2.8),
+])
+def test_realtime_on_broad_beats_the_complementary_filter(datasets, name, new_max, old_min):
+    """BROAD's metric (RMS over the movement samples of the angle of q_est ⊗ q_opt⁻¹, no
+    alignment); measured 0.80° / 2.01° for the real-time filter, 20.0° / 3.0° for the old one."""
+    ds = navinterp.read(datasets / "broad" / f"{name}.hdf5")
+    new = _broad_total_rmse(ds, orient(ds.recording).q)
+    old = _broad_total_rmse(ds, orient(ds.recording, realtime=False).q)
+    assert new < new_max < old_min < old, (new, old)
+
+
+def test_realtime_options_are_checked():
+    t = np.arange(5) * 0.01
+    z = np.zeros((5, 3))
+    a = np.tile([0.0, 0.0, 9.81], (5, 1))
+    with pytest.raises(ValueError, match="tau_acc"):
+        realtime_attitude(t, z, a, options=RealtimeOptions(tau_acc=0.0))

@@ -7,6 +7,7 @@ mod filter;
 use std::path::PathBuf;
 
 use navinterp_core::attitude::filter as att_filter;
+use navinterp_core::attitude::realtime as att_realtime;
 use navinterp_core::attitude::smoother as att_smoother;
 use navinterp_core::corrections::gyro_rate::GyroRate;
 use navinterp_core::corrections::{block_average as blocks, counts as triad, temperature};
@@ -682,6 +683,87 @@ fn attitude_filter<'py>(
     ))
 }
 
+/// Attitude (N×4), gyro offset (N×3), accelerometer and magnetometer weights (N), rest flags (N).
+type RealtimeOut<'py> = (
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<bool>>,
+);
+
+/// The real-time (causal) attitude filter (see `navinterp_core::attitude::realtime`): inputs as
+/// `attitude_filter`; time constants in s, `acc_tolerance`/`rest_acc` in m/s², `rest_gyro` and
+/// `bias_limit` in rad/s, `mag_dip_tol`, `mag_new_min_turn` and `declination` in rad,
+/// `mag_norm_tol` relative. Returns (q N×4 body → ENU, bias N×3 rad/s, acc_weight N,
+/// mag_weight N, rest N bool).
+#[pyfunction]
+#[pyo3(signature = (t, gyro, accel, mag, mag_weight, q0, b0, tau_acc=3.0, tau_mag=20.0, tau_bias=100.0,
+    gravity=9.80665, acc_tolerance=1.0, declination=0.0, bias_limit=0.2,
+    rest_gyro=0.03490658503988659, rest_acc=0.5, rest_time=1.5, mag_norm_tol=0.1,
+    mag_dip_tol=0.17453292519943295, tau_mag_ref=20.0, mag_new_time=20.0, mag_new_min_turn=1.0,
+    min_horizontal=0.05))]
+#[allow(clippy::too_many_arguments)]
+fn attitude_realtime<'py>(
+    py: Python<'py>,
+    t: PyReadonlyArray1<'py, f64>,
+    gyro: PyReadonlyArray2<'py, f64>,
+    accel: PyReadonlyArray2<'py, f64>,
+    mag: Option<PyReadonlyArray2<'py, f64>>,
+    mag_weight: Option<PyReadonlyArray1<'py, f64>>,
+    q0: Vec<f64>,
+    b0: Vec<f64>,
+    tau_acc: f64,
+    tau_mag: f64,
+    tau_bias: f64,
+    gravity: f64,
+    acc_tolerance: f64,
+    declination: f64,
+    bias_limit: f64,
+    rest_gyro: f64,
+    rest_acc: f64,
+    rest_time: f64,
+    mag_norm_tol: f64,
+    mag_dip_tol: f64,
+    tau_mag_ref: f64,
+    mag_new_time: f64,
+    mag_new_min_turn: f64,
+    min_horizontal: f64,
+) -> PyResult<RealtimeOut<'py>> {
+    let arrays = FilterArrays::new(&t, &gyro, &accel, &mag, &mag_weight, &q0, &b0)?;
+    let options = att_realtime::RealtimeOptions {
+        tau_acc,
+        tau_mag,
+        tau_bias,
+        gravity,
+        acc_tolerance,
+        declination,
+        bias_limit,
+        rest_gyro,
+        rest_acc,
+        rest_time,
+        mag_norm_tol,
+        mag_dip_tol,
+        tau_mag_ref,
+        mag_new_time,
+        mag_new_min_turn,
+        min_horizontal,
+    };
+    let out = py
+        .detach(|| att_realtime::run(&arrays.inputs(), arrays.q0, arrays.b0, &options))
+        .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let n = out.q.len();
+    let qs: Vec<f64> = out.q.iter().flat_map(|q| [q.w, q.x, q.y, q.z]).collect();
+    let bs: Vec<f64> = out.bias.iter().flat_map(|b| *b).collect();
+    Ok((
+        PyArray1::from_vec(py, qs).reshape([n, 4])?,
+        PyArray1::from_vec(py, bs).reshape([n, 3])?,
+        PyArray1::from_vec(py, out.acc_weight),
+        PyArray1::from_vec(py, out.mag_weight),
+        PyArray1::from_vec(py, out.rest),
+    ))
+}
+
 /// Two boolean arrays (N): acc_still, still.
 type StillMasks<'py> = (Bound<'py, PyArray1<bool>>, Bound<'py, PyArray1<bool>>);
 
@@ -801,6 +883,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(rotate_vectors, m)?)?;
     m.add_function(wrap_pyfunction!(double_integration_path, m)?)?;
     m.add_function(wrap_pyfunction!(attitude_filter, m)?)?;
+    m.add_function(wrap_pyfunction!(attitude_realtime, m)?)?;
     m.add_function(wrap_pyfunction!(still_masks, m)?)?;
     m.add_function(wrap_pyfunction!(attitude_smoother, m)?)?;
     m.add_function(wrap_pyfunction!(filter::navigation_filter, m)?)?;

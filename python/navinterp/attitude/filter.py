@@ -28,7 +28,8 @@ class AttitudeEstimate:
     the accelerometer weight applied; `mag_weight` (N) the magnetometer weight applied (None
     without magnetometer); `disturbance` the detector's result (None when not run);
     `initial_offset` the static-start offset estimate (None without a rest at the start);
-    `smoothed` the smoother's passes and masks (None without `smooth`)."""
+    `smoothed` the smoother's passes and masks (None without `smooth`); `rest` (N, bool) the real-time
+    filter's rest detection (None for the other estimators)."""
 
     t: np.ndarray
     q: np.ndarray
@@ -39,6 +40,7 @@ class AttitudeEstimate:
     initial_offset: GyroOffset | None = None
     notes: list[str] = field(default_factory=list)
     smoothed: Smoothed | None = None
+    rest: np.ndarray | None = None
 
 
 def attitude_filter(t, gyro, accel, mag=None, *, mag_weight=None, q0=None, b0=None,

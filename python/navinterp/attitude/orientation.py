@@ -14,6 +14,7 @@ from ..model import Recording
 from .disturbance import detect_magnetic_disturbance
 from .filter import AttitudeEstimate, attitude_filter
 from .options import FilterOptions
+from .realtime import RealtimeOptions, realtime_attitude
 from .smoother import SmootherOptions, smooth_attitude
 from .tilt import rest_at_start, static_gyro_offset, tilt_quaternion, triad
 
@@ -23,10 +24,19 @@ __all__ = ["orient"]
 def orient(recording: Recording, *, use_magnetometer: bool | None = None, detect_disturbances: bool = True,
            options: FilterOptions | None = None, rest_seconds: float | None = None,
            static_offset: bool = True, disturbance_options: dict | None = None, smooth: bool = False,
-           smoother_options: SmootherOptions | None = None) -> AttitudeEstimate:
+           smoother_options: SmootherOptions | None = None, realtime: bool | None = None,
+           realtime_options: RealtimeOptions | None = None) -> AttitudeEstimate:
     """The attitude (body → ENU) of a recording with accelerometer and gyroscope (and, if
     `use_magnetometer`, magnetometer) channels. `use_magnetometer` None: the magnetometer where the
     recording has one, the gyro's heading relative to the start where it has none (a note says so).
+
+    Without `smooth` and with `realtime` (None, the default, means True unless complementary-filter
+    `options` are given): the real-time filter
+    (`navinterp.attitude.realtime`), causal throughout — initial attitude from the first sample,
+    gyro offset from 0 and learned at rest and in motion, magnetic disturbances rejected on line
+    (`detect_disturbances=False` turns the rejection off); steps 1–4 below do not apply
+    (`rest_seconds`, `static_offset`, `disturbance_options` and `options` are not used).
+    `realtime=False` runs the older complementary filter (`options`) with steps 1–4:
 
     1. Gyro offset: the mean rate over the initial rest (the first `rest_seconds`, or detected);
        none found (or `static_offset=False`) → 0 and the filter must find it.
@@ -52,6 +62,14 @@ def orient(recording: Recording, *, use_magnetometer: bool | None = None, detect
     w = recording["gyroscope"].data
     a = recording["accelerometer"].data
     m = None
+    if realtime is None:
+        realtime = options is None
+    if use_magnetometer is None and realtime and not smooth:
+        use_magnetometer = "magnetometer" in recording
+    if realtime and not smooth:
+        return _orient_realtime(t, w, a, recording["magnetometer"].data if use_magnetometer and "magnetometer"
+                                in recording else None, use_magnetometer, detect_disturbances,
+                                realtime_options or RealtimeOptions())
     if use_magnetometer is None:
         use_magnetometer = "magnetometer" in recording
     if use_magnetometer:
@@ -99,5 +117,25 @@ def orient(recording: Recording, *, use_magnetometer: bool | None = None, detect
         est = attitude_filter(t, w, a, m, mag_weight=weight, q0=q0, b0=b0, options=o)
     est.disturbance = disturbance
     est.initial_offset = offset
+    est.notes = notes
+    return est
+
+
+def _orient_realtime(t, w, a, m, use_magnetometer, detect_disturbances, o: RealtimeOptions) -> AttitudeEstimate:
+    if use_magnetometer and m is None:
+        raise NavinterpError("use_magnetometer=True but the recording has no magnetometer channel")
+    if m is not None and not detect_disturbances:
+        # tolerances so wide that no field is ever rejected
+        from dataclasses import replace
+
+        o = replace(o, mag_norm_tol=1e9, mag_dip_tol_deg=1e9)
+    est = realtime_attitude(t, w, a, m, options=o)
+    notes = ["real-time filter: causal, initial attitude from the first sample, gyro offset from 0 "
+             f"(learned at rest on {100 * est.rest.mean():.0f} % of samples and in motion)"]
+    if m is None:
+        notes.append("no magnetometer: heading from the gyro alone, relative to the start (yaw 0 at t[0])")
+    elif est.mag_weight is not None and (est.mag_weight == 0).any():
+        notes.append(f"magnetometer not used on {100 * (est.mag_weight == 0).mean():.1f} % of samples "
+                     "(disturbed field, detected on line)")
     est.notes = notes
     return est

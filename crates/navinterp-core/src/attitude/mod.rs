@@ -4,6 +4,7 @@
 //! TRIAD, disturbance detection) are vectorised in the Python package (`navinterp.attitude`).
 
 pub mod filter;
+pub mod realtime;
 pub mod smoother;
 
 /// Test helper shared by the filter's and smoother's tests: the angle (degrees) between the
