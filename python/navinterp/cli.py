@@ -29,6 +29,9 @@ LAZY_COMMANDS = {
     "report": ("navinterp.report.cli", "report",
                "Write one self-contained HTML report (works offline) of a solution DIRECTORY holding path.csv, "
                "residuals.csv and calibration.json (as navinterp's write_solution writes them)."),
+    "orient": ("navinterp.attitude.cli", "orient_command",
+               "Write the attitude of RECORDING (body -> ENU) per sample to OUTPUT: quaternion, Euler angles, "
+               "gyro offset and magnetometer weight, units and frames in the header."),
     "simulate": ("navinterp.sim.cli", "simulate",
                  "Simulate PRESET: writes board.log (thesis board) or imu.csv (MEMS), fixes.csv (t s, x y z m "
                  "ENU, sigma m) with fixes_truth.csv, truth.csv (position m, velocity m/s, quaternion body->ENU, "
