@@ -337,3 +337,19 @@ def test_realtime_options_are_checked():
     a = np.tile([0.0, 0.0, 9.81], (5, 1))
     with pytest.raises(ValueError, match="tau_acc"):
         realtime_attitude(t, z, a, options=RealtimeOptions(tau_acc=0.0))
+
+
+def test_offline_uses_the_recordings_rate_timing(datasets):
+    """BROAD's reader declares each gyro sample the mean over the interval it ends; the smoother
+    shifts the rates half a sample for its trapezoid. On the 1400 °/s trial 07 (BROAD's metric):
+    measured 1.58° with it, 2.32° without (offline VQF: 1.71°)."""
+    from navinterp.attitude.smoother import SmootherOptions
+
+    ds = navinterp.read(datasets / "broad" / "07_undisturbed_fast_rotation_B.hdf5")
+    assert ds.recording.metadata["rate_timing"] == "interval-end"
+    shifted = _broad_total_rmse(ds, orient(ds.recording, smooth=True).q)
+    instant = _broad_total_rmse(ds, orient(ds.recording, smooth=True,
+                                           smoother_options=SmootherOptions(rate_timing="instant")).q)
+    assert shifted < 1.7 < 2.1 < instant, (shifted, instant)
+    with pytest.raises(NavinterpError, match="rate_timing"):
+        orient(ds.recording, smooth=True, smoother_options=SmootherOptions(rate_timing="midpoint"))

@@ -49,6 +49,10 @@ def orient(recording: Recording, *, use_magnetometer: bool | None = None, detect
        `smooth_attitude`: still periods trusted fully for tilt, gyro offsets re-estimated at each,
        forward and backward passes blended (`navinterp.attitude.smoother`). `est.bias` is then the
        interpolated offset, `est.acc_weight` 1 on still samples and `kp_acc`-weighted elsewhere.
+       The smoother integrates the trapezoid of two rate samples (rates sampled at instants); where
+       each rate sample is the mean over the interval it ends (`SmootherOptions.rate_timing`, or
+       else the recording's metadata `rate_timing`, "interval-end"), the rates are shifted half a
+       sample earlier first.
     """
     o = options or FilterOptions()
     for name in ("accelerometer", "gyroscope"):
@@ -107,7 +111,11 @@ def orient(recording: Recording, *, use_magnetometer: bool | None = None, detect
         notes.append("no magnetometer: heading from the gyro alone, relative to the start (yaw 0 at t[0])")
     if smooth:
         so = smoother_options or SmootherOptions()
-        sm = smooth_attitude(t, w, a, m, mag_weight=weight, q0=q0, b0=b0, filter_options=o, options=so)
+        timing = so.rate_timing or recording.metadata.get("rate_timing", "instant")
+        if timing not in ("instant", "interval-end"):
+            raise NavinterpError(f"rate_timing must be 'instant' or 'interval-end', got {timing!r}")
+        w_s = _rate_sample_timing(w) if timing == "interval-end" else w
+        sm = smooth_attitude(t, w_s, a, m, mag_weight=weight, q0=q0, b0=b0, filter_options=o, options=so)
         wa = np.where(sm.acc_still, 1.0, 1.0 if so.kp_acc > 0 else 0.0)
         est = AttitudeEstimate(t, sm.q, sm.bias_forward, wa, weight if m is not None else None)
         est.smoothed = sm
@@ -139,3 +147,16 @@ def _orient_realtime(t, w, a, m, use_magnetometer, detect_disturbances, o: Realt
                      "(disturbed field, detected on line)")
     est.notes = notes
     return est
+
+
+def _rate_sample_timing(w: np.ndarray) -> np.ndarray:
+    """The rates as the smoother's trapezoid should see them when each rate sample is the mean
+    rate over the interval it ends (`rate_timing="interval-end"`: the real-time filter's
+    convention, and VQF's; the BROAD reader declares it): shifted half a
+    sample earlier, w'_k = (w_k + w_{k+1})/2, so that the trapezoid over [t_k, t_{k+1}] is centred
+    on w_{k+1}. On BROAD's 1400 °/s rotations (trial 07) the unshifted trapezoid, half a sample
+    late, scores markedly worse."""
+    out = np.empty_like(w)
+    out[:-1] = 0.5 * (w[:-1] + w[1:])
+    out[-1] = w[-1]
+    return out

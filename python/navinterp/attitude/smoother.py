@@ -34,7 +34,9 @@ from .tilt import G, _rows3, static_gyro_offset
 class SmootherOptions:
     """Still detection (`window` s, `acc_std_max` m/s², `gyro_std_max` rad/s), the shortest still
     segment used for an offset (`min_still_s`, s), the tilt gain on still samples (`kp_still`,
-    1/s), the accelerometer gain while moving (`kp_acc`, 1/s; 0 = gyro only), the blend's ε (s)."""
+    1/s), the accelerometer gain while moving (`kp_acc`, 1/s; 0 = gyro only), the blend's ε (s);
+    `rate_timing` for `orient`: "instant" (rates sampled at t_k) or "interval-end" (each the mean
+    over the interval it ends), None = the recording's metadata `rate_timing`, else "instant"."""
 
     window: float = 0.5
     acc_std_max: float = 0.1
@@ -43,6 +45,7 @@ class SmootherOptions:
     kp_still: float = 3.0
     kp_acc: float = 0.0
     eps: float = 0.5
+    rate_timing: str | None = None
 
 
 def still_masks(t, gyro, accel, options: SmootherOptions | None = None) -> tuple[np.ndarray, np.ndarray]:

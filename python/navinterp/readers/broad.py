@@ -104,6 +104,10 @@ def read_broad(path: str | Path, *, on_bad_line: str = "strict") -> Dataset:
         "time_base": f"t = sample index / sampling_rate ({rate:g} Hz)",
         "n_movement_samples": int(movement.sum()), "bad_lines": [], "n_bad_lines": 0,
         "reference_n_nan_position": nan_pos, "reference_n_nan_quaternion": nan_quat,
+        # each gyro sample is the mean rate over the interval it ends (VQF's convention, by the
+        # benchmark's authors; measured: a trapezoid of two samples, half a sample late, scores
+        # 2.3° instead of 1.6° offline on the 1400 °/s trial 07)
+        "rate_timing": "interval-end",
     }
     if info is not None:
         meta["info"] = info.decode() if isinstance(info, bytes) else str(info)
