@@ -1,4 +1,5 @@
-"""Attitude: tilt and TRIAD, the gyro-aided filter (`filter`), the forward–backward smoother
+"""Attitude: tilt and TRIAD, the real-time filter (`realtime`, the default of `orient`), the
+complementary filter (`filter`), the forward–backward smoother
 (`smoother`), magnetic disturbances, heading, and `orient` (`orientation`), the stage that runs them
 on a Recording."""
 
@@ -8,12 +9,14 @@ from .heading import heading, roll_pitch
 from .known_heading import correct_heading, headings_between_fixes, offset_from_heading_changes, remove_offset
 from .options import FilterOptions
 from .orientation import orient
+from .realtime import RealtimeOptions, realtime_attitude
 from .tilt import attitude_errors, static_gyro_offset, tilt_quaternion, triad
 
 __all__ = [
            "AttitudeEstimate",
            "FilterOptions",
            "MagneticDisturbance",
+           "RealtimeOptions",
            "attitude_errors",
            "attitude_filter",
            "correct_heading",
@@ -22,6 +25,7 @@ __all__ = [
            "headings_between_fixes",
            "offset_from_heading_changes",
            "orient",
+           "realtime_attitude",
            "remove_offset",
            "roll_pitch",
            "static_gyro_offset",
