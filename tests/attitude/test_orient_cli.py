@@ -68,6 +68,6 @@ def test_orient_offline_and_bad_options(trial, tmp_path):
     head, d = _read_csv(out)
     assert "offline" in head[1]
     np.testing.assert_allclose(d[:, 1:5], orient(ds.recording, smooth=True).q, atol=2e-9)
-    assert _total_rmse_deg(ds, d[:, 1:5]) < 1.3  # measured 1.08°
+    assert _total_rmse_deg(ds, d[:, 1:5]) < 1.2  # measured 0.89°
     bad = CliRunner().invoke(main, ["orient", str(path), "-o", str(out), "--declination", "400"])
     assert bad.exit_code != 0 and "declination" in bad.output
