@@ -3,226 +3,15 @@
 //! so that bad input raises `ValueError` instead of a panic.
 
 mod arrays;
+mod attitude;
 mod corrections;
 mod estimate;
 mod filter;
 mod readers;
 mod strapdown;
 
-use navinterp_core::attitude::filter as att_filter;
-use navinterp_core::attitude::smoother as att_smoother;
-use navinterp_core::nav::quaternion::Quaternion;
 use navinterp_core::readers::board_log;
-use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
-use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use pyo3::types::PyTuple;
-
-use arrays::{rows3, vec_n};
-
-/// The attitude filter's per-sample inputs and start, converted once for both filter bindings.
-struct FilterArrays {
-    t: Vec<f64>,
-    gyro: Vec<[f64; 3]>,
-    accel: Vec<[f64; 3]>,
-    mag: Option<Vec<[f64; 3]>>,
-    mag_weight: Option<Vec<f64>>,
-    q0: Quaternion,
-    b0: [f64; 3],
-}
-
-impl FilterArrays {
-    fn new(
-        t: &PyReadonlyArray1<'_, f64>,
-        gyro: &PyReadonlyArray2<'_, f64>,
-        accel: &PyReadonlyArray2<'_, f64>,
-        mag: &Option<PyReadonlyArray2<'_, f64>>,
-        mag_weight: &Option<PyReadonlyArray1<'_, f64>>,
-        q0: &[f64],
-        b0: &[f64],
-    ) -> PyResult<Self> {
-        let q = vec_n::<4>(q0, "q0")?;
-        Ok(FilterArrays {
-            t: t.as_array().to_vec(),
-            gyro: rows3(gyro, "gyro")?,
-            accel: rows3(accel, "accel")?,
-            mag: match mag {
-                Some(m) => Some(rows3(m, "mag")?),
-                None => None,
-            },
-            mag_weight: mag_weight.as_ref().map(|w| w.as_array().to_vec()),
-            q0: Quaternion::new(q[0], q[1], q[2], q[3]),
-            b0: vec_n::<3>(b0, "b0")?,
-        })
-    }
-
-    fn inputs(&self) -> att_filter::Inputs<'_> {
-        att_filter::Inputs {
-            t: &self.t,
-            gyro: &self.gyro,
-            accel: &self.accel,
-            mag: self.mag.as_deref(),
-            mag_weight: self.mag_weight.as_deref(),
-        }
-    }
-}
-
-/// Attitude (N×4), gyro offset (N×3) and accelerometer weight (N) of the attitude filter.
-type AttitudeOut<'py> = (Bound<'py, PyArray2<f64>>, Bound<'py, PyArray2<f64>>, Bound<'py, PyArray1<f64>>);
-
-/// The gyro-aided attitude filter (explicit complementary filter with gyro-offset estimation,
-/// heading-only magnetometer correction; see `navinterp_core::attitude::filter`). `t` (N, s),
-/// `gyro` (N×3, rad/s, body), `accel` (N×3, m/s², body), `mag` (N×3, body, any unit) or None,
-/// `mag_weight` (N, 0..1) or None, `q0` (w, x, y, z; body → ENU), `b0` (rad/s). Gains in 1/s
-/// (kp_*) and 1/s² (ki_*), `acc_tolerance` and `gravity` in m/s², `declination` in rad east of
-/// north, `bias_limit` in rad/s. Returns (q N×4 body → ENU, bias N×3 rad/s, acc_weight N).
-#[pyfunction]
-#[pyo3(signature = (t, gyro, accel, mag, mag_weight, q0, b0, kp_acc=0.1, kp_mag=0.1, ki_acc=0.002, ki_mag=0.002,
-    acc_tolerance=2.0, gravity=9.80665, declination=0.0, bias_limit=0.2, min_horizontal=0.05))]
-#[allow(clippy::too_many_arguments)]
-fn attitude_filter<'py>(
-    py: Python<'py>,
-    t: PyReadonlyArray1<'py, f64>,
-    gyro: PyReadonlyArray2<'py, f64>,
-    accel: PyReadonlyArray2<'py, f64>,
-    mag: Option<PyReadonlyArray2<'py, f64>>,
-    mag_weight: Option<PyReadonlyArray1<'py, f64>>,
-    q0: Vec<f64>,
-    b0: Vec<f64>,
-    kp_acc: f64,
-    kp_mag: f64,
-    ki_acc: f64,
-    ki_mag: f64,
-    acc_tolerance: f64,
-    gravity: f64,
-    declination: f64,
-    bias_limit: f64,
-    min_horizontal: f64,
-) -> PyResult<AttitudeOut<'py>> {
-    let arrays = FilterArrays::new(&t, &gyro, &accel, &mag, &mag_weight, &q0, &b0)?;
-    let options = att_filter::FilterOptions {
-        kp_acc,
-        kp_mag,
-        ki_acc,
-        ki_mag,
-        gravity,
-        acc_tolerance,
-        declination,
-        bias_limit,
-        min_horizontal,
-    };
-    let out = py
-        .detach(|| att_filter::run(&arrays.inputs(), arrays.q0, arrays.b0, &options))
-        .map_err(|e| PyValueError::new_err(e.to_string()))?;
-    let n = out.q.len();
-    let qs: Vec<f64> = out.q.iter().flat_map(|q| [q.w, q.x, q.y, q.z]).collect();
-    let bs: Vec<f64> = out.bias.iter().flat_map(|b| *b).collect();
-    Ok((
-        PyArray1::from_vec(py, qs).reshape([n, 4])?,
-        PyArray1::from_vec(py, bs).reshape([n, 3])?,
-        PyArray1::from_vec(py, out.acc_weight),
-    ))
-}
-
-/// Two boolean arrays (N): acc_still, still.
-type StillMasks<'py> = (Bound<'py, PyArray1<bool>>, Bound<'py, PyArray1<bool>>);
-
-/// Still-period flags: (acc_still N bool, still N bool) — the std of |a| (m/s²) and the root of
-/// the summed per-axis rate variances (rad/s) over a centred `window` (s) below the limits.
-#[pyfunction]
-#[pyo3(signature = (t, gyro, accel, window=0.5, acc_std_max=0.1, gyro_std_max=0.04))]
-fn still_masks<'py>(
-    py: Python<'py>,
-    t: PyReadonlyArray1<'py, f64>,
-    gyro: PyReadonlyArray2<'py, f64>,
-    accel: PyReadonlyArray2<'py, f64>,
-    window: f64,
-    acc_std_max: f64,
-    gyro_std_max: f64,
-) -> PyResult<StillMasks<'py>> {
-    let tv = t.as_array().to_vec();
-    let g = rows3(&gyro, "gyro")?;
-    let a = rows3(&accel, "accel")?;
-    let m = py
-        .detach(|| att_smoother::still_masks(&tv, &g, &a, window, acc_std_max, gyro_std_max))
-        .map_err(|e| PyValueError::new_err(e.to_string()))?;
-    Ok((PyArray1::from_vec(py, m.acc_still), PyArray1::from_vec(py, m.still)))
-}
-
-/// Forward–backward smoothed attitude (see `navinterp_core::attitude::smoother`). Arguments as
-/// `attitude_filter`, plus `acc_still` (N bool, required), `bias` (N×3 rad/s known offsets, or
-/// None), `kp_still` (1/s), `eps` (s). Returns (q, q_forward, q_backward N×4, bias_forward,
-/// bias_backward N×3, weight_backward N).
-#[pyfunction]
-#[pyo3(signature = (t, gyro, accel, mag, mag_weight, acc_still, bias, q0, b0, kp_still=3.0, eps=0.5, kp_acc=0.0,
-    kp_mag=0.1, ki_acc=0.0, ki_mag=0.0, acc_tolerance=2.0, gravity=9.80665, declination=0.0, bias_limit=0.2,
-    min_horizontal=0.05))]
-#[allow(clippy::too_many_arguments)]
-fn attitude_smoother<'py>(
-    py: Python<'py>,
-    t: PyReadonlyArray1<'py, f64>,
-    gyro: PyReadonlyArray2<'py, f64>,
-    accel: PyReadonlyArray2<'py, f64>,
-    mag: Option<PyReadonlyArray2<'py, f64>>,
-    mag_weight: Option<PyReadonlyArray1<'py, f64>>,
-    acc_still: PyReadonlyArray1<'py, bool>,
-    bias: Option<PyReadonlyArray2<'py, f64>>,
-    q0: Vec<f64>,
-    b0: Vec<f64>,
-    kp_still: f64,
-    eps: f64,
-    kp_acc: f64,
-    kp_mag: f64,
-    ki_acc: f64,
-    ki_mag: f64,
-    acc_tolerance: f64,
-    gravity: f64,
-    declination: f64,
-    bias_limit: f64,
-    min_horizontal: f64,
-) -> PyResult<Bound<'py, PyTuple>> {
-    let arrays = FilterArrays::new(&t, &gyro, &accel, &mag, &mag_weight, &q0, &b0)?;
-    let still = acc_still.as_array().to_vec();
-    let bias = match &bias {
-        Some(b) => Some(rows3(b, "bias")?),
-        None => None,
-    };
-    let options = att_filter::FilterOptions {
-        kp_acc,
-        kp_mag,
-        ki_acc,
-        ki_mag,
-        gravity,
-        acc_tolerance,
-        declination,
-        bias_limit,
-        min_horizontal,
-    };
-    let out = py
-        .detach(|| {
-            let aid = att_filter::Aiding { acc_still: Some(&still), kp_still, bias: bias.as_deref() };
-            att_smoother::smooth(&arrays.inputs(), &aid, arrays.q0, arrays.b0, &options, eps)
-        })
-        .map_err(|e| PyValueError::new_err(e.to_string()))?;
-    let n = out.q.len();
-    let quats = |qs: &[Quaternion]| -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let v: Vec<f64> = qs.iter().flat_map(|q| [q.w, q.x, q.y, q.z]).collect();
-        PyArray1::from_vec(py, v).reshape([n, 4])
-    };
-    let vecs = |bs: &[[f64; 3]]| -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let v: Vec<f64> = bs.iter().flat_map(|b| *b).collect();
-        PyArray1::from_vec(py, v).reshape([n, 3])
-    };
-    let items: Vec<Bound<'py, PyAny>> = vec![
-        quats(&out.q)?.into_any(),
-        quats(&out.forward.q)?.into_any(),
-        quats(&out.backward.q)?.into_any(),
-        vecs(&out.forward.bias)?.into_any(),
-        vecs(&out.backward.bias)?.into_any(),
-        PyArray1::from_vec(py, out.weight_backward).into_any(),
-    ];
-    PyTuple::new(py, items)
-}
 
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
@@ -242,9 +31,10 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(strapdown::gyro_rate_corrected, m)?)?;
     m.add_function(wrap_pyfunction!(strapdown::rotate_vectors, m)?)?;
     m.add_function(wrap_pyfunction!(estimate::double_integration_path, m)?)?;
-    m.add_function(wrap_pyfunction!(attitude_filter, m)?)?;
-    m.add_function(wrap_pyfunction!(still_masks, m)?)?;
-    m.add_function(wrap_pyfunction!(attitude_smoother, m)?)?;
+    m.add_function(wrap_pyfunction!(attitude::attitude_filter, m)?)?;
+    m.add_function(wrap_pyfunction!(attitude::attitude_realtime, m)?)?;
+    m.add_function(wrap_pyfunction!(attitude::still_masks, m)?)?;
+    m.add_function(wrap_pyfunction!(attitude::attitude_smoother, m)?)?;
     m.add_function(wrap_pyfunction!(filter::navigation_filter, m)?)?;
     Ok(())
 }
