@@ -5,13 +5,18 @@
 # prints the examples, time and result per target. Runs against the installed navinterp.
 #   bash scripts/fuzz_python.sh                    # 10 minutes per target
 #   FUZZ_SECONDS=20 bash scripts/fuzz_python.sh    # a quick look
+#   bash scripts/fuzz_python.sh 'tests/test_fuzz.py::test_interpolate_fuzz'   # only the targets named
 # A failure prints hypothesis's falsifying example and stops with exit 1.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 seconds=${FUZZ_SECONDS:-600}
 batch=${FUZZ_BATCH:-1000}
-mapfile -t targets < <(python -m pytest -q --collect-only -p no:cacheprovider tests/test_fuzz.py 2>/dev/null \
-                       | grep -E '::test_(reader_fuzz|interpolate_fuzz)')
+if (( $# )); then
+  targets=("$@")
+else
+  mapfile -t targets < <(python -m pytest -q --collect-only -p no:cacheprovider tests/test_fuzz.py 2>/dev/null \
+                         | grep -E '::test_(reader_fuzz|interpolate_fuzz)')
+fi
 total=0
 total_s=0
 printf '%-64s %10s %8s %s\n' target examples seconds result
