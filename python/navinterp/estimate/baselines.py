@@ -396,43 +396,62 @@ class RotateScale(_SegmentDR):
     fixes). Minimum: two fixes with x and y. The rotation and the scale absorb a constant heading
     offset and speed scale on each segment, so the heading may be relative (`heading_source="gyro"`:
     the gyro's, free of magnetic disturbances) and the speed a proxy (`speed=step_activity(rec)`:
-    pedestrian dead reckoning, where standing still costs no distance). A segment whose
-    dead-reckoned displacement is below 1 % of the distance travelled along it (the mover went
-    round and came back) is corrected linearly instead (its similarity would be ill-conditioned);
-    that is noted. Before the first fix and after the last the nearest segment's rotation and scale
-    are applied. z: linear.
+    pedestrian dead reckoning, where standing still costs no distance). Bounded
+    (`navinterp.estimate.segment_similarity`): a segment whose geometry cannot determine its
+    similarity (dead-reckoned displacement short against the path length — out and back — or a
+    rotation or scale far from the other segments') takes the prior rotation and scale of its
+    neighbours and of the walker's median scale; the others are pulled toward that prior; on every
+    segment the remaining misfit is spread linearly in time. The choice per segment is in the notes
+    and `metadata["segments"]`. Before the first fix and after the last the nearest segment's
+    rotation and scale are applied. z: linear.
     """
 
     name = "gundog"  # its --method name (Gundog.Tracks: rotate and scale per segment)
     relative_heading = True
 
     def _segments(self, t, d, ft, F, D, seg):
+        from .segment_similarity import DETERMINED, SimilarityOptions, fit_segments
+
         dD = D[1:] - D[:-1]
         dF = F[1:] - F[:-1]
         zD = dD[:, 0] + 1j * dD[:, 1]
         zF = dF[:, 0] + 1j * dF[:, 1]
-        # path length along each segment (to detect closed segments)
+        # path length along each segment: out-and-back segments leave their similarity undetermined
         step = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(d, axis=0).T))])
         length = np.interp(ft[1:], t, step) - np.interp(ft[:-1], t, step)
-        ok = np.abs(zD) > 0.01 * np.maximum(length, 1e-12)
-        z = np.where(ok, zF / np.where(ok, zD, 1.0), 1.0)
-        self._closed = int((~ok).sum())
+        self._fit = fit_segments(zD, zF, length, self._chord_sigma, self.similarity or SimilarityOptions())
+        z = self._fit.z
         rel = (d[:, 0] - D[seg, 0]) + 1j * (d[:, 1] - D[seg, 1])
         w = np.clip((t - ft[seg]) / (ft[seg + 1] - ft[seg]), 0.0, 1.0)
-        lin = np.where(ok[seg], 0.0, w) * ((zF - zD)[seg])
-        after = t > ft[-1]
+        lin = w * ((zF - z * zD)[seg])  # what the similarity leaves, spread linearly in time
+        after, before = t > ft[-1], t < ft[0]
         rel[after] = (d[after, 0] - D[-1, 0]) + 1j * (d[after, 1] - D[-1, 1])
         lin[after] = 0.0
         start = F[seg, 0] + 1j * F[seg, 1]
         start[after] = F[-1, 0] + 1j * F[-1, 1]
-        p = start + z[seg] * rel + lin
+        zs = z[seg]
+        # outside the fixes nothing is spread: there the end segments' exact similarity, where determined
+        for k, m in ((0, before), (-1, after)):
+            if self._fit.choice[k] == DETERMINED:
+                zs[m] = zF[k] / zD[k]
+        p = start + zs * rel + lin
         misfit = dF - dD
         return np.column_stack([p.real, p.imag]), misfit
 
+    similarity = None  # SimilarityOptions; None: the defaults
+
     def fit(self, recording: Recording, fixes: Fixes, heading: np.ndarray | None = None,
             speed: np.ndarray | None = None) -> Solution:
+        from .segment_similarity import describe
+
+        idx = horizontal_fixes(fixes, recording, 2, self.name, "a segment between two fixes")
+        s = fix_sigma(fixes, self.options.fix_sigma_m)[idx, :2]
+        self._chord_sigma = np.sqrt(np.sum(s[1:] ** 2 + s[:-1] ** 2, axis=1) / 2.0)
         sol = super().fit(recording, fixes, heading, speed)
-        if self._closed:
-            sol.notes.append(f"{self._closed} segments with (nearly) no net dead-reckoned displacement were "
-                             f"corrected linearly instead of rotated and scaled")
+        f = self._fit
+        sol.notes.append(describe(f, fixes.t[idx]))
+        sol.metadata["segments"] = [{"t0_s": float(a), "t1_s": float(b), "choice": c, "why": y,
+                                     "scale": float(abs(z)), "rotation_rad": float(np.angle(z))}
+                                    for a, b, c, y, z in zip(fixes.t[idx][:-1], fixes.t[idx][1:], f.choice, f.why,
+                                                             f.z, strict=True)]
         return sol
