@@ -146,5 +146,5 @@ def test_auto_leaves_a_costly_candidate_out_of_long_cross_validations(walk, monk
     sol = interpolate(rec, use, "auto")
     reason = sol.notes[0]
     assert "free-strapdown sat out (3000 samples × " in reason and "--method free-strapdown" in reason
-    assert "free-strapdown " not in reason.split("median horizontal error: ")[1].split(";")[0]
+    assert "free-strapdown " not in reason.split("beyond the fixes' spacing): ")[1].split(";")[0]
     assert sol.method != "free-strapdown"

@@ -129,5 +129,7 @@ def test_every_preset_runs_and_its_error_free_imu_integrates_close_to_truth(name
     _, _, p = _core.strapdown(res.t, tr.w_b, tr.f_b, tr.q[0], tr.v[0], tr.p[0])
     # walking and driving presets to millimetres; running and foot swings are impulsive at 100/200 Hz
     tol = {"rectangle": 5e-3, "foot": 0.1}.get(name, 1e-3)
+    if name.startswith("walker-"):  # 5 minutes (8× the others), the swing's ±35° at 100 Hz: centimetres
+        tol = 0.03
     assert np.abs(p - tr.p).max() < tol
     assert np.isfinite(res.accel).all() and np.abs(tr.v).max() > 0.5

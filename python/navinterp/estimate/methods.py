@@ -235,6 +235,24 @@ def _gundog(recording: Recording, fixes: Fixes, heading: np.ndarray | None = Non
     return RotateScale(BaselineOptions(**options)).fit(recording, fixes, heading=heading, speed=speed_values)
 
 
+@register("pdr", "pedestrian dead reckoning: steps detected in the accelerometer, Weinberg step lengths with one "
+          "coefficient per walker calibrated from the fixes, the gyro heading fused with the magnetometer where it is "
+          "undisturbed; bounded rotate-and-scale per segment onto the fixes", "step coefficient (per walker); per "
+          "segment: rotation and scale near the neighbours' (priors)", "2 fixes with x and y",
+          options=("baselines:BaselineOptions", "pedestrian:StepOptions"), requirements=req.pdr)
+def _pdr(recording: Recording, fixes: Fixes, heading: np.ndarray | None = None,
+         attitude: np.ndarray | None = None, **options) -> Solution:
+    from dataclasses import fields
+
+    from .baselines import BaselineOptions
+    from .pedestrian import PedestrianDeadReckoning, StepOptions
+
+    step_names = {f.name for f in fields(StepOptions)}
+    steps = StepOptions(**{k: v for k, v in options.items() if k in step_names})
+    base = BaselineOptions(**{k: v for k, v in options.items() if k not in step_names})
+    return PedestrianDeadReckoning(base, steps).fit(recording, fixes, heading=heading, attitude=attitude)
+
+
 def _turning(recording: Recording) -> bool:
     if "gyroscope" not in recording:
         return False
@@ -265,6 +283,13 @@ def candidates(recording: Recording) -> dict[str, dict]:
             # gyro's heading (no magnetic disturbances); rotation and scale solved per segment
             out["gundog (step activity, gyro heading)"] = {"speed_values": steps,
                                                            "options": {"heading_source": "gyro"}}
+            if "accelerometer" in recording:
+                # detected steps and their lengths; the heading fused with the compass, or the gyro's alone
+                out["pdr"] = {}
+                out["pdr (gyro heading)"] = {"options": {"pdr_heading": "gyro"}}
+        if "magnetometer" in recording and "accelerometer" in recording:
+            # tagtools fit_tracks: the compass heading at a walker's speed, the misfit spread linearly
+            out["fit-tracks (1 m/s)"] = {"options": {"speed_m_s": 1.0}}
     if "gyroscope" in recording and "accelerometer" in recording:
         out["smoother"] = {}
     out["straight-line"] = {}
@@ -327,12 +352,35 @@ def _withheld_sets(fixes: Fixes, folds: np.ndarray) -> list[np.ndarray]:
     return [inner[np.abs(fixes.t[inner] - fixes.t[k]) <= GAP_S / 2] for k in folds]
 
 
+def _bracket(fixes: Fixes, gone: np.ndarray) -> float:
+    """The distance between the kept fixes with x and y around a withheld set (m)."""
+    keep = np.ones(len(fixes), bool)
+    keep[gone] = False
+    keep &= np.isfinite(fixes.position[:, :2]).all(axis=1)
+    kt = fixes.t[keep]
+    a = np.searchsorted(kt, fixes.t[gone].min()) - 1
+    b = np.searchsorted(kt, fixes.t[gone].max(), side="right")
+    if a < 0 or b >= len(kt):
+        return float("inf")
+    idx = np.flatnonzero(keep)
+    return float(np.linalg.norm(fixes.position[idx[b], :2] - fixes.position[idx[a], :2]))
+
+
+def cv_score(errors: np.ndarray, spacing: np.ndarray) -> float:
+    """A cross-validation score that sees the rare blow-up the median hides: the mean of the median
+    and the 90th percentile of the withheld errors (m), plus every metre by which an error exceeds
+    the distance between the fixes around it (a path worse there than standing at either fix)."""
+    beyond = np.maximum(errors - spacing, 0.0)
+    return float(0.5 * (np.median(errors) + np.percentile(errors, 90)) + np.sum(beyond))
+
+
 def choose(recording: Recording, fixes: Fixes, options: dict | None = None) -> tuple[str, dict, str]:
     """The method `auto` picks, its options, and why. With 5 or more fixes, by cross-validation:
     each interior fix (of up to 10 spread over the recording) is withheld in turn — with dense
     fixes the GAP_S seconds around it — every candidate is fitted to the others (with those of the
-    user's `options` its method takes), and the one with the smallest median of the largest
-    horizontal errors at the withheld fixes wins. Otherwise by rules."""
+    user's `options` its method takes), and the one with the smallest `cv_score` of the largest
+    horizontal errors at the withheld fixes wins (median and 90th percentile, and a penalty on
+    errors beyond the fixes' spacing). Otherwise by rules."""
     options = options or {}
     cands = {n: _with_user_options(n, s, options) for n, s in candidates(recording).items()}
     known = np.isfinite(fixes.position[:, :2]).all(axis=1)
@@ -352,6 +400,7 @@ def choose(recording: Recording, fixes: Fixes, options: dict | None = None) -> t
             del cands[name]
         skipped += "".join(f"; {n} skipped (needs {m})" for n, m in unfit.items())
         withheld = _withheld_sets(fixes, folds)
+        spans = np.array([_bracket(fixes, gone) for gone in withheld])
         scores = {}
         for name, spec in cands.items():
             errs: list[float] = []
@@ -367,14 +416,15 @@ def choose(recording: Recording, fixes: Fixes, options: dict | None = None) -> t
                 miss = np.linalg.norm(sol.position_at(fixes.t[gone])[:, :2] - fixes.position[gone, :2], axis=1)
                 errs.append(float(np.max(miss)))
             if errs and np.all(np.isfinite(errs)):
-                scores[name] = float(np.median(errs))
+                scores[name] = cv_score(np.array(errs), spans)
         if scores:
             best = min(scores, key=lambda n: scores[n])
             table = ", ".join(f"{n} {v:.3g} m" for n, v in sorted(scores.items(), key=lambda kv: kv[1]))
-            what = (f"leave-one-out over {len(folds)} withheld fixes, median horizontal error" if
+            what = (f"leave-one-out over {len(folds)} withheld fixes, score of the horizontal errors" if
                     all(len(g) == 1 for g in withheld) else
-                    f"{len(withheld)} withheld spans of {GAP_S:g} s of the dense fixes (a gap each), median of "
+                    f"{len(withheld)} withheld spans of {GAP_S:g} s of the dense fixes (a gap each), score of "
                     "their largest horizontal errors")
+            what += " (mean of the median and the 90th percentile, plus the errors beyond the fixes' spacing)"
             return best, cands[best], f"{what}: {table}{skipped}"
     return _rule(recording, fixes, options)
 

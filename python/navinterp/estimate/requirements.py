@@ -231,3 +231,17 @@ def fit_tracks(recording: Recording, fixes: Fixes, options: dict | None = None) 
 def gundog(recording: Recording, fixes: Fixes, options: dict | None = None) -> Requirements:
     """gundog: a compass or gyro heading (or a given one), a speed, fixes with x and y at 2 times."""
     return _dead_reckoning(recording, fixes, options or {}, relative_heading=True)
+
+
+def pdr(recording: Recording, fixes: Fixes, options: dict | None = None) -> Requirements:
+    """pdr: an accelerometer (steps) and a gyroscope (heading) unless a heading is given; the
+    magnetometer is used where present; fixes with x and y at 2 times."""
+    options = options or {}
+    missing = _channels(recording, ("accelerometer",), " (for the steps)")
+    without: tuple[str, ...] = ()
+    if options.get("heading") is None and options.get("attitude") is None:
+        missing += _channels(recording, ("gyroscope",), " (for the heading)")
+        if "magnetometer" not in recording and options.get("pdr_heading", "fused") == "fused":
+            without = ("no magnetometer: the gyro's heading alone, relative to the start (each segment's rotation "
+                       "absorbs its offset)",)
+    return Requirements(tuple(missing + _horizontal(fixes, 2)), without)

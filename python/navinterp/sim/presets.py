@@ -284,6 +284,51 @@ def _free_path_trajectory(duration=None) -> Trajectory:
     return _single_leg("free-path", path, duration, walking())
 
 
+# walkers of the pedestrian suite: step frequency (Hz), step length (m) and the vertical bounce (m/s²)
+# that goes with a longer stride; typical adult values (cadence 1.6–2.0 steps/s, steps 0.6–0.8 m)
+WALKERS = {"a": (1.8, 0.70, 2.0), "b": (2.0, 0.80, 2.6), "c": (1.6, 0.60, 1.6)}
+# how the phone is carried (Motion fields): in the hand in front (held flat, wobbling with the steps),
+# swinging in the hand (±35° at half the cadence, ±0.25 m forward and back), in a trouser pocket
+# (on its side, turned 20° from the direction of travel, the thigh's ±25° swing)
+CARRIES = {
+    "hand": {},
+    "swinging": {"swing_pitch": np.radians(35.0), "swing_reach": 0.25, "forward_acc": 2.0},
+    "pocket": {"swing_pitch": np.radians(25.0), "swing_reach": 0.05, "mount_yaw": np.radians(20.0),
+               "mount_roll": np.radians(80.0), "vertical_acc_scale": 1.5},
+}
+
+
+def _walker_path(length: float, seed: int) -> Path:
+    """An indoor route `length` m long: corridors of 10–25 m joined by 90° turns (radius 1 m), and
+    every fourth turn a U-turn (radius 0.4 m: the walker goes back the way it came, an out-and-back
+    between fixes)."""
+    rng = np.random.default_rng(seed)
+    bends, s, k = [], 0.0, 0
+    while True:
+        s += rng.uniform(10.0, 25.0)
+        if s >= length - 5.0:
+            break
+        turn = np.pi if k % 4 == 3 else rng.choice([-0.5, 0.5]) * np.pi
+        arc = abs(turn) * (0.4 if abs(turn) > 2 else 1.0)
+        bends.append(Ramp(s, arc, turn, 0.5))
+        s += arc
+        k += 1
+    return Path(length, bends=bends)
+
+
+def walker_trajectory(walker: str, carry: str, duration: float = 300.0) -> Trajectory:
+    """A walker of WALKERS carrying the phone as CARRIES says, `duration` s on an indoor route
+    (`_walker_path`, seeded by the walker) at step length × cadence."""
+    f, step, bounce = WALKERS[walker]
+    extra = dict(CARRIES[carry])
+    bounce *= extra.pop("vertical_acc_scale", 1.0)
+    speed = f * step
+    still = 2.0
+    path = _walker_path(speed * (duration - 2 * still - 1.5), seed=ord(walker))
+    return _single_leg(f"walker-{walker}-{carry}", path, duration,
+                       walking(step_frequency=f, vertical_acc=bounce, **extra))
+
+
 def _steel_door() -> DipolePatch:
     return DipolePatch("steel door", position=(5.0, 1.0, 1.0), moment=(0.0, 15.0, -10.0))
 
@@ -337,6 +382,12 @@ PRESETS: dict[str, Preset] = {p.name: p for p in [
     _mk("free-path", "walking a free path through six waypoints, phone magnet attached 20-25 s, MEMS 100 Hz",
         "mems", _free_path_trajectory, reference_times=(0.0,),
         magnetometer=MagnetometerModel(magnets=(AttachedMagnet(20.0, 25.0, (30.0, -10.0, 5.0)),))),
+] + [
+    _mk(f"walker-{w}-{c}", f"walker {w} ({WALKERS[w][0]:g} steps/s of {WALKERS[w][1]:g} m), phone "
+        f"{'in the hand' if c == 'hand' else 'swinging in the hand' if c == 'swinging' else 'in a trouser pocket'}"
+        ", 5 min on an indoor route with U-turns, modern MEMS 100 Hz; a fix every 30 s", "mems",
+        lambda d, w=w, c=c: walker_trajectory(w, c, d or 300.0), reference_times=tuple(np.arange(0.0, 300.0, 30.0)))
+    for w in WALKERS for c in CARRIES
 ]}
 
 

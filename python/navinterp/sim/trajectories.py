@@ -212,6 +212,12 @@ class Motion:
     foot_lift: float = 0.0  # m, peak foot clearance in a swing (foot-mounted)
     foot_pitch: float = 0.0  # rad, peak foot pitch in a swing (foot-mounted)
     follow_grade: bool = False  # car: pitch follows the road grade
+    # a phone carried while walking (navinterp.sim.presets walker presets): swinging in the hand or
+    # in a trouser pocket swings once per stride, at half the step frequency
+    swing_pitch: float = 0.0  # rad amplitude of the arm's or thigh's swing (pitch)
+    swing_reach: float = 0.0  # m amplitude of the phone's forward-backward excursion with the swing
+    mount_yaw: float = 0.0  # rad: the phone's x axis turned from the direction of travel (a pocket)
+    mount_roll: float = 0.0  # rad: the phone rolled about its x axis (on its side in a pocket)
 
 
 def walking(**kw) -> Motion:
@@ -342,6 +348,13 @@ class Trajectory:
             pitch = env * J.sin(ph + 0.3) * mo.pitch_wobble
             roll = env * J.sin(ph * 0.5 + 0.7) * mo.roll_wobble
             yaw = yaw + env * J.sin(ph * 0.5 + 1.1) * mo.yaw_wobble
+            if mo.swing_pitch or mo.swing_reach or mo.mount_yaw or mo.mount_roll:
+                swing = env * J.sin(ph * 0.5)
+                reach = swing * mo.swing_reach
+                pos = pos + J.stack([reach * c, reach * s, zero])
+                pitch = pitch + swing * mo.swing_pitch
+                roll = roll + mo.mount_roll
+                yaw = yaw + mo.mount_yaw
             wd = 2 * np.pi / mo.tilt_drift_period
             pitch = pitch + J.sin(tt * wd) * mo.tilt_drift
             roll = roll + J.sin(tt * (0.77 * wd)) * (0.7 * mo.tilt_drift)
