@@ -23,6 +23,7 @@ from ..errors import NavinterpError
 from ..model import Fixes, Recording
 from ..solution import Solution
 from .double_integration import AXES, TooFewFixesError, check_fixes
+from .segment_similarity import DETERMINED, SimilarityOptions, fit_segments
 
 FORWARD_AXIS_ANGLE = {0: 0.0, 1: np.pi / 2}
 HEADING_SOURCES = ("compass", "gyro")  # body axis of travel → its angle from body x in the body xy plane
@@ -410,8 +411,6 @@ class RotateScale(_SegmentDR):
     relative_heading = True
 
     def _segments(self, t, d, ft, F, D, seg):
-        from .segment_similarity import DETERMINED, SimilarityOptions, fit_segments
-
         dD = D[1:] - D[:-1]
         dF = F[1:] - F[:-1]
         zD = dD[:, 0] + 1j * dD[:, 1]
@@ -422,8 +421,12 @@ class RotateScale(_SegmentDR):
         self._fit = fit_segments(zD, zF, length, self._chord_sigma, self.similarity or SimilarityOptions())
         z = self._fit.z
         rel = (d[:, 0] - D[seg, 0]) + 1j * (d[:, 1] - D[seg, 1])
-        w = np.clip((t - ft[seg]) / (ft[seg + 1] - ft[seg]), 0.0, 1.0)
-        lin = w * ((zF - z * zD)[seg])  # what the similarity leaves, spread linearly in time
+        if self.spread == "distance":  # along the dead-reckoned path: none of it while standing
+            at = np.interp(ft, t, step)
+            w = np.clip((step - at[seg]) / np.maximum(at[seg + 1] - at[seg], 1e-12), 0.0, 1.0)
+        else:
+            w = np.clip((t - ft[seg]) / (ft[seg + 1] - ft[seg]), 0.0, 1.0)
+        lin = w * ((zF - z * zD)[seg])  # what the similarity leaves, spread linearly
         after, before = t > ft[-1], t < ft[0]
         rel[after] = (d[after, 0] - D[-1, 0]) + 1j * (d[after, 1] - D[-1, 1])
         lin[after] = 0.0
@@ -438,7 +441,8 @@ class RotateScale(_SegmentDR):
         misfit = dF - dD
         return np.column_stack([p.real, p.imag]), misfit
 
-    similarity = None  # SimilarityOptions; None: the defaults
+    similarity: SimilarityOptions | None = None  # None: the defaults
+    spread = "time"  # the remaining misfit spread linearly in "time" (fit_tracks) or "distance" travelled
 
     def fit(self, recording: Recording, fixes: Fixes, heading: np.ndarray | None = None,
             speed: np.ndarray | None = None) -> Solution:

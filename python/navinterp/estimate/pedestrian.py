@@ -11,10 +11,14 @@ is a step's length over its duration, 0 while standing. The coefficient K is one
 calibrated from the fixes: the median scale of the segments whose geometry determines it, which is
 also the scale prior of every segment (`segment_similarity`).
 
-Heading (ENU yaw of the travel axis, `forward_axis`): "fused" — the attitude filter's
-(`navinterp.attitude.orient`: the gyro, with the magnetometer weighted to zero where
-`detect_magnetic_disturbance` flags it), or "gyro" — the gyro alone, relative to the start. Either
-way a rotation per segment absorbs what offset is left (a phone carried turned in the pocket)."""
+Heading (ENU yaw of the travel axis, `forward_axis`): "fused" — the gyro's heading (the attitude
+filter without the magnetometer, `navinterp.attitude.orient`) corrected for its slow drift by the
+magnetometer: its difference from the tilt-compensated compass (`baselines.compass_heading`, the
+accelerometer averaged over 1 s) is averaged (as a unit vector) over `heading_window_s` of the samples that
+`detect_magnetic_disturbance` leaves undisturbed, so that the tilt's wobble with every step and the
+local disturbances indoors do not reach the heading, only the gyro's drift is taken out — or "gyro":
+the gyro alone, relative to the start. Either way a rotation per segment absorbs what offset is left
+(a phone carried turned in the pocket)."""
 
 from __future__ import annotations
 
@@ -25,7 +29,8 @@ import numpy as np
 from ..errors import NavinterpError
 from ..model import Fixes, Recording
 from ..solution import Solution
-from .baselines import BaselineOptions, RotateScale, heading_from_attitude, moving_average
+from .baselines import BaselineOptions, RotateScale, compass_heading, heading_from_attitude, moving_average
+from .segment_similarity import SimilarityOptions
 
 STEP_LENGTHS = ("weinberg", "constant")
 PDR_HEADINGS = ("fused", "gyro")
@@ -39,8 +44,9 @@ class StepOptions:
     min_peak_m_s2: float = 0.8  # a step's peak of the accelerometer norm above its 2 s mean
     min_step_s: float = 0.3  # steps at most 3.3 per second
     max_step_s: float = 1.5  # a longer gap between peaks is standing, not a step
-    smooth_s: float = 0.1  # moving average of the accelerometer norm before the peaks are found
+    smooth_s: float = 0.2  # moving average of the accelerometer norm before the peaks are found (first null 5 Hz)
     pdr_heading: str = "fused"  # "fused" (gyro and magnetometer, disturbances gated) or "gyro"
+    heading_window_s: float = 20.0  # "fused": the gyro's drift taken out over this window
 
 
 @dataclass
@@ -55,8 +61,11 @@ class Steps:
     speed: np.ndarray
 
 
-def detect_steps(recording: Recording, options: StepOptions | None = None) -> Steps:
-    """Steps and their lengths (module docstring); `speed` is per sample, in units of K per second."""
+def detect_steps(recording: Recording, options: StepOptions | None = None, attitude: np.ndarray | None = None) -> Steps:
+    """Steps and their lengths (module docstring); `speed` is per sample, in units of K per second.
+    With `attitude` (N, 4; body → ENU) the vertical specific force is used instead of the norm: a
+    phone swinging in the hand adds a horizontal acceleration at half the cadence (the arm's swing,
+    several m/s²) that would make strides, not steps, the norm's peaks."""
     from scipy.signal import find_peaks
 
     o = options or StepOptions()
@@ -66,7 +75,14 @@ def detect_steps(recording: Recording, options: StepOptions | None = None) -> St
         raise NavinterpError(f"pdr needs an accelerometer channel to detect steps (channels: "
                              f"{sorted(recording.channels)})")
     t = recording.t
-    a = moving_average(np.linalg.norm(recording["accelerometer"].data[:, :3], axis=1), t, o.smooth_s)
+    f = np.asarray(recording["accelerometer"].data[:, :3], dtype=float)
+    if attitude is not None:
+        from ..attitude.tilt import to_rotation
+
+        a = to_rotation(attitude).apply(f)[:, 2]
+    else:
+        a = np.linalg.norm(f, axis=1)
+    a = moving_average(a, t, o.smooth_s)
     a = a - moving_average(a, t, 2.0)
     dt = float(np.median(np.diff(t)))
     peaks, _ = find_peaks(a, height=o.min_peak_m_s2, distance=max(1, round(o.min_step_s / dt)))
@@ -83,12 +99,47 @@ def detect_steps(recording: Recording, options: StepOptions | None = None) -> St
     return Steps(t[peaks], start, end, length, speed)
 
 
+def fused_heading(recording: Recording, gyro_q: np.ndarray, forward_axis: int, declination_deg: float,
+                  window_s: float):
+    """ENU yaw of the travel axis (rad, unwrapped), the gyro's (`gyro_q`: the attitude without the
+    magnetometer) with its drift taken out by the undisturbed magnetometer (module docstring); the
+    disturbance mask; a note."""
+    from ..attitude.disturbance import detect_magnetic_disturbance
+
+    psi = heading_from_attitude(gyro_q, forward_axis)
+    t = recording.t
+    m = np.asarray(recording["magnetometer"].data[:, :3], dtype=float)
+    dist = detect_magnetic_disturbance(t, m, gyro_q)
+    # the compass tilted by the accelerometer averaged over 1 s (two steps: their accelerations cancel,
+    # which the filter's tilt, corrected sample by sample, does not quite do while walking)
+    compass = compass_heading(recording, forward_axis, float(np.radians(declination_deg)), 1.0)
+    offset = np.exp(1j * (psi - compass))  # the gyro heading's offset from the compass's
+    good = ~dist.mask
+    if not good.any():
+        return psi, dist.mask, ("heading: the gyro alone (the magnetometer is disturbed throughout); relative to the "
+                                "start, each segment's rotation absorbs it")
+    w = good.astype(float)
+    num = moving_average(offset.real * w, t, window_s) + 1j * moving_average(offset.imag * w, t, window_s)
+    den = moving_average(w, t, window_s)
+    ok = den > 0.05  # a twentieth of the window undisturbed, at least
+    ang = np.unwrap(np.angle(num[ok]))
+    delta = np.interp(t, t[ok], ang)  # across long disturbances: the offsets at their edges, linearly
+    note = (f"heading: the gyro's, its drift taken out by the magnetometer over {window_s:g} s windows "
+            f"(disturbed on {100 * dist.mask.mean():.1f} % of samples, left out there)")
+    return psi - delta, dist.mask, note
+
+
 class PedestrianDeadReckoning(RotateScale):
     """Steps × heading, dead-reckoned and carried onto the fixes by the bounded per-segment
     rotate-and-scale. Unknowns: the step coefficient K (per walker, the median segment scale) and
     per segment a rotation and a scale near it (priors). Minimum: two fixes with x and y."""
 
     name = "pdr"
+    # a walker's step coefficient varies with the gait from one segment to the next more than a speed
+    # sensor's scale: a looser prior (30 %, 0.3 rad); the misfit spread along the distance walked
+    # (none of it while the walker stands at a landmark)
+    similarity = SimilarityOptions(prior_sigma=0.3)
+    spread = "distance"
 
     def __init__(self, options: BaselineOptions | None = None, steps: StepOptions | None = None):
         self.steps = steps or StepOptions()
@@ -101,25 +152,35 @@ class PedestrianDeadReckoning(RotateScale):
         from ..attitude import orient
 
         notes = []
-        est = None
-        if heading is None:
-            if attitude is None:
-                fused = self.steps.pdr_heading == "fused" and "magnetometer" in recording
-                est = orient(recording, use_magnetometer=fused)
-                attitude = est.q
-                notes.append("heading: the gyro fused with the magnetometer, disturbed stretches gated out "
-                             "(navinterp.attitude.orient)" if fused else
-                             "heading: the gyro alone (relative to the start; each segment's rotation absorbs it)")
+        mask = None
+        gyro_q = None
+        if "gyroscope" in recording and ((heading is None and attitude is None) or speed is None):
+            gyro_q = orient(recording, use_magnetometer=False).q  # tilt for the steps; heading relative
+        if heading is None and attitude is None:
+            if gyro_q is None:
+                raise NavinterpError(f"pdr needs a gyroscope channel for the heading, or a heading or attitude given "
+                                     f"(channels: {sorted(recording.channels)})")
+            if self.steps.pdr_heading == "fused" and "magnetometer" in recording:
+                heading, mask, note = fused_heading(recording, gyro_q, self.options.forward_axis,
+                                                    self.options.declination_deg, self.steps.heading_window_s)
+                notes.append(note)
+            else:
+                attitude = gyro_q
+                notes.append("heading: the gyro alone (relative to the start; each segment's rotation absorbs it)")
+        if heading is None and attitude is not None:
             heading = heading_from_attitude(attitude, self.options.forward_axis)
         steps = None
         if speed is None:
-            steps = detect_steps(recording, self.steps)
+            steps = detect_steps(recording, self.steps, gyro_q if attitude is None else attitude)
             if not len(steps.length):
-                raise NavinterpError("pdr found no steps in the accelerometer (peaks of its norm "
+                raise NavinterpError("pdr found no steps in the accelerometer (peaks of its vertical specific force "
                                      f"≥ {self.steps.min_peak_m_s2:g} m/s² above the mean, {self.steps.min_step_s:g}–"
                                      f"{self.steps.max_step_s:g} s apart): not a walk, or lower min_peak_m_s2")
             speed = steps.speed
+        given = not notes  # the caller's heading or attitude
         sol = super().fit(recording, fixes, heading=heading, speed=speed)
+        if not given:
+            sol.notes.remove("heading given by the caller")
         sol.notes[:0] = notes
         if steps is not None:
             scale = float(np.median([s["scale"] for s in sol.metadata["segments"] if s["choice"] ==
@@ -130,6 +191,6 @@ class PedestrianDeadReckoning(RotateScale):
                              f"from the fixes: median step {np.median(lengths):.2f} m, cadence "
                              f"{1 / np.median(np.diff(steps.t_peak)):.2f} steps/s")
             sol.metadata["steps"] = {"t_peak_s": steps.t_peak.tolist(), "k": scale, "length_m": lengths.tolist()}
-        if est is not None and est.disturbance is not None:
-            sol.metadata["magnetic_disturbance"] = est.disturbance.mask
+        if mask is not None:
+            sol.metadata["magnetic_disturbance"] = mask
         return sol

@@ -299,9 +299,9 @@ CARRIES = {
 
 
 def _walker_path(length: float, seed: int) -> Path:
-    """An indoor route `length` m long: corridors of 10–25 m joined by 90° turns (radius 1 m), and
-    every fourth turn a U-turn (radius 0.4 m: the walker goes back the way it came, an out-and-back
-    between fixes)."""
+    """An indoor route `length` m long: corridors of 10–25 m joined by 90° turns, and every fourth
+    turn a U-turn (the walker goes back the way it came, 2 m aside: an out-and-back between fixes);
+    radius 1 m."""
     rng = np.random.default_rng(seed)
     bends, s, k = [], 0.0, 0
     while True:
@@ -309,7 +309,7 @@ def _walker_path(length: float, seed: int) -> Path:
         if s >= length - 5.0:
             break
         turn = np.pi if k % 4 == 3 else rng.choice([-0.5, 0.5]) * np.pi
-        arc = abs(turn) * (0.4 if abs(turn) > 2 else 1.0)
+        arc = abs(turn) * 1.0
         bends.append(Ramp(s, arc, turn, 0.5))
         s += arc
         k += 1

@@ -1,0 +1,74 @@
+"""The pdr method: steps detected and their Weinberg lengths calibrated per walker from the fixes,
+on the simulator's walker presets (truth known), through the method contract; auto's robust
+cross-validation score."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import navinterp
+from navinterp.estimate.methods import candidates, cv_score, interpolate
+from navinterp.sim import presets
+
+
+def _walker(name, tmp_path):
+    res = presets.run(presets.scenario(name), seed=0)
+    presets.write(res, tmp_path)
+    return res, navinterp.read(tmp_path / "imu.csv").recording, res.fixes[0][1]
+
+
+def test_pdr_on_a_simulated_walker(tmp_path):
+    res, rec, fixes = _walker("walker-a-hand", tmp_path)  # 1.8 steps/s of 0.70 m, a fix every 30 s
+    sol = interpolate(rec, fixes, "pdr", pdr_heading="gyro")
+    err = np.hypot(*(sol.position[:, :2] - res.truth.p[:, :2]).T)
+    # measured: median 0.07 m, p90 0.18 m, worst 0.30 m (straight lines: 5.6 / 11.2 / 15.5 m)
+    assert np.percentile(err, 90) < 0.4 and err.max() < 0.6
+    steps = sol.metadata["steps"]
+    walking_s = 300.0 - 4.0 - 1.5
+    assert len(steps["t_peak_s"]) == pytest.approx(1.8 * walking_s, rel=0.05)
+    assert np.median(steps["length_m"]) == pytest.approx(0.70, rel=0.05)
+    assert any("steps detected" in n for n in sol.notes)
+    # the U-turns make out-and-back segments: those are stated, not rotated
+    assert all(s["choice"] in ("rotated and scaled", "prior rotation and scale, misfit spread linearly")
+               for s in sol.metadata["segments"])
+
+
+def test_steps_of_a_swinging_phone_and_the_fused_heading(tmp_path):
+    """Swinging in the hand, the arm's swing (half the cadence) dominates the accelerometer norm: its
+    peaks are strides. The vertical specific force has the steps. The fused heading (gyro, its drift
+    taken out by the compass) follows the truth to a few degrees."""
+    from navinterp.attitude import orient
+    from navinterp.estimate.baselines import heading_from_attitude
+    from navinterp.estimate.pedestrian import detect_steps, fused_heading
+
+    res, rec, _ = _walker("walker-b-swinging", tmp_path)  # 2.0 steps/s
+    q = orient(rec, use_magnetometer=False).q
+    expected = 2.0 * (300.0 - 4.0 - 1.5)
+    assert len(detect_steps(rec).t_peak) < 0.6 * expected  # the norm: strides, and some missed
+    assert len(detect_steps(rec, attitude=q).t_peak) == pytest.approx(expected, rel=0.01)
+    psi, mask, note = fused_heading(rec, q, 0, res.scenario.magnetometer.earth.declination_deg, 20.0)
+    err = np.degrees(np.angle(np.exp(1j * (psi - heading_from_attitude(res.truth.q)))))
+    # measured: |error| median 2.8°, p90 6.9° (the gyro alone, 0 at the start: 2.0° / 6.5°, its offset
+    # unknown to it; the attitude filter with the magnetometer: p90 16° on the walker in the hand)
+    assert np.percentile(np.abs(err), 50) < 4.0 and np.percentile(np.abs(err), 90) < 9.0
+    assert "drift taken out by the magnetometer" in note
+
+
+def test_pdr_requirements_and_candidates(tmp_path):
+    _, rec, fixes = _walker("walker-c-pocket", tmp_path)
+    c = candidates(rec)
+    assert "pdr" in c and "pdr (gyro heading)" in c and "fit-tracks (1 m/s)" in c
+    with pytest.raises(navinterp.NavinterpError, match="pdr needs fixes with both x and y at 2"):
+        interpolate(rec, fixes.select(slice(0, 1)), "pdr")
+    with pytest.raises(navinterp.NavinterpError, match="pdr_heading must be one of"):
+        interpolate(rec, fixes, "pdr", pdr_heading="compass")
+
+
+def test_cv_score_sees_the_blow_up_the_median_hides():
+    spacing = np.full(10, 5.0)
+    steady = np.full(10, 0.6)
+    one_bad = np.array([0.4] * 9 + [30.0])  # median 0.4, but 25 m beyond the fixes' 5 m spacing once
+    assert np.median(one_bad) < np.median(steady)
+    assert cv_score(steady, spacing) == pytest.approx(0.6)
+    assert cv_score(one_bad, spacing) > 25.0 > cv_score(steady, spacing)
