@@ -47,7 +47,7 @@ def test_steps_of_a_swinging_phone_and_the_fused_heading(tmp_path):
     expected = 2.0 * (300.0 - 4.0 - 1.5)
     assert len(detect_steps(rec).t_peak) < 0.6 * expected  # the norm: strides, and some missed
     assert len(detect_steps(rec, attitude=q).t_peak) == pytest.approx(expected, rel=0.01)
-    psi, mask, note = fused_heading(rec, q, 0, res.scenario.magnetometer.earth.declination_deg, 20.0)
+    psi, _, note = fused_heading(rec, q, 0, res.scenario.magnetometer.earth.declination_deg, 20.0)
     err = np.degrees(np.angle(np.exp(1j * (psi - heading_from_attitude(res.truth.q)))))
     # measured: |error| median 2.8°, p90 6.9° (the gyro alone, 0 at the start: 2.0° / 6.5°, its offset
     # unknown to it; the attitude filter with the magnetometer: p90 16° on the walker in the hand)

@@ -38,8 +38,9 @@ def test_out_and_back_segment_is_bounded():
     sol = RotateScale().fit(rec, fixes, heading=psi)
     err = np.hypot(*(sol.position[:, :2] - truth).T)
     turn = np.searchsorted(t, 30.0)  # the far end of the out-and-back, 10 m from its fixes
-    # the old code's exact similarity zF/zD on that segment (its displacement 0.98 m > 1 % of the
-    # 20.5 m walked, so it was used): a scale of 0.6 and a rotation of 100°, 10 m off at the turn
+    # the old code's exact similarity zF/zD on that segment (its displacement 0.73 m, 3.5 % of the
+    # 21 m walked: above its 1 % limit, so it was used): a scale of 0.68 and a rotation of 71°,
+    # 12.1 m off at the turn
     d = dead_reckon(t, rec["speed"].data, psi)
     i0, i1 = np.searchsorted(t, [20.0, 40.0])
     zD = complex(*(d[i1] - d[i0]))
@@ -50,6 +51,7 @@ def test_out_and_back_segment_is_bounded():
     # bounded: the neighbours' rotation and the walker's scale, the misfit spread linearly. The
     # bound: the heading error of the way back (4° over 9.5 m: 0.66 m) plus the 5 % speed error
     # left of 10 m once the median scale is taken (0.3 m) — under 1 m; the fixes are 0.5 m apart
+    # (measured: 0.42 m)
     assert err[turn] < 1.0
     assert err[i0:i1].max() < 1.0
     segs = sol.metadata["segments"]

@@ -438,8 +438,8 @@ class RotateScale(_SegmentDR):
             if self._fit.choice[k] == DETERMINED:
                 zs[m] = zF[k] / zD[k]
         p = start + zs * rel + lin
-        misfit = dF - dD
-        return np.column_stack([p.real, p.imag]), misfit
+        left = zF - z * zD  # the misfit the similarity leaves: the dead reckoning's error once corrected
+        return np.column_stack([p.real, p.imag]), np.column_stack([left.real, left.imag])
 
     similarity: SimilarityOptions | None = None  # None: the defaults
     spread = "time"  # the remaining misfit spread linearly in "time" (fit_tracks) or "distance" travelled

@@ -12,7 +12,7 @@ from .methods import METHODS
 # the methods' own defaults of fix_sigma_m (a test checks this against their options)
 FIX_SIGMA_HELP = ("Standard deviation (m) of fixes that state none. Default per method: 0.05 m for parallel-double, "
                   "free-double and free-strapdown; 0.5 m for parallel-heading, free-heading, straight-line, "
-                  "fit-tracks and gundog; 0.05 m for smoother (under auto each candidate its own).")
+                  "fit-tracks, gundog and pdr; 0.05 m for smoother (under auto each candidate its own).")
 
 
 @click.command("run")

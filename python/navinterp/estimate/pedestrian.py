@@ -181,6 +181,8 @@ class PedestrianDeadReckoning(RotateScale):
         sol = super().fit(recording, fixes, heading=heading, speed=speed)
         if not given:
             sol.notes.remove("heading given by the caller")
+        if steps is not None:
+            sol.notes.remove("speed (or speed proxy) given by the caller")
         sol.notes[:0] = notes
         if steps is not None:
             scale = float(np.median([s["scale"] for s in sol.metadata["segments"] if s["choice"] ==
