@@ -37,7 +37,7 @@ def test_pdr_on_a_simulated_walker(tmp_path):
 def test_steps_of_a_swinging_phone_and_the_fused_heading(tmp_path):
     """Swinging in the hand, the arm's swing (half the cadence) dominates the accelerometer norm: its
     peaks are strides. The vertical specific force has the steps. The fused heading (gyro, its drift
-    taken out by the compass) follows the truth to a few degrees."""
+    taken out by the magnetometer in the levelled gyro frame) follows the truth to a few degrees."""
     from navinterp.attitude import orient
     from navinterp.estimate.baselines import heading_from_attitude
     from navinterp.estimate.pedestrian import detect_steps, fused_heading
@@ -49,9 +49,9 @@ def test_steps_of_a_swinging_phone_and_the_fused_heading(tmp_path):
     assert len(detect_steps(rec, attitude=q).t_peak) == pytest.approx(expected, rel=0.01)
     psi, _, note = fused_heading(rec, q, 0, res.scenario.magnetometer.earth.declination_deg, 20.0)
     err = np.degrees(np.angle(np.exp(1j * (psi - heading_from_attitude(res.truth.q)))))
-    # measured: |error| median 2.8°, p90 6.9° (the gyro alone, 0 at the start: 2.0° / 6.5°, its offset
+    # measured: |error| median 1.5°, p90 3.5° (the gyro alone, 0 at the start: 2.0° / 6.5°, its offset
     # unknown to it; the attitude filter with the magnetometer: p90 16° on the walker in the hand)
-    assert np.percentile(np.abs(err), 50) < 4.0 and np.percentile(np.abs(err), 90) < 9.0
+    assert np.percentile(np.abs(err), 50) < 2.5 and np.percentile(np.abs(err), 90) < 5.0
     assert "drift taken out by the magnetometer" in note
 
 

@@ -13,10 +13,11 @@ also the scale prior of every segment (`segment_similarity`).
 
 Heading (ENU yaw of the travel axis, `forward_axis`): "fused" — the gyro's heading (the attitude
 filter without the magnetometer, `navinterp.attitude.orient`) corrected for its slow drift by the
-magnetometer: its difference from the tilt-compensated compass (`baselines.compass_heading`, the
-accelerometer averaged over 1 s) is averaged (as a unit vector) over `heading_window_s` of the samples that
-`detect_magnetic_disturbance` leaves undisturbed, so that the tilt's wobble with every step and the
-local disturbances indoors do not reach the heading, only the gyro's drift is taken out — or "gyro":
+magnetometer: the field's azimuth in the gyro's frame (that frame levelled by the specific force
+averaged in it over 2 s), less magnetic north's, is the gyro heading's offset; it is averaged (as
+a unit vector) over `heading_window_s` of the samples that `detect_magnetic_disturbance` leaves
+undisturbed, so that the tilt's wobble with every step and the local disturbances indoors do not
+reach the heading, only the gyro's drift is taken out — or "gyro":
 the gyro alone, relative to the start. Either way a rotation per segment absorbs what offset is left
 (a phone carried turned in the pocket)."""
 
@@ -25,14 +26,17 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
+from ..attitude.tilt import to_rotation
 from ..errors import NavinterpError
 from ..model import Fixes, Recording
 from ..solution import Solution
-from .baselines import BaselineOptions, RotateScale, compass_heading, heading_from_attitude, moving_average
+from .baselines import BaselineOptions, RotateScale, heading_from_attitude, moving_average
 from .segment_similarity import SimilarityOptions
 
 STEP_LENGTHS = ("weinberg", "constant")
+TILT_WINDOW_S = 2.0  # "fused": the gyro frame's tilt corrected by the specific force averaged over this
 PDR_HEADINGS = ("fused", "gyro")
 
 
@@ -110,10 +114,19 @@ def fused_heading(recording: Recording, gyro_q: np.ndarray, forward_axis: int, d
     t = recording.t
     m = np.asarray(recording["magnetometer"].data[:, :3], dtype=float)
     dist = detect_magnetic_disturbance(t, m, gyro_q)
-    # the compass tilted by the accelerometer averaged over 1 s (two steps: their accelerations cancel,
-    # which the filter's tilt, corrected sample by sample, does not quite do while walking)
-    compass = compass_heading(recording, forward_axis, float(np.radians(declination_deg)), 1.0)
-    offset = np.exp(1j * (psi - compass))  # the gyro heading's offset from the compass's
+    # the field's azimuth in the gyro's frame, that frame's tilt corrected by the specific force
+    # averaged in it over `TILT_WINDOW_S` (the walking accelerations cancel there, gravity does not;
+    # the gyro's own tilt errs 3–8° on a walk, which the azimuth would take twofold at a 63° dip, and
+    # the body-frame average of a phone swinging in a pocket errs more)
+    rot = to_rotation(gyro_q)
+    up = moving_average(rot.apply(np.asarray(recording["accelerometer"].data[:, :3], dtype=float)), t, TILT_WINDOW_S)
+    up /= np.linalg.norm(up, axis=1)[:, None]
+    axis = np.cross(up, [0.0, 0.0, 1.0])
+    sin = np.linalg.norm(axis, axis=1)
+    level = Rotation.from_rotvec(axis / np.maximum(sin, 1e-12)[:, None] * np.arctan2(sin, up[:, 2])[:, None])
+    m_n = (level * rot).apply(m)
+    north = np.pi / 2 - np.radians(declination_deg)  # magnetic north's azimuth in ENU (from east, ccw)
+    offset = np.exp(1j * (np.arctan2(m_n[:, 1], m_n[:, 0]) - north))  # the gyro frame's heading offset
     good = ~dist.mask
     if not good.any():
         return psi, dist.mask, ("heading: the gyro alone (the magnetometer is disturbed throughout); relative to the "
