@@ -35,9 +35,9 @@ def test_auto_cross_validates_and_beats_straight_lines_at_withheld_waypoints(wal
     err = np.linalg.norm(sol.position_at(withheld.t)[:, :2] - withheld.position[:, :2], axis=1)
     line = interpolate(rec, use, "straight-line")
     err_line = np.linalg.norm(line.position_at(withheld.t)[:, :2] - withheld.position[:, :2], axis=1)
-    # measured: auto 0.50 m (gundog, step activity, gyro heading), straight lines 2.57 m (median, withheld)
-    assert np.median(err) < 1.0
-    assert np.median(err) < 0.5 * np.median(err_line)
+    # measured: auto 0.40 m (pdr, gyro heading), straight lines 2.57 m (median, withheld)
+    assert np.median(err) < 0.5
+    assert np.median(err) < 0.25 * np.median(err_line)
 
 
 def test_unknown_method_is_named(walk):
