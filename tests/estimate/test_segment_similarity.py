@@ -56,7 +56,7 @@ def test_out_and_back_segment_is_bounded():
     assert err[i0:i1].max() < 1.0
     segs = sol.metadata["segments"]
     assert [s["choice"] for s in segs] == [DETERMINED, PRIOR, DETERMINED]
-    assert "out and back" in segs[1]["why"]
+    assert "|D|/L = 0.03 < 0.5 (out and back" in segs[1]["why"]
     assert any("misfit spread linearly" in n and "20.0–40.0 s" in n for n in sol.notes)
     # the determined segments: rotation −0.3 rad and scale 1/1.05 recovered, so they follow the truth
     for k in (0, 2):

@@ -86,8 +86,8 @@ def fit_segments(zD: np.ndarray, zF: np.ndarray, length: np.ndarray, chord_sigma
     closure = np.abs(zD) / np.maximum(length, 1e-12)
     raw = np.where(np.abs(zD) > 0, zF / np.where(np.abs(zD) > 0, zD, 1.0), 0.0)
     ok = (closure >= o.min_closure) & (np.abs(zD) > 0) & (np.abs(raw) > 0)
-    why = [f"out and back: |D|/L = {c:.2f} < {o.min_closure:g}" if not g else "" for c, g in zip(closure, ok,
-                                                                                                      strict=True)]
+    why = [("" if g else f"displacement short of the path walked, |D|/L = {c:.2f} < {o.min_closure:g} (out and back, "
+            "or round corners)") for c, g in zip(closure, ok, strict=True)]
     max_turn = np.radians(o.max_turn_deg)
     while True:  # drop the least plausible segment, one at a time, until the rest agree with their priors
         scale = float(np.median(np.abs(raw[ok]))) if ok.any() else abs(fallback)
