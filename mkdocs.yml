@@ -21,6 +21,7 @@ nav:
       - Attitude: attitude.md
       - Navigation filter and smoother: navigation_filter.md
       - Walkers (pdr): walkers.md
+      - Animal tags: animals.md
       - Exports and report: report.md
   - API reference:
       - Top level: api/index.md

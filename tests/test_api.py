@@ -104,12 +104,19 @@ def test_edge_tolerance_and_its_limits():
     from navinterp.model import Channel, Recording
 
     rec = Recording(t, {"accelerometer": Channel("accelerometer", np.zeros((10, 3)), "m/s^2", ("x", "y", "z"))})
-    assert edge_tolerance(rec) == pytest.approx(0.05)
-    used, notes, rec_ = fixes_inside(rec, _fixes([-0.04, 0.5, 0.95], [0, 1, 2]))
+    assert edge_tolerance(rec) == pytest.approx(0.2)  # two sample intervals
+    used, notes, rec_ = fixes_inside(rec, _fixes([-0.19, 0.5, 1.05], [0, 1, 2]))
     assert used.t.tolist() == [0.0, 0.5, 0.9] and len(notes) == 2
-    used, notes, rec_ = fixes_inside(rec, _fixes([-0.06, 0.5, 0.96], [0, 1, 2]))  # beyond half an interval
-    assert used.t.tolist() == [0.5] and rec_["dropped"] == [-0.06, 0.96]
-    assert "2 of 3 fixes lie outside the recording" in notes[-1] and "-0.06 s, 0.96 s" in notes[-1]
+    assert "the fix at -0.19 s, 190 ms outside the recording, is taken at its first sample" in notes[0]
+    used, notes, rec_ = fixes_inside(rec, _fixes([-0.21, 0.5, 1.11], [0, 1, 2]))  # beyond two intervals
+    assert used.t.tolist() == [0.5] and rec_["dropped"] == [-0.21, 1.11]
+    assert "2 of 3 fixes lie outside the recording" in notes[-1] and "-0.21 s, 1.11 s" in notes[-1]
+    # a 1 Hz tag: a GPS fix 0.2 s before its first sample is taken there; at most 1 s, even at 0.2 Hz
+    tag = Recording(np.arange(0.0, 60.0, 1.0), {})
+    used, notes, _ = fixes_inside(tag, _fixes([-0.2, 30.0], [0, 1]))
+    assert used.t.tolist() == [0.0, 30.0]
+    slow = Recording(np.arange(0.0, 60.0, 5.0), {})
+    assert edge_tolerance(slow) == 1.0
     # a fix already at the first sample: the one just before it is not moved onto it (it is dropped)
     used, _, rec_ = fixes_inside(rec, _fixes([-0.01, 0.0, 0.5], [0, 1, 2]))
     assert used.t.tolist() == [0.0, 0.5] and rec_["dropped"] == [-0.01]
@@ -253,3 +260,23 @@ def test_the_readme_from_python_example_runs(tmp_path, monkeypatch):
     exec(compile(code, "README.md", "exec"), namespace)
     assert (tmp_path / "out" / "path.csv").exists() and (tmp_path / "out" / "calibration.json").exists()
     assert isinstance(namespace["sol"], navinterp.Solution)
+
+
+def test_the_readme_from_python_example_type_checks(tmp_path):
+    """A user's mypy accepts the README example as written (`Dataset.fixes` may be None: `interpolate`
+    takes it and says so at run time)."""
+    import subprocess
+    import sys
+
+    text = (REPO / "README.md").read_text(encoding="utf-8")
+    section = text.split("## From Python", 1)[1].split("\n## ", 1)[0]
+    (tmp_path / "example.py").write_text(re.findall(r"```python\n(.*?)```", section, re.S)[0])
+    r = subprocess.run([sys.executable, "-m", "mypy", "--strict", "--no-incremental", "--config-file", "/dev/null",
+                        str(tmp_path / "example.py")], capture_output=True, text=True, cwd=tmp_path, timeout=300)
+    assert r.returncode == 0, r.stdout + r.stderr
+
+
+def test_interpolate_without_fixes_says_so():
+    ds = navinterp.read(REPO / "examples/ms-indoor-walk/site1_F1_5dd9efa7c5b77e0006b17367.txt")
+    with pytest.raises(navinterp.NavinterpError, match="no fixes given"):
+        navinterp.interpolate(ds.recording, None)

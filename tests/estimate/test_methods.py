@@ -50,7 +50,7 @@ def test_run_writes_the_path_and_the_report(tmp_path, capsys):
     out = tmp_path / "out"
     assert run(["run", str(EXAMPLE), "-o", str(out), "--report"]) == 0
     text = capsys.readouterr().out
-    assert ("1 of 13 fixes lie outside the recording (0 .. 59.569 s) by more than 10 ms and are not used: -0.113 s"
+    assert ("1 of 13 fixes lie outside the recording (0 .. 59.569 s) by more than 40 ms and are not used: -0.113 s"
             in text)
     assert "method auto chose" in text
     header = next(ln for ln in (out / "path.csv").read_text().splitlines() if not ln.startswith("#"))
@@ -148,3 +148,51 @@ def test_auto_leaves_a_costly_candidate_out_of_long_cross_validations(walk, monk
     assert "free-strapdown sat out (3000 samples × " in reason and "--method free-strapdown" in reason
     assert "free-strapdown " not in reason.split("beyond the fixes' spacing): ")[1].split(";")[0]
     assert sol.method != "free-strapdown"
+
+
+def test_auto_by_rule_never_picks_a_method_that_cannot_run():
+    """A board that does not turn, with fixes at two times: the rule's model is parallel-double,
+    which needs 3; auto says so and takes the next method that runs (issue 13: `_rule` now checks
+    the requirements)."""
+    from navinterp import interpolate
+    from navinterp.model import Channel, Fixes, Recording
+
+    n = 300
+    t = np.arange(n) / 100.0
+    rng = np.random.default_rng(3)
+    accel = np.column_stack([0.2 * np.sin(t), np.zeros(n), np.full(n, 9.81)]) + 0.01 * rng.standard_normal((n, 3))
+    gyro = 0.001 * rng.standard_normal((n, 3))
+    rec = Recording(t, {"accelerometer": Channel("accelerometer", accel, "m/s^2", ("x", "y", "z")),
+                        "gyroscope": Channel("gyroscope", gyro, "rad/s", ("x", "y", "z"))})
+    fixes = Fixes(np.array([0.0, 2.99]), np.array([[0.0, 0.0, 0.0], [0.4, 0.0, 0.0]]), np.full((2, 3), 0.05))
+    sol = interpolate(rec, fixes)
+    assert sol.method in ("smoother", "straight-line")
+    assert "but parallel-double needs fixes at 3 or more distinct times" in sol.notes[0], sol.notes[0]
+    assert np.isfinite(sol.position[:, :2]).all()
+
+
+def test_typed_options_reach_the_method_as_keywords_do(tmp_path):
+    """`options=` takes a method's options dataclass (issue 13): the same solution as the keywords;
+    a dataclass of another method is an error naming the method and its options; two values for one
+    field are an error."""
+    from navinterp import NavinterpError, interpolate
+    from navinterp.estimate.double_integration import Options
+    from navinterp.estimate.methods import METHODS
+    from navinterp.estimate.navigation_filter import SmootherOptions
+    from navinterp.sim import presets
+
+    presets.write(presets.run(presets.scenario("thesis-walk-mems"), seed=2), tmp_path)
+    rec = navinterp.read(tmp_path / "imu.csv").recording
+    fixes = navinterp.read_fixes(tmp_path / "fixes.csv")
+    typed = interpolate(rec, fixes, "smoother", options=SmootherOptions(imu_grade="industrial"))
+    keywords = interpolate(rec, fixes, "smoother", imu_grade="industrial")
+    default = METHODS["smoother"].solve(rec, fixes)
+    np.testing.assert_array_equal(typed.position, keywords.position)
+    assert np.abs(typed.position - default.position).max() > 1e-4  # the grade changed the solution
+    assert METHODS["smoother"].options_type == (SmootherOptions,)
+    with pytest.raises(NavinterpError, match=r"smoother takes no option .*its options are"):
+        interpolate(rec, fixes, "smoother", options=Options())
+    with pytest.raises(NavinterpError, match="'imu_grade' given twice"):
+        interpolate(rec, fixes, "smoother", options=[SmootherOptions(), {"imu_grade": "thesis"}])
+    with pytest.raises(NavinterpError, match="options must be a dict"):
+        interpolate(rec, fixes, "smoother", options=3)

@@ -13,7 +13,9 @@ The method contract: each registered `Method` has
   missing. `interpolate` with a named method fails with those sentences before fitting; `auto`
   skips the candidates whose requirements fail and names them in its note; `explain` tabulates
   them for every method;
-- `fit(recording, fixes, **options) -> Solution`."""
+- `fit(recording, fixes, **options) -> Solution` (the bare fit), and `solve(recording, fixes,
+  options)` with `options` an instance of its options dataclasses (or a dict, or a list of them),
+  checked against the method's options and requirements first, as `interpolate` does."""
 
 from __future__ import annotations
 
@@ -55,6 +57,11 @@ class Method:
             out.append(getattr(importlib.import_module(f"{__package__}.{module}"), cls))
         return tuple(out)
 
+    def solve(self, recording: Recording, fixes: Fixes, options: object = None) -> Solution:
+        """This method's path through `fixes` (`interpolate(recording, fixes, self.name, options=options)`):
+        `options` an instance of one of `options_type` (or a dict, or a list of them)."""
+        return interpolate(recording, fixes, self.name, options=options)
+
 
 METHODS: dict[str, Method] = {}
 
@@ -88,13 +95,13 @@ def check_requirements(name: str, recording: Recording, fixes: Fixes, options: d
         return
     text = f"{name} needs {'; '.join(r.missing)}"
     if all(m.startswith(("fixes ", "a fix ")) for m in r.missing):
-        from .double_integration import TooFewFixesError
+        from .fix_checks import TooFewFixesError
 
         raise TooFewFixesError(text)
     raise NavinterpError(text)
 
 
-def _attitude(recording: Recording, smoothing: bool | str = "auto"):
+def _attitude(recording: Recording, smoothing: bool | str = "auto", declination_deg: float = 0.0):
     """Attitude body → ENU per sample from the gyro-aided filter (with magnetic-disturbance
     detection), as the orient stage gives it. `smoothing` "auto": the forward-backward smoother
     when the recording starts and ends at rest and never moves for more than 45 s without a rest
@@ -109,7 +116,9 @@ def _attitude(recording: Recording, smoothing: bool | str = "auto"):
         ends = bool(rests) and rests[0][0] <= t0 + 0.5 and rests[-1][1] >= t1 - 0.5
         gaps = [b[0] - a[1] for a, b in pairwise(rests)]
         smoothing = ends and max(gaps, default=0.0) <= 45.0
-    est = orient(recording, smooth=bool(smoothing))
+    from ..attitude.options import FilterOptions
+
+    est = orient(recording, smooth=bool(smoothing), options=FilterOptions(declination_deg=declination_deg))
     est.notes.append("forward-backward smoothed between rests" if smoothing else "forward filter (not smoothed)")
     return est
 
@@ -192,7 +201,8 @@ def _free_heading(recording: Recording, fixes: Fixes, attitude: np.ndarray | Non
     method = FreeHeadingIntegration(HeadingOptions(**options))
     if attitude is not None:
         return method.fit(recording, fixes, attitude=attitude, speed=speed_values)
-    est = _attitude(recording, attitude_smoothing)
+    # the declination turns the filter's magnetic heading into a true one
+    est = _attitude(recording, attitude_smoothing, float(options.get("declination_deg", 0.0)))
     return _with_attitude(method.fit(recording, fixes, attitude=est.q, speed=speed_values), est)
 
 
@@ -276,6 +286,12 @@ def candidates(recording: Recording) -> dict[str, dict]:
             "speed_values": steps, "options": {"speed": "channel", "current": True}}
         if "gyroscope" in recording:
             out["free-heading (step activity)"] = {"speed_values": steps, "options": {"speed": "channel"}}
+        if "magnetometer" in recording:  # dead reckoning with the misfit spread linearly; skipped without a speed
+            out["fit-tracks"] = {}
+        if "depth" in recording and "accelerometer" in recording and "magnetometer" in recording:
+            # a diving animal: a speed per segment between the surface fixes, and the depth-rate speed
+            out["parallel-heading (speed per segment)"] = {"options": {"speed": "segments"}}
+            out["fit-tracks (depth-rate speed)"] = {"options": {"speed_channel": "depth-rate"}}
         # per-segment rotate-and-scale: its scale absorbs the speed, so any constant will do
         out["gundog (1 m/s)"] = {"options": {"speed_m_s": 1.0}}
         if "gyroscope" in recording:
@@ -287,8 +303,8 @@ def candidates(recording: Recording) -> dict[str, dict]:
                 # detected steps and their lengths; the heading fused with the compass, or the gyro's alone
                 out["pdr"] = {}
                 out["pdr (gyro heading)"] = {"options": {"pdr_heading": "gyro"}}
-        if "magnetometer" in recording and "accelerometer" in recording:
-            # tagtools fit_tracks: the compass heading at a walker's speed, the misfit spread linearly
+        if "magnetometer" in recording and "accelerometer" in recording and "speed" not in recording:
+            # fit-tracks without a speed channel: the compass heading at a walker's pace, the misfit spread linearly
             out["fit-tracks (1 m/s)"] = {"options": {"speed_m_s": 1.0}}
     if "gyroscope" in recording and "accelerometer" in recording:
         out["smoother"] = {}
@@ -453,7 +469,25 @@ def _unless_dead_reckoning_failed(recording, fixes, sol, reason, options):
 
 
 def _rule(recording: Recording, fixes: Fixes, options: dict) -> tuple[str, dict, str]:
-    """Too few fixes to cross-validate: the method whose model fits what the recording has."""
+    """Too few fixes to cross-validate: the method whose model fits what the recording has; where its
+    requirements fail on these data (e.g. parallel-double with fixes at 2 times), the first of the
+    smoother and straight lines that can run, with the reason saying so."""
+    name, spec, reason = _rule_by_model(recording, fixes, options)
+    lacking = METHODS[name].requirements(recording, fixes, options)
+    if lacking.ok:
+        return name, spec, reason
+    for fallback in RULE_FALLBACKS:
+        if fallback != name and METHODS[fallback].requirements(recording, fixes, options).ok:
+            return (fallback, _with_user_options(fallback, {}, options),
+                    f"{reason}; but {name} needs {'; '.join(lacking.missing)}, so {fallback}")
+    return name, spec, reason  # nothing runs: the named method's own error says what is missing
+
+
+# the rule's fallbacks, in order, where the model's method cannot run on the fixes given
+RULE_FALLBACKS = ("smoother", "straight-line")
+
+
+def _rule_by_model(recording: Recording, fixes: Fixes, options: dict) -> tuple[str, dict, str]:
     imu = "gyroscope" in recording and "accelerometer" in recording
     if not _turning(recording):
         why = ("no gyroscope" if "gyroscope" not in recording
@@ -474,15 +508,17 @@ def _rule(recording: Recording, fixes: Fixes, options: dict) -> tuple[str, dict,
             "no gyroscope: the parallel-board model")
 
 
-def interpolate(recording: Recording, fixes: Fixes, method: str = "auto", *, history: bool = True,
-                **options) -> Solution:
+def interpolate(recording: Recording, fixes: Fixes | None, method: str = "auto", *, options: object = None,
+                history: bool = True, **kw_options) -> Solution:
     """The path travelled during `recording`, through `fixes`, by `method` (a `--method` name, see
-    METHODS, or "auto"); `options` are the method's (units in their names; an option it does not
-    take is an error that lists the ones it does). Under "auto" each cross-validated candidate gets
+    METHODS, or "auto"); the method's options (units in their names; an option it does not take is
+    an error that lists the ones it does) as keywords, or as `options`: a dict, the method's typed
+    options dataclass (`METHODS[name].options_type`, e.g. `SmootherOptions(imu_grade="industrial")`)
+    or a list of them; keywords override `options`. Under "auto" each cross-validated candidate gets
     those of the options its method takes. This is what `navinterp run` does, step for step:
 
-    1. fixes at the recording's edges (`navinterp.estimate.edges`): within half a median sample
-       interval (at least 1 ms) of the first or last sample they are taken at that sample; farther
+    1. fixes at the recording's edges (`navinterp.estimate.edges`): within two median sample
+       intervals (at least 1 ms, at most 1 s) of the first or last sample they are taken at that sample; farther
        outside they are dropped with a note; an error only when none is left inside (or fewer than
        the method needs: its error says how many);
     2. the fit;
@@ -497,14 +533,20 @@ def interpolate(recording: Recording, fixes: Fixes, method: str = "auto", *, his
     rows × hundreds of unknowns at most), and on them BLAS's threads cost more than they give — on
     a 2-core machine QR and SVD of 3600 × 200 are 1.25× faster on one thread, and the free-strapdown
     fit of a 10-minute walk is 1.5–2× faster (benchmarks/README.md). The caller's setting is restored after."""
+    from .method_options import as_option_dict
+
+    options = {**as_option_dict(options), **kw_options}
     check_inputs(recording, fixes, options)
+    assert isinstance(fixes, Fixes)  # check_inputs raised otherwise
     from .edges import fixes_inside
 
     used, edge_notes, edges = fixes_inside(recording, fixes)
     with threadpool_limits(limits=1, user_api="blas"):
         try:
             try:
-                sol = _interpolate(recording, used, method, **options)
+                sol = _in_pieces(recording, used, method, options)
+                if sol is None:
+                    sol = _interpolate(recording, used, method, **options)
             except np.linalg.LinAlgError as e:  # degenerate inputs the checks above let through
                 raise NavinterpError(f"{method}: the least-squares problem broke down numerically ({e}); the "
                                      "recording or the fixes are degenerate for this method") from None
@@ -514,12 +556,32 @@ def interpolate(recording: Recording, fixes: Fixes, method: str = "auto", *, his
             raise
         sol.notes[1 if method == "auto" else 0:0] = edge_notes
         gaps = gap_note(recording.t)
-        if gaps is not None:
+        if gaps is not None and "pieces" not in sol.metadata:
             sol.notes.append(f"warning: {gaps}; the path across a gap is the model's extrapolation, not measured")
         sol.metadata["fix_edges"] = edges
-        if history and sol.method in DOUBLE_INTEGRATION:
+        if history and sol.method in DOUBLE_INTEGRATION and "pieces" not in sol.metadata:
             _parameter_history(sol, recording, used, options)
     return sol
+
+
+def _in_pieces(recording: Recording, fixes: Fixes, method: str, options: dict) -> Solution | None:
+    """The solution solved piece by piece between the recording's gaps (`navinterp.estimate.gaps`),
+    or None when it has none to split at."""
+    from .edges import fixes_inside
+    from .gaps import solve_in_pieces
+    from .method_options import check_options
+
+    if method != "auto":
+        if method not in METHODS:
+            return None  # _interpolate names the methods there are
+        check_options(method, options)
+
+    def lacks(name: str, piece: Recording, used: Fixes, opts: dict) -> str | None:
+        r = METHODS[name].requirements(piece, used, opts)
+        return None if r.ok else "needs " + "; ".join(r.missing)
+
+    return solve_in_pieces(recording, fixes, method, options, solve=lambda r, f, m, o: _interpolate(r, f, m, **o),
+                           fixes_inside=fixes_inside, meets=lacks)
 
 
 def _parameter_history(sol: Solution, recording: Recording, fixes: Fixes, options: dict) -> None:
@@ -527,7 +589,8 @@ def _parameter_history(sol: Solution, recording: Recording, fixes: Fixes, option
     free-strapdown the accelerometer's, with the final attitude held."""
     from dataclasses import fields
 
-    from .double_integration import DoubleIntegration, Options, parameter_history
+    from .double_integration import DoubleIntegration, Options
+    from .parameters import parameter_history
 
     names = {f.name for f in fields(Options)}
     di = Options(**{k: v for k, v in options.items() if k in names})
@@ -551,11 +614,14 @@ MIN_SAMPLES = 3
 _CHECKED_CHANNELS = ("accelerometer", "gyroscope", "magnetometer")
 
 
-def check_inputs(recording: Recording, fixes: Fixes, options: dict) -> None:
+def check_inputs(recording: Recording, fixes: Fixes | None, options: dict) -> None:
     """The checks at the API's boundary, each a NavinterpError naming what is wrong: the types, a
     non-finite time or sensor sample (by its index and time), a fix sigma that is not > 1e-6 m."""
     if not isinstance(recording, Recording):
         raise NavinterpError(f"interpolate needs a Recording as its first argument, got {type(recording).__name__}")
+    if fixes is None:  # a Dataset read from a file without fixes (`Dataset.fixes` is then None)
+        raise NavinterpError(f"{recording.metadata.get('source', 'the recording')}: no fixes given (the file holds "
+                             "none): read them from a fixes file (navinterp.read_fixes) and pass them")
     if not isinstance(fixes, Fixes):
         raise NavinterpError(f"interpolate needs Fixes as its second argument, got {type(fixes).__name__}")
     source = recording.metadata.get("source", "recording")

@@ -192,10 +192,11 @@ class PedestrianDeadReckoning(RotateScale):
             speed = steps.speed
         given = not notes  # the caller's heading or attitude
         sol = super().fit(recording, fixes, heading=heading, speed=speed)
-        if not given:
-            sol.notes.remove("heading given by the caller")
+        if not given:  # the heading note is ours (above), not the caller's
+            sol.notes = [n for n in sol.notes if n != "heading given by the caller"]
         if steps is not None:
-            sol.notes.remove("speed (or speed proxy) given by the caller")
+            sol.notes = [n.replace("speed (or speed proxy) given by the caller", "speed from the detected steps")
+                         for n in sol.notes]
         sol.notes[:0] = notes
         if steps is not None:
             scale = float(np.median([s["scale"] for s in sol.metadata["segments"] if s["choice"] ==
