@@ -55,7 +55,7 @@ def _in_range(value, name, limit):
 @click.option("--declination", "declination_deg", type=PLAIN_FLOAT, default=None, metavar="DEG",
               callback=lambda c, p, v: _in_range(v, "--declination", 180.0),
               help="Magnetic declination (degrees east of true north) added to every heading computed from the "
-                   "magnetometer (fit-tracks, gundog, parallel-heading, free-heading, free-strapdown, smoother).")
+                   "magnetometer (fit-tracks, gundog, pdr, parallel-heading, free-heading, free-strapdown, smoother).")
 @click.option("--speed-channel", "speed_channel", default=None, metavar="NAME",
               help="Channel (m/s) of a measured speed for fit-tracks and gundog (default: 'speed' when the recording "
                    "has it; its NaN spans interpolated up to 5 s, longer ones bridged, with a note), or 'depth-rate': "

@@ -2,8 +2,9 @@
 Weinberg's model, the heading of the gyro fused with the magnetometer where it is undisturbed,
 and the bounded per-segment rotate-and-scale (`segment_similarity`) onto the fixes.
 
-Step model. A step is a peak of the accelerometer norm (smoothed over `smooth_s`, its slow mean
-over 2 s removed) at least `min_peak_m_s2` high and `min_step_s` after the previous one; the
+Step model. A step is a peak of the vertical specific force (the accelerometer rotated into ENU by
+the gyro's attitude; its norm without a gyroscope; smoothed over `smooth_s`, its slow mean over 2 s
+removed) at least `min_peak_m_s2` high and `min_step_s` after the previous one; the
 samples between two peaks less than `max_step_s` apart are one step. Its length is Weinberg's
 K·(a_max − a_min)^¼ over the step (Weinberg, "Using the ADXL202 in pedometer and personal
 navigation applications", Analog Devices AN-602, 2002), or K (step_length="constant"). The speed
@@ -17,8 +18,8 @@ magnetometer: the field's azimuth in the gyro's frame (that frame levelled by th
 averaged in it over 2 s), less magnetic north's, is the gyro heading's offset; it is averaged (as
 a unit vector) over `heading_window_s` of the samples that `detect_magnetic_disturbance` leaves
 undisturbed, so that the tilt's wobble with every step and the local disturbances indoors do not
-reach the heading, only the gyro's drift is taken out — or "gyro":
-the gyro alone, relative to the start. Either way a rotation per segment absorbs what offset is left
+reach the heading, only the gyro's drift is taken out — or "gyro": the gyro alone, relative to
+the start. Either way a rotation per segment absorbs what offset is left
 (a phone carried turned in the pocket)."""
 
 from __future__ import annotations
