@@ -13,7 +13,7 @@ from .methods import METHODS
 # the methods' own defaults of fix_sigma_m (a test checks this against their options)
 FIX_SIGMA_HELP = ("Standard deviation (m) of fixes that state none. Default per method: 0.05 m for parallel-double, "
                   "free-double and free-strapdown; 0.5 m for parallel-heading, free-heading, straight-line, "
-                  "fit-tracks and gundog; 0.05 m for smoother (under auto each candidate its own).")
+                  "fit-tracks, gundog and pdr; 0.05 m for smoother (under auto each candidate its own).")
 
 
 def _positive(value, name, unit, limit):
@@ -55,7 +55,7 @@ def _in_range(value, name, limit):
 @click.option("--declination", "declination_deg", type=PLAIN_FLOAT, default=None, metavar="DEG",
               callback=lambda c, p, v: _in_range(v, "--declination", 180.0),
               help="Magnetic declination (degrees east of true north) added to every heading computed from the "
-                   "magnetometer (fit-tracks, gundog, parallel-heading, free-heading, free-strapdown, smoother).")
+                   "magnetometer (fit-tracks, gundog, pdr, parallel-heading, free-heading, free-strapdown, smoother).")
 @click.option("--speed-channel", "speed_channel", default=None, metavar="NAME",
               help="Channel (m/s) of a measured speed for fit-tracks and gundog (default: 'speed' when the recording "
                    "has it; its NaN spans interpolated up to 5 s, longer ones bridged, with a note), or 'depth-rate': "
