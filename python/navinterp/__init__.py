@@ -44,6 +44,7 @@ __all__ = [
     "Reference",
     "Solution",
     "__version__",
+    "batch",
     "detect_format",
     "interpolate",
     "orient",
@@ -60,6 +61,10 @@ _LAZY = {"interpolate": "navinterp.estimate.methods", "orient": "navinterp.attit
 
 
 def __getattr__(name: str):
+    if name == "batch":  # the subpackage, callable: navinterp.batch(rows, output, n_jobs=..., client=...)
+        import importlib
+
+        return importlib.import_module("navinterp.batch")
     if name in _LAZY:
         import importlib
 
@@ -70,4 +75,4 @@ def __getattr__(name: str):
 
 
 def __dir__() -> list[str]:
-    return sorted([*globals(), *_LAZY])
+    return sorted({*globals(), *_LAZY, "batch"})

@@ -36,6 +36,9 @@ LAZY_COMMANDS = {
                  "Simulate PRESET: writes board.log (thesis board) or imu.csv (MEMS), fixes.csv (t s, x y z m "
                  "ENU, sigma m) with fixes_truth.csv, truth.csv (position m, velocity m/s, quaternion body->ENU, "
                  "body rate rad/s, specific force m/s^2) and params.json (every error parameter)."),
+    "batch": ("navinterp.batch.cli", "batch_command",
+              "Run many recordings (a CSV or TOML manifest, or a glob) in parallel, locally or on a Dask cluster: "
+              "each one's outputs as `run` writes them in DIR/NAME, then DIR/summary.csv and DIR/index.html."),
 }
 
 
@@ -282,7 +285,7 @@ def run(argv: list[str] | None = None) -> int:
     """Entry point: navinterp's input errors, the OS errors a user can cause (a missing folder, no
     permission, a full disk) and usage errors end in one line naming the file or option, exit code 2."""
     try:
-        main(args=argv, standalone_mode=False)
+        rc = main(args=argv, standalone_mode=False)
     except (NavinterpError, OSError, click.UsageError, click.BadParameter, click.FileError) as e:
         click.echo(error_line(e), err=True)
         return 2
@@ -301,7 +304,8 @@ def run(argv: list[str] | None = None) -> int:
             click.echo("aborted", err=True)
             return 1
         raise
-    return 0
+    # a command that ends with ctx.exit(code) (batch: 1 when a recording failed) gives that code
+    return rc if type(rc) is int else 0
 
 
 def _interrupted(e: BaseException) -> bool:

@@ -72,6 +72,19 @@ def run_command(recording, fixes_path, method, fix_sigma, output, make_report, o
                 declination_deg, speed_channel, heading_speed, fmt, **reader_opts):
     """Reconstruct the path between the fixes with the sensor calibration solved from them, and
     carry it past the last fix. Positions in m in the fixes' frame (ENU unless they say otherwise)."""
+    sol, written = solve_and_write(recording, fixes_path, method, fix_sigma, output, make_report, overwrite, origin,
+                                   speed_m_s, declination_deg, speed_channel, heading_speed, fmt, **reader_opts)
+    click.echo(sol.summary())
+    for p in written:
+        click.echo(f"wrote {p}")
+    click.echo(f"wrote {output / 'manifest.json'} (the set's files with their SHA-256)")
+
+
+def solve_and_write(recording, fixes_path, method, fix_sigma, output, make_report, overwrite, origin, speed_m_s,
+                    declination_deg, speed_channel, heading_speed, fmt, **reader_opts):
+    """What `navinterp run` does with its (parsed) options, without printing: read, fit, write the
+    output set (atomically, manifest last). Returns the Solution and the paths written. One place
+    for it: `navinterp batch` calls it per recording, so its outputs are `run`'s."""
     from .. import read_fixes
     from ..estimate.methods import interpolate
     from ..export import write_solution_files
@@ -101,7 +114,4 @@ def run_command(recording, fixes_path, method, fix_sigma, output, make_report, o
 
             written.append(write_report(sol, out.file("report.html"), recording=ds.recording,
                                         reference=ds.reference))
-    click.echo(sol.summary())
-    for p in written:
-        click.echo(f"wrote {p}")
-    click.echo(f"wrote {output / 'manifest.json'} (the set's files with their SHA-256)")
+    return sol, written

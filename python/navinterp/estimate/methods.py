@@ -390,13 +390,16 @@ def cv_score(errors: np.ndarray, spacing: np.ndarray) -> float:
     return float(0.5 * (np.median(errors) + np.percentile(errors, 90)) + np.sum(beyond))
 
 
-def choose(recording: Recording, fixes: Fixes, options: dict | None = None) -> tuple[str, dict, str]:
+def choose(recording: Recording, fixes: Fixes, options: dict | None = None,
+           scores: dict[str, float] | None = None) -> tuple[str, dict, str]:
     """The method `auto` picks, its options, and why. With 5 or more fixes, by cross-validation:
     each interior fix (of up to 10 spread over the recording) is withheld in turn — with dense
     fixes the GAP_S seconds around it — every candidate is fitted to the others (with those of the
     user's `options` its method takes), and the one with the smallest `cv_score` of the largest
     horizontal errors at the withheld fixes wins (median and 90th percentile, and a penalty on
-    errors beyond the fixes' spacing). Otherwise by rules."""
+    errors beyond the fixes' spacing). Otherwise by rules. `scores`, when given, is filled with
+    each cross-validated candidate's `cv_score` (m)."""
+    scores = {} if scores is None else scores
     options = options or {}
     cands = {n: _with_user_options(n, s, options) for n, s in candidates(recording).items()}
     known = np.isfinite(fixes.position[:, :2]).all(axis=1)
@@ -417,7 +420,6 @@ def choose(recording: Recording, fixes: Fixes, options: dict | None = None) -> t
         skipped += "".join(f"; {n} skipped (needs {m})" for n, m in unfit.items())
         withheld = _withheld_sets(fixes, folds)
         spans = np.array([_bracket(fixes, gone) for gone in withheld])
-        scores = {}
         for name, spec in cands.items():
             errs: list[float] = []
             for gone in withheld:
@@ -673,8 +675,11 @@ def _interpolate(recording: Recording, fixes: Fixes, method: str, **options) -> 
         if unknown:
             raise NavinterpError(f"no method takes option {', '.join(map(repr, unknown))}; each method's options: "
                                  "navinterp.estimate.method_options.describe(name)")
-        name, spec, reason = choose(recording, fixes, options)
+        scores: dict[str, float] = {}
+        name, spec, reason = choose(recording, fixes, options, scores)
         sol = _fit_variant(recording, fixes, name, spec)
+        if name in scores:  # the winner's cross-validation error, for calibration.json and batch summaries
+            sol.metadata["cross_validation_error_m"] = scores[name]
         if name == "smoother" and "cross-validation" not in reason and "withheld" not in reason:
             name, spec, sol, reason = _unless_dead_reckoning_failed(recording, fixes, sol, reason, options)
         sol.method = name
