@@ -23,6 +23,7 @@ nav:
       - Walkers (pdr): walkers.md
       - Animal tags: animals.md
       - Exports and report: report.md
+      - Many recordings (batch): batch.md
   - API reference:
       - Top level: api/index.md
       - Data model: api/model.md

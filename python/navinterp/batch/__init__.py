@@ -22,15 +22,9 @@ from pathlib import Path
 from typing import Any
 
 from .manifest import Row, as_rows, glob_rows, read_manifest
+from .runner import run_batch
 
 __all__ = ["Row", "as_rows", "batch", "glob_rows", "read_manifest", "run_batch"]
-
-
-def run_batch(*args, **kwargs):
-    """`runner.run_batch`: the summary as a list of dicts (no pandas needed)."""
-    from .runner import run_batch as run
-
-    return run(*args, **kwargs)
 
 
 def batch(rows: str | Path | Iterable[Row | Mapping[str, Any]], output: str | Path, *, n_jobs: int | None = None,
@@ -54,11 +48,10 @@ def batch(rows: str | Path | Iterable[Row | Mapping[str, Any]], output: str | Pa
         raise ImportError("navinterp.batch returns a pandas DataFrame and needs pandas (pip install "
                           "'navinterp[pandas]'); navinterp.batch.run_batch gives the same summary as a list of "
                           "dicts, and `navinterp batch` writes it as summary.csv, without pandas") from None
-    from .runner import run_batch as run
     from .summary import to_dataframe
 
     checked = read_manifest(rows) if isinstance(rows, (str, Path)) else as_rows(rows)
-    return to_dataframe(run(checked, output, n_jobs=n_jobs, client=client, report=report, force=force,
+    return to_dataframe(run_batch(checked, output, n_jobs=n_jobs, client=client, report=report, force=force,
                             progress=progress))
 
 

@@ -53,11 +53,11 @@ def _local(tasks: Sequence[Task], n_jobs: int) -> Iterator[tuple[int, dict[str, 
     ctx: multiprocessing.context.BaseContext
     if "forkserver" in methods:  # the server imports navinterp once; each worker is a fork of it
         server = multiprocessing.get_context("forkserver")
-        server.set_forkserver_preload(["navinterp.batch.job", "navinterp.estimate.methods", "navinterp.report.html"])
-        ctx = server
-    else:
-        ctx = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=n_jobs, mp_context=ctx, initializer=warm_up) as pool:
+        server.set_forkserver_preload(["navinterp.batch._warm"])  # warmed once, in the server
+        ctx, init = server, None
+    else:  # each worker warms itself up
+        ctx, init = multiprocessing.get_context("spawn"), warm_up
+    with ProcessPoolExecutor(max_workers=n_jobs, mp_context=ctx, initializer=init) as pool:
         futures = {pool.submit(run_task, t): k for k, t in enumerate(tasks)}
         for fut in as_completed(futures):
             k = futures[fut]
@@ -73,6 +73,12 @@ def _dask(tasks: Sequence[Task], client) -> Iterator[tuple[int, dict[str, Any]]]
 
     from distributed import as_completed
 
+    try:  # each worker imports navinterp once, before the first recording (as the local pool's do)
+        client.run(warm_up)
+    except Exception as e:
+        raise NavinterpError(f"the Dask workers cannot prepare navinterp ({type(e).__name__}: "
+                             f"{' '.join(str(e).split())}); install navinterp (and the same version) on "
+                             "every worker") from None
     run = uuid.uuid4().hex[:12]  # keys unique to this batch on a shared cluster
     futures = {client.submit(run_task, t, key=f"navinterp-batch-{run}-{t.name}", pure=False): k
                for k, t in enumerate(tasks)}
