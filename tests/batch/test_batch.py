@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import csv
 import json
+import os
 import sys
 from dataclasses import replace
 from pathlib import Path
@@ -284,3 +285,25 @@ def test_without_pandas_or_dask_the_errors_say_what_to_install(walks, tmp_path, 
     monkeypatch.setitem(sys.modules, "distributed", None)
     with pytest.raises(NavinterpError, match=r"navinterp\[dask\]"):
         connect("tcp://127.0.0.1:1")
+
+
+def _dies_on_walk2(task):
+    """A worker's work that kills its process on one recording (as the OOM killer would)."""
+    if task.name == "walk2-imu":
+        os._exit(9)
+    from navinterp.batch.job import run_task
+
+    return run_task(task)
+
+
+def test_a_worker_process_that_dies_fails_its_recordings_and_the_rest_are_reported(walks, tmp_path):
+    from navinterp.batch.runner import _local, make_tasks
+
+    rows = read_manifest(walks.manifest)[:2]
+    tasks = make_tasks(rows, tmp_path / "o", report=False)
+    got = dict(_local(tasks, 2, work=_dies_on_walk2))
+    assert sorted(got) == [0, 1]
+    assert got[1]["status"] == "failed" and "worker process ended abruptly" in got[1]["error"]
+    assert got[1]["error"].startswith(f"navinterp: error: {tasks[1].recording}: ")
+    # walk1 either finished before the pool broke or is reported the same way: never lost
+    assert got[0]["status"] == "ok" or "ended abruptly" in got[0]["error"]

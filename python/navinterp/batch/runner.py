@@ -40,10 +40,12 @@ def make_tasks(rows: Sequence[Row], output: Path, report: bool = True, force: bo
             for r, name in zip(rows, names, strict=True)]
 
 
-def _local(tasks: Sequence[Task], n_jobs: int) -> Iterator[tuple[int, dict[str, Any]]]:
+def _local(tasks: Sequence[Task], n_jobs: int, work: Callable[[Task], dict[str, Any]] = run_task
+           ) -> Iterator[tuple[int, dict[str, Any]]]:
+    """(index, summary row) of each task as it completes; `work` runs one (a module-level function)."""
     if n_jobs == 1:
         for k, t in enumerate(tasks):
-            yield k, run_task(t)
+            yield k, work(t)
         return
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -58,7 +60,7 @@ def _local(tasks: Sequence[Task], n_jobs: int) -> Iterator[tuple[int, dict[str, 
     else:  # each worker warms itself up
         ctx, init = multiprocessing.get_context("spawn"), warm_up
     with ProcessPoolExecutor(max_workers=n_jobs, mp_context=ctx, initializer=init) as pool:
-        futures = {pool.submit(run_task, t): k for k, t in enumerate(tasks)}
+        futures = {pool.submit(work, t): k for k, t in enumerate(tasks)}
         for fut in as_completed(futures):
             k = futures[fut]
             try:
