@@ -108,6 +108,27 @@ def test_index_links_each_report_and_works_offline(local_run):
     assert "6 recordings: 5 with a path, 1 failed" in page
 
 
+def test_index_renders_in_chromium(local_run, tmp_path):
+    """The overview figure draws (plotly sets data-rendered) with no render error, offline."""
+    import re
+    import shutil
+    import subprocess
+
+    exe = shutil.which("chromium") or shutil.which("chromium-browser")
+    if exe is None:
+        if os.environ.get("NAVINTERP_REQUIRE_BROWSER") == "1":
+            pytest.fail("chromium not found (apt-get install -y chromium)")
+        pytest.skip("chromium not found (apt-get install -y chromium)")
+    out, _ = local_run
+    r = subprocess.run([exe, "--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
+                        "--no-first-run", "--virtual-time-budget=30000", f"--user-data-dir={tmp_path / 'profile'}",
+                        "--dump-dom", (out / "index.html").as_uri()], capture_output=True, text=True, timeout=180)
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert re.search(r'<body[^>]*data-rendered="1"', r.stdout), "plotly did not draw the overview"
+    assert not re.search(r'<body[^>]*data-render-error=', r.stdout)
+    assert r.stdout.count('class="scatterlayer') >= 1
+
+
 def test_dask_local_cluster_gives_the_same_outputs(walks, local_run, tmp_path):
     distributed = pytest.importorskip("distributed")
     out_local, _ = local_run

@@ -92,13 +92,14 @@ def _fmt(v: Any, digits: int = 4) -> str:
 def index_html(rows: Sequence[dict[str, Any]]) -> str:
     import plotly.offline
 
-    head = ["recording", "status", "method", "fixes", "residual rms (m)", "cross-validation error (m)",
-            "duration (s)", "run time (s)", "error"]
+    head = ["name (its report)", "recording", "status", "method", "fixes", "residual rms (m)",
+            "cross-validation error (m)", "duration (s)", "run time (s)", "error"]
     lines = []
     for r in rows:
         name = html.escape(r["name"])
         link = f'<a href="{html.escape(quote(r["report"]))}">{name}</a>' if r.get("report") else name
-        cells = [link, html.escape(r["status"]), html.escape(r.get("method") or ""), _fmt(r.get("fixes")),
+        cells = [link, html.escape(r["recording"]), html.escape(r["status"]), html.escape(r.get("method") or ""),
+                 _fmt(r.get("fixes")),
                  _fmt(r.get("residual_rms_m")), _fmt(r.get("loo_error_m")), _fmt(r.get("duration_s"), 6),
                  _fmt(r.get("run_time_s"), 3), html.escape(r.get("error") or "")]
         cls = ' class="failed"' if r["status"] == "failed" else ""
