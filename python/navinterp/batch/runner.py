@@ -82,7 +82,7 @@ def _dask(tasks: Sequence[Task], client) -> Iterator[tuple[int, dict[str, Any]]]
                              f"{' '.join(str(e).split())}); install navinterp (and the same version) on "
                              "every worker") from None
     run = uuid.uuid4().hex[:12]  # keys unique to this batch on a shared cluster
-    futures = {client.submit(run_task, t, key=f"navinterp-batch-{run}-{t.name}", pure=False): k
+    futures = {client.submit(run_task, _absolute(t), key=f"navinterp-batch-{run}-{t.name}", pure=False): k
                for k, t in enumerate(tasks)}
     for fut in as_completed(list(futures)):
         k = futures[fut]
@@ -90,6 +90,15 @@ def _dask(tasks: Sequence[Task], client) -> Iterator[tuple[int, dict[str, Any]]]
             yield k, fut.result()
         except Exception as e:  # a worker lost (KilledWorker), or the task could not be sent
             yield k, _lost(tasks[k], f"the Dask task failed ({type(e).__name__}: {' '.join(str(e).split())})")
+
+
+def _absolute(task: Task) -> Task:
+    """The task with absolute paths: a Dask worker's current folder is not this process's. (Local
+    workers keep the paths as given, so that reports and error lines read as `run`'s would.)"""
+    from dataclasses import replace
+
+    params = {k: (v.absolute() if isinstance(v, Path) else v) for k, v in task.params.items()}
+    return replace(task, params=params, output=str(Path(task.output).absolute()))
 
 
 def _lost(task: Task, why: str) -> dict[str, Any]:
