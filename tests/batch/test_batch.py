@@ -226,6 +226,7 @@ def _manifest(tmp_path: Path, walks, text: str, suffix: str = ".csv") -> Path:
     ("recording,fixes,options\nwalk1/imu.csv,walk1/fixes.csv,--fix-sigma -1\n", "line 2", "options"),
     ("recording,fixes,options\nwalk1/imu.csv,walk1/fixes.csv,--colour red\n", "line 2", "options"),
     ("recording,fixes,options\nwalk1/imu.csv,walk1/fixes.csv,-o elsewhere\n", "line 2", "options"),
+    ("recording,fixes,options\nwalk1/imu.csv,walk1/fixes.csv,-oelsewhere\n", "line 2", "options"),
     ("recording,fixes,options\nwalk1/imu.csv,walk1/fixes.csv,\"--rate '74\"\n", "line 2", "options"),
     ("recording,fixes\n,walk1/fixes.csv\n", "line 2", "recording"),
     ("recording,fixes,name\nwalk1/imu.csv,,a\nwalk2/imu.csv,,A\n", "line 3", "name"),

@@ -102,6 +102,8 @@ def check_row(row: Row) -> Row:
 
     for w in row.options:
         key = w.split("=", 1)[0]
+        if not key.startswith("--") and key[:2] in ("-o", "-h"):  # a short option with its value glued on
+            key = key[:2]
         if key in RESERVED_OPTIONS:
             raise fail("options", f"{key}: {RESERVED_OPTIONS[key]}")
     args = [str(row.recording), "--method", row.method, "-o", "."]
