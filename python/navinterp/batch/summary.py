@@ -59,7 +59,7 @@ def to_dataframe(rows: Sequence[dict[str, Any]]):
 
 
 def overview_figure(rows: Sequence[dict[str, Any]]):
-    """Residual rms at the fixes and (where auto cross-validated) the error at withheld fixes, per
+    """Residual rms at the fixes and (where auto cross-validated) its score at withheld fixes, per
     recording, on a log axis: the recordings whose fit stands out are seen at a glance."""
     import plotly.graph_objects as go
 
