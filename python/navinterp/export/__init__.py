@@ -144,11 +144,18 @@ def _write_csv_to(path: Path, meta: dict[str, str], headers: list[str], columns:
     import pyarrow as pa
     import pyarrow.csv as pacsv
 
-    arrays = [pa.array(np.asarray(c).astype(np.int64) if np.asarray(c).dtype.kind == "b" else c, from_pandas=True)
-              for c in columns]
+    def arrow(c) -> pa.Array:
+        a = np.asarray(c)
+        if a.dtype.kind == "b":
+            return pa.array(a.astype(np.int64))
+        # NaN is written as an empty field (a null); a mask rather than from_pandas=True, which
+        # imports pandas (0.5 s) whenever it is installed
+        return pa.array(a, mask=np.isnan(a)) if a.dtype.kind == "f" else pa.array(a)
+
+    arrays = [arrow(c) for c in columns]
     table = pa.Table.from_arrays(arrays, names=[f"c{i}" for i in range(len(arrays))])
-    with open(path, "ab") as f:
-        pacsv.write_csv(table, f, pacsv.WriteOptions(include_header=False))
+    with open(path, "ab") as out:
+        pacsv.write_csv(table, out, pacsv.WriteOptions(include_header=False))
 
 
 def _write_parquet(path: Path, meta: dict[str, str], cols: list[_Column]) -> None:
