@@ -2,6 +2,7 @@
 
     python benchmarks/bench_accuracy.py            # all cases, 20 seeds
     python benchmarks/bench_accuracy.py --seeds 5 --cases thesis-walk trolley-line
+    python benchmarks/bench_accuracy.py --seeds 5 --cases stairs --methods smoother
 
 Each simulated case runs the simulator (navinterp.sim presets), writes the log, reads it back through
 the reader a user would use, fits each method with the preset's fixes, and scores the path against
@@ -175,6 +176,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--seeds", type=int, default=20)
     ap.add_argument("--cases", nargs="*", default=None)
+    ap.add_argument("--methods", nargs="*", default=None, help="only these methods (default: all)")
     args = ap.parse_args()
     cases = {
         "thesis-walk": dict(name="thesis-walk", target="best <= 1.0 m"),
@@ -201,7 +203,7 @@ def main() -> None:
         if args.cases and spec["name"] not in args.cases and case not in args.cases:
             continue
         target = spec.pop("target")
-        rows = score_sim(methods=list(METHODS), seeds=args.seeds, **spec)
+        rows = score_sim(methods=args.methods or list(METHODS), seeds=args.seeds, **spec)
         print_rows(case, rows, target)
     if not args.cases or "ms-indoor" in args.cases:
         ms_indoor()

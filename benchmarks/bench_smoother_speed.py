@@ -2,6 +2,9 @@
 
     python benchmarks/bench_smoother_speed.py            # 1e5 and 1e6 samples, fixes at 1 and 5 Hz
     python benchmarks/bench_smoother_speed.py --memory   # also 10 h at 200 Hz (7.2 M samples), peak RSS
+    python benchmarks/bench_smoother_speed.py --states   # also with the optional states (21, 27)
+    python benchmarks/bench_smoother_speed.py --baseline OTHER/_core.abi3.so   # 15 states, this build
+                                                          # against another, interleaved in one run
 
 A synthetic recording (a board moving on a slow circle at 200 Hz with white sensor noise and
 constant biases; the error-state filter does the same work whatever the motion) with position
@@ -45,23 +48,69 @@ def fixes(t: np.ndarray, rate: float):
     return ft, p, np.full_like(p, 0.5)
 
 
-def one_pass(n: int, fix_rate: float, epoch: float | None = None, rate: float = RATE) -> tuple[float, int]:
+def one_pass(n: int, fix_rate: float, epoch: float | None = None, rate: float = RATE, *, core=None,
+             scale_factors: bool = False, temperature: bool = False) -> tuple[float, int]:
     """Best of 3 wall times (s) of one forward + backward pass, and its epochs. `epoch`: the
-    longest time between covariance epochs (None: the method's default, 0.1 s, at most 1e5)."""
-    from navinterp import _core
+    longest time between covariance epochs (None: the method's default, 0.1 s, at most 1e5).
+    `core`: the extension module to time (default navinterp._core); `scale_factors`,
+    `temperature`: the optional states (a 2 K ramp for the coefficients)."""
+    if core is None:
+        from navinterp import _core as core
 
     t, gyro, accel = recording(n, rate=rate)
     ft, fp, fs = fixes(t, fix_rate)
     z = np.zeros((0, 3))
+    sigma = [1.0] * 3 + [0.5] * 3 + [0.05] * 3 + [0.1] * 3 + [0.01] * 3
+    extra: dict = {}
+    if scale_factors:
+        sigma += [0.01] * 6
+        extra["scale_factors"] = True
+    if temperature:
+        sigma += [1e-3] * 3 + [1e-4] * 3
+        extra.update(temperature_coefficients=True, temperature=np.linspace(0.0, 2.0, n))
     args = (t, gyro, accel, ft, fp, fs, np.zeros(0), z, z, [1.0, 0.0, 0.0, 0.0], [100 * 2 * np.pi / 600, 0, 0],
-            [0.0, 0.0, 0.0], [0.0] * 3, [0.0] * 3, [1.0] * 3 + [0.5] * 3 + [0.05] * 3 + [0.1] * 3 + [0.01] * 3)
+            [0.0, 0.0, 0.0], [0.0] * 3, [0.0] * 3, sigma)
     best = np.inf
     for _ in range(3):
         t0 = time.perf_counter()
-        out = _core.navigation_filter(*args, noise=[5e-3, 5e-4, 3e-4, 3e-5],
-                                      epoch_interval=epoch if epoch is not None else max(0.1, t[-1] / 1e5))
+        out = core.navigation_filter(*args, noise=[5e-3, 5e-4, 3e-4, 3e-5],
+                                     epoch_interval=epoch if epoch is not None else max(0.1, t[-1] / 1e5), **extra)
         best = min(best, time.perf_counter() - t0)
     return best, len(out["epoch_t"])
+
+
+def load_core(path: str):
+    """Another build of the extension (a `_core.abi3.so`), imported beside this one."""
+    import importlib.util
+    import types
+
+    sys.modules.setdefault("_baseline", types.ModuleType("_baseline"))
+    spec = importlib.util.spec_from_file_location("_baseline._core", path)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def compare(path: str, rounds: int = 3) -> None:
+    """The 15-state pass of this build and of the one at `path`, interleaved (`rounds` times
+    each, best of 3 passes per round): ratios measured side by side."""
+    from navinterp import _core
+
+    other = load_core(path)
+    print(f"15 error states, this build ({_core.__file__}) against {path}; best of {rounds} rounds × 3 passes, "
+          "interleaved:\n")
+    print("| IMU | samples | fixes | epochs | this build | other build | this / other |")
+    print("|---|---|---|---|---|---|---|")
+    for imu_rate, n, rate, epoch in ((200.0, 1_000_000, 1.0, None), (200.0, 1_000_000, 5.0, None),
+                                     (200.0, 1_000_000, 1.0, 1.0), (100.0, 1_000_000, 1.0, None)):
+        mine, theirs = np.inf, np.inf
+        for _ in range(rounds):
+            mine = min(mine, one_pass(n, rate, epoch, imu_rate, core=_core)[0])
+            theirs = min(theirs, one_pass(n, rate, epoch, imu_rate, core=other)[0])
+        what = "every 0.1 s" if epoch is None else "at the fixes"
+        print(f"| {imu_rate:g} Hz | {n:.0e} | {rate:g} Hz | {what} | {n / mine / 1e6:.2f} M | {n / theirs / 1e6:.2f} M "
+              f"| {theirs / mine:.3f} |")
 
 
 def whole_method(n: int, fix_rate: float) -> float:
@@ -87,10 +136,15 @@ def peak_memory(n: int) -> None:
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--memory", action="store_true")
+    ap.add_argument("--states", action="store_true", help="also time the optional states (21 and 27)")
+    ap.add_argument("--baseline", default=None, help="another build's _core.abi3.so: 15 states side by side")
     ap.add_argument("--child", type=int, default=None, help=argparse.SUPPRESS)
     a = ap.parse_args()
     if a.child:
         peak_memory(a.child)
+        return
+    if a.baseline:
+        compare(a.baseline)
         return
     print("One forward + backward pass (15 error states), IMU samples per second; epochs every 0.1 s (the "
           "default: constraints applied at 10 Hz) or at the fixes only:\n")
@@ -105,6 +159,14 @@ def main() -> None:
                 w = f"{n / whole / 1e6:.2f} M ({whole:.2f} s)" if np.isfinite(whole) else ""
                 print(f"| {imu_rate:g} Hz | {n:.0e} | {rate:g} Hz | {n / sec / 1e6:.2f} M ({epochs} epochs) | "
                       f"{n / sec_f / 1e6:.2f} M ({epochs_f}) | {w} |")
+    if a.states:
+        print("\nWith the optional states (200 Hz, 10⁶ samples, epochs every 0.1 s):\n")
+        print("| states | fixes 1 Hz | fixes 5 Hz |")
+        print("|---|---|---|")
+        for label, sf, tc in (("15", False, False), ("21: scale factors", True, False),
+                              ("21: temperature coefficients", False, True), ("27: both", True, True)):
+            r = [1_000_000 / one_pass(1_000_000, rate, scale_factors=sf, temperature=tc)[0] / 1e6 for rate in (1.0, 5.0)]
+            print(f"| {label} | {r[0]:.2f} M | {r[1]:.2f} M |")
     if a.memory:
         n = int(10 * 3600 * RATE)
         out = subprocess.run([sys.executable, __file__, "--child", str(n)], capture_output=True, text=True, check=True)

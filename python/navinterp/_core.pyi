@@ -270,6 +270,10 @@ def navigation_filter(
     magnetic_sigma: float = 0.1,
     smooth: bool = True,
     forward_output: bool = False,
+    scale_factors: bool = False,
+    temperature_coefficients: bool = False,
+    temperature: _F64 | None = None,
+    calibration0: _Floats | None = None,
 ) -> dict[str, Any]:
     """The error-state Kalman filter forward and (with `smooth`) the Rauch–Tung–Striebel smoother
     backward over IMU samples `t` (N, s), `gyro` (N×3, rad/s) and `accel` (N×3, m/s²), body frame.
@@ -289,11 +293,16 @@ def navigation_filter(
     `vehicle_axes` (3×3): rows forward, lateral, vertical in the body frame. `magnetometer` (N×3,
     body, calibrated) with `magnetometer_use` (N, bool: undisturbed): heading updates toward
     `magnetic_reference` (rad, ENU angle of the field's horizontal direction; default π/2), σ
-    `magnetic_sigma` (rad).
+    `magnetic_sigma` (rad). Optional error states: `scale_factors` (accelerometer and gyro,
+    fractions) and `temperature_coefficients` (of the biases, m/s²/K and rad/s/K; `temperature`
+    (N): T − T_ref per sample, K), 3 + 3 each, their σ appended to `sigma0` in that order and
+    their start values in `calibration0` (12; default 0).
 
     Returns a dict of arrays: position, velocity, position_sigma (N×3), quaternion (N×4),
     forward_position and forward_position_sigma (N×3, with `forward_output`), epoch_t (E),
-    epoch_sigma (E×15), epoch_accel_bias, epoch_gyro_bias (E×3), fixes / velocities (dicts per
+    epoch_sigma (E×S, S = 15, 21 or 27 states), epoch_accel_bias, epoch_gyro_bias (E×3; with the
+    optional states also epoch_accel_scale, epoch_gyro_scale, epoch_accel_temperature,
+    epoch_gyro_temperature), fixes / velocities (dicts per
     fix: sample (−1 = outside), innovation, nis, rows, accepted), zero_velocity, zero_rate,
     nonholonomic, magnetic_heading (dicts of counts: applied, rejected, nis_sum, rows) and the
     fixes' log_likelihood (float)."""

@@ -15,6 +15,7 @@ use navinterp_core::corrections::gyro_rate::GyroRate;
 use navinterp_core::estimate::attitude_errors::{self, Basis};
 use navinterp_core::estimate::double_integration::{self, Noise, N_PARAMS};
 use navinterp_core::filter::aiding::{PositionFix, VelocityFix};
+use navinterp_core::filter::calibration::{Calibration, Extras};
 use navinterp_core::filter::error_model::NoiseModel;
 use navinterp_core::filter::mechanization::{Mechanization, NominalState};
 use navinterp_core::filter::smoother::{self as nav_filter, Initial, Settings};
@@ -546,9 +547,12 @@ fn settings() -> impl Strategy<Value = Settings> {
         magnetic_sigma: 0.1,
         smooth: true,
         forward_output: true,
+        extras: Extras::default(),
     };
     prop_oneof![
-        3 => (any::<bool>(), any::<bool>()).prop_map(move |(smooth, forward_output)| Settings { smooth, forward_output, ..base }),
+        3 => (any::<bool>(), any::<bool>(), any::<bool>(), any::<bool>()).prop_map(move |(smooth, forward_output, sf, tc)| {
+            Settings { smooth, forward_output, extras: Extras { scale_factors: sf, temperature: tc }, ..base }
+        }),
         1 => (
             (num(), num(), num(), num()),
             (num(), vec3(), num(), [num(), num(), num()], 0..4usize),
@@ -571,17 +575,27 @@ fn settings() -> impl Strategy<Value = Settings> {
             magnetic_sigma: msig,
             smooth,
             forward_output: true,
+            extras: Extras::default(),
         }),
     ]
 }
 
 fn initial() -> impl Strategy<Value = Initial> {
+    let base = [1.0, 1.0, 1.0, 0.1, 0.1, 0.1, 0.05, 0.05, 0.2, 0.1, 0.1, 0.1, 0.01, 0.01, 0.01];
+    // 15 states, or with 1 or 2 pairs of optional blocks (a size the settings may not match: a named error)
     let sigma = prop_oneof![
-        4 => Just([1.0, 1.0, 1.0, 0.1, 0.1, 0.1, 0.05, 0.05, 0.2, 0.1, 0.1, 0.1, 0.01, 0.01, 0.01]),
-        1 => prop::collection::vec(num(), 15).prop_map(|v| <[f64; 15]>::try_from(v).unwrap()),
+        4 => (0..3usize).prop_map(move |pairs| {
+            let mut v = base.to_vec();
+            v.extend(std::iter::repeat_n(0.01, 6 * pairs));
+            v
+        }),
+        1 => prop::collection::vec(num(), 15),
     ];
-    (quaternion(), prop_oneof![3 => Just([0.0; 3]), 1 => vec3()], sigma)
-        .prop_map(|(q, v, sigma)| Initial { state: NominalState::new(q, v, [0.0; 3], [0.0; 3], [0.0; 3]), sigma })
+    (quaternion(), prop_oneof![3 => Just([0.0; 3]), 1 => vec3()], sigma).prop_map(|(q, v, sigma)| Initial {
+        state: NominalState::new(q, v, [0.0; 3], [0.0; 3], [0.0; 3]),
+        calibration: Calibration::default(),
+        sigma,
+    })
 }
 
 fn position_fixes() -> impl Strategy<Value = Vec<PositionFix>> {
@@ -637,6 +651,7 @@ proptest! {
         settings in settings(),
     ) {
         let (t, gyro, accel, zero_velocity, at_rest, nonholonomic, magnetometer) = case;
+        let temperature: Vec<f64> = t.iter().map(|x| 0.5 * x).collect();
         let inputs = nav_filter::Inputs {
             t: &t,
             gyro: &gyro,
@@ -647,6 +662,7 @@ proptest! {
             at_rest: at_rest.as_deref(),
             nonholonomic: nonholonomic.as_deref(),
             magnetometer: magnetometer.as_ref().map(|(m, u)| (m.as_slice(), u.as_slice())),
+            temperature: Some(&temperature),
         };
         match nav_filter::run(&inputs, &init, &settings) {
             Ok(out) => {

@@ -1,6 +1,7 @@
 //! Binding of the navigation filter and smoother (`navinterp_core::filter`).
 
 use navinterp_core::filter::aiding::{PositionFix, VelocityFix};
+use navinterp_core::filter::calibration::{Calibration, Extras};
 use navinterp_core::filter::error_model::NoiseModel;
 use navinterp_core::filter::mechanization::{Mechanization, NominalState};
 use navinterp_core::filter::smoother::{self, Counts, FixReport, Initial, Inputs, Settings};
@@ -78,13 +79,18 @@ fn counts<'py>(py: Python<'py>, c: &Counts) -> PyResult<Bound<'py, PyDict>> {
 /// for 1, 2, 3 rows of the constraints and velocity fixes, and of the position fixes; `gate_release`: after so many position fixes rejected in a row the next is applied. `vehicle_axes` (3×3): rows forward, lateral, vertical in the body frame.
 /// `magnetometer` (N×3, body, calibrated) with `magnetometer_use` (N, bool: undisturbed): heading
 /// updates toward `magnetic_reference` (rad, ENU angle of the field's horizontal direction), σ
-/// `magnetic_sigma` (rad).
+/// `magnetic_sigma` (rad). Optional error states: `scale_factors` (accelerometer and gyro, 3 + 3,
+/// fractions) and `temperature_coefficients` (of the accelerometer and gyro biases, m/s²/K and
+/// rad/s/K, 3 + 3; `temperature` (N): T − T_ref per sample, K), their σ appended to `sigma0` in
+/// that order, their start values in `calibration0` (12: accelerometer scale, gyro scale,
+/// accelerometer and gyro coefficients; default 0).
 ///
 /// Returns a dict of arrays: position, velocity, position_sigma (N×3), quaternion (N×4),
 /// forward_position and forward_position_sigma (N×3, with `forward_output`), epoch_t (E),
 /// epoch_sigma (E×15), epoch_accel_bias, epoch_gyro_bias (E×3), fixes / velocities (per fix:
 /// sample (−1 = outside), innovation, nis, rows, accepted), counts of the constraints and the
-/// fixes' log_likelihood.
+/// fixes' log_likelihood; with optional states also epoch_accel_scale, epoch_gyro_scale,
+/// epoch_accel_temperature, epoch_gyro_temperature (E×3, those that run).
 #[pyfunction]
 #[pyo3(signature = (t, gyro, accel, fix_t, fix_position, fix_sigma, velocity_t, velocity, velocity_sigma, q0, v0, p0,
     accel_bias0, gyro_bias0, sigma0, *, zero_velocity=None, at_rest=None, nonholonomic=None,
@@ -92,7 +98,7 @@ fn counts<'py>(py: Python<'py>, c: &Counts) -> PyResult<Bound<'py, PyDict>> {
     epoch_interval=0.05, lever_arm=vec![0.0, 0.0, 0.0], time_offset=0.0, gate=vec![f64::INFINITY; 3], fix_gate=vec![f64::INFINITY; 3], gate_release=0,
     zero_velocity_sigma=0.01, zero_rate_sigma=0.0, nonholonomic_sigma=0.1, vehicle_axes=None, magnetometer=None,
     magnetometer_use=None, magnetic_reference=std::f64::consts::FRAC_PI_2, magnetic_sigma=0.1, smooth=true,
-    forward_output=false))]
+    forward_output=false, scale_factors=false, temperature_coefficients=false, temperature=None, calibration0=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn navigation_filter<'py>(
     py: Python<'py>,
@@ -133,6 +139,10 @@ pub fn navigation_filter<'py>(
     magnetic_sigma: f64,
     smooth: bool,
     forward_output: bool,
+    scale_factors: bool,
+    temperature_coefficients: bool,
+    temperature: Option<PyReadonlyArray1<'py, f64>>,
+    calibration0: Option<Vec<f64>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let ts = t.as_slice().map_err(|_| PyValueError::new_err("t must be a C-contiguous array"))?;
     let gyro = triples(&gyro, "gyro")?;
@@ -155,6 +165,18 @@ pub fn navigation_filter<'py>(
         None => [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
     };
     let q = fixed::<4>(&q0, "q0")?;
+    let extras = Extras { scale_factors, temperature: temperature_coefficients };
+    let c: [f64; 12] = match &calibration0 {
+        Some(v) => fixed(v, "calibration0")?,
+        None => [0.0; 12],
+    };
+    let three = |i: usize| [c[i], c[i + 1], c[i + 2]];
+    let calibration = Calibration {
+        accel_scale: three(0),
+        gyro_scale: three(3),
+        accel_temperature: three(6),
+        gyro_temperature: three(9),
+    };
     let nz = fixed::<4>(&noise, "noise")?;
     let initial = Initial {
         state: NominalState::new(
@@ -164,7 +186,8 @@ pub fn navigation_filter<'py>(
             fixed(&accel_bias0, "accel_bias0")?,
             fixed(&gyro_bias0, "gyro_bias0")?,
         ),
-        sigma: fixed(&sigma0, "sigma0")?,
+        calibration,
+        sigma: sigma0,
     };
     let settings = Settings {
         mechanization: Mechanization {
@@ -186,6 +209,7 @@ pub fn navigation_filter<'py>(
         magnetic_sigma,
         smooth,
         forward_output,
+        extras,
     };
     let mag = match (&magnetometer, mask(&magnetometer_use, "magnetometer_use")?) {
         (Some(m), Some(u)) => Some((triples(m, "magnetometer")?, u)),
@@ -202,6 +226,10 @@ pub fn navigation_filter<'py>(
         at_rest: mask(&at_rest, "at_rest")?,
         nonholonomic: mask(&nonholonomic, "nonholonomic")?,
         magnetometer: mag,
+        temperature: temperature
+            .as_ref()
+            .map(|a| a.as_slice().map_err(|_| PyValueError::new_err("temperature must be a C-contiguous array")))
+            .transpose()?,
     };
     let out =
         py.detach(|| smoother::run(&inputs, &initial, &settings)).map_err(|e| PyValueError::new_err(e.to_string()))?;
@@ -217,9 +245,19 @@ pub fn navigation_filter<'py>(
         d.set_item("forward_position_sigma", PyArray1::from_vec(py, out.forward_position_sigma).reshape([n, 3])?)?;
     }
     d.set_item("epoch_t", PyArray1::from_vec(py, out.epoch_t))?;
-    d.set_item("epoch_sigma", PyArray1::from_vec(py, out.epoch_sigma).reshape([ne, 15])?)?;
+    d.set_item("epoch_sigma", PyArray1::from_vec(py, out.epoch_sigma).reshape([ne, out.states])?)?;
     d.set_item("epoch_accel_bias", PyArray1::from_vec(py, out.epoch_accel_bias).reshape([ne, 3])?)?;
     d.set_item("epoch_gyro_bias", PyArray1::from_vec(py, out.epoch_gyro_bias).reshape([ne, 3])?)?;
+    if extras.blocks() > 0 {
+        let cal = &out.epoch_calibration;
+        let names = ["epoch_accel_scale", "epoch_gyro_scale", "epoch_accel_temperature", "epoch_gyro_temperature"];
+        for (b, name) in names.iter().enumerate() {
+            if (b < 2 && scale_factors) || (b >= 2 && temperature_coefficients) {
+                let col: Vec<f64> = cal.chunks_exact(12).flat_map(|e| e[3 * b..3 * b + 3].to_vec()).collect();
+                d.set_item(*name, PyArray1::from_vec(py, col).reshape([ne, 3])?)?;
+            }
+        }
+    }
     d.set_item("fixes", reports(py, &out.fixes)?)?;
     d.set_item("velocities", reports(py, &out.velocities)?)?;
     d.set_item("zero_velocity", counts(py, &out.zero_velocity)?)?;

@@ -14,8 +14,8 @@ use super::mechanization::{mat_vec, NominalState};
 
 /// One scalar measurement row: h·δx = `residual` (measured − predicted) with noise `variance`.
 #[derive(Debug, Clone, Copy)]
-pub struct Row {
-    pub h: Vector,
+pub struct Row<const S: usize = 15> {
+    pub h: Vector<S>,
     pub residual: f64,
     pub variance: f64,
 }
@@ -38,7 +38,13 @@ pub struct VelocityFix {
 }
 
 /// Rows of a position fix applied `dt` s after the sample of state `s`.
-pub fn position_rows(s: &NominalState, fix: &PositionFix, dt: f64, lever_arm: [f64; 3], out: &mut Vec<Row>) {
+pub fn position_rows<const S: usize>(
+    s: &NominalState,
+    fix: &PositionFix,
+    dt: f64,
+    lever_arm: [f64; 3],
+    out: &mut Vec<Row<S>>,
+) {
     let r = s.q.to_matrix();
     let arm_n = mat_vec(&r, lever_arm);
     // R_true·l = exp([φ×])·R̂·l ≈ R̂·l − [R̂l×]·φ
@@ -47,7 +53,7 @@ pub fn position_rows(s: &NominalState, fix: &PositionFix, dt: f64, lever_arm: [f
         if !fix.position[axis].is_finite() {
             continue;
         }
-        let mut h = Vector::zeros();
+        let mut h = Vector::<S>::zeros();
         h[POS + axis] = 1.0;
         h[VEL + axis] = dt;
         for j in 0..3 {
@@ -59,32 +65,44 @@ pub fn position_rows(s: &NominalState, fix: &PositionFix, dt: f64, lever_arm: [f
 }
 
 /// Rows of a velocity fix.
-pub fn velocity_rows(s: &NominalState, fix: &VelocityFix, out: &mut Vec<Row>) {
+pub fn velocity_rows<const S: usize>(s: &NominalState, fix: &VelocityFix, out: &mut Vec<Row<S>>) {
     for axis in 0..3 {
         if !fix.velocity[axis].is_finite() {
             continue;
         }
-        let mut h = Vector::zeros();
+        let mut h = Vector::<S>::zeros();
         h[VEL + axis] = 1.0;
         out.push(Row { h, residual: fix.velocity[axis] - s.v[axis], variance: fix.sigma[axis].powi(2) });
     }
 }
 
 /// Zero velocity: v = 0 with standard deviation `sigma` (m/s).
-pub fn zero_velocity_rows(s: &NominalState, sigma: f64, out: &mut Vec<Row>) {
+pub fn zero_velocity_rows<const S: usize>(s: &NominalState, sigma: f64, out: &mut Vec<Row<S>>) {
     for axis in 0..3 {
-        let mut h = Vector::zeros();
+        let mut h = Vector::<S>::zeros();
         h[VEL + axis] = 1.0;
         out.push(Row { h, residual: -s.v[axis], variance: sigma * sigma });
     }
 }
 
-/// Zero angular rate at rest: the gyro sample `w` (rad/s, body) is its bias (plus the Earth's
-/// rotation `earth_rate_body`), to `sigma` rad/s.
-pub fn zero_rate_rows(s: &NominalState, w: [f64; 3], earth_rate_body: [f64; 3], sigma: f64, out: &mut Vec<Row>) {
+/// Zero angular rate at rest: the gyro sample `w` (rad/s, body; scale and temperature removed
+/// where those states run) is its bias (plus the Earth's rotation `earth_rate_body`), to `sigma`
+/// rad/s. `calibration`: the optional gyro blocks as (first column, d), d the sensitivity of the
+/// corrected rate to the block at this sample ([`super::calibration`]); the row's h there is −d.
+pub fn zero_rate_rows<const S: usize>(
+    s: &NominalState,
+    w: [f64; 3],
+    earth_rate_body: [f64; 3],
+    sigma: f64,
+    calibration: &[(usize, [f64; 3])],
+    out: &mut Vec<Row<S>>,
+) {
     for axis in 0..3 {
-        let mut h = Vector::zeros();
+        let mut h = Vector::<S>::zeros();
         h[GYRO_BIAS + axis] = 1.0;
+        for (column, d) in calibration {
+            h[column + axis] = -d[axis];
+        }
         let measured = w[axis] - earth_rate_body[axis];
         out.push(Row { h, residual: measured - s.gyro_bias[axis], variance: sigma * sigma });
     }
@@ -94,7 +112,13 @@ pub fn zero_rate_rows(s: &NominalState, w: [f64; 3], earth_rate_body: [f64; 3], 
 /// into ENU must be `reference` (rad, ENU angle from east of magnetic north's horizontal direction:
 /// π/2 − declination), to `sigma` rad. ψ = atan2(m_n,y, m_n,x) with m_n = R̂·m; with
 /// R_true = exp([φ×])·R̂, ∂ψ/∂φ = (−m_x·m_z, −m_y·m_z, m_x² + m_y²)/(m_x² + m_y²) in ENU.
-pub fn magnetic_heading_rows(s: &NominalState, m: [f64; 3], reference: f64, sigma: f64, out: &mut Vec<Row>) {
+pub fn magnetic_heading_rows<const S: usize>(
+    s: &NominalState,
+    m: [f64; 3],
+    reference: f64,
+    sigma: f64,
+    out: &mut Vec<Row<S>>,
+) {
     let mn = mat_vec(&s.q.to_matrix(), m);
     let h2 = mn[0] * mn[0] + mn[1] * mn[1];
     if h2.is_nan() || h2 <= 0.0 {
@@ -103,7 +127,7 @@ pub fn magnetic_heading_rows(s: &NominalState, m: [f64; 3], reference: f64, sigm
     let psi = mn[1].atan2(mn[0]);
     let mut d = reference - psi;
     d -= (d / std::f64::consts::TAU).round() * std::f64::consts::TAU;
-    let mut h = Vector::zeros();
+    let mut h = Vector::<S>::zeros();
     h[ATT] = -mn[0] * mn[2] / h2;
     h[ATT + 1] = -mn[1] * mn[2] / h2;
     h[ATT + 2] = 1.0;
@@ -112,7 +136,12 @@ pub fn magnetic_heading_rows(s: &NominalState, m: [f64; 3], reference: f64, sigm
 
 /// The non-holonomic constraint: the velocity along the vehicle's lateral and vertical axes (rows 1
 /// and 2 of `vehicle_axes`, unit vectors in the body frame) is zero, to `sigma` m/s.
-pub fn nonholonomic_rows(s: &NominalState, vehicle_axes: &[[f64; 3]; 3], sigma: f64, out: &mut Vec<Row>) {
+pub fn nonholonomic_rows<const S: usize>(
+    s: &NominalState,
+    vehicle_axes: &[[f64; 3]; 3],
+    sigma: f64,
+    out: &mut Vec<Row<S>>,
+) {
     let r = matrix3(&s.q.to_matrix());
     let v = nalgebra::Vector3::new(s.v[0], s.v[1], s.v[2]);
     let v_body = r.transpose() * v;
@@ -122,7 +151,7 @@ pub fn nonholonomic_rows(s: &NominalState, vehicle_axes: &[[f64; 3]; 3], sigma: 
         let a = nalgebra::RowVector3::new(row[0], row[1], row[2]);
         let hv = a * r.transpose();
         let ha = a * att;
-        let mut h = Vector::zeros();
+        let mut h = Vector::<S>::zeros();
         for j in 0..3 {
             h[VEL + j] = hv[j];
             h[ATT + j] = ha[j];
@@ -159,13 +188,13 @@ mod tests {
             let mut dx = Vector::zeros();
             dx[k] = eps;
             let t = perturbed(&s, &dx);
-            let (mut a, mut b) = (Vec::new(), Vec::new());
+            let (mut a, mut b): (Vec<Row>, Vec<Row>) = (Vec::new(), Vec::new());
             position_rows(&s, &fix, 0.004, [0.2, -0.1, 0.5], &mut a);
             position_rows(&t, &fix, 0.004, [0.2, -0.1, 0.5], &mut b);
             nonholonomic_rows(&s, &axes, 0.1, &mut a);
             nonholonomic_rows(&t, &axes, 0.1, &mut b);
-            zero_rate_rows(&s, [0.0; 3], [0.0; 3], 0.1, &mut a);
-            zero_rate_rows(&t, [0.0; 3], [0.0; 3], 0.1, &mut b);
+            zero_rate_rows(&s, [0.0; 3], [0.0; 3], 0.1, &[], &mut a);
+            zero_rate_rows(&t, [0.0; 3], [0.0; 3], 0.1, &[], &mut b);
             magnetic_heading_rows(&s, [20.0, -5.0, -40.0], 1.0, 0.1, &mut a);
             magnetic_heading_rows(&t, [20.0, -5.0, -40.0], 1.0, 0.1, &mut b);
             for (ra, rb) in a.iter().zip(&b) {

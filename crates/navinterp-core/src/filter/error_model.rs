@@ -1,4 +1,4 @@
-//! The 15 error states and how they grow between epochs.
+//! The error states and how they grow between epochs.
 //!
 //! δx = (δp, δv, φ, δb_a, δb_g): position (m) and velocity (m/s) errors in ENU, the attitude error
 //! φ (rad, a small rotation in ENU: R_true = exp([φ×])·R̂), and the accelerometer (m/s²) and gyro
@@ -6,6 +6,13 @@
 //! mechanization's kinematics linearised about the nominal state:
 //!
 //!   δṗ = δv,   δv̇ = −[f_n×]·φ − R̂·δb_a,   φ̇ = −R̂·δb_g,   δḃ_a = w_a,   δḃ_g = w_g
+//!
+//! Optionally E more blocks of 3 follow, the sensor-error constants of [`super::calibration`]
+//! (scale factors, temperature coefficients), alternately of the accelerometer and of the gyro. A
+//! block c enters through the body-frame sensitivity d_c (per axis) of the corrected specific force
+//! or rate to it: δv̇ += R̂·diag(d_c)·δc (accelerometer blocks) or φ̇ += R̂·diag(d_c)·δc (gyro
+//! blocks); the constants themselves do not change. The state size S = 15 + 3·E is a const generic,
+//! so that the 15-state pass is compiled exactly as before (no extra columns, no branches).
 //!
 //! (the Earth-rate and Coriolis terms of the error dynamics, ~10⁻⁴ of these, are left out). The
 //! transition over an epoch is the product of the per-sample transitions I + F·dt; its sparse
@@ -17,10 +24,11 @@ use nalgebra::{Matrix3, SMatrix, SVector};
 
 use super::mechanization::Interval;
 
-/// Number of error states.
+/// Number of error states without the optional blocks.
 pub const N: usize = 15;
-pub type Matrix = SMatrix<f64, N, N>;
-pub type Vector = SVector<f64, N>;
+/// The covariance and the error state of S states (15 by default).
+pub type Matrix<const S: usize = N> = SMatrix<f64, S, S>;
+pub type Vector<const S: usize = N> = SVector<f64, S>;
 
 /// Indices of the blocks of the error state.
 pub const POS: usize = 0;
@@ -58,7 +66,7 @@ impl NoiseModel {
     /// walks, and the velocity noise integrated into position (q_v·dt³/3, cross terms q_v·dt²/2).
     /// The couplings through the attitude (−[f×]·φ) are of order dt² and left out: epochs are
     /// 0.05–0.4 s, and a full Φ·Q·Φᵀ would double the cost of an epoch.
-    pub fn add_discrete(&self, p: &mut Matrix, dt: f64) {
+    pub fn add_discrete<const S: usize>(&self, p: &mut Matrix<S>, dt: f64) {
         let d = self.densities();
         for (block, &density) in d.iter().enumerate().skip(1) {
             for i in 0..3 {
@@ -82,17 +90,28 @@ pub(crate) fn matrix3(r: &[[f64; 3]; 3]) -> Matrix3<f64> {
     Matrix3::new(r[0][0], r[0][1], r[0][2], r[1][0], r[1][1], r[1][2], r[2][0], r[2][1], r[2][2])
 }
 
-/// The transition of the error state since the last epoch, block by block. Its structure:
+/// The columns of one optional block in the position, velocity and attitude rows (the attitude
+/// column stays zero for an accelerometer block).
+#[derive(Debug, Clone, Copy)]
+struct ExtraColumns {
+    p: Matrix3<f64>,
+    v: Matrix3<f64>,
+    theta: Matrix3<f64>,
+}
+
+/// The transition of the error state since the last epoch, block by block. Its structure (the
+/// optional blocks c_j to the right, alternately accelerometer-like and gyro-like):
 ///
 /// ```text
-/// | I  T·I  Φpθ  Φpa  Φpg |
-/// | 0   I   Φvθ  Φva  Φvg |
-/// | 0   0    I    0   Φθg |
-/// | 0   0    0    I    0  |
-/// | 0   0    0    0    I  |
+/// | I  T·I  Φpθ  Φpa  Φpg  Φpc₀ Φpc₁ … |
+/// | 0   I   Φvθ  Φva  Φvg  Φvc₀ Φvc₁ … |
+/// | 0   0    I    0   Φθg   0   Φθc₁ … |
+/// | 0   0    0    I    0    0    0     |
+/// | 0   0    0    0    I    0    0     |
+/// | 0   0    0    0    0    I    0     |   (the constants)
 /// ```
 #[derive(Debug, Clone, Copy)]
-pub struct Transition {
+pub struct Transition<const S: usize = N, const E: usize = 0> {
     pub elapsed: f64,
     p_theta: Matrix3<f64>,
     p_acc: Matrix3<f64>,
@@ -101,22 +120,37 @@ pub struct Transition {
     v_acc: Matrix3<f64>,
     v_gyro: Matrix3<f64>,
     theta_gyro: Matrix3<f64>,
+    extra: [ExtraColumns; E],
 }
 
-impl Default for Transition {
+impl<const S: usize, const E: usize> Default for Transition<S, E> {
     fn default() -> Self {
+        const { assert!(S == N + 3 * E, "the state size must be 15 + 3 per optional block") };
         let z = Matrix3::zeros();
-        Transition { elapsed: 0.0, p_theta: z, p_acc: z, p_gyro: z, v_theta: z, v_acc: z, v_gyro: z, theta_gyro: z }
+        Transition {
+            elapsed: 0.0,
+            p_theta: z,
+            p_acc: z,
+            p_gyro: z,
+            v_theta: z,
+            v_acc: z,
+            v_gyro: z,
+            theta_gyro: z,
+            extra: [ExtraColumns { p: z, v: z, theta: z }; E],
+        }
     }
 }
 
-impl Transition {
-    /// Compose with one interval's I + F·dt (from the left).
-    pub fn step(&mut self, interval: &Interval) {
+impl<const S: usize, const E: usize> Transition<S, E> {
+    /// Compose with one interval's I + F·dt (from the left). `sensitivity[j]`: the body-frame
+    /// sensitivity d of the corrected specific force (even j) or rate (odd j) to block j over the
+    /// interval.
+    pub fn step(&mut self, interval: &Interval, sensitivity: &[[f64; 3]; E]) {
         let dt = interval.dt;
         let s = -skew(interval.specific_force_n) * dt; // −[f_n×]·dt
-        let b = -matrix3(&interval.rotation) * dt; // −R̂·dt
-                                                   // the position row takes the old velocity row, the velocity row the old attitude row
+        let r = matrix3(&interval.rotation);
+        let b = -r * dt; // −R̂·dt
+                         // the position row takes the old velocity row, the velocity row the old attitude row
         self.p_theta += self.v_theta * dt;
         self.p_acc += self.v_acc * dt;
         self.p_gyro += self.v_gyro * dt;
@@ -125,30 +159,54 @@ impl Transition {
         self.v_theta += s;
         self.v_acc += b;
         self.theta_gyro += b;
+        for (j, (x, d)) in self.extra.iter_mut().zip(sensitivity).enumerate() {
+            // R̂·diag(d)·dt
+            let mut col = r * dt;
+            for (c, dc) in d.iter().enumerate() {
+                col.column_mut(c).scale_mut(*dc);
+            }
+            x.p += x.v * dt;
+            if j % 2 == 0 {
+                x.v += col;
+            } else {
+                x.v += s * x.theta;
+                x.theta += col;
+            }
+        }
     }
 
     /// Φ·M without forming Φ: only the position, velocity and attitude rows change, each by a
     /// few 3 × 3 blocks times rows of M (a third of the work of a dense product).
-    pub fn apply_left(&self, m: &Matrix) -> Matrix {
+    pub fn apply_left(&self, m: &Matrix<S>) -> Matrix<S> {
         let rows = |i: usize| m.fixed_rows::<3>(i).into_owned();
         let (mp, mv, ma, mb, mg) = (rows(POS), rows(VEL), rows(ATT), rows(ACC_BIAS), rows(GYRO_BIAS));
+        let mut p = mp + mv * self.elapsed + self.p_theta * ma + self.p_acc * mb + self.p_gyro * mg;
+        let mut v = mv + self.v_theta * ma + self.v_acc * mb + self.v_gyro * mg;
+        let mut a = ma + self.theta_gyro * mg;
+        for (j, x) in self.extra.iter().enumerate() {
+            let mc = rows(N + 3 * j);
+            p += x.p * mc;
+            v += x.v * mc;
+            if j % 2 == 1 {
+                a += x.theta * mc;
+            }
+        }
         let mut out = *m;
-        out.fixed_rows_mut::<3>(POS)
-            .copy_from(&(mp + mv * self.elapsed + self.p_theta * ma + self.p_acc * mb + self.p_gyro * mg));
-        out.fixed_rows_mut::<3>(VEL).copy_from(&(mv + self.v_theta * ma + self.v_acc * mb + self.v_gyro * mg));
-        out.fixed_rows_mut::<3>(ATT).copy_from(&(ma + self.theta_gyro * mg));
+        out.fixed_rows_mut::<3>(POS).copy_from(&p);
+        out.fixed_rows_mut::<3>(VEL).copy_from(&v);
+        out.fixed_rows_mut::<3>(ATT).copy_from(&a);
         out
     }
 
     /// Φ·P·Φᵀ for a symmetric P, from two `apply_left` (Φ·(Φ·P)ᵀ).
-    pub fn propagate(&self, p: &Matrix) -> (Matrix, Matrix) {
+    pub fn propagate(&self, p: &Matrix<S>) -> (Matrix<S>, Matrix<S>) {
         let phi_p = self.apply_left(p);
         (self.apply_left(&phi_p.transpose()), phi_p)
     }
 
-    /// The 15 × 15 transition matrix.
-    pub fn matrix(&self) -> Matrix {
-        let mut phi = Matrix::identity();
+    /// The S × S transition matrix.
+    pub fn matrix(&self) -> Matrix<S> {
+        let mut phi = Matrix::<S>::identity();
         for i in 0..3 {
             phi[(POS + i, VEL + i)] = self.elapsed;
         }
@@ -159,6 +217,11 @@ impl Transition {
         phi.fixed_view_mut::<3, 3>(VEL, ACC_BIAS).copy_from(&self.v_acc);
         phi.fixed_view_mut::<3, 3>(VEL, GYRO_BIAS).copy_from(&self.v_gyro);
         phi.fixed_view_mut::<3, 3>(ATT, GYRO_BIAS).copy_from(&self.theta_gyro);
+        for (j, x) in self.extra.iter().enumerate() {
+            phi.fixed_view_mut::<3, 3>(POS, N + 3 * j).copy_from(&x.p);
+            phi.fixed_view_mut::<3, 3>(VEL, N + 3 * j).copy_from(&x.v);
+            phi.fixed_view_mut::<3, 3>(ATT, N + 3 * j).copy_from(&x.theta);
+        }
         phi
     }
 }
@@ -167,21 +230,25 @@ impl Transition {
 mod tests {
     use super::*;
 
-    fn dense_f(interval: &Interval) -> Matrix {
-        let mut f = Matrix::zeros();
+    fn dense_f<const S: usize>(interval: &Interval, d: &[[f64; 3]]) -> Matrix<S> {
+        let mut f = Matrix::<S>::zeros();
         for i in 0..3 {
             f[(POS + i, VEL + i)] = 1.0;
         }
+        let r = matrix3(&interval.rotation);
         f.fixed_view_mut::<3, 3>(VEL, ATT).copy_from(&-skew(interval.specific_force_n));
-        f.fixed_view_mut::<3, 3>(VEL, ACC_BIAS).copy_from(&-matrix3(&interval.rotation));
-        f.fixed_view_mut::<3, 3>(ATT, GYRO_BIAS).copy_from(&-matrix3(&interval.rotation));
+        f.fixed_view_mut::<3, 3>(VEL, ACC_BIAS).copy_from(&-r);
+        f.fixed_view_mut::<3, 3>(ATT, GYRO_BIAS).copy_from(&-r);
+        for (j, dj) in d.iter().enumerate() {
+            let col = r * Matrix3::from_diagonal(&nalgebra::Vector3::new(dj[0], dj[1], dj[2]));
+            f.fixed_view_mut::<3, 3>(if j % 2 == 0 { VEL } else { ATT }, N + 3 * j).copy_from(&col);
+        }
         f
     }
 
-    #[test]
-    fn block_accumulation_equals_the_product_of_dense_transitions() {
-        let mut acc = Transition::default();
-        let mut dense = Matrix::identity();
+    fn accumulation_equals_dense<const S: usize, const E: usize>() {
+        let mut acc = Transition::<S, E>::default();
+        let mut dense = Matrix::<S>::identity();
         for k in 0..50 {
             let a = 0.1 * k as f64;
             let (c, s) = (a.cos(), a.sin());
@@ -190,17 +257,25 @@ mod tests {
                 rotation: [[c, -s, 0.0], [s * 0.9, c, 0.1], [0.0, 0.2, 1.0]],
                 specific_force_n: [0.3 * c, -1.2 * s, 9.8 + 0.1 * a],
             };
-            acc.step(&interval);
-            dense = (Matrix::identity() + dense_f(&interval) * interval.dt) * dense;
+            let d: [[f64; 3]; E] = std::array::from_fn(|j| [0.5 + j as f64, -c * (j as f64 + 1.0), 9.0 * s]);
+            acc.step(&interval, &d);
+            dense = (Matrix::<S>::identity() + dense_f::<S>(&interval, &d) * interval.dt) * dense;
         }
         let diff = (acc.matrix() - dense).abs().max();
         assert!(diff < 1e-12, "max difference {diff}");
         // the structured products equal the dense ones
-        let m = Matrix::from_fn(|i, j| ((i * 7 + j * 3) % 11) as f64 - 5.0);
+        let m = Matrix::<S>::from_fn(|i, j| ((i * 7 + j * 3) % 11) as f64 - 5.0);
         let p = m * m.transpose();
         assert!((acc.apply_left(&m) - dense * m).abs().max() < 1e-9);
         let (pm, phi_p) = acc.propagate(&p);
-        assert!((pm - dense * p * dense.transpose()).abs().max() < 1e-8);
-        assert!((phi_p - dense * p).abs().max() < 1e-9);
+        assert!((pm - dense * p * dense.transpose()).abs().max() < 1e-8 * p.abs().max());
+        assert!((phi_p - dense * p).abs().max() < 1e-9 * p.abs().max());
+    }
+
+    #[test]
+    fn block_accumulation_equals_the_product_of_dense_transitions() {
+        accumulation_equals_dense::<15, 0>();
+        accumulation_equals_dense::<21, 2>();
+        accumulation_equals_dense::<27, 4>();
     }
 }

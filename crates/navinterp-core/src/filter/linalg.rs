@@ -1,13 +1,13 @@
-//! The one dense solve of the smoother's forward pass, A⁻¹·B for the 15 × 15 predicted covariance
-//! A, written out so that the 15 right-hand sides are swept together (a row of all of them is one
+//! The one dense solve of the smoother's forward pass, A⁻¹·B for the S × S predicted covariance
+//! A (S = 15, or more with the optional states), written out so that the S right-hand sides are swept together (a row of all of them is one
 //! contiguous array the compiler vectorises): 3–4× faster than solving column by column, and the
 //! largest single cost of an epoch before.
 
-use super::error_model::{Matrix, N};
+use super::error_model::Matrix;
 
 /// A⁻¹·B by Cholesky (A = L·Lᵀ), or None when A is not positive definite.
 #[allow(clippy::needless_range_loop)] // triangular index arithmetic reads best with indices
-pub fn cholesky_solve(a: &Matrix, b: &Matrix) -> Option<Matrix> {
+pub fn cholesky_solve<const N: usize>(a: &Matrix<N>, b: &Matrix<N>) -> Option<Matrix<N>> {
     let mut l = [[0.0f64; N]; N];
     for i in 0..N {
         for j in 0..=i {
@@ -52,7 +52,7 @@ pub fn cholesky_solve(a: &Matrix, b: &Matrix) -> Option<Matrix> {
         let inv = 1.0 / l[i][i];
         y[i].iter_mut().for_each(|v| *v *= inv);
     }
-    Some(Matrix::from_fn(|i, c| y[i][c]))
+    Some(Matrix::<N>::from_fn(|i, c| y[i][c]))
 }
 
 #[cfg(test)]
@@ -61,9 +61,9 @@ mod tests {
 
     #[test]
     fn solves_like_nalgebra_and_refuses_an_indefinite_matrix() {
-        let m = Matrix::from_fn(|i, j| ((i * 7 + j * 3) % 11) as f64 - 5.0 + if i == j { 20.0 } else { 0.0 });
+        let m = Matrix::<15>::from_fn(|i, j| ((i * 7 + j * 3) % 11) as f64 - 5.0 + if i == j { 20.0 } else { 0.0 });
         let a = m * m.transpose();
-        let b = Matrix::from_fn(|i, j| (i as f64 - 3.0) * 0.5 + (j as f64).sin());
+        let b = Matrix::<15>::from_fn(|i, j| (i as f64 - 3.0) * 0.5 + (j as f64).sin());
         let ours = cholesky_solve(&a, &b).unwrap();
         let theirs = a.cholesky().unwrap().solve(&b);
         assert!((ours - theirs).abs().max() < 1e-10 * theirs.abs().max());

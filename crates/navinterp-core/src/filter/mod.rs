@@ -10,12 +10,15 @@
 //! Modules, in the order data flows through them:
 //! - [`mechanization`]: the nominal strapdown state advanced sample by sample from increments
 //!   (coning and sculling corrected);
+//! - [`calibration`]: the optional sensor-error states (scale factors, temperature coefficients of
+//!   the biases) and the corrections they make to the samples;
 //! - [`error_model`]: the 15 error states (position, velocity, attitude, accelerometer and gyro
-//!   bias), their transition over an epoch and the process noise;
+//!   bias) and the optional blocks, their transition over an epoch and the process noise;
 //! - [`aiding`]: the measurements and their Jacobians;
 //! - [`smoother`]: the forward filter, the backward smoother and the per-sample output.
 
 pub mod aiding;
+pub mod calibration;
 pub mod error_model;
 pub mod linalg;
 pub mod mechanization;

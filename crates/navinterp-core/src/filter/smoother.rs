@@ -15,19 +15,23 @@
 //!
 //! Output: the nominal state is integrated once more from each epoch's stored state (bit for bit
 //! the forward pass), and the smoothed correction, linear in time between two epochs, is added.
+//!
+//! The optional states ([`super::calibration`]) make the state size S = 15, 21 or 27, a const
+//! generic of the pass: [`run`] picks the instance, and the 15-state one is the code it was before.
 
 use std::fmt;
 
 use nalgebra::SMatrix;
 
 use super::aiding::{self, PositionFix, Row, VelocityFix};
-use super::error_model::{Matrix, NoiseModel, Transition, Vector, ACC_BIAS, ATT, GYRO_BIAS, N, POS, VEL};
+use super::calibration::{Calibration, Extras};
+use super::error_model::{Matrix, NoiseModel, Transition, Vector, ACC_BIAS, ATT, GYRO_BIAS, POS, VEL};
 use super::linalg;
-use super::mechanization::{mat_vec, Mechanization, NominalState};
+use super::mechanization::{mat_vec, Interval, Mechanization, NominalState};
 use crate::nav::quaternion::Quaternion;
 use crate::samples::{self, SampleError};
 
-type Stored = SMatrix<f32, N, N>;
+type Stored<const S: usize> = SMatrix<f32, S, S>;
 
 /// Settings of a run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -64,6 +68,8 @@ pub struct Settings {
     pub smooth: bool,
     /// Also output the forward filter's position and its σ per sample.
     pub forward_output: bool,
+    /// The optional error states (scale factors, temperature coefficients).
+    pub extras: Extras,
 }
 
 /// The samples and the measurements.
@@ -82,13 +88,18 @@ pub struct Inputs<'a> {
     pub nonholonomic: Option<&'a [bool]>,
     /// Magnetometer samples (body, calibrated; any unit) and where they may be used (undisturbed).
     pub magnetometer: Option<(&'a [[f64; 3]], &'a [bool])>,
+    /// Per sample: the temperature from the reference, T − T_ref (K), for the temperature
+    /// coefficients (required when they run).
+    pub temperature: Option<&'a [f64]>,
 }
 
-/// The state at the first sample and its standard deviation per error state.
-#[derive(Debug, Clone, Copy, PartialEq)]
+/// The state at the first sample and its standard deviation per error state (15, and 3 per
+/// optional block in the layout of [`super::calibration`]).
+#[derive(Debug, Clone, PartialEq)]
 pub struct Initial {
     pub state: NominalState,
-    pub sigma: [f64; N],
+    pub calibration: Calibration,
+    pub sigma: Vec<f64>,
 }
 
 /// Why a run cannot be made.
@@ -153,11 +164,17 @@ pub struct Output {
     pub position_sigma: Vec<f64>,
     pub forward_position: Vec<f64>,
     pub forward_position_sigma: Vec<f64>,
-    /// Per epoch: time, and the (smoothed) state σ (15) and bias estimates (accelerometer, gyro).
+    /// Error states per epoch (15, 21 or 27).
+    pub states: usize,
+    /// Per epoch: time, and the (smoothed) state σ (`states`) and bias estimates (accelerometer,
+    /// gyro), and with optional states their estimates (12 per epoch: accelerometer scale, gyro
+    /// scale, accelerometer and gyro temperature coefficients; the fixed initial values of a block
+    /// that does not run).
     pub epoch_t: Vec<f64>,
     pub epoch_sigma: Vec<f64>,
     pub epoch_accel_bias: Vec<f64>,
     pub epoch_gyro_bias: Vec<f64>,
+    pub epoch_calibration: Vec<f64>,
     pub fixes: Vec<FixReport>,
     pub velocities: Vec<FixReport>,
     pub zero_velocity: Counts,
@@ -168,22 +185,23 @@ pub struct Output {
     pub log_likelihood: f64,
 }
 
-struct Epoch {
+struct Epoch<const S: usize> {
     k: usize,
     state: NominalState,
+    calibration: Calibration,
     /// The correction the filter applied here.
-    dx: Vector,
-    p_plus: [f64; N],
-    p_minus: [f64; N],
+    dx: Vector<S>,
+    p_plus: [f64; S],
+    p_minus: [f64; S],
 }
 
-fn diag(p: &Matrix) -> [f64; N] {
+fn diag<const S: usize>(p: &Matrix<S>) -> [f64; S] {
     std::array::from_fn(|i| p[(i, i)])
 }
 
 /// (P + Pᵀ)/2 in place (no temporaries: an epoch symmetrizes three times).
-fn symmetrize(p: &mut Matrix) {
-    for j in 0..N {
+fn symmetrize<const S: usize>(p: &mut Matrix<S>) {
+    for j in 0..S {
         for i in 0..j {
             let m = 0.5 * (p[(i, j)] + p[(j, i)]);
             p[(i, j)] = m;
@@ -195,12 +213,12 @@ fn symmetrize(p: &mut Matrix) {
 /// One gated group of rows (≤ 3): the normalised innovation squared from the joint covariance,
 /// then sequential scalar updates (exact for the diagonal noise here). Returns (nis, ln det S,
 /// accepted).
-fn update(p: &mut Matrix, dx: &mut Vector, rows: &[Row], gate: &[f64; 3]) -> (f64, f64, bool) {
+fn update<const S: usize>(p: &mut Matrix<S>, dx: &mut Vector<S>, rows: &[Row<S>], gate: &[f64; 3]) -> (f64, f64, bool) {
     let m = rows.len();
     debug_assert!((1..=3).contains(&m));
     let mut s = nalgebra::Matrix3::<f64>::identity();
     let mut nu = nalgebra::Vector3::<f64>::zeros();
-    let mut ph = [Vector::zeros(); 3];
+    let mut ph = [Vector::<S>::zeros(); 3];
     for (a, r) in rows.iter().enumerate() {
         ph[a] = *p * r.h;
     }
@@ -228,7 +246,7 @@ fn update(p: &mut Matrix, dx: &mut Vector, rows: &[Row], gate: &[f64; 3]) -> (f6
     (nis, logdet, true)
 }
 
-fn reset(s: &mut NominalState, dx: &Vector) {
+fn reset<const S: usize>(s: &mut NominalState, dx: &Vector<S>) {
     for i in 0..3 {
         s.p[i] += dx[POS + i];
         s.v[i] += dx[VEL + i];
@@ -289,6 +307,26 @@ fn check(inputs: &Inputs, initial: &Initial, settings: &Settings) -> Result<usiz
     let positive = |x: f64| x.is_finite() && x > 0.0;
     if !positive(settings.epoch_interval) {
         return Err(FilterError::Setting(format!("epoch interval must be > 0 s, got {}", settings.epoch_interval)));
+    }
+    let states = settings.extras.states();
+    if initial.sigma.len() != states {
+        return Err(FilterError::Setting(format!(
+            "{states} initial standard deviations needed (15, and 3 per optional block), got {}",
+            initial.sigma.len()
+        )));
+    }
+    if settings.extras.temperature {
+        let Some(temp) = inputs.temperature else {
+            return Err(FilterError::Setting("the temperature coefficients need the temperature per sample".into()));
+        };
+        samples::check_len("temperature", temp.len(), n)?;
+        samples::check_finite("temperature", temp, 1)?;
+    }
+    let c = initial.calibration.to_array();
+    if !c.iter().all(|x| x.is_finite()) || c[..6].iter().any(|&s| s <= -0.5) {
+        return Err(FilterError::Setting(
+            "initial scale factors must be finite and > −0.5, coefficients finite".into(),
+        ));
     }
     if !initial.sigma.iter().all(|&s| positive(s)) {
         return Err(FilterError::Setting("initial standard deviations must be finite and > 0".into()));
@@ -351,29 +389,70 @@ const LN_2PI: f64 = 1.837_877_066_409_345_5;
 /// Run the filter (and the smoother, if `settings.smooth`) over the recording.
 pub fn run(inputs: &Inputs, initial: &Initial, settings: &Settings) -> Result<Output, FilterError> {
     let n = check(inputs, initial, settings)?;
+    match settings.extras.blocks() {
+        0 => run_states::<15, 0>(n, inputs, initial, settings),
+        2 => run_states::<21, 2>(n, inputs, initial, settings),
+        _ => run_states::<27, 4>(n, inputs, initial, settings),
+    }
+}
+
+/// The nominal state over the sample interval ending at sample `k`, and the sensitivities of the
+/// optional blocks over it (the calibration's corrections applied to both samples first).
+fn advance<const E: usize>(
+    mech: &Mechanization,
+    state: &mut NominalState,
+    calibration: &Calibration,
+    extras: &Extras,
+    inputs: &Inputs,
+    k: usize,
+) -> (Interval, [[f64; 3]; E]) {
     let (t, gyro, accel) = (inputs.t, inputs.gyro, inputs.accel);
+    let dt = t[k] - t[k - 1];
+    if E == 0 {
+        return (mech.step(state, gyro[k - 1], gyro[k], accel[k - 1], accel[k], dt), [[0.0; 3]; E]);
+    }
+    let dtemp = |i: usize| inputs.temperature.map_or(0.0, |d| d[i]);
+    let (d0, d1) = (dtemp(k - 1), dtemp(k));
+    let (w0, w1) = (calibration.gyro(gyro[k - 1], d0), calibration.gyro(gyro[k], d1));
+    let (f0, f1) = (calibration.accel(accel[k - 1], d0), calibration.accel(accel[k], d1));
+    let interval = mech.step(state, w0, w1, f0, f1, dt);
+    let s0 = calibration.sensitivities::<E>(extras, f0, w0, d0);
+    let s1 = calibration.sensitivities::<E>(extras, f1, w1, d1);
+    (interval, std::array::from_fn(|j| std::array::from_fn(|a| 0.5 * (s0[j][a] + s1[j][a]))))
+}
+
+/// The pass with S error states, E optional blocks of 3 (S = 15 + 3·E).
+fn run_states<const S: usize, const E: usize>(
+    n: usize,
+    inputs: &Inputs,
+    initial: &Initial,
+    settings: &Settings,
+) -> Result<Output, FilterError> {
+    let (t, gyro) = (inputs.t, inputs.gyro);
     let mech = settings.mechanization;
+    let extras = settings.extras;
     let (fix_at, mut fix_reports) = schedule(t, inputs.positions.iter().map(|f| f.t), settings.time_offset);
     let (vel_at, mut vel_reports) = schedule(t, inputs.velocities.iter().map(|f| f.t), settings.time_offset);
     let flag = |m: Option<&[bool]>, k: usize| m.is_some_and(|m| m[k]);
 
-    let mut out = Output::default();
+    let mut out = Output { states: S, ..Output::default() };
     let mut state = initial.state;
-    let mut p = Matrix::from_diagonal(&Vector::from_iterator(initial.sigma.iter().map(|s| s * s)));
-    let mut trans = Transition::default();
+    let mut calibration = initial.calibration;
+    let mut p = Matrix::<S>::from_diagonal(&Vector::<S>::from_iterator(initial.sigma.iter().map(|s| s * s)));
+    let mut trans = Transition::<S, E>::default();
     // epochs: one per interval, fix and velocity fix (reserved, so that growing never copies them)
     let expected = ((t[n - 1] - t[0]) / settings.epoch_interval) as usize + fix_at.len() + vel_at.len() + 2;
-    let mut epochs: Vec<Epoch> = Vec::with_capacity(expected);
-    let mut gains: Vec<(Stored, Stored)> = Vec::with_capacity(if settings.smooth { expected } else { 0 });
+    let mut epochs: Vec<Epoch<S>> = Vec::with_capacity(expected);
+    let mut gains: Vec<(Stored<S>, Stored<S>)> = Vec::with_capacity(if settings.smooth { expected } else { 0 });
     let (mut fi, mut vi) = (0usize, 0usize);
-    let mut rows: Vec<Row> = Vec::with_capacity(3);
+    let mut rows: Vec<Row<S>> = Vec::with_capacity(3);
     let mut last_epoch_t = t[0];
     let mut rejected_in_a_row = 0usize;
 
     for k in 0..n {
         if k > 0 {
-            let interval = mech.step(&mut state, gyro[k - 1], gyro[k], accel[k - 1], accel[k], t[k] - t[k - 1]);
-            trans.step(&interval);
+            let (interval, sensitivity) = advance::<E>(&mech, &mut state, &calibration, &extras, inputs, k);
+            trans.step(&interval, &sensitivity);
         }
         let has_fix = fi < fix_at.len() && fix_at[fi].0 == k;
         let has_vel = vi < vel_at.len() && vel_at[vi].0 == k;
@@ -399,7 +478,7 @@ pub fn run(inputs: &Inputs, initial: &Initial, settings: &Settings) -> Result<Ou
             trans = Transition::default();
         }
         let p_minus = diag(&p);
-        let mut dx = Vector::zeros();
+        let mut dx = Vector::<S>::zeros();
         while fi < fix_at.len() && fix_at[fi].0 == k {
             let i = fix_at[fi].1;
             let fix = &inputs.positions[i];
@@ -441,7 +520,7 @@ pub fn run(inputs: &Inputs, initial: &Initial, settings: &Settings) -> Result<Ou
             }
             vi += 1;
         }
-        let constraint = |rows: &[Row], counts: &mut Counts, p: &mut Matrix, dx: &mut Vector| {
+        let constraint = |rows: &[Row<S>], counts: &mut Counts, p: &mut Matrix<S>, dx: &mut Vector<S>| {
             let (nis, _, accepted) = update(p, dx, rows, &settings.gate);
             if accepted {
                 counts.applied += 1;
@@ -459,7 +538,14 @@ pub fn run(inputs: &Inputs, initial: &Initial, settings: &Settings) -> Result<Ou
         if settings.zero_rate_sigma > 0.0 && flag(inputs.at_rest, k) {
             rows.clear();
             let earth_b = mat_vec(&transpose(&state.q.to_matrix()), mech.earth_rate_n);
-            aiding::zero_rate_rows(&state, gyro[k], earth_b, settings.zero_rate_sigma, &mut rows);
+            if E == 0 {
+                aiding::zero_rate_rows(&state, gyro[k], earth_b, settings.zero_rate_sigma, &[], &mut rows);
+            } else {
+                let dtemp = inputs.temperature.map_or(0.0, |d| d[k]);
+                let w = calibration.gyro(gyro[k], dtemp);
+                let columns = calibration.gyro_columns(&extras, w, dtemp);
+                aiding::zero_rate_rows(&state, w, earth_b, settings.zero_rate_sigma, &columns, &mut rows);
+            }
             constraint(&rows, &mut out.zero_rate, &mut p, &mut dx);
         }
         if flag(inputs.nonholonomic, k) {
@@ -483,14 +569,17 @@ pub fn run(inputs: &Inputs, initial: &Initial, settings: &Settings) -> Result<Ou
             }
         }
         reset(&mut state, &dx);
-        epochs.push(Epoch { k, state, dx, p_plus: diag(&p), p_minus });
+        if E > 0 {
+            calibration.add(&extras, dx.as_slice());
+        }
+        epochs.push(Epoch { k, state, calibration, dx, p_plus: diag(&p), p_minus });
         last_epoch_t = t[k];
     }
 
     // backward: smoothed corrections and variances per epoch
     let ne = epochs.len();
-    let mut ds = vec![Vector::zeros(); ne];
-    let mut ps: Vec<[f64; N]> = epochs.iter().map(|e| e.p_plus).collect();
+    let mut ds = vec![Vector::<S>::zeros(); ne];
+    let mut ps: Vec<[f64; S]> = epochs.iter().map(|e| e.p_plus).collect();
     if settings.smooth {
         let mut ps_full = p;
         for j in (0..ne - 1).rev() {
@@ -502,7 +591,7 @@ pub fn run(inputs: &Inputs, initial: &Initial, settings: &Settings) -> Result<Ou
         }
     }
     drop(gains);
-    write_output(inputs, &mech, settings.forward_output, &epochs, &ds, &ps, &mut out);
+    write_output::<S, E>(inputs, &mech, &extras, settings.forward_output, &epochs, &ds, &ps, &mut out);
     out.fixes = fix_reports;
     out.velocities = vel_reports;
     Ok(out)
@@ -512,16 +601,18 @@ fn transpose(m: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
     std::array::from_fn(|i| std::array::from_fn(|j| m[j][i]))
 }
 
-fn write_output(
+#[allow(clippy::too_many_arguments)]
+fn write_output<const S: usize, const E: usize>(
     inputs: &Inputs,
     mech: &Mechanization,
+    extras: &Extras,
     forward: bool,
-    epochs: &[Epoch],
-    ds: &[Vector],
-    ps: &[[f64; N]],
+    epochs: &[Epoch<S>],
+    ds: &[Vector<S>],
+    ps: &[[f64; S]],
     out: &mut Output,
 ) {
-    let (t, gyro, accel) = (inputs.t, inputs.gyro, inputs.accel);
+    let t = inputs.t;
     let n = t.len();
     out.position = Vec::with_capacity(3 * n);
     out.velocity = Vec::with_capacity(3 * n);
@@ -531,7 +622,7 @@ fn write_output(
         out.forward_position = Vec::with_capacity(3 * n);
         out.forward_position_sigma = Vec::with_capacity(3 * n);
     }
-    let emit = |s: &NominalState, corr: &Vector, var: [f64; 3], fvar: [f64; 3], out: &mut Output| {
+    let emit = |s: &NominalState, corr: &Vector<S>, var: [f64; 3], fvar: [f64; 3], out: &mut Output| {
         for i in 0..3 {
             out.position.push(s.p[i] + corr[POS + i]);
             out.velocity.push(s.v[i] + corr[VEL + i]);
@@ -544,7 +635,7 @@ fn write_output(
             out.forward_position_sigma.extend(fvar.iter().map(|v| v.max(0.0).sqrt()));
         }
     };
-    let pos_var = |d: &[f64; N]| [d[POS], d[POS + 1], d[POS + 2]];
+    let pos_var = |d: &[f64; S]| [d[POS], d[POS + 1], d[POS + 2]];
     for (j, e) in epochs.iter().enumerate() {
         let mut s = e.state;
         emit(&s, &ds[j], pos_var(&ps[j]), pos_var(&e.p_plus), out);
@@ -552,7 +643,7 @@ fn write_output(
         let end = ds[j + 1] + next.dx;
         let span = t[next.k] - t[e.k];
         for i in e.k + 1..next.k {
-            mech.step(&mut s, gyro[i - 1], gyro[i], accel[i - 1], accel[i], t[i] - t[i - 1]);
+            advance::<E>(mech, &mut s, &e.calibration, extras, inputs, i);
             let a = (t[i] - t[e.k]) / span;
             let corr = ds[j] * (1.0 - a) + end * a;
             let var = std::array::from_fn(|x| (1.0 - a) * ps[j][POS + x] + a * ps[j + 1][POS + x]);
@@ -567,6 +658,11 @@ fn write_output(
             out.epoch_accel_bias.push(e.state.accel_bias[i] + ds[j][ACC_BIAS + i]);
             out.epoch_gyro_bias.push(e.state.gyro_bias[i] + ds[j][GYRO_BIAS + i]);
         }
+        if E > 0 {
+            let mut c = e.calibration;
+            c.add(extras, ds[j].as_slice());
+            out.epoch_calibration.extend_from_slice(&c.to_array());
+        }
     }
 }
 
@@ -574,6 +670,7 @@ fn write_output(
 #[allow(clippy::needless_range_loop)] // index arithmetic over axes and samples reads best as such
 mod tests {
     use super::*;
+    use crate::filter::error_model::N;
 
     /// A deterministic sequence in [−1, 1) (no dependency for tests).
     struct Lcg(u64);
@@ -588,12 +685,14 @@ mod tests {
         t: Vec<f64>,
         gyro: Vec<[f64; 3]>,
         accel: Vec<[f64; 3]>,
+        /// T − T_ref (K): a ramp of 3 K over the 10 s
+        dtemp: Vec<f64>,
         truth: Vec<NominalState>,
     }
 
     /// A board accelerating and turning (100 Hz, 10 s); the truth is the mechanization of the
-    /// samples with the true biases removed.
-    fn case(true_state: NominalState) -> Case {
+    /// samples with the true biases (and scale factors and temperature coefficients) removed.
+    fn case_with(true_state: NominalState, true_calibration: Calibration) -> Case {
         let n = 1001;
         let t: Vec<f64> = (0..n).map(|k| k as f64 * 0.01).collect();
         let gyro: Vec<[f64; 3]> =
@@ -602,14 +701,20 @@ mod tests {
             .iter()
             .map(|&s| [0.5 * (0.5 * s).cos(), 0.2 * (0.9 * s).sin(), 9.80665 + 0.1 * (1.1 * s).sin()])
             .collect();
+        let dtemp: Vec<f64> = t.iter().map(|&s| 0.3 * s).collect();
+        let mut c = Case { t, gyro, accel, dtemp, truth: vec![true_state] };
+        let all = Extras { scale_factors: true, temperature: true };
         let mech = Mechanization::default();
         let mut s = true_state;
-        let mut truth = vec![s];
         for k in 1..n {
-            mech.step(&mut s, gyro[k - 1], gyro[k], accel[k - 1], accel[k], t[k] - t[k - 1]);
-            truth.push(s);
+            advance::<4>(&mech, &mut s, &true_calibration, &all, &case_inputs(&c, &[]), k);
+            c.truth.push(s);
         }
-        Case { t, gyro, accel, truth }
+        c
+    }
+
+    fn case(true_state: NominalState) -> Case {
+        case_with(true_state, Calibration::default())
     }
 
     /// The case's samples with these position fixes and no other aiding.
@@ -624,6 +729,7 @@ mod tests {
             at_rest: None,
             nonholonomic: None,
             magnetometer: None,
+            temperature: Some(&c.dtemp),
         }
     }
 
@@ -645,20 +751,20 @@ mod tests {
             magnetic_sigma: 0.1,
             smooth,
             forward_output: true,
+            extras: Extras::default(),
         }
     }
 
-    fn perturb(s: &NominalState, dx: &[f64; N]) -> NominalState {
+    fn perturb(s: &NominalState, dx: &[f64]) -> NominalState {
         let mut out = *s;
-        reset(&mut out, &Vector::from_row_slice(dx));
+        reset(&mut out, &Vector::<N>::from_row_slice(&dx[..N]));
         out
     }
 
     /// With no process noise the whole path is a function of the initial state, and the smoother
-    /// must give the batch maximum a posteriori estimate: Gauss–Newton on the 15 initial errors
-    /// with the same prior and fixes.
-    #[test]
-    fn smoother_equals_batch_least_squares_without_process_noise() {
+    /// must give the batch maximum a posteriori estimate: Gauss–Newton on the S initial errors
+    /// with the same prior and fixes. Returns the batch's initial error and the smoother's output.
+    fn smoother_and_batch(extras: Extras, true_calibration: Calibration, sigma: &[f64]) -> (Vec<f64>, Output) {
         let truth0 = NominalState::new(
             Quaternion::from_rotation_vector([0.001, -0.002, 0.5]),
             [1.05, 0.45, 0.02],
@@ -666,7 +772,7 @@ mod tests {
             [0.003, -0.002, 0.005],
             [0.0002, -0.0001, 0.0003],
         );
-        let c = case(truth0);
+        let c = case_with(truth0, true_calibration);
         let guess = NominalState::new(
             Quaternion::from_rotation_vector([0.0, 0.0, 0.5]),
             [1.0, 0.5, 0.0],
@@ -674,7 +780,8 @@ mod tests {
             [0.0; 3],
             [0.0; 3],
         );
-        let sigma = [0.5, 0.5, 0.5, 0.2, 0.2, 0.2, 0.03, 0.03, 0.03, 0.1, 0.1, 0.1, 0.01, 0.01, 0.01];
+        let ns = extras.states();
+        assert_eq!(sigma.len(), ns);
         let mut rng = Lcg(7);
         let positions: Vec<PositionFix> = (0..=20)
             .map(|i| {
@@ -688,27 +795,33 @@ mod tests {
             })
             .collect();
         let inputs = case_inputs(&c, &positions);
-        let out = run(&inputs, &Initial { state: guess, sigma }, &settings(true)).unwrap();
+        let mut set = settings(true);
+        set.extras = extras;
+        let initial = Initial { state: guess, calibration: Calibration::default(), sigma: sigma.to_vec() };
+        let out = run(&inputs, &initial, &set).unwrap();
 
         // batch: positions at the fixes as a function of the initial error x
         let mech = Mechanization::default();
-        let path = |x: &[f64; N]| -> Vec<[f64; 3]> {
+        let all = Extras { scale_factors: true, temperature: true };
+        let path = |x: &[f64]| -> Vec<[f64; 3]> {
             let mut s = perturb(&guess, x);
+            let mut cal = Calibration::default();
+            cal.add(&extras, x);
             let mut ps = vec![s.p];
             for k in 1..c.t.len() {
-                mech.step(&mut s, c.gyro[k - 1], c.gyro[k], c.accel[k - 1], c.accel[k], c.t[k] - c.t[k - 1]);
+                advance::<4>(&mech, &mut s, &cal, &all, &inputs, k);
                 ps.push(s.p);
             }
             ps
         };
-        let mut x = [0.0; N];
+        let mut x = vec![0.0; ns];
         for _ in 0..4 {
             let base = path(&x);
             let m = positions.len() * 3;
-            let mut a = nalgebra::DMatrix::<f64>::zeros(m + N, N);
-            let mut b = nalgebra::DVector::<f64>::zeros(m + N);
-            for j in 0..N {
-                let mut xp = x;
+            let mut a = nalgebra::DMatrix::<f64>::zeros(m + ns, ns);
+            let mut b = nalgebra::DVector::<f64>::zeros(m + ns);
+            for j in 0..ns {
+                let mut xp = x.clone();
                 xp[j] += 1e-6;
                 let pp = path(&xp);
                 for (i, _) in positions.iter().enumerate() {
@@ -725,7 +838,7 @@ mod tests {
                 }
             }
             let step = a.svd(true, true).solve(&b, 1e-12).unwrap();
-            for j in 0..N {
+            for j in 0..ns {
                 x[j] += step[j];
             }
         }
@@ -751,9 +864,178 @@ mod tests {
                 (out.epoch_gyro_bias[ax] - x[GYRO_BIAS + ax]).abs() < 0.02 * sg,
                 "{:?} vs {:?} (σ {sg})",
                 &out.epoch_gyro_bias[..3],
-                &x[GYRO_BIAS..]
+                &x[GYRO_BIAS..GYRO_BIAS + 3]
             );
-            assert!(sg < 0.5 * sigma[GYRO_BIAS + ax], "the fixes say something of the gyro bias");
+        }
+        (x, out)
+    }
+
+    const SIGMA15: [f64; 15] = [0.5, 0.5, 0.5, 0.2, 0.2, 0.2, 0.03, 0.03, 0.03, 0.1, 0.1, 0.1, 0.01, 0.01, 0.01];
+
+    #[test]
+    fn smoother_equals_batch_least_squares_without_process_noise() {
+        let (_, out) = smoother_and_batch(Extras::default(), Calibration::default(), &SIGMA15);
+        assert_eq!(out.states, 15);
+        for ax in 0..3 {
+            let sg = out.epoch_sigma[GYRO_BIAS + ax];
+            assert!(sg < 0.5 * SIGMA15[GYRO_BIAS + ax], "the fixes say something of the gyro bias");
+        }
+        assert!(out.epoch_calibration.is_empty());
+    }
+
+    /// The same with the 12 optional states, a true scale error on every axis and a true
+    /// temperature coefficient under a 3 K ramp: the smoothed constants at the start equal the
+    /// batch's, and those the fixes see (the gyro z scale of a 0.3 rad/s turn, the temperature
+    /// coefficients of the accelerometer's x and y) come out near the truth.
+    #[test]
+    fn smoother_equals_batch_with_scale_factors_and_temperature_coefficients() {
+        let truth = Calibration {
+            accel_scale: [0.004, -0.003, 0.002],
+            gyro_scale: [0.01, -0.008, 0.01],
+            accel_temperature: [0.004, -0.003, 0.002],
+            gyro_temperature: [2e-5, -1e-5, 3e-5],
+        };
+        let mut sigma = SIGMA15.to_vec();
+        sigma.extend([0.01; 3]); // accelerometer scale
+        sigma.extend([0.02; 3]); // gyro scale
+        sigma.extend([0.01; 3]); // accelerometer m/s²/K
+        sigma.extend([1e-4; 3]); // gyro rad/s/K
+        let extras = Extras { scale_factors: true, temperature: true };
+        let (x, out) = smoother_and_batch(extras, truth, &sigma);
+        assert_eq!(out.states, 27);
+        let est = &out.epoch_calibration[..12];
+        for j in 0..12 {
+            let s = out.epoch_sigma[N + j];
+            assert!((est[j] - x[N + j]).abs() < 0.02 * s, "state {}: {} vs batch {} (σ {s})", N + j, est[j], x[N + j]);
+        }
+        // consistent with the truth (within 3σ), and the fixes tell the vertical accelerometer's
+        // scale and temperature coefficient (the 1 g it reads under a 3 K ramp) better than the
+        // prior; over 10 s the rest stay near their priors (the Python tests recover them on
+        // longer simulated walks)
+        let t = truth.to_array();
+        for j in 0..12 {
+            let s = out.epoch_sigma[N + j];
+            assert!((est[j] - t[j]).abs() < 3.0 * s, "state {}: {} vs truth {} (σ {s})", N + j, est[j], t[j]);
+        }
+        assert!(out.epoch_sigma[N + 8] < 0.5 * sigma[N + 8] && out.epoch_sigma[N + 2] < 0.8 * sigma[N + 2]);
+        // and the smaller problems: scale factors alone, temperature coefficients alone
+        for (extras, from) in [
+            (Extras { scale_factors: true, temperature: false }, 0),
+            (Extras { scale_factors: false, temperature: true }, 6),
+        ] {
+            let mut sig = SIGMA15.to_vec();
+            sig.extend_from_slice(&sigma[N + from..N + from + 6]);
+            let (x, out) = smoother_and_batch(extras, truth, &sig);
+            assert_eq!(out.states, 21);
+            for j in 0..6 {
+                let s = out.epoch_sigma[N + j];
+                assert!((out.epoch_calibration[from + j] - x[N + j]).abs() < 0.02 * s);
+            }
+        }
+    }
+
+    /// The transition's columns of the biases and of the optional states against finite
+    /// differences of the mechanization itself (the samples corrected by a perturbed
+    /// calibration, or with perturbed biases, integrated over 0.2 s, 20 samples): what is
+    /// integrated once (velocity rows of the accelerometer's columns, attitude rows of the gyro's)
+    /// to 0.5 % of the column (each interval's attitude is taken at its start: the bias columns
+    /// differ by 0.15 %), what is integrated twice (position rows; velocity rows of the gyro's
+    /// columns) to 10 %: Φ's first-order steps (δp += δv·dt) lag the trapezoid by half a sample
+    /// in 20 (the gyro bias column differs by 5 %).
+    #[test]
+    fn transition_of_biases_and_optional_states_matches_finite_differences() {
+        let start = NominalState::new(
+            Quaternion::from_rotation_vector([0.1, -0.2, 0.7]),
+            [1.0, 0.5, 0.1],
+            [0.0; 3],
+            [0.01, -0.02, 0.03],
+            [0.001, 0.002, -0.001],
+        );
+        let c = case(start);
+        let inputs = case_inputs(&c, &[]);
+        let extras = Extras { scale_factors: true, temperature: true };
+        let cal = Calibration {
+            accel_scale: [0.01, -0.02, 0.005],
+            gyro_scale: [0.02, 0.01, -0.01],
+            accel_temperature: [0.003, 0.001, -0.002],
+            gyro_temperature: [1e-4, -2e-4, 5e-5],
+        };
+        let mech = Mechanization::default();
+        let steps = 20;
+        let integrate = |s0: NominalState, cal: &Calibration| {
+            let mut s = s0;
+            let mut tr = Transition::<27, 4>::default();
+            for k in 301..=300 + steps {
+                let (iv, sens) = advance::<4>(&mech, &mut s, cal, &extras, &inputs, k);
+                tr.step(&iv, &sens);
+            }
+            (s, tr)
+        };
+        let (base, tr) = integrate(start, &cal);
+        let phi = tr.matrix();
+        let eps = 1e-7;
+        for j in ACC_BIAS..27 {
+            let mut dx = [0.0; 27];
+            dx[j] = eps;
+            let mut cal2 = cal;
+            cal2.add(&extras, &dx);
+            let (moved, _) = integrate(perturb(&start, &dx), &cal2);
+            // true (moved) minus estimated (base): δp, δv, φ with R_moved = exp([φ×])·R_base
+            let dq = moved.q * base.q.conj();
+            let sign = if dq.w < 0.0 { -2.0 } else { 2.0 };
+            let numeric: Vec<f64> = (0..3)
+                .map(|a| moved.p[a] - base.p[a])
+                .chain((0..3).map(|a| moved.v[a] - base.v[a]))
+                .chain([dq.x, dq.y, dq.z].map(|x| sign * x))
+                .map(|d| d / eps)
+                .collect();
+            let column: Vec<f64> = (0..9).map(|i| phi[(i, j)]).collect();
+            let scale = column.iter().chain(&numeric).fold(0.0f64, |m, x| m.max(x.abs())).max(1e-12);
+            for i in 0..9 {
+                // a gyro-like column reaches the velocity through the attitude: integrated twice
+                let gyro_like = (j - ACC_BIAS) % 6 >= 3;
+                let tol = if i < 3 || (i < 6 && gyro_like) { 0.1 } else { 5e-3 };
+                assert!(
+                    (numeric[i] - column[i]).abs() < tol * scale,
+                    "state {j}, row {i}: numeric {} vs Φ {} (column scale {scale})",
+                    numeric[i],
+                    column[i]
+                );
+            }
+        }
+    }
+
+    /// The zero-rate row's columns of the gyro's optional states against finite differences of
+    /// the corrected sample.
+    #[test]
+    fn zero_rate_jacobian_of_optional_states_matches_finite_differences() {
+        let extras = Extras { scale_factors: true, temperature: true };
+        let cal = Calibration {
+            gyro_scale: [0.02, 0.01, -0.01],
+            gyro_temperature: [1e-4, -2e-4, 5e-5],
+            ..Calibration::default()
+        };
+        let s = NominalState::new(Quaternion::IDENTITY, [0.0; 3], [0.0; 3], [0.0; 3], [0.01, -0.02, 0.005]);
+        let raw = [0.3, -0.2, 0.5];
+        let dtemp = 2.5;
+        let rows_of = |s: &NominalState, cal: &Calibration| {
+            let w = cal.gyro(raw, dtemp);
+            let mut rows: Vec<Row<27>> = Vec::new();
+            aiding::zero_rate_rows(s, w, [0.0; 3], 0.1, &cal.gyro_columns(&extras, w, dtemp), &mut rows);
+            rows
+        };
+        let a = rows_of(&s, &cal);
+        let eps = 1e-7;
+        for j in GYRO_BIAS..27 {
+            let mut dx = [0.0; 27];
+            dx[j] = eps;
+            let mut cal2 = cal;
+            cal2.add(&extras, &dx);
+            let b = rows_of(&perturb(&s, &dx), &cal2);
+            for (ra, rb) in a.iter().zip(&b) {
+                let numeric = -(rb.residual - ra.residual) / eps;
+                assert!((numeric - ra.h[j]).abs() < 1e-6, "state {j}: numeric {numeric} vs h {}", ra.h[j]);
+            }
         }
     }
 
@@ -775,13 +1057,15 @@ mod tests {
             at_rest: Some(&still),
             nonholonomic: None,
             magnetometer: None,
+            temperature: None,
         };
         let mut s = settings(true);
         s.noise = NoiseModel { accel_noise: 0.01, gyro_noise: 0.001, accel_bias_walk: 1e-4, gyro_bias_walk: 1e-5 };
         s.zero_rate_sigma = 0.001;
         let init = Initial {
             state: NominalState::new(Quaternion::IDENTITY, [0.0; 3], [0.0; 3], [0.0; 3], [0.0; 3]),
-            sigma: [0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.01, 0.01, 0.1, 0.1, 0.1, 0.1, 0.05, 0.05, 0.05],
+            calibration: Calibration::default(),
+            sigma: vec![0.1, 0.1, 0.1, 0.1, 0.1, 0.1, 0.01, 0.01, 0.1, 0.1, 0.1, 0.1, 0.05, 0.05, 0.05],
         };
         let out = run(&inputs, &init, &s).unwrap();
         let last = out.position.len() - 3;
@@ -801,7 +1085,7 @@ mod tests {
             PositionFix { t: 5.0, position: [0.0; 3], sigma: [1.0; 3] },
         ];
         let inputs = case_inputs(&c, &positions);
-        let init = Initial { state: c.truth[0], sigma: [1.0; N] };
+        let init = Initial { state: c.truth[0], calibration: Calibration::default(), sigma: vec![1.0; N] };
         let out = run(&inputs, &init, &settings(true)).unwrap();
         assert_eq!(out.fixes[0].sample, None);
         assert_eq!(out.fixes[1].sample, Some(500));
@@ -814,7 +1098,7 @@ mod tests {
         let mut accel = c.accel.clone();
         accel[700][1] = f64::NAN;
         let inputs = Inputs { accel: &accel, ..case_inputs(&c, &[]) };
-        let init = Initial { state: c.truth[0], sigma: [1.0; N] };
+        let init = Initial { state: c.truth[0], calibration: Calibration::default(), sigma: vec![1.0; N] };
         let err = run(&inputs, &init, &settings(true)).unwrap_err();
         assert_eq!(err.to_string(), "accel is not finite at sample 700");
         let bad = [PositionFix { t: 1.0, position: [0.0; 3], sigma: [0.0; 3] }];
