@@ -165,7 +165,7 @@ def main() -> None:
         print("|---|---|---|")
         for label, sf, tc in (("15", False, False), ("21: scale factors", True, False),
                               ("21: temperature coefficients", False, True), ("27: both", True, True)):
-            r = [1_000_000 / one_pass(1_000_000, rate, scale_factors=sf, temperature=tc)[0] / 1e6 for rate in (1.0, 5.0)]
+            r = [1e6 / one_pass(1_000_000, rate, scale_factors=sf, temperature=tc)[0] / 1e6 for rate in (1.0, 5.0)]
             print(f"| {label} | {r[0]:.2f} M | {r[1]:.2f} M |")
     if a.memory:
         n = int(10 * 3600 * RATE)

@@ -20,6 +20,10 @@ The steps, in the order `fit` makes them:
 4. vehicles: a first smoothed pass gives the body-frame direction of travel, the second applies
    the non-holonomic constraint along it;
 5. the smoothed pass, whose path, velocity, attitude, biases and σ make the Solution.
+
+Optional error states (`scale_factors`, `temperature_coefficients`): the accelerometer and gyro
+scale factors, and the temperature coefficients of their biases fed by the recording's temperature
+channel (the thesis's a_T and g_T, estimated online); random constants with a prior per IMU grade.
 """
 
 from __future__ import annotations
@@ -53,6 +57,9 @@ FOOT_ACCEL_NOISE = 0.15
 # position fixes rejected in a row after which the next is applied anyway: a filter that has gone
 # astray (a wrong heading hypothesis, a long outage) comes back to the fixes
 GATE_RELEASE = 4
+# temperature_coefficients="auto": on when the temperature channel spans more than this (°C, 1st to
+# 99th percentile): over less, a coefficient's effect is below what the fixes tell from the bias
+TEMPERATURE_SPAN_C = 2.0
 
 
 @dataclass(frozen=True)
@@ -68,15 +75,24 @@ class ImuGrade:
     gyro_bias_walk: float  # rad/s/√s
     accel_bias_sigma: float  # m/s²
     gyro_bias_sigma: float  # rad/s
+    # priors of the optional states (scale factors, temperature coefficients of the biases)
+    accel_scale_sigma: float = 0.01  # fraction
+    gyro_scale_sigma: float = 0.01  # fraction
+    accel_temperature_sigma: float = 5e-3  # m/s²/K
+    gyro_temperature_sigma: float = 5e-4  # rad/s/K
 
 
 IMU_GRADES = {g.name: g for g in [
-    # phones, wearables, hobby boards (BMI160, MPU-6050: 150–400 µg/√Hz, 0.007–0.01 °/s/√Hz)
-    ImuGrade("consumer", 5e-3, 5e-4, 3e-4, 3e-5, 0.15, 0.01),
-    # industrial MEMS (ADIS, Xsens, the rtklib drive's IMU: 70 µg/√Hz, 0.0038 °/s/√Hz)
-    ImuGrade("industrial", 2e-3, 2e-4, 1e-4, 1e-5, 0.05, 0.003),
-    # the thesis's 2006 board: 10-bit ADC, analogue gyros with drifting offsets
-    ImuGrade("thesis", 0.03, 3e-3, 2e-3, 2e-4, 0.3, 0.03),
+    # phones, wearables, hobby boards (BMI160, MPU-6050: 150–400 µg/√Hz, 0.007–0.01 °/s/√Hz;
+    # sensitivity tolerances ±1–3 %, offset drifts ~0.5 mg/K and ~0.03 °/s/K)
+    ImuGrade("consumer", 5e-3, 5e-4, 3e-4, 3e-5, 0.15, 0.01, 0.01, 0.01, 5e-3, 5e-4),
+    # industrial MEMS (ADIS, Xsens, the rtklib drive's IMU: 70 µg/√Hz, 0.0038 °/s/√Hz; factory
+    # calibrated: scale within 0.1–0.3 %, temperature-compensated offsets)
+    ImuGrade("industrial", 2e-3, 2e-4, 1e-4, 1e-5, 0.05, 0.003, 0.002, 0.002, 1e-3, 5e-5),
+    # the thesis's 2006 board: 10-bit ADC, analogue gyros with drifting offsets; ADXL320 and
+    # ceramic rate gyros of percent-level sensitivity error (the simulated board draws 0.5–2 %),
+    # and offset drifts the reader's linear compensation (the thesis's a_T, g_T) leaves a part of
+    ImuGrade("thesis", 0.03, 3e-3, 2e-3, 2e-4, 0.3, 0.03, 0.03, 0.03, 0.02, 3e-3),
 ]}
 
 
@@ -106,6 +122,10 @@ class SmootherOptions:
     gate: bool | str = "auto"  # reject innovations beyond the 99.99 % χ² bound; auto: where the fixes are
     # dense (≥ 20 at ≥ 1 Hz: an outlier among them can be told), and always for the constraints
     smooth: bool = True  # False: the forward filter alone (real time)
+    scale_factors: bool | str = "auto"  # accelerometer and gyro scale factors (6 states); auto: on for
+    # the thesis grade (percent-level errors, tens of cm over a walk), off for MEMS grades
+    temperature_coefficients: bool | str = "auto"  # temperature coefficients of the biases (6 states),
+    # fed by the temperature channel; auto: on when it spans more than TEMPERATURE_SPAN_C
 
 
 def _search_end(t: np.ndarray, fixes: Fixes, seconds: float = 120.0) -> int | None:
@@ -191,6 +211,8 @@ class _Prepared:
     gate: bool = True
     epoch_interval: float = 0.1
     constraint_epoch: float = 0.05  # the epoch interval when the non-holonomic constraint applies
+    scale_factors: bool = False
+    dtemp: np.ndarray | None = None  # T − T_ref per sample (K) where the temperature coefficients run
 
 
 def _rotation_zyx(yaw: float, pitch: float, roll: float) -> np.ndarray:
@@ -249,11 +271,56 @@ class NavigationSmoother:
             # zero velocity, not zero rate)
             at_rest = at_rest & (np.linalg.norm(gyro - np.median(gyro, axis=0), axis=1) < 0.05)
         gate = _dense(fixes, t) if o.gate == "auto" else bool(o.gate)
+        grade = self._noise(recording, fixes, zv)
+        scale_factors, dtemp = self._optional_states(recording, grade, notes)
         return _Prepared(t, gyro, accel, fixes.t.copy(), np.ascontiguousarray(fixes.position),
                          np.ascontiguousarray(sigma), vel_t, np.ascontiguousarray(vel),
-                         np.ascontiguousarray(vel_s), gravity, earth, self._noise(recording, fixes, zv),
+                         np.ascontiguousarray(vel_s), gravity, earth, grade,
                          zero_velocity, at_rest, notes, gate, self._epoch_interval(t, zv == "stance"),
-                         self._epoch_interval(t, True))
+                         self._epoch_interval(t, True), scale_factors, dtemp)
+
+    def _optional_states(self, recording: Recording, grade: ImuGrade, notes: list[str]):
+        """Whether the scale factors run, and the temperature from its reference per sample (K)
+        where the temperature coefficients run (None: they do not)."""
+        o = self.o
+        for name in ("scale_factors", "temperature_coefficients"):
+            value = getattr(o, name)
+            if not (isinstance(value, bool) or value == "auto"):
+                raise NavinterpError(f"smoother: {name} must be True, False or 'auto', got {value!r}")
+        scale = grade.name == "thesis" if o.scale_factors == "auto" else bool(o.scale_factors)
+        if scale:
+            notes.append(f"scale factors estimated (accelerometer prior σ {grade.accel_scale_sigma:.1%}, gyro "
+                         f"{grade.gyro_scale_sigma:.1%}; {grade.name} grade)")
+        dtemp = None
+        want = o.temperature_coefficients
+        if want is not False:
+            if "temperature" not in recording:
+                if want is True:
+                    raise NavinterpError("smoother: temperature_coefficients=True but the recording has no "
+                                         "temperature channel")
+                return scale, None
+            ch = recording["temperature"]
+            temp = np.asarray(ch.data, dtype=np.float64).reshape(len(recording.t), -1)[:, 0]
+            if ch.unit not in ("degC", "K"):
+                raise NavinterpError(f"smoother: the temperature channel is in {ch.unit!r}; degC or K needed")
+            ok = np.isfinite(temp)
+            if not ok.any():
+                raise NavinterpError("smoother: the temperature channel has no finite sample")
+            # gaps in the channel: held from the last sample (or the first) before them
+            if not ok.all():
+                idx = np.maximum.accumulate(np.where(ok, np.arange(len(temp)), -1))
+                idx[idx < 0] = np.flatnonzero(ok)[0]
+                temp = temp[idx]
+                notes.append(f"temperature: {np.sum(~ok)} samples without a value held from the last before")
+            span = float(np.percentile(temp, 99) - np.percentile(temp, 1))
+            if want is True or span > TEMPERATURE_SPAN_C:
+                t = recording.t
+                ref = float(np.mean(temp[t <= t[0] + 0.5]))
+                dtemp = np.ascontiguousarray(temp - ref)
+                notes.append(f"temperature coefficients of the biases estimated: the temperature spans {span:.1f} °C "
+                             f"about {ref:.2f} {'°C' if ch.unit == 'degC' else 'K'} at the start (prior σ "
+                             f"{grade.accel_temperature_sigma:g} m/s²/K, {grade.gyro_temperature_sigma:g} rad/s/K)")
+        return scale, dtemp
 
     def _velocity_fixes(self, fixes: Fixes, t: np.ndarray, notes: list[str]):
         """The fixes' velocities (m/s, σ 0.05 m/s where none is stated) and, where no fix has a
@@ -395,6 +462,10 @@ class NavigationSmoother:
         sv = 0.05 if start_rest else 10.0
         sigma0 = np.concatenate([sp, [sv] * 3, [0.03, 0.03, np.pi], [g.accel_bias_sigma] * 3,
                                  [g.gyro_bias_sigma * (0.1 if start_rest else 1.0)] * 3])
+        if prep.scale_factors:
+            sigma0 = np.concatenate([sigma0, [g.accel_scale_sigma] * 3, [g.gyro_scale_sigma] * 3])
+        if prep.dtemp is not None:
+            sigma0 = np.concatenate([sigma0, [g.accel_temperature_sigma] * 3, [g.gyro_temperature_sigma] * 3])
         return q0, p0, gyro_bias, sigma0
 
     def _run(self, prep: _Prepared, fixes: Fixes, yaw: float, yaw_sigma: float, time_offset: float, *,
@@ -441,7 +512,9 @@ class NavigationSmoother:
                 magnetic[0][sl]).all(axis=1)),
             magnetic_reference=float(np.pi / 2) if magnetic is None else float(magnetic[2]),
             magnetic_sigma=float(np.radians(o.magnetic_heading_sigma_deg)),
-            smooth=smooth, forward_output=forward)
+            smooth=smooth, forward_output=forward, scale_factors=prep.scale_factors,
+            temperature_coefficients=prep.dtemp is not None,
+            temperature=None if prep.dtemp is None else np.ascontiguousarray(prep.dtemp[sl]))
 
     # -- heading, clock offset, vehicle axes ---------------------------------------------------
     def _choose_heading(self, prep: _Prepared, recording: Recording, fixes: Fixes) -> tuple[float, float, str]:
@@ -713,6 +786,22 @@ class NavigationSmoother:
                 params[f"{kind}_{ax}"] = Parameter(
                     f"{kind}_{ax}", float(col[0, i]), s, unit, "fixes+prior", 0.0, prior_sigma, info,
                     f"{'accelerometer' if kind == 'accel_bias' else 'gyro'} bias at the start, body {ax} (smoothed)")
+        optional = [("accel_scale", "", "accelerometer scale factor", prior.accel_scale_sigma),
+                    ("gyro_scale", "", "gyro scale factor", prior.gyro_scale_sigma),
+                    ("accel_temperature", "m/s^2/K", "accelerometer bias temperature coefficient",
+                     prior.accel_temperature_sigma),
+                    ("gyro_temperature", "rad/s/K", "gyro bias temperature coefficient", prior.gyro_temperature_sigma)]
+        column = 15
+        for kind, unit, what, prior_sigma in optional:
+            if f"epoch_{kind}" not in out:
+                continue
+            for i, ax in enumerate("xyz"):
+                s = float(es[0, column + i])
+                info = float(np.clip(1.0 - (s / prior_sigma) ** 2, 0.0, 1.0))
+                params[f"{kind}_{ax}"] = Parameter(f"{kind}_{ax}", float(out[f"epoch_{kind}"][0, i]), s, unit,
+                                                   "fixes+prior", 0.0, prior_sigma, info,
+                                                   f"{what}, body {ax} (smoothed; a random constant)")
+            column += 3
         meta = {
             "forward_position": out["forward_position"], "forward_position_sigma": out["forward_position_sigma"],
             "epoch_t": out["epoch_t"], "epoch_sigma": es, "accel_bias": out["epoch_accel_bias"],
