@@ -78,9 +78,10 @@ def print_rows(case: str, rows: dict, target: str) -> None:
         res = np.array([x[1] for x in r])
         why = next((x[2] for x in r if x[2]), "")
         if np.isnan(errs).all():
-            print(f"| {case} | {m} | refused: {why} | | {target} |")
+            print(f"| {case} | {m} | refused: {why} | | | | {target} |")
             continue
-        print(f"| {case} | {m} | {np.nanmedian(errs):.3f} | {np.nanmax(errs):.3f} | {np.nanmax(res):.2g} | {target} |")
+        print(f"| {case} | {m} | {np.nanmedian(errs):.3f} | {np.nanpercentile(errs, 90):.3f} | {np.nanmax(errs):.3f} | "
+              f"{np.nanmax(res):.2g} | {target} |")
 
 
 def withheld_error(sol, withheld) -> np.ndarray:
@@ -189,16 +190,20 @@ def main() -> None:
     for suite in ("circle", "rectangle", "figure-eight", "stairs"):
         cases[f"{suite} (MEMS, fix every 30 s)"] = dict(name=suite, board="mems", fix_every=30.0,
                                                        target="max <= 1 m")
+    for suite in ("circle", "stairs"):  # the presets' own board (stairs: its 1.9 °C ramp)
+        cases[f"{suite} (thesis board, fix every 30 s)"] = dict(name=suite, fix_every=30.0, target="smoother <= best")
     cases["car (1 Hz GNSS, 2.5 m, tunnel 30-60 s)"] = dict(name="car", gnss=True, target="smoother <= best")
     cases["rectangle (thesis board, 1 Hz GNSS, outage 40-70 s)"] = dict(name="rectangle", gnss=True,
                                                                         target="smoother <= best")
+    cases["trolley (thesis board, corridor loop, fixes at the start and the end)"] = dict(
+        name="trolley", target="smoother <= best")
     cases["foot (start and end fixes)"] = dict(name="foot", target="max <= 0.3 % of 72.6 m = 0.22 m")
     cases["free-path (start and end fixes)"] = dict(name="free-path", target="smoother <= best")
     t0 = time.perf_counter()
     print(f"methods: {', '.join(METHODS)}; {args.seeds} seeds")
-    print("| case | method | median of max horizontal error (m) | worst seed (m) | max residual at fixes (m) "
-          "| target |")
-    print("|---|---|---|---|---|---|")
+    print("| case | method | median of max horizontal error (m) | p90 (m) | worst seed (m) | max residual at fixes "
+          "(m) | target |")
+    print("|---|---|---|---|---|---|---|")
     for case, spec in cases.items():
         if args.cases and spec["name"] not in args.cases and case not in args.cases:
             continue

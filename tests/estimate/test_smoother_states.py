@@ -85,7 +85,7 @@ def test_temperature_coefficients_recovered_under_a_ramp():
 def test_auto_rules_and_bad_options():
     """auto: scale factors for the thesis board, not for a MEMS IMU; the temperature
     coefficients not for a constant temperature. Bad values and a missing channel are named."""
-    res, rec, fixes = _simulate("thesis-walk-mems", 0, 16.0)
+    _, rec, fixes = _simulate("thesis-walk-mems", 0, 16.0)
     sol = interpolate(rec, fixes, "smoother")
     assert not any(k.startswith(("gyro_scale", "accel_temperature")) for k in sol.parameters)
     assert sol.metadata["epoch_sigma"].shape[1] == 15
