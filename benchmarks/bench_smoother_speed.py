@@ -49,11 +49,13 @@ def fixes(t: np.ndarray, rate: float):
 
 
 def one_pass(n: int, fix_rate: float, epoch: float | None = None, rate: float = RATE, *, core=None,
-             scale_factors: bool = False, temperature: bool = False) -> tuple[float, int]:
+             scale_factors: bool = False, temperature: bool = False, cpu: bool = False) -> tuple[float, int]:
     """Best of 3 wall times (s) of one forward + backward pass, and its epochs. `epoch`: the
     longest time between covariance epochs (None: the method's default, 0.1 s, at most 1e5).
     `core`: the extension module to time (default navinterp._core); `scale_factors`,
-    `temperature`: the optional states (a 2 K ramp for the coefficients)."""
+    `temperature`: the optional states (a 2 K ramp for the coefficients). `cpu`: this thread's CPU
+    time instead of the wall time (the pass runs on the calling thread; other sessions' load then
+    matters less)."""
     if core is None:
         from navinterp import _core as core
 
@@ -71,11 +73,12 @@ def one_pass(n: int, fix_rate: float, epoch: float | None = None, rate: float = 
     args = (t, gyro, accel, ft, fp, fs, np.zeros(0), z, z, [1.0, 0.0, 0.0, 0.0], [100 * 2 * np.pi / 600, 0, 0],
             [0.0, 0.0, 0.0], [0.0] * 3, [0.0] * 3, sigma)
     best = np.inf
+    clock = time.thread_time if cpu else time.perf_counter
     for _ in range(3):
-        t0 = time.perf_counter()
+        t0 = clock()
         out = core.navigation_filter(*args, noise=[5e-3, 5e-4, 3e-4, 3e-5],
                                      epoch_interval=epoch if epoch is not None else max(0.1, t[-1] / 1e5), **extra)
-        best = min(best, time.perf_counter() - t0)
+        best = min(best, clock() - t0)
     return best, len(out["epoch_t"])
 
 
@@ -94,23 +97,27 @@ def load_core(path: str):
 
 def compare(path: str, rounds: int = 3) -> None:
     """The 15-state pass of this build and of the one at `path`, interleaved (`rounds` times
-    each, best of 3 passes per round): ratios measured side by side."""
+    each, the order swapped every round, best of 3 passes per round): ratios measured side by side,
+    of the wall time and of the thread's CPU time."""
     from navinterp import _core
 
     other = load_core(path)
     print(f"15 error states, this build ({_core.__file__}) against {path}; best of {rounds} rounds × 3 passes, "
           "interleaved:\n")
-    print("| IMU | samples | fixes | epochs | this build | other build | this / other |")
-    print("|---|---|---|---|---|---|---|")
+    print("| IMU | samples | fixes | epochs | this build | other build | speed ratio, wall | speed ratio, CPU |")
+    print("|---|---|---|---|---|---|---|---|")
     for imu_rate, n, rate, epoch in ((200.0, 1_000_000, 1.0, None), (200.0, 1_000_000, 5.0, None),
                                      (200.0, 1_000_000, 1.0, 1.0), (100.0, 1_000_000, 1.0, None)):
-        mine, theirs = np.inf, np.inf
-        for _ in range(rounds):
-            mine = min(mine, one_pass(n, rate, epoch, imu_rate, core=_core)[0])
-            theirs = min(theirs, one_pass(n, rate, epoch, imu_rate, core=other)[0])
+        best = {(c, cpu): np.inf for c in ("mine", "other") for cpu in (False, True)}
+        for r in range(rounds):
+            order = [("mine", _core), ("other", other)]
+            for name, core in order if r % 2 == 0 else order[::-1]:
+                for cpu in (False, True):
+                    best[name, cpu] = min(best[name, cpu], one_pass(n, rate, epoch, imu_rate, core=core, cpu=cpu)[0])
         what = "every 0.1 s" if epoch is None else "at the fixes"
-        print(f"| {imu_rate:g} Hz | {n:.0e} | {rate:g} Hz | {what} | {n / mine / 1e6:.2f} M | {n / theirs / 1e6:.2f} M "
-              f"| {theirs / mine:.3f} |")
+        print(f"| {imu_rate:g} Hz | {n:.0e} | {rate:g} Hz | {what} | {n / best['mine', False] / 1e6:.2f} M | "
+              f"{n / best['other', False] / 1e6:.2f} M | {best['other', False] / best['mine', False]:.3f} | "
+              f"{best['other', True] / best['mine', True]:.3f} |")
 
 
 def whole_method(n: int, fix_rate: float) -> float:

@@ -398,6 +398,7 @@ pub fn run(inputs: &Inputs, initial: &Initial, settings: &Settings) -> Result<Ou
 
 /// The nominal state over the sample interval ending at sample `k`, and the sensitivities of the
 /// optional blocks over it (the calibration's corrections applied to both samples first).
+#[inline(always)] // once per sample: for E = 0 it must be the bare mechanization step
 fn advance<const E: usize>(
     mech: &Mechanization,
     state: &mut NominalState,
