@@ -95,19 +95,21 @@ def load_core(path: str):
     return module
 
 
-def compare(path: str, rounds: int = 3) -> None:
+def compare(path: str, rounds: int = 3, rows: int = 4) -> None:
     """The 15-state pass of this build and of the one at `path`, interleaved (`rounds` times
     each, the order swapped every round, best of 3 passes per round): ratios measured side by side,
     of the wall time and of the thread's CPU time."""
     from navinterp import _core
 
     other = load_core(path)
+    for core in (_core, other):  # warm-up: the first passes of a process pay its page faults
+        one_pass(100_000, 1.0, core=core)
     print(f"15 error states, this build ({_core.__file__}) against {path}; best of {rounds} rounds × 3 passes, "
           "interleaved:\n")
     print("| IMU | samples | fixes | epochs | this build | other build | speed ratio, wall | speed ratio, CPU |")
     print("|---|---|---|---|---|---|---|---|")
     for imu_rate, n, rate, epoch in ((200.0, 1_000_000, 1.0, None), (200.0, 1_000_000, 5.0, None),
-                                     (200.0, 1_000_000, 1.0, 1.0), (100.0, 1_000_000, 1.0, None)):
+                                     (200.0, 1_000_000, 1.0, 1.0), (100.0, 1_000_000, 1.0, None))[:rows]:
         best = {(c, cpu): np.inf for c in ("mine", "other") for cpu in (False, True)}
         for r in range(rounds):
             order = [("mine", _core), ("other", other)]

@@ -145,6 +145,7 @@ impl<const S: usize, const E: usize> Transition<S, E> {
     /// Compose with one interval's I + F·dt (from the left). `sensitivity[j]`: the body-frame
     /// sensitivity d of the corrected specific force (even j) or rate (odd j) to block j over the
     /// interval.
+    #[inline(always)] // once per sample
     pub fn step(&mut self, interval: &Interval, sensitivity: &[[f64; 3]; E]) {
         let dt = interval.dt;
         let s = -skew(interval.specific_force_n) * dt; // −[f_n×]·dt

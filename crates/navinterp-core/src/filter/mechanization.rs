@@ -85,6 +85,7 @@ impl Default for Mechanization {
 impl Mechanization {
     /// Advance `s` over one interval of `dt` s from the samples at its start (`w0`, `f0`) and end
     /// (`w1`, `f1`), as measured (the state's bias estimates are removed here).
+    #[inline(always)] // once per sample, from each instance of the pass: keep it fused with the transition
     pub fn step(
         &self,
         s: &mut NominalState,
