@@ -59,17 +59,23 @@ pub fn cholesky_solve<const N: usize>(a: &Matrix<N>, b: &Matrix<N>) -> Option<Ma
 mod tests {
     use super::*;
 
-    #[test]
-    fn solves_like_nalgebra_and_refuses_an_indefinite_matrix() {
-        let m = Matrix::<15>::from_fn(|i, j| ((i * 7 + j * 3) % 11) as f64 - 5.0 + if i == j { 20.0 } else { 0.0 });
+    fn solves_like_nalgebra<const S: usize>() {
+        let m = Matrix::<S>::from_fn(|i, j| ((i * 7 + j * 3) % 11) as f64 - 5.0 + if i == j { 20.0 } else { 0.0 });
         let a = m * m.transpose();
-        let b = Matrix::<15>::from_fn(|i, j| (i as f64 - 3.0) * 0.5 + (j as f64).sin());
+        let b = Matrix::<S>::from_fn(|i, j| (i as f64 - 3.0) * 0.5 + (j as f64).sin());
         let ours = cholesky_solve(&a, &b).unwrap();
         let theirs = a.cholesky().unwrap().solve(&b);
         assert!((ours - theirs).abs().max() < 1e-10 * theirs.abs().max());
-        assert!((a * ours - b).abs().max() < 1e-9);
+        assert!((a * ours - b).abs().max() < 1e-9 * b.abs().max().max(1.0) * S as f64);
         let mut bad = a;
         bad[(4, 4)] = -1.0;
         assert!(cholesky_solve(&bad, &b).is_none());
+    }
+
+    #[test]
+    fn solves_like_nalgebra_and_refuses_an_indefinite_matrix() {
+        solves_like_nalgebra::<15>();
+        solves_like_nalgebra::<21>();
+        solves_like_nalgebra::<27>();
     }
 }
