@@ -20,7 +20,10 @@ nav:
       - Calibration: calibration.md
       - Attitude: attitude.md
       - Navigation filter and smoother: navigation_filter.md
+      - Walkers (pdr): walkers.md
+      - Animal tags: animals.md
       - Exports and report: report.md
+      - Many recordings (batch): batch.md
   - API reference:
       - Top level: api/index.md
       - Data model: api/model.md

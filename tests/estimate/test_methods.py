@@ -35,9 +35,9 @@ def test_auto_cross_validates_and_beats_straight_lines_at_withheld_waypoints(wal
     err = np.linalg.norm(sol.position_at(withheld.t)[:, :2] - withheld.position[:, :2], axis=1)
     line = interpolate(rec, use, "straight-line")
     err_line = np.linalg.norm(line.position_at(withheld.t)[:, :2] - withheld.position[:, :2], axis=1)
-    # measured: auto 0.50 m (gundog, step activity, gyro heading), straight lines 2.57 m (median, withheld)
-    assert np.median(err) < 1.0
-    assert np.median(err) < 0.5 * np.median(err_line)
+    # measured: auto 0.40 m (pdr, gyro heading), straight lines 2.57 m (median, withheld)
+    assert np.median(err) < 0.5
+    assert np.median(err) < 0.25 * np.median(err_line)
 
 
 def test_unknown_method_is_named(walk):
@@ -50,7 +50,7 @@ def test_run_writes_the_path_and_the_report(tmp_path, capsys):
     out = tmp_path / "out"
     assert run(["run", str(EXAMPLE), "-o", str(out), "--report"]) == 0
     text = capsys.readouterr().out
-    assert ("1 of 13 fixes lie outside the recording (0 .. 59.569 s) by more than 10 ms and are not used: -0.113 s"
+    assert ("1 of 13 fixes lie outside the recording (0 .. 59.569 s) by more than 40 ms and are not used: -0.113 s"
             in text)
     assert "method auto chose" in text
     header = next(ln for ln in (out / "path.csv").read_text().splitlines() if not ln.startswith("#"))
@@ -146,7 +146,7 @@ def test_auto_leaves_a_costly_candidate_out_of_long_cross_validations(walk, monk
     sol = interpolate(rec, use, "auto")
     reason = sol.notes[0]
     assert "free-strapdown sat out (3000 samples × " in reason and "--method free-strapdown" in reason
-    assert "free-strapdown " not in reason.split("median horizontal error: ")[1].split(";")[0]
+    assert "free-strapdown " not in reason.split("beyond the fixes' spacing): ")[1].split(";")[0]
     assert sol.method != "free-strapdown"
 
 

@@ -22,7 +22,9 @@ import numpy as np
 from ..errors import NavinterpError
 from ..model import Fixes, Recording
 from ..solution import Solution
-from .double_integration import AXES, TooFewFixesError, check_fixes
+from .fix_checks import TooFewFixesError, check_fixes
+from .linear_model import AXES
+from .segment_similarity import DETERMINED, SimilarityOptions, fit_segments
 
 FORWARD_AXIS_ANGLE = {0: 0.0, 1: np.pi / 2}
 HEADING_SOURCES = ("compass", "gyro")  # body axis of travel → its angle from body x in the body xy plane
@@ -35,7 +37,9 @@ class BaselineOptions:
     assumed_speed_m_s: float = 1.4  # StraightLine: the fastest plausible speed, bounds the excursion off the chord
     fix_sigma_m: float = 0.5  # std of a fix that gives none (m)
     speed_m_s: float | None = None  # dead reckoning: constant speed when no speed channel is given
-    speed_channel: str = "speed"  # dead reckoning: channel name of a measured speed (m/s), used if present
+    speed_channel: str = "speed"  # dead reckoning: channel of a measured speed (m/s), used if present; "depth-rate":
+    # the speed from the depth rate over sin(pitch) (estimate/animal_speed.py)
+    horizontal_speed: str = "auto"  # speed × cos(pitch): "on", "off", "auto" (on with a depth channel)
     forward_axis: int = 0  # body axis along which the board travels (0 = x, 1 = y; phone held flat: 1)
     declination_deg: float = 0.0  # ° east of true north, added to a magnetic heading computed from the recording
     tilt_window_s: float = 1.0  # moving-average window of the accelerometer for the compass tilt
@@ -134,24 +138,41 @@ def unwrap(psi: np.ndarray) -> np.ndarray:
 
 
 def resolve_speed(recording: Recording, speed: float | None, channel: str, method: str,
-                  values: np.ndarray | None = None) -> tuple[np.ndarray, str]:
+                  values: np.ndarray | None = None, forward_axis: int = 0,
+                  horizontal_speed: str = "auto") -> tuple[np.ndarray, str]:
+    """The speed and its note of `resolve_speed_bridged` (without the mask)."""
+    u, note, _ = resolve_speed_bridged(recording, speed, channel, method, values, forward_axis, horizontal_speed)
+    return u, note
+
+
+def resolve_speed_bridged(recording: Recording, speed: float | None, channel: str, method: str,
+                          values: np.ndarray | None = None, forward_axis: int = 0,
+                          horizontal_speed: str = "auto") -> tuple[np.ndarray, str, np.ndarray]:
     """Speed per sample (m/s): `values` if given (a speed or, for rotate-scale, any speed proxy such
-    as `step_activity`: its scale is solved per segment), else the named channel if present, else
-    the constant."""
+    as `step_activity`: its scale is solved per segment), else the named channel if present (its
+    NaN spans filled, `animal_speed.speed_channel`; "depth-rate": the speed from the depth rate),
+    else the constant (along the body's travel axis); then its horizontal part
+    (`animal_speed.horizontal`: × cos(pitch) for a diving animal). The mask: the samples of a
+    channel's long gaps bridged by its median (`animal_speed.fill_gaps`)."""
+    from .animal_speed import DEPTH_RATE, horizontal, speed_channel
+
+    bridged = np.zeros(len(recording), dtype=bool)
     if values is not None:
         u = np.asarray(values, dtype=float)
         if u.shape != (len(recording),) or not np.all(np.isfinite(u)):
             raise NavinterpError(f"{method}: speed must be a finite ({len(recording)},) array, got shape {u.shape}")
-        return u, "speed (or speed proxy) given by the caller"
-    if channel in recording:
-        ch = recording[channel]
-        if ch.unit != "m/s":
-            raise NavinterpError(f"{method}: speed channel {channel!r} must be in m/s, got {ch.unit}")
-        return np.asarray(ch.data, dtype=float).reshape(-1), f"speed from channel {channel!r}"
-    if speed is None:
+        notes = ["speed (or speed proxy) given by the caller"]
+    elif channel in recording or channel == DEPTH_RATE:
+        u, bridged, notes = speed_channel(recording, channel, method, forward_axis)
+    elif speed is None:
         raise NavinterpError(f"{method}: the recording has no {channel!r} channel and no constant speed was given "
-                             f"(options.speed_m_s)")
-    return np.full(len(recording), float(speed)), f"constant speed {speed:g} m/s"
+                             f"(options.speed_m_s, --speed)")
+    else:
+        if not (np.isfinite(speed) and speed > 0):
+            raise NavinterpError(f"{method}: the constant speed must be a finite number > 0 m/s, got {speed!r}")
+        u, notes = np.full(len(recording), float(speed)), [f"constant speed {speed:g} m/s"]
+    u, hnote = horizontal(recording, u, forward_axis, horizontal_speed)
+    return u, "; ".join(notes + ([hnote] if hnote else [])), bridged
 
 
 def dead_reckon(t: np.ndarray, speed: np.ndarray, psi: np.ndarray) -> np.ndarray:
@@ -334,7 +355,13 @@ class _SegmentDR:
         else:
             psi, hnote = resolve_heading(recording, heading, o.forward_axis, float(np.radians(o.declination_deg)),
                                          o.tilt_window_s, self.name)
-        u, snote = resolve_speed(recording, o.speed_m_s, o.speed_channel, self.name, speed)
+        u, snote, bridged = resolve_speed_bridged(recording, o.speed_m_s, o.speed_channel, self.name, speed,
+                                                  o.forward_axis, o.horizontal_speed)
+        if bridged.any():  # a speed channel's long gaps: their speed solved per segment from the fixes
+            from .animal_speed import bridge_segments
+
+            u, bnote = bridge_segments(recording.t, u, bridged, psi, fixes.t[idx], fixes.position[idx, :2])
+            snote += f"; {bnote}" if bnote else ""
         d = dead_reckon(recording.t, u, psi)
         return idx, d, [hnote, snote]
 
@@ -342,6 +369,8 @@ class _SegmentDR:
             speed: np.ndarray | None = None) -> Solution:
         """`heading` (N,) rad and `speed` (N,) per sample instead of the compass and the options'
         speed."""
+        from .depth import height
+
         idx, d, notes = self._track(recording, fixes, heading, speed)
         t = recording.t
         ft = fixes.t[idx]
@@ -358,7 +387,8 @@ class _SegmentDR:
         for a in (0, 1):
             _, sf = _interp_with_sigma(t, ft, F[:, a], s[idx, a])
             sig[:, a] = np.sqrt(sf**2 + bridge_variance(t, ft, q))
-        pos[:, 2], sig[:, 2] = linear_z(recording, fixes, self.options.fix_sigma_m)
+        pos[:, 2], sig[:, 2], znote = height(recording, fixes, self.options.fix_sigma_m)
+        notes += [znote] if znote else []
         notes.append(f"dead-reckoning error as a random walk of {q:.3g} m²/s per axis (from the segment misfits)")
         return _solution(self.name, recording, fixes, pos, sig, notes,
                          {"segment_misfit_m": misfit.tolist(), "drift_m2_s": q})
@@ -396,11 +426,14 @@ class RotateScale(_SegmentDR):
     fixes). Minimum: two fixes with x and y. The rotation and the scale absorb a constant heading
     offset and speed scale on each segment, so the heading may be relative (`heading_source="gyro"`:
     the gyro's, free of magnetic disturbances) and the speed a proxy (`speed=step_activity(rec)`:
-    pedestrian dead reckoning, where standing still costs no distance). A segment whose
-    dead-reckoned displacement is below 1 % of the distance travelled along it (the mover went
-    round and came back) is corrected linearly instead (its similarity would be ill-conditioned);
-    that is noted. Before the first fix and after the last the nearest segment's rotation and scale
-    are applied. z: linear.
+    pedestrian dead reckoning, where standing still costs no distance). Bounded
+    (`navinterp.estimate.segment_similarity`): a segment whose geometry cannot determine its
+    similarity (dead-reckoned displacement short against the path length — out and back — or a
+    rotation or scale far from the other segments') takes the prior rotation and scale of its
+    neighbours and of the walker's median scale; the others are pulled toward that prior; on every
+    segment the remaining misfit is spread linearly in time. The choice per segment is in the notes
+    and `metadata["segments"]`. Before the first fix and after the last the nearest segment's
+    rotation and scale are applied. z: linear.
     """
 
     name = "gundog"  # its --method name (Gundog.Tracks: rotate and scale per segment)
@@ -411,28 +444,47 @@ class RotateScale(_SegmentDR):
         dF = F[1:] - F[:-1]
         zD = dD[:, 0] + 1j * dD[:, 1]
         zF = dF[:, 0] + 1j * dF[:, 1]
-        # path length along each segment (to detect closed segments)
+        # path length along each segment: out-and-back segments leave their similarity undetermined
         step = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(d, axis=0).T))])
         length = np.interp(ft[1:], t, step) - np.interp(ft[:-1], t, step)
-        ok = np.abs(zD) > 0.01 * np.maximum(length, 1e-12)
-        z = np.where(ok, zF / np.where(ok, zD, 1.0), 1.0)
-        self._closed = int((~ok).sum())
+        self._fit = fit_segments(zD, zF, length, self._chord_sigma, self.similarity or SimilarityOptions())
+        z = self._fit.z
         rel = (d[:, 0] - D[seg, 0]) + 1j * (d[:, 1] - D[seg, 1])
-        w = np.clip((t - ft[seg]) / (ft[seg + 1] - ft[seg]), 0.0, 1.0)
-        lin = np.where(ok[seg], 0.0, w) * ((zF - zD)[seg])
-        after = t > ft[-1]
+        if self.spread == "distance":  # along the dead-reckoned path: none of it while standing
+            at = np.interp(ft, t, step)
+            w = np.clip((step - at[seg]) / np.maximum(at[seg + 1] - at[seg], 1e-12), 0.0, 1.0)
+        else:
+            w = np.clip((t - ft[seg]) / (ft[seg + 1] - ft[seg]), 0.0, 1.0)
+        lin = w * ((zF - z * zD)[seg])  # what the similarity leaves, spread linearly
+        after, before = t > ft[-1], t < ft[0]
         rel[after] = (d[after, 0] - D[-1, 0]) + 1j * (d[after, 1] - D[-1, 1])
         lin[after] = 0.0
         start = F[seg, 0] + 1j * F[seg, 1]
         start[after] = F[-1, 0] + 1j * F[-1, 1]
-        p = start + z[seg] * rel + lin
-        misfit = dF - dD
-        return np.column_stack([p.real, p.imag]), misfit
+        zs = z[seg]
+        # outside the fixes nothing is spread: there the end segments' exact similarity, where determined
+        for k, m in ((0, before), (-1, after)):
+            if self._fit.choice[k] == DETERMINED:
+                zs[m] = zF[k] / zD[k]
+        p = start + zs * rel + lin
+        left = zF - z * zD  # the misfit the similarity leaves: the dead reckoning's error once corrected
+        return np.column_stack([p.real, p.imag]), np.column_stack([left.real, left.imag])
+
+    similarity: SimilarityOptions | None = None  # None: the defaults
+    spread = "time"  # the remaining misfit spread linearly in "time" (fit_tracks) or "distance" travelled
 
     def fit(self, recording: Recording, fixes: Fixes, heading: np.ndarray | None = None,
             speed: np.ndarray | None = None) -> Solution:
+        from .segment_similarity import describe
+
+        idx = horizontal_fixes(fixes, recording, 2, self.name, "a segment between two fixes")
+        s = fix_sigma(fixes, self.options.fix_sigma_m)[idx, :2]
+        self._chord_sigma = np.sqrt(np.sum(s[1:] ** 2 + s[:-1] ** 2, axis=1) / 2.0)
         sol = super().fit(recording, fixes, heading, speed)
-        if self._closed:
-            sol.notes.append(f"{self._closed} segments with (nearly) no net dead-reckoned displacement were "
-                             f"corrected linearly instead of rotated and scaled")
+        f = self._fit
+        sol.notes.append(describe(f, fixes.t[idx]))
+        sol.metadata["segments"] = [{"t0_s": float(a), "t1_s": float(b), "choice": c, "why": y,
+                                     "scale": float(abs(z)), "rotation_rad": float(np.angle(z))}
+                                    for a, b, c, y, z in zip(fixes.t[idx][:-1], fixes.t[idx][1:], f.choice, f.why,
+                                                             f.z, strict=True)]
         return sol

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import click
@@ -12,7 +13,21 @@ from .methods import METHODS
 # the methods' own defaults of fix_sigma_m (a test checks this against their options)
 FIX_SIGMA_HELP = ("Standard deviation (m) of fixes that state none. Default per method: 0.05 m for parallel-double, "
                   "free-double and free-strapdown; 0.5 m for parallel-heading, free-heading, straight-line, "
-                  "fit-tracks and gundog; 0.05 m for smoother (under auto each candidate its own).")
+                  "fit-tracks, gundog and pdr; 0.05 m for smoother (under auto each candidate its own).")
+
+
+def _positive(value, name, unit, limit):
+    if value is not None and not (math.isfinite(value) and 0 < value <= limit):
+        raise click.BadParameter(f"{value!r} {unit}: must be a finite number > 0 and at most {limit:g} {unit}",
+                                 param_hint=name)
+    return value
+
+
+def _in_range(value, name, limit):
+    if value is not None and not (math.isfinite(value) and -limit <= value <= limit):
+        raise click.BadParameter(f"{value!r}: must be a finite number of degrees in -{limit:g} .. {limit:g}",
+                                 param_hint=name)
+    return value
 
 
 @click.command("run")
@@ -32,11 +47,44 @@ FIX_SIGMA_HELP = ("Standard deviation (m) of fixes that state none. Default per 
 @click.option("--origin", default=None, metavar="LAT,LON[,H]",
               help="Geodetic origin (degrees, m) of local ENU fixes, for path.geojson and path.gpx; fixes "
                    "given as latitude/longitude carry their own.")
+@click.option("--speed", "speed_m_s", type=PLAIN_FLOAT, default=None, metavar="M_S",
+              callback=lambda c, p, v: _positive(v, "--speed", "m/s", 1e3),
+              help="Constant speed (m/s) along the body's travel axis, for the dead-reckoning methods without a "
+                   "speed channel (fit-tracks, gundog); the prior mean of parallel-heading's and free-heading's "
+                   "speed (± half of it). Under auto: the candidates that take it.")
+@click.option("--declination", "declination_deg", type=PLAIN_FLOAT, default=None, metavar="DEG",
+              callback=lambda c, p, v: _in_range(v, "--declination", 180.0),
+              help="Magnetic declination (degrees east of true north) added to every heading computed from the "
+                   "magnetometer (fit-tracks, gundog, pdr, parallel-heading, free-heading, free-strapdown, smoother).")
+@click.option("--speed-channel", "speed_channel", default=None, metavar="NAME",
+              help="Channel (m/s) of a measured speed for fit-tracks and gundog (default: 'speed' when the recording "
+                   "has it; its NaN spans interpolated up to 5 s, longer ones bridged, with a note), or 'depth-rate': "
+                   "the speed from the depth rate over sin(pitch) where the animal dives steeply (|pitch| >= 20 deg, "
+                   ">= 1 m deep), level spans scaled per segment between fixes. parallel-heading and free-heading "
+                   "use it with --heading-speed channel.")
+@click.option("--heading-speed", "heading_speed", type=click.Choice(["constant", "channel", "segments",
+                                                                     "accelerometer"]), default=None,
+              help="Speed model of parallel-heading and free-heading: one constant (default), a channel x a scale, "
+                   "one speed per segment between fixes (prior: the constant fit's, or --speed, +- 50 %), or the "
+                   "integrated accelerometer.")
 @reader_options
-def run_command(recording, fixes_path, method, fix_sigma, output, make_report, overwrite, origin, fmt,
-                **reader_opts):
+def run_command(recording, fixes_path, method, fix_sigma, output, make_report, overwrite, origin, speed_m_s,
+                declination_deg, speed_channel, heading_speed, fmt, **reader_opts):
     """Reconstruct the path between the fixes with the sensor calibration solved from them, and
     carry it past the last fix. Positions in m in the fixes' frame (ENU unless they say otherwise)."""
+    sol, written = solve_and_write(recording, fixes_path, method, fix_sigma, output, make_report, overwrite, origin,
+                                   speed_m_s, declination_deg, speed_channel, heading_speed, fmt, **reader_opts)
+    click.echo(sol.summary())
+    for p in written:
+        click.echo(f"wrote {p}")
+    click.echo(f"wrote {output / 'manifest.json'} (the set's files with their SHA-256)")
+
+
+def solve_and_write(recording, fixes_path, method, fix_sigma, output, make_report, overwrite, origin, speed_m_s,
+                    declination_deg, speed_channel, heading_speed, fmt, **reader_opts):
+    """What `navinterp run` does with its (parsed) options, without printing: read, fit, write the
+    output set (atomically, manifest last). Returns the Solution and the paths written. One place
+    for it: `navinterp batch` calls it per recording, so its outputs are `run`'s."""
     from .. import read_fixes
     from ..estimate.methods import interpolate
     from ..export import write_solution_files
@@ -54,7 +102,9 @@ def run_command(recording, fixes_path, method, fix_sigma, output, make_report, o
         fixes = ds.fixes
     else:
         raise click.UsageError(f"{recording} holds no fixes: give them with --fixes FILE")
-    options = {} if fix_sigma is None else {"fix_sigma_m": fix_sigma}
+    given = {"fix_sigma_m": fix_sigma, "speed_m_s": speed_m_s, "declination_deg": declination_deg,
+             "speed_channel": speed_channel, "speed": heading_speed}
+    options = {k: v for k, v in given.items() if v is not None}
     # everything between reading and writing is the API's: what `run` does, a Python caller gets
     sol = interpolate(ds.recording, fixes, method, **options)
     with out:
@@ -64,7 +114,4 @@ def run_command(recording, fixes_path, method, fix_sigma, output, make_report, o
 
             written.append(write_report(sol, out.file("report.html"), recording=ds.recording,
                                         reference=ds.reference))
-    click.echo(sol.summary())
-    for p in written:
-        click.echo(f"wrote {p}")
-    click.echo(f"wrote {output / 'manifest.json'} (the set's files with their SHA-256)")
+    return sol, written

@@ -95,13 +95,13 @@ def check_requirements(name: str, recording: Recording, fixes: Fixes, options: d
         return
     text = f"{name} needs {'; '.join(r.missing)}"
     if all(m.startswith(("fixes ", "a fix ")) for m in r.missing):
-        from .double_integration import TooFewFixesError
+        from .fix_checks import TooFewFixesError
 
         raise TooFewFixesError(text)
     raise NavinterpError(text)
 
 
-def _attitude(recording: Recording, smoothing: bool | str = "auto"):
+def _attitude(recording: Recording, smoothing: bool | str = "auto", declination_deg: float = 0.0):
     """Attitude body → ENU per sample from the gyro-aided filter (with magnetic-disturbance
     detection), as the orient stage gives it. `smoothing` "auto": the forward-backward smoother
     when the recording starts and ends at rest and never moves for more than 45 s without a rest
@@ -116,7 +116,9 @@ def _attitude(recording: Recording, smoothing: bool | str = "auto"):
         ends = bool(rests) and rests[0][0] <= t0 + 0.5 and rests[-1][1] >= t1 - 0.5
         gaps = [b[0] - a[1] for a, b in pairwise(rests)]
         smoothing = ends and max(gaps, default=0.0) <= 45.0
-    est = orient(recording, smooth=bool(smoothing))
+    from ..attitude.options import FilterOptions
+
+    est = orient(recording, smooth=bool(smoothing), options=FilterOptions(declination_deg=declination_deg))
     est.notes.append("forward-backward smoothed between rests" if smoothing else "forward filter (not smoothed)")
     return est
 
@@ -199,7 +201,8 @@ def _free_heading(recording: Recording, fixes: Fixes, attitude: np.ndarray | Non
     method = FreeHeadingIntegration(HeadingOptions(**options))
     if attitude is not None:
         return method.fit(recording, fixes, attitude=attitude, speed=speed_values)
-    est = _attitude(recording, attitude_smoothing)
+    # the declination turns the filter's magnetic heading into a true one
+    est = _attitude(recording, attitude_smoothing, float(options.get("declination_deg", 0.0)))
     return _with_attitude(method.fit(recording, fixes, attitude=est.q, speed=speed_values), est)
 
 
@@ -242,6 +245,24 @@ def _gundog(recording: Recording, fixes: Fixes, heading: np.ndarray | None = Non
     return RotateScale(BaselineOptions(**options)).fit(recording, fixes, heading=heading, speed=speed_values)
 
 
+@register("pdr", "pedestrian dead reckoning: steps detected in the accelerometer, Weinberg step lengths with one "
+          "coefficient per walker calibrated from the fixes, the gyro heading fused with the magnetometer where it is "
+          "undisturbed; bounded rotate-and-scale per segment onto the fixes", "step coefficient (per walker); per "
+          "segment: rotation and scale near the neighbours' (priors)", "2 fixes with x and y",
+          options=("baselines:BaselineOptions", "pedestrian:StepOptions"), requirements=req.pdr)
+def _pdr(recording: Recording, fixes: Fixes, heading: np.ndarray | None = None,
+         attitude: np.ndarray | None = None, **options) -> Solution:
+    from dataclasses import fields
+
+    from .baselines import BaselineOptions
+    from .pedestrian import PedestrianDeadReckoning, StepOptions
+
+    step_names = {f.name for f in fields(StepOptions)}
+    steps = StepOptions(**{k: v for k, v in options.items() if k in step_names})
+    base = BaselineOptions(**{k: v for k, v in options.items() if k not in step_names})
+    return PedestrianDeadReckoning(base, steps).fit(recording, fixes, heading=heading, attitude=attitude)
+
+
 def _turning(recording: Recording) -> bool:
     if "gyroscope" not in recording:
         return False
@@ -265,6 +286,12 @@ def candidates(recording: Recording) -> dict[str, dict]:
             "speed_values": steps, "options": {"speed": "channel", "current": True}}
         if "gyroscope" in recording:
             out["free-heading (step activity)"] = {"speed_values": steps, "options": {"speed": "channel"}}
+        if "magnetometer" in recording:  # dead reckoning with the misfit spread linearly; skipped without a speed
+            out["fit-tracks"] = {}
+        if "depth" in recording and "accelerometer" in recording and "magnetometer" in recording:
+            # a diving animal: a speed per segment between the surface fixes, and the depth-rate speed
+            out["parallel-heading (speed per segment)"] = {"options": {"speed": "segments"}}
+            out["fit-tracks (depth-rate speed)"] = {"options": {"speed_channel": "depth-rate"}}
         # per-segment rotate-and-scale: its scale absorbs the speed, so any constant will do
         out["gundog (1 m/s)"] = {"options": {"speed_m_s": 1.0}}
         if "gyroscope" in recording:
@@ -272,6 +299,13 @@ def candidates(recording: Recording) -> dict[str, dict]:
             # gyro's heading (no magnetic disturbances); rotation and scale solved per segment
             out["gundog (step activity, gyro heading)"] = {"speed_values": steps,
                                                            "options": {"heading_source": "gyro"}}
+            if "accelerometer" in recording:
+                # detected steps and their lengths; the heading fused with the compass, or the gyro's alone
+                out["pdr"] = {}
+                out["pdr (gyro heading)"] = {"options": {"pdr_heading": "gyro"}}
+        if "magnetometer" in recording and "accelerometer" in recording and "speed" not in recording:
+            # fit-tracks without a speed channel: the compass heading at a walker's pace, the misfit spread linearly
+            out["fit-tracks (1 m/s)"] = {"options": {"speed_m_s": 1.0}}
     if "gyroscope" in recording and "accelerometer" in recording:
         out["smoother"] = {}
     out["straight-line"] = {}
@@ -334,12 +368,38 @@ def _withheld_sets(fixes: Fixes, folds: np.ndarray) -> list[np.ndarray]:
     return [inner[np.abs(fixes.t[inner] - fixes.t[k]) <= GAP_S / 2] for k in folds]
 
 
-def choose(recording: Recording, fixes: Fixes, options: dict | None = None) -> tuple[str, dict, str]:
+def _bracket(fixes: Fixes, gone: np.ndarray) -> float:
+    """The distance between the kept fixes with x and y around a withheld set (m)."""
+    keep = np.ones(len(fixes), bool)
+    keep[gone] = False
+    keep &= np.isfinite(fixes.position[:, :2]).all(axis=1)
+    kt = fixes.t[keep]
+    a = np.searchsorted(kt, fixes.t[gone].min()) - 1
+    b = np.searchsorted(kt, fixes.t[gone].max(), side="right")
+    if a < 0 or b >= len(kt):
+        return float("inf")
+    idx = np.flatnonzero(keep)
+    return float(np.linalg.norm(fixes.position[idx[b], :2] - fixes.position[idx[a], :2]))
+
+
+def cv_score(errors: np.ndarray, spacing: np.ndarray) -> float:
+    """A cross-validation score that sees the rare blow-up the median hides: the mean of the median
+    and the 90th percentile of the withheld errors (m), plus every metre by which an error exceeds
+    the distance between the fixes around it (a path worse there than standing at either fix)."""
+    beyond = np.maximum(errors - spacing, 0.0)
+    return float(0.5 * (np.median(errors) + np.percentile(errors, 90)) + np.sum(beyond))
+
+
+def choose(recording: Recording, fixes: Fixes, options: dict | None = None,
+           scores: dict[str, float] | None = None) -> tuple[str, dict, str]:
     """The method `auto` picks, its options, and why. With 5 or more fixes, by cross-validation:
     each interior fix (of up to 10 spread over the recording) is withheld in turn — with dense
     fixes the GAP_S seconds around it — every candidate is fitted to the others (with those of the
-    user's `options` its method takes), and the one with the smallest median of the largest
-    horizontal errors at the withheld fixes wins. Otherwise by rules."""
+    user's `options` its method takes), and the one with the smallest `cv_score` of the largest
+    horizontal errors at the withheld fixes wins (median and 90th percentile, and a penalty on
+    errors beyond the fixes' spacing). Otherwise by rules. `scores`, when given, is filled with
+    each cross-validated candidate's `cv_score` (m)."""
+    scores = {} if scores is None else scores
     options = options or {}
     cands = {n: _with_user_options(n, s, options) for n, s in candidates(recording).items()}
     known = np.isfinite(fixes.position[:, :2]).all(axis=1)
@@ -359,7 +419,7 @@ def choose(recording: Recording, fixes: Fixes, options: dict | None = None) -> t
             del cands[name]
         skipped += "".join(f"; {n} skipped (needs {m})" for n, m in unfit.items())
         withheld = _withheld_sets(fixes, folds)
-        scores = {}
+        spans = np.array([_bracket(fixes, gone) for gone in withheld])
         for name, spec in cands.items():
             errs: list[float] = []
             for gone in withheld:
@@ -374,14 +434,15 @@ def choose(recording: Recording, fixes: Fixes, options: dict | None = None) -> t
                 miss = np.linalg.norm(sol.position_at(fixes.t[gone])[:, :2] - fixes.position[gone, :2], axis=1)
                 errs.append(float(np.max(miss)))
             if errs and np.all(np.isfinite(errs)):
-                scores[name] = float(np.median(errs))
+                scores[name] = cv_score(np.array(errs), spans)
         if scores:
             best = min(scores, key=lambda n: scores[n])
             table = ", ".join(f"{n} {v:.3g} m" for n, v in sorted(scores.items(), key=lambda kv: kv[1]))
-            what = (f"leave-one-out over {len(folds)} withheld fixes, median horizontal error" if
+            what = (f"leave-one-out over {len(folds)} withheld fixes, score of the horizontal errors" if
                     all(len(g) == 1 for g in withheld) else
-                    f"{len(withheld)} withheld spans of {GAP_S:g} s of the dense fixes (a gap each), median of "
+                    f"{len(withheld)} withheld spans of {GAP_S:g} s of the dense fixes (a gap each), score of "
                     "their largest horizontal errors")
+            what += " (mean of the median and the 90th percentile, plus the errors beyond the fixes' spacing)"
             return best, cands[best], f"{what}: {table}{skipped}"
     return _rule(recording, fixes, options)
 
@@ -458,8 +519,8 @@ def interpolate(recording: Recording, fixes: Fixes | None, method: str = "auto",
     or a list of them; keywords override `options`. Under "auto" each cross-validated candidate gets
     those of the options its method takes. This is what `navinterp run` does, step for step:
 
-    1. fixes at the recording's edges (`navinterp.estimate.edges`): within half a median sample
-       interval (at least 1 ms) of the first or last sample they are taken at that sample; farther
+    1. fixes at the recording's edges (`navinterp.estimate.edges`): within two median sample
+       intervals (at least 1 ms, at most 1 s) of the first or last sample they are taken at that sample; farther
        outside they are dropped with a note; an error only when none is left inside (or fewer than
        the method needs: its error says how many);
     2. the fit;
@@ -530,7 +591,8 @@ def _parameter_history(sol: Solution, recording: Recording, fixes: Fixes, option
     free-strapdown the accelerometer's, with the final attitude held."""
     from dataclasses import fields
 
-    from .double_integration import DoubleIntegration, Options, parameter_history
+    from .double_integration import DoubleIntegration, Options
+    from .parameters import parameter_history
 
     names = {f.name for f in fields(Options)}
     di = Options(**{k: v for k, v in options.items() if k in names})
@@ -613,8 +675,11 @@ def _interpolate(recording: Recording, fixes: Fixes, method: str, **options) -> 
         if unknown:
             raise NavinterpError(f"no method takes option {', '.join(map(repr, unknown))}; each method's options: "
                                  "navinterp.estimate.method_options.describe(name)")
-        name, spec, reason = choose(recording, fixes, options)
+        scores: dict[str, float] = {}
+        name, spec, reason = choose(recording, fixes, options, scores)
         sol = _fit_variant(recording, fixes, name, spec)
+        if name in scores:  # the winner's cross-validation error, for calibration.json and batch summaries
+            sol.metadata["cross_validation_error_m"] = scores[name]
         if name == "smoother" and "cross-validation" not in reason and "withheld" not in reason:
             name, spec, sol, reason = _unless_dead_reckoning_failed(recording, fixes, sol, reason, options)
         sol.method = name
