@@ -20,6 +20,7 @@ nav:
       - Calibration: calibration.md
       - Attitude: attitude.md
       - Navigation filter and smoother: navigation_filter.md
+      - Uncertainty: uncertainty.md
       - Exports and report: report.md
   - API reference:
       - Top level: api/index.md

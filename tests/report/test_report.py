@@ -174,3 +174,21 @@ def test_long_paths_are_drawn_decimated_with_full_statistics(tmp_path):
     assert out.stat().st_size < 15e6  # undecimated: about 80 MB
     # statistics from all 200 000 samples: the error is 0.01 m on each axis everywhere, |e| = 0.01732 m
     assert re.search(r"<td>all</td><td>200000</td><td>0\.01732", html)
+
+
+def test_report_states_the_coverage_of_sigma_against_the_truth(tmp_path, example):
+    text = write_report(example.solution, tmp_path / "r.html", reference=example.reference).read_text(encoding="utf-8")
+    table = text[text.index('<table id="sigma-coverage">'):]
+    table = table[:table.index("</table>")]
+    cells = re.findall(r"<td>(.*?)</td>", table)
+    # by hand: the path and σ at the truth's times, |error| ≤ k σ over every axis value with both
+    sol, ref = example.solution, example.reference
+    err = np.column_stack([np.interp(ref.t, sol.t, sol.position[:, a]) for a in range(3)]) - ref.position
+    sig = np.column_stack([np.interp(ref.t, sol.t, sol.position_sigma[:, a]) for a in range(3)])
+    ok = np.isfinite(err) & np.isfinite(sig)
+    for k, cell in zip((1, 2, 3), cells[:3], strict=True):
+        assert float(cell.rstrip("%")) == pytest.approx(100 * np.mean(np.abs(err[ok]) <= k * sig[ok]), abs=0.06)
+    nees = dict(part.split() for part in cells[3].split(", "))
+    for a, axis in enumerate("xyz"):
+        if ok[:, a].any():
+            assert float(nees[axis]) == pytest.approx(np.mean((err[ok[:, a], a] / sig[ok[:, a], a]) ** 2), rel=2e-3)

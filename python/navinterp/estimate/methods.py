@@ -467,9 +467,38 @@ def interpolate(recording: Recording, fixes: Fixes, method: str = "auto", *, his
         if gaps is not None:
             sol.notes.append(f"warning: {gaps}; the path across a gap is the model's extrapolation, not measured")
         sol.metadata["fix_edges"] = edges
+        _honest_sigma(sol, recording, options)
         if history and sol.method in DOUBLE_INTEGRATION:
             _parameter_history(sol, recording, used, options)
     return sol
+
+
+def _default_fix_sigma(method: str, options: dict) -> float:
+    """The σ (m) `method` gives a fix that states none: the user's `fix_sigma_m`, else its options' default."""
+    from dataclasses import MISSING, fields
+
+    if "fix_sigma_m" in options:
+        return float(options["fix_sigma_m"])
+    for cls in METHODS[method.split(" (")[0]].options_type:
+        for f in fields(cls):
+            if f.name == "fix_sigma_m" and f.default is not MISSING:
+                return float(f.default)  # type: ignore[arg-type]
+    return 0.05
+
+
+def _honest_sigma(sol: Solution, recording: Recording, options: dict) -> None:
+    """What the model leaves out added to σ, and a warning when the residuals at the fixes are
+    inconsistent with their σ (`navinterp.estimate.uncertainty`)."""
+    from .uncertainty import account, fix_consistency
+
+    default = _default_fix_sigma(sol.method, options)
+    account(sol, recording, default)
+    check = fix_consistency(sol, default)
+    if check is not None:
+        sol.metadata["fix_consistency"] = {"chi2": check.chi2, "dof": check.dof, "p": check.p,
+                                           "worst": list(check.worst)}
+        if not check.consistent:
+            sol.notes.append(check.warning())
 
 
 def _parameter_history(sol: Solution, recording: Recording, fixes: Fixes, options: dict) -> None:

@@ -24,7 +24,7 @@ from .. import __version__
 from ..export.path import frame_description, magnetic_disturbance, plan_axis_labels
 from ..model import Recording, Reference
 from ..solution import Solution
-from .stats import error_statistics, euler_degrees, reference_errors
+from .stats import error_statistics, euler_degrees, reference_errors, sigma_coverage
 
 AXES = ("x", "y", "z")
 COLORS = {"path": "#1f77b4", "extrapolated": "#d62728", "fix": "#000000", "reference": "#2ca02c",
@@ -415,6 +415,15 @@ def _stats_html(sol: Solution, reference: Reference, e) -> str:
     out = ("<h2>Error against the reference</h2>"
            f"<p>|error| over {html.escape(e.norm_axes)}, m, at the reference times within the path.</p>"
            + _table(["span", "n", "RMS [m]", "median [m]", "max [m]"], rows, "error-stats"))
+    c = sigma_coverage(e, sol)
+    if c["n"]:
+        nees = ", ".join(f"{'xyz'[a]} {v:.3g}" for a, v in enumerate(c["nees"]) if np.isfinite(v))
+        out += ("<h3>Coverage of σ</h3><p>How often the reference lies within the path's σ (per axis, "
+                f"{c['n']} values; 68.3 %, 95.4 %, 99.7 % when σ is right) and the NEES per axis (mean of "
+                "(error/σ)², 1 when σ is right).</p>"
+                + _table(["within 1σ", "within 2σ", "within 3σ", "NEES per axis"],
+                         [[f"{c['within_1']:.1%}", f"{c['within_2']:.1%}", f"{c['within_3']:.1%}", nees]],
+                         "sigma-coverage"))
     if len(reference) <= SPARSE_REFERENCE:
         pts = [[f"{t:.3f}", *(f"{v:.4g}" for v in err), f"{n:.4g}", "yes" if x else "no"]
                for t, err, n, x in zip(e.t, e.error, e.norm, e.t > sol.last_fix_time, strict=True)]

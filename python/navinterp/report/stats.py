@@ -52,6 +52,19 @@ def error_statistics(e: ReferenceErrors, solution: Solution) -> dict[str, dict[s
     return out
 
 
+def sigma_coverage(e: ReferenceErrors, solution: Solution) -> dict:
+    """How well the path's σ covers the reference (a simulation's truth, withheld fixes): the
+    fraction of axis values with |error| within 1σ, 2σ, 3σ and the NEES per axis (mean of
+    (error/σ)²: 1 when σ is right), σ interpolated at the reference times
+    (`navinterp.estimate.uncertainty.coverage`)."""
+    from ..estimate.uncertainty import coverage
+
+    t = e.t - float(solution.metadata.get("time_offset_s", 0.0))
+    sig = np.column_stack([np.interp(t, solution.t, solution.position_sigma[:, a], left=np.nan, right=np.nan)
+                           for a in range(3)])
+    return coverage(e.error, sig)
+
+
 def euler_degrees(q: np.ndarray) -> np.ndarray:
     """(roll, pitch, yaw) in degrees of quaternions (w, x, y, z) body → ENU: yaw about z, then pitch
     about the new y, then roll about the new x (intrinsic z-y'-x'')."""

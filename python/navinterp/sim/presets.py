@@ -15,6 +15,7 @@ from pathlib import Path as FsPath
 from typing import Any
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 
 from ..board import BoardDescription
 from ..export.atomic import atomic_write, write_text
@@ -44,6 +45,14 @@ class Scenario:
     # None given: the board's nominal model; always a model after __post_init__
     accelerometer: imu_models.TriadModel = None  # type: ignore[assignment]
     gyroscope: imu_models.TriadModel = None  # type: ignore[assignment]
+    # errors of the whole IMU that no triad model holds (`mounting`): the IMU turned on the body by
+    # (roll, pitch, yaw) °, a tilt drifting unseen by the gyro (ramp to `tilt_drift_deg` at the end,
+    # about the body axis at `tilt_drift_azimuth_deg` from x), each sample taken `time_jitter_s`
+    # (std) off its time stamp
+    mounting_deg: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    tilt_drift_deg: float = 0.0
+    tilt_drift_azimuth_deg: float = 0.0
+    time_jitter_s: float = 0.0
 
     def __post_init__(self):
         if self.accelerometer is None:
@@ -72,14 +81,36 @@ class SimResult:
     bias_parts: dict
 
 
+def mounting(sc: Scenario, t: np.ndarray) -> Rotation | None:
+    """The sensor frame relative to the body per sample (body → sensor axes: a vector v_b reads
+    R⁻¹·v_b in the sensor), None when the scenario has neither mounting nor tilt drift. The drift
+    is not in the gyro's rates: what the gyro does not see, as an unmodelled rate offset."""
+    if not any(sc.mounting_deg) and not sc.tilt_drift_deg:
+        return None
+    fixed = Rotation.from_euler("xyz", sc.mounting_deg, degrees=True)
+    az = np.radians(sc.tilt_drift_azimuth_deg)
+    span = max(float(t[-1] - t[0]), 1e-9) if len(t) > 1 else 1.0
+    angle = np.radians(sc.tilt_drift_deg) * (t - t[0]) / span
+    drift = Rotation.from_rotvec(angle[:, None] * np.array([np.cos(az), np.sin(az), 0.0]))
+    return drift * fixed
+
+
 def run(sc: Scenario, seed: int = 0) -> SimResult:
-    streams = [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(5)]
+    # a sixth stream (the time jitter) leaves the first five as they were: SeedSequence children by index
+    streams = [np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(6)]
     t = sc.times()
     truth = sc.trajectory.state(t)
+    sensed = truth  # the motion at the instants the samples were taken
+    if sc.time_jitter_s:
+        sensed = sc.trajectory.state(t + sc.time_jitter_s * streams[5].standard_normal(len(t)))
     temp = sc.temperature(t)
-    acc, acc_parts = sc.accelerometer.measure(truth.f_b, t, temp, streams[0])
-    gyr, gyr_parts = sc.gyroscope.measure(truth.w_b, t, temp, streams[1])
-    mag = sc.magnetometer.measure(t, truth.rotation, truth.p, streams[2])
+    f_b, w_b, rot = sensed.f_b, sensed.w_b, sensed.rotation
+    m = mounting(sc, t)
+    if m is not None:
+        f_b, w_b, rot = m.inv().apply(f_b), m.inv().apply(w_b), rot * m
+    acc, acc_parts = sc.accelerometer.measure(f_b, t, temp, streams[0])
+    gyr, gyr_parts = sc.gyroscope.measure(w_b, t, temp, streams[1])
+    mag = sc.magnetometer.measure(t, rot, sensed.p, streams[2])
     counts = None
     if sc.board == "thesis":
         counts, _ = thesis_counts(acc, gyr, mag, temp, streams[3], sc.rate_hz)
@@ -139,6 +170,8 @@ def write(res: SimResult, out: str | FsPath, file: Callable[[str], FsPath] | Non
         "gyroscope": sc.gyroscope.describe(),
         "magnetometer": sc.magnetometer.describe(),
         "gnss": sc.gnss,
+        "mounting_deg": list(sc.mounting_deg), "tilt_drift_deg": sc.tilt_drift_deg,
+        "tilt_drift_azimuth_deg": sc.tilt_drift_azimuth_deg, "time_jitter_s": sc.time_jitter_s,
     }
     if sc.board == "thesis":
         from . import board_log_writer as w

@@ -1,0 +1,297 @@
+"""Coverage of the path's σ: how often the truth lies within 1σ, 2σ, 3σ of the path, and the NEES
+per axis (mean of (error/σ)²; 1 when σ is right), for every preset and method that runs on it.
+
+    python benchmarks/bench_coverage.py                  # every preset, nominal and randomised, 20 seeds, real data
+    python benchmarks/bench_coverage.py --quick          # 3 seeds, randomised only, no rtklib drive
+    python benchmarks/bench_coverage.py --seeds 5 --presets thesis-walk stairs --methods free-strapdown
+    python benchmarks/bench_coverage.py --calibrate      # the draws the defaults were set on (seeds 1000+)
+
+Each simulated case runs the simulator (navinterp.sim presets), writes the log, reads it back as a
+user would, fits each method to the preset's fixes (its GNSS where it has GNSS) and compares the
+path and σ with the simulated truth at every sample, per axis (NaN axes skipped). "nominal" is the
+preset's own error model; "randomised" draws per seed an error model the σ defaults were not set on
+(`randomise`: every triad parameter's size ×⅓…×3, the bias's correlation time ×0.1…×10 and a bias
+instability where the preset has none — its spectrum —, a mounting misalignment of ±2° per axis, a
+time jitter of 0–2 ms, a temperature ramp of ±8 °C over the recording and a tilt drift of 0–3°
+unseen by the gyro). The σ defaults (`navinterp.estimate.uncertainty.UNMODELLED`) were set with
+`--calibrate`, whose draws come from seeds 1000 and up and never from the benchmark's 0–19.
+Real recordings: the ms-indoor walks with every other waypoint withheld (both splits), and the
+rtklib drive_0708 with 30 s GNSS outages every 60 s; scored at the withheld positions.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import tempfile
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+import navinterp
+from navinterp.estimate.methods import METHODS, interpolate
+from navinterp.estimate.uncertainty import coverage
+from navinterp.sim import imu as imu_models
+from navinterp.sim import presets
+from navinterp.sim.temperature import Ramp
+
+DATASETS = Path(__file__).resolve().parents[2] / "shared" / "datasets"
+# the dead-reckoning baselines need a speed: a walker's 1.2 m/s (assumed), as in bench_accuracy
+BASELINE_SPEED = {"fit-tracks": {"speed_m_s": 1.2}, "gundog": {"speed_m_s": 1.2}}
+SIZE = 3.0  # each error parameter's size is multiplied by a log-uniform factor in [1/SIZE, SIZE]
+
+
+def _factor(rng: np.random.Generator, n: int | None = None):
+    return np.exp(rng.uniform(-np.log(SIZE), np.log(SIZE), n))
+
+
+def _triad(m: imu_models.TriadModel, rng: np.random.Generator, instability: float) -> imu_models.TriadModel:
+    """A triad model with every error's size and the bias's spectrum perturbed."""
+    def vec(v):
+        return tuple(float(x) for x in np.asarray(v) * _factor(rng, len(v)))
+    return replace(m, bias=vec(m.bias), scale_error=vec(m.scale_error), misalignment=vec(m.misalignment),
+                   noise_density=m.noise_density * float(_factor(rng)),
+                   bias_instability=(m.bias_instability or instability) * float(_factor(rng)),
+                   bias_correlation_time=m.bias_correlation_time * float(np.exp(rng.uniform(np.log(0.1), np.log(10)))),
+                   random_walk=m.random_walk * float(_factor(rng)), bias_tc=vec(m.bias_tc),
+                   scale_tc=m.scale_tc * float(_factor(rng)))
+
+
+def randomise(sc: presets.Scenario, rng: np.random.Generator) -> presets.Scenario:
+    """The scenario with an error model drawn from `rng` (see the module's text)."""
+    duration = sc.trajectory.duration
+    t0 = sc.temperature(np.zeros(1))[0]
+    return replace(sc, accelerometer=_triad(sc.accelerometer, rng, 5e-4 * imu_models.G),
+                   gyroscope=_triad(sc.gyroscope, rng, 2e-3 * imu_models.DEG),
+                   mounting_deg=tuple(float(x) for x in rng.uniform(-2.0, 2.0, 3)),
+                   time_jitter_s=float(rng.uniform(0.0, 2e-3)),
+                   temperature=Ramp(float(t0), float(t0 + rng.uniform(-8.0, 8.0)), 0.0, duration),
+                   tilt_drift_deg=float(rng.uniform(0.0, 3.0)), tilt_drift_azimuth_deg=float(rng.uniform(0, 360)))
+
+
+def simulate(name: str, seed: int, randomised: bool):
+    sc = presets.scenario(name)
+    if randomised:
+        sc = randomise(sc, np.random.default_rng([seed, 18]))
+    res = presets.run(sc, seed=seed)
+    with tempfile.TemporaryDirectory() as d:
+        presets.write(res, d)
+        if res.counts is not None:
+            rec = navinterp.read(Path(d) / "board.log", rate=sc.rate_hz).recording
+        else:
+            rec = navinterp.read(Path(d) / "imu.csv").recording
+        fixes = navinterp.read_fixes(Path(d) / ("gnss.csv" if sc.gnss else "fixes.csv"))
+    return res, rec, fixes
+
+
+class Rows:
+    """Errors and σ pooled per (case, method); refusals counted with their first reason."""
+
+    def __init__(self):
+        self.z: dict[tuple[str, str], list[tuple[np.ndarray, np.ndarray]]] = {}
+        self.refused: dict[tuple[str, str], str] = {}
+        self.seconds: dict[tuple[str, str], float] = {}
+
+    def add(self, key, err, sig, seconds: float):
+        self.z.setdefault(key, []).append((err, sig))
+        self.seconds[key] = self.seconds.get(key, 0.0) + seconds
+
+    def table(self, case: str | None = None) -> list[str]:
+        lines = ["| case | method | runs | samples | within 1σ | within 2σ | within 3σ | NEES x | NEES y | NEES z | "
+                 "meets target |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+        for key in sorted(k for k in set(self.z) | set(self.refused) if case is None or k[0] == case):
+            if key not in self.z:
+                lines.append(f"| {key[0]} | {key[1]} | refused: {self.refused[key][:80]} | | | | | | | | |")
+                continue
+            err = np.vstack([e for e, _ in self.z[key]])
+            sig = np.vstack([s for _, s in self.z[key]])
+            c = coverage(err, sig)
+            nees = c["nees"]
+            assert isinstance(nees, list)
+            finite = [v for v in nees if np.isfinite(v)]
+            ok = c["within_3"] >= 0.95 and all(0.5 <= v <= 2.0 for v in finite)
+            cells = " | ".join("" if not np.isfinite(v) else f"{v:.3g}" for v in nees)
+            lines.append(f"| {key[0]} | {key[1]} | {len(self.z[key])} | {c['n']} | {c['within_1']:.1%} | "
+                         f"{c['within_2']:.1%} | {c['within_3']:.1%} | {cells} | {'yes' if ok else 'no'} |")
+        return lines
+
+
+class Calibration:
+    """For `--calibrate`: per run the error, the fit's σ (the misfit factor applied) and the variance
+    of each unmodelled term at unit density (position, velocity, acceleration random walk), every
+    10th sample; `scan` then tries densities on them without refitting (the conditioned variance is
+    close to linear in the density's square while the process dwarfs the fixes' σ)."""
+
+    def __init__(self):
+        self.runs: list[tuple[str, str, str, np.ndarray, np.ndarray, np.ndarray]] = []  # grade, method, row, …
+
+    def add(self, case: str, sol, rec, err: np.ndarray, default_fix_sigma: float) -> None:
+        from navinterp.estimate import uncertainty as u
+
+        if sol.method not in u.TERMS:
+            return
+        every = slice(None, None, 10)
+        s = u.fix_sigmas(sol.fixes, default_fix_sigma)
+        unit = np.full((3, len(sol.t[every]), 3), np.nan)  # term, sample, axis
+        for a in range(3):
+            known = np.isfinite(sol.fixes.position[:, a])
+            for j, q in enumerate((u.Unmodelled(1.0, 0, 0), u.Unmodelled(0, 1.0, 0), u.Unmodelled(0, 0, 1.0))):
+                unit[j, :, a] = u.unmodelled_variance(sol.t[every], sol.fixes.t[known], s[known, a], q)
+        scale = u.misfit_scale(sol)
+        self.runs.append((u.grade(rec), sol.method, f"{case} | {sol.method}", err[every],
+                          scale * sol.position_sigma[every] ** 2, scale * unit))
+
+    def scan(self) -> list[str]:
+        from navinterp.estimate.uncertainty import TERMS
+
+        # up to what a model that plainly fails would need: 0.5 m/√s, 0.5 m/s/√s, 0.05 m/s²/√s (g·0.3°/√s)
+        grid = np.concatenate([[0.0], np.geomspace(1e-4, 0.5, 24)])
+        top = np.array([0.5, 0.5, 0.05])
+        lines = []
+        for g, fam in sorted({(r[0], r[1]) for r in self.runs}):
+            runs = [r for r in self.runs if r[0] == g and r[1] == fam]
+            keys = sorted({r[2] for r in runs})
+            best = None
+            terms = TERMS[fam]  # the terms the method's model leaves out
+            for q1 in grid[grid <= top[terms[0]]]:
+                for q2 in grid[grid <= top[terms[1]]]:
+                    dens = np.zeros(3)
+                    dens[list(terms)] = (q1, q2)
+                    met = covered = 0
+                    logs = []
+                    for k in keys:
+                        err = np.vstack([r[3] for r in runs if r[2] == k])
+                        var = np.vstack([r[4] + np.tensordot(dens**2, r[5], 1) for r in runs if r[2] == k])
+                        c = coverage(err, np.sqrt(var))
+                        nees = [v for v in c["nees"] if np.isfinite(v)]  # type: ignore[union-attr]
+                        covered += c["within_3"] >= 0.95
+                        met += c["within_3"] >= 0.95 and all(0.5 <= v <= 2 for v in nees)
+                        logs += [abs(np.log(v)) for v in nees if v > 0]
+                    score = (met, covered, -float(np.median(logs)))
+                    if best is None or score > best[0]:
+                        best = (score, dens.copy())
+            assert best is not None
+            (met, covered, neg), dens = best
+            lines.append(f"{g} {fam}: Unmodelled({', '.join(f'{v:.3g}' for v in dens)}) (position m/√s, velocity "
+                         f"m/s/√s, acceleration m/s²/√s): {covered}/{len(keys)} rows ≥ 95 % within 3σ, "
+                         f"{met} also NEES 0.5–2; median |ln NEES| {-neg:.2f}")
+        return lines
+
+
+def run_sims(rows: Rows, names, methods, seeds, variants, calibration: Calibration | None = None):
+    for name in names:
+        for variant in variants:
+            for seed in seeds:
+                res, rec, fixes = simulate(name, seed, variant == "randomised")
+                for m in methods:
+                    opts = dict(BASELINE_SPEED.get(m, {}))
+                    if m in ("free-strapdown", "smoother"):  # the simulated field's declination, as a user gives it
+                        opts["declination_deg"] = res.scenario.magnetometer.earth.declination_deg
+                    key = (f"{name} {variant}", m)
+                    started = time.perf_counter()
+                    try:
+                        sol = interpolate(rec, fixes, m, history=False, **opts)
+                    except navinterp.NavinterpError as e:
+                        rows.refused.setdefault(key, " ".join(str(e).split()))
+                        continue
+                    rows.add(key, sol.position - res.truth.p, sol.position_sigma, time.perf_counter() - started)
+                    if calibration is not None:
+                        from navinterp.estimate.methods import _default_fix_sigma
+
+                        calibration.add(key[0], sol, rec, sol.position - res.truth.p, _default_fix_sigma(m, opts))
+                print(f"  {name} {variant} seed {seed} done", file=sys.stderr, flush=True)
+            print("\n".join(rows.table(f"{name} {variant}")[2:]), file=sys.stderr, flush=True)  # as it goes
+
+
+def ms_indoor(rows: Rows, methods):
+    for f in ("site1_F1_5dd9ef979191710006b57086.txt", "site1_F1_5dd9efa7c5b77e0006b17367.txt"):
+        ds = navinterp.read(DATASETS / "ms-indoor-2.0" / f)
+        fx = ds.fixes.select(ds.fixes.t >= ds.recording.t[0])
+        for split in (0, 1):
+            use, withheld = fx.select(slice(split, None, 2)), fx.select(slice(1 - split, None, 2))
+            for m in methods:
+                key = ("ms-indoor (withheld waypoints)", m)
+                started = time.perf_counter()
+                try:
+                    sol = interpolate(ds.recording, use, m, history=False, **BASELINE_SPEED.get(m, {}))
+                except navinterp.NavinterpError as e:
+                    rows.refused.setdefault(key, " ".join(str(e).split()))
+                    continue
+                err = sol.position_at(withheld.t) - withheld.position
+                sig = np.column_stack([np.interp(withheld.t, sol.t, sol.position_sigma[:, a]) for a in range(3)])
+                err[:, 2] = np.nan  # the waypoints are on a floor plan: their z is not a measurement
+                rows.add(key, err, sig, time.perf_counter() - started)
+        print(f"  ms-indoor {f[9:17]} done", file=sys.stderr, flush=True)
+
+
+def drive(rows: Rows, methods, length: float = 30.0, spacing: float = 60.0):
+    folder = DATASETS / "rtklib-gnss-imu" / "drive_0708"
+    rec = navinterp.read(folder / "imu_1934.csv").recording
+    full = navinterp.read_fixes(folder / "gnss_1934_sf.pos", recording=rec)
+    full = full.select((full.t >= rec.t[0]) & (full.t <= rec.t[-1]))
+    start = full.t[0] + 60.0
+    while start + length <= min(full.t[-1] - 5.0, rec.t[-1]):
+        gone = (full.t > start) & (full.t < start + length)
+        for m in methods:
+            key = (f"rtklib drive_0708 ({length:g} s outages)", m)
+            started = time.perf_counter()
+            try:
+                sol = interpolate(rec, full.select(~gone), m, history=False, **BASELINE_SPEED.get(m, {}))
+            except navinterp.NavinterpError as e:
+                rows.refused.setdefault(key, " ".join(str(e).split()))
+                continue
+            at = full.t[gone] - float(sol.metadata.get("time_offset_s", 0.0))
+            est = np.column_stack([np.interp(at, sol.t, sol.position[:, a]) for a in range(3)])
+            sig = np.column_stack([np.interp(at, sol.t, sol.position_sigma[:, a]) for a in range(3)])
+            rows.add(key, est - full.position[gone], sig, time.perf_counter() - started)
+        start += spacing
+        print(f"  drive window at {start - spacing:.0f} s done", file=sys.stderr, flush=True)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--seeds", type=int, default=None, help="seeds per simulated case (20; --quick 3)")
+    ap.add_argument("--quick", action="store_true", help="3 seeds, randomised error models only, no drive")
+    ap.add_argument("--calibrate", metavar="RUNS.pickle", default=None,
+                    help="the draws the defaults were set on (seeds 1000+), fitted with the fit σ alone; prints "
+                         "the densities per grade and method that cover best, and keeps the runs in the file")
+    ap.add_argument("--presets", nargs="*", default=None, help=f"of {', '.join(presets.PRESETS)}")
+    ap.add_argument("--methods", nargs="*", default=None, help=f"of {', '.join(METHODS)}")
+    ap.add_argument("--no-real", action="store_true", help="simulations only")
+    ap.add_argument("--real-only", action="store_true", help="the real recordings only")
+    ap.add_argument("--fit-sigma-only", action="store_true",
+                    help="σ as the fits give it, without what the models leave out (the σ before issue 18)")
+    a = ap.parse_args()
+    if a.fit_sigma_only or a.calibrate:
+        from navinterp.estimate import uncertainty
+
+        uncertainty.account = lambda *args, **kwargs: None  # type: ignore[assignment]
+    n = a.seeds or (3 if a.quick else 20)
+    seeds = range(1000, 1000 + n) if a.calibrate else range(n)
+    methods = a.methods or list(METHODS)
+    variants = ["randomised"] if (a.quick or a.calibrate) else ["nominal", "randomised"]
+    rows = Rows()
+    started = time.perf_counter()
+    calibration = Calibration() if a.calibrate else None
+    if not a.real_only:
+        run_sims(rows, a.presets or list(presets.PRESETS), methods, seeds, variants, calibration)
+    if not (a.no_real or a.calibrate):
+        ms_indoor(rows, methods)
+        if not a.quick:  # free-strapdown's fits on 2000 RTK epochs take a minute or more each
+            drive(rows, [m for m in methods if m != "free-strapdown"])
+    print(f"coverage of σ, {n} seeds{' (calibration draws)' if a.calibrate else ''}; target: ≥ 95 % within 3σ "
+          f"and NEES per axis 0.5–2 ({time.perf_counter() - started:.0f} s)")
+    print("\n".join(rows.table()))
+    if calibration is not None:
+        import pickle
+
+        with open(a.calibrate, "wb") as f:  # the runs, to scan again without refitting
+            pickle.dump(calibration.runs, f)
+        print("\nthe densities that cover best (fit σ alone above):")
+        print("\n".join(calibration.scan()))
+
+
+if __name__ == "__main__":
+    main()

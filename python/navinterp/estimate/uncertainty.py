@@ -1,0 +1,240 @@
+"""What a method's model leaves out, in its σ; the fixes' consistency with their σ; coverage.
+
+A least-squares method's covariance knows only the errors its model contains: on data it did not
+simulate (a tilt drifting that the gyro does not see, a bias that wanders, a temperature ramp) the
+path drifts away between the fixes while σ stays at the fixes' level. `account` adds to each
+method's σ (not the smoother's: its filter carries process noise of its own)
+
+1. an unmodelled error process per axis — a position random walk, a velocity random walk and an
+   acceleration random walk (what tilt drift leaks of gravity, g·δθ, and bias instability) with
+   densities per IMU grade and method family (`UNMODELLED`) — conditioned on the fixes (a
+   Kalman filter and Rauch–Tung–Striebel smoother of the 3-state process over a grid): it vanishes
+   to the fix σ at the fixes and grows with the time from the nearest one, fastest after the last;
+2. the fit's own misfit: σ² is scaled by χ²/dof when that exceeds 1 (the Birge ratio: the fixes
+   scatter more about the model than their σ allows, so every standard error is too small by √).
+
+`fix_consistency` is the χ² test of the residuals at the fixes against their σ, naming the worst
+fix; `coverage` is the fraction of samples with the truth within 1σ, 2σ, 3σ and the NEES per axis.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model import Fixes, Recording
+from ..solution import Solution
+
+
+@dataclass(frozen=True)
+class Unmodelled:
+    """Densities of the error a method family's model leaves out, per axis: position random walk
+    `position_m_sqrt_s` (m/√s), velocity random walk `velocity_m_s_sqrt_s` (m/s/√s),
+    acceleration random walk `acceleration_m_s2_sqrt_s` (m/s²/√s)."""
+
+    position_m_sqrt_s: float = 0.0
+    velocity_m_s_sqrt_s: float = 0.0
+    acceleration_m_s2_sqrt_s: float = 0.0
+
+    def scaled(self, k: float) -> Unmodelled:
+        return Unmodelled(k * self.position_m_sqrt_s, k * self.velocity_m_s_sqrt_s, k * self.acceleration_m_s2_sqrt_s)
+
+
+# The terms each method's model leaves out: the double integrations' (a constant or piecewise
+# acceleration error) the attitude's drift and the bias's wander — velocity and acceleration random
+# walks; dead reckoning's (speed × heading, misfits spread over segments) the heading's and speed's
+# wander — position and velocity random walks. The straight line's σ is already a bound on a mover's
+# excursion, the smoother's filter has process noise of its own: neither gets any.
+TERMS = {"parallel-double": (1, 2), "free-double": (1, 2), "free-strapdown": (1, 2),
+         "parallel-heading": (0, 1), "free-heading": (0, 1), "fit-tracks": (0, 1), "gundog": (0, 1)}
+
+# Defaults per IMU grade (`grade`: the thesis board or consumer MEMS) and method, in the order
+# (position m/√s, velocity m/s/√s, acceleration m/s²/√s). Calibrated with
+# `benchmarks/bench_coverage.py --calibrate` (the simulator with randomised error models, seeds 1000
+# and up, never the benchmark's): per grade and method the densities that bring the most rows of
+# presets to ≥ 95 % of samples within 3σ, then the NEES nearest 1 (benchmarks/README.md), capped at
+# 0.5 m/√s, 0.5 m/s/√s, 0.05 m/s²/√s. Large where the model plainly fails on some presets (the
+# heading methods' 0.24–0.5 m/s/√s: a turning walk with a start and an end fix), so conservative
+# where it holds.
+UNMODELLED: dict[str, dict[str, Unmodelled]] = {
+    "thesis": {"parallel-double": Unmodelled(0.0, 0.0178, 0.00134), "free-double": Unmodelled(0.0, 0.0028, 0.00193),
+               "free-strapdown": Unmodelled(0.0, 0.0374, 0.0374), "parallel-heading": Unmodelled(0.114, 0.238, 0.0),
+               "free-heading": Unmodelled(0.114, 0.238, 0.0), "fit-tracks": Unmodelled(0.345, 0.0542, 0.0),
+               "gundog": Unmodelled(0.0, 0.238, 0.0)},
+    "consumer": {"parallel-double": Unmodelled(0.0, 0.00588, 0.00193),
+                 "free-double": Unmodelled(0.0, 0.00588, 0.000922),
+                 "free-strapdown": Unmodelled(0.0, 0.00588, 0.00193), "parallel-heading": Unmodelled(0.0, 0.345, 0.0),
+                 "free-heading": Unmodelled(0.0, 0.5, 0.0), "fit-tracks": Unmodelled(0.0, 0.0, 0.0),
+                 "gundog": Unmodelled(0.0, 0.345, 0.0)},
+}
+
+GRID_POINTS = 1500  # the process is smoothed on this many points (plus the fix times) and interpolated
+CONSISTENCY_P = 1e-3  # the χ² test's level: a warning when the residuals are this unlikely under their σ
+
+
+def grade(recording: Recording) -> str:
+    """The IMU grade of a recording as the smoother's `imu_grade="auto"` judges it: the thesis
+    board's logs, else consumer."""
+    return "thesis" if "board" in str(recording.metadata.get("format", "")) else "consumer"
+
+
+def _transition(dt: float, q: Unmodelled) -> tuple[np.ndarray, np.ndarray]:
+    """F and Q of the (position, velocity, acceleration) error over dt with the densities q."""
+    F = np.array([[1.0, dt, dt * dt / 2], [0.0, 1.0, dt], [0.0, 0.0, 1.0]])
+    a2, v2, p2 = q.acceleration_m_s2_sqrt_s ** 2, q.velocity_m_s_sqrt_s ** 2, q.position_m_sqrt_s ** 2
+    Q = a2 * np.array([[dt**5 / 20, dt**4 / 8, dt**3 / 6], [dt**4 / 8, dt**3 / 3, dt**2 / 2],
+                       [dt**3 / 6, dt**2 / 2, dt]])
+    Q[:2, :2] += v2 * np.array([[dt**3 / 3, dt**2 / 2], [dt**2 / 2, dt]])
+    Q[0, 0] += p2 * dt
+    return F, Q
+
+
+def _open_variance(d: np.ndarray, q: Unmodelled) -> np.ndarray:
+    """Variance of the process d s from a point where it is known (no fix in between)."""
+    return (q.position_m_sqrt_s**2 * d + q.velocity_m_s_sqrt_s**2 * d**3 / 3
+            + q.acceleration_m_s2_sqrt_s**2 * d**5 / 20)
+
+
+def unmodelled_variance(t: np.ndarray, fix_t: np.ndarray, fix_sigma: np.ndarray, q: Unmodelled) -> np.ndarray:
+    """Variance (m²) at the times `t` of the error process `q` given that it was measured at the
+    fixes (`fix_t` s, each with std `fix_sigma` m): smoothed on a grid from the first fix, grown
+    open-ended before it."""
+    t = np.asarray(t, dtype=float)
+    order = np.argsort(fix_t)
+    fix_t, fix_sigma = np.asarray(fix_t, float)[order], np.asarray(fix_sigma, float)[order]
+    if not len(fix_t) or not (q.position_m_sqrt_s or q.velocity_m_s_sqrt_s or q.acceleration_m_s2_sqrt_s):
+        return np.zeros(len(t))
+    start = fix_t[0]
+    grid = np.unique(np.concatenate([np.linspace(start, max(t[-1], fix_t[-1]), GRID_POINTS), fix_t]))
+    measured = np.full(len(grid), np.inf)
+    at = np.searchsorted(grid, fix_t)
+    np.minimum.at(measured, at, fix_sigma**2)  # two fixes at one time: the better one
+    n = len(grid)
+    P_pred, P_filt = np.zeros((n, 3, 3)), np.zeros((n, 3, 3))
+    Fs = np.zeros((n, 3, 3))
+    P = np.zeros((3, 3))  # the fit holds the error's start values: none left at the first fix
+    for k in range(n):
+        if k:
+            F, Q = _transition(grid[k] - grid[k - 1], q)
+            Fs[k] = F
+            P = F @ P @ F.T + Q
+        P_pred[k] = P
+        if np.isfinite(measured[k]):
+            h = P[:, 0]
+            P = P - np.outer(h, h) / (P[0, 0] + measured[k])
+        P_filt[k] = P
+    Ps = P_filt.copy()
+    for k in range(n - 2, -1, -1):
+        C = P_filt[k] @ Fs[k + 1].T @ np.linalg.pinv(P_pred[k + 1], hermitian=True)
+        Ps[k] = P_filt[k] + C @ (Ps[k + 1] - P_pred[k + 1]) @ C.T
+    var = np.maximum(Ps[:, 0, 0], 0.0)
+    out = np.interp(t, grid, var)
+    before = t < start
+    out[before] = var[0] + _open_variance(start - t[before], q)
+    return out
+
+
+def fix_sigmas(fixes: Fixes, default_m: float) -> np.ndarray:
+    """The fixes' σ (n, 3) m, `default_m` where they state none."""
+    if fixes.sigma is None:
+        return np.full((len(fixes), 3), float(default_m))
+    s = np.array(fixes.sigma, dtype=float)
+    s[~np.isfinite(s)] = default_m
+    return s
+
+
+def misfit_scale(sol: Solution) -> float:
+    """χ²/dof of the fit when above 1 (the variance factor its σ is too small by), else 1."""
+    chi2, dof = sol.metadata.get("chi2"), sol.metadata.get("dof")
+    if chi2 is None or not dof or dof <= 0 or not np.isfinite(chi2):
+        return 1.0
+    return max(1.0, float(chi2) / float(dof))
+
+
+def account(sol: Solution, recording: Recording, default_fix_sigma_m: float, imu_grade: str | None = None) -> None:
+    """Add what the method's model leaves out to `sol.position_sigma` (in place; see the module's
+    text); `metadata["uncertainty"]` records the grade, the densities and the misfit factor."""
+    method = sol.method.split(" (")[0]
+    g = imu_grade or grade(recording)
+    if method not in UNMODELLED[g]:
+        return
+    q = UNMODELLED[g][method]
+    scale = misfit_scale(sol)
+    s = fix_sigmas(sol.fixes, default_fix_sigma_m)
+    sig = sol.position_sigma
+    for a in range(3):
+        if not np.isfinite(sig[:, a]).any():
+            continue
+        known = np.isfinite(sol.fixes.position[:, a])
+        var = unmodelled_variance(sol.t, sol.fixes.t[known], s[known, a], q)
+        sig[:, a] = np.sqrt(scale * (sig[:, a] ** 2 + var))
+    sol.metadata["uncertainty"] = {"imu_grade": g, "chi2_per_dof_scale": scale,
+                                   "position_m_sqrt_s": q.position_m_sqrt_s,
+                                   "velocity_m_s_sqrt_s": q.velocity_m_s_sqrt_s,
+                                   "acceleration_m_s2_sqrt_s": q.acceleration_m_s2_sqrt_s}
+    what = f"σ includes what the model leaves out ({g} IMU: random walks of " \
+           f"{q.position_m_sqrt_s:g} m/√s, {q.velocity_m_s_sqrt_s:g} m/s/√s, {q.acceleration_m_s2_sqrt_s:g} m/s²/√s " \
+           "conditioned on the fixes)"
+    if scale > 1.0:
+        what += f", scaled by √(χ²/dof) = {np.sqrt(scale):.3g}"
+    sol.notes.append(what)
+
+
+@dataclass(frozen=True)
+class Consistency:
+    """The χ² test of the residuals at the fixes against their σ: `chi2` over `dof`, its upper tail
+    probability `p`, and the worst fix (index, time s, axis, residual m, σ m)."""
+
+    chi2: float
+    dof: int
+    p: float
+    worst: tuple[int, float, str, float, float]
+
+    @property
+    def consistent(self) -> bool:
+        return self.p >= CONSISTENCY_P
+
+    def warning(self) -> str:
+        k, t, axis, r, s = self.worst
+        return (f"warning: the residuals at the fixes are inconsistent with their σ (χ² = {self.chi2:.4g} over "
+                f"{self.dof} degrees of freedom, p = {self.p:.2g}); worst: fix {k} at t = {t:.6g} s, {axis} residual "
+                f"{r:+.4g} m against σ {s:.4g} m ({abs(r) / s:.1f}σ): a fix is wrong, its σ too small, or the "
+                "method's model does not hold here")
+
+
+def fix_consistency(sol: Solution, default_fix_sigma_m: float) -> Consistency | None:
+    """The χ² test of `sol.residuals` against the fixes' σ; None without residuals. Degrees of
+    freedom: the fit's own where it states them (residuals minus the unknowns the fixes
+    determined), else the number of residuals."""
+    from scipy.stats import chi2 as chi2_dist
+
+    s = fix_sigmas(sol.fixes, default_fix_sigma_m)
+    r = np.asarray(sol.residuals, dtype=float)
+    ok = np.isfinite(r) & np.isfinite(s)
+    if not ok.any():
+        return None
+    z = np.where(ok, r / np.where(ok, s, 1.0), 0.0)
+    chi2 = float(np.sum(z**2))
+    n = int(ok.sum())
+    dof = sol.metadata.get("dof")
+    dof = int(dof) if isinstance(dof, (int, np.integer)) and 0 < dof <= n else n
+    p = float(chi2_dist.sf(chi2, dof))
+    k, a = np.unravel_index(int(np.argmax(np.abs(z))), z.shape)
+    return Consistency(chi2, dof, p, (int(k), float(sol.fixes.t[k]), "xyz"[a], float(r[k, a]), float(s[k, a])))
+
+
+def coverage(error: np.ndarray, sigma: np.ndarray) -> dict[str, float | list[float]]:
+    """Of the (n, 3) errors (estimate − truth, m) and σ (m): the fraction of finite axis values
+    within 1σ, 2σ, 3σ (`within_1`, …), the NEES per axis (`nees`: mean of (e/σ)², 1 when σ is
+    right) and the count `n`. NaN where nothing is finite."""
+    e = np.asarray(error, dtype=float)
+    s = np.asarray(sigma, dtype=float)
+    ok = np.isfinite(e) & np.isfinite(s) & (s > 0)
+    z = np.abs(np.where(ok, e / np.where(ok, s, 1.0), np.nan))
+    n = int(ok.sum())
+    out: dict[str, float | list[float]] = {"n": n}
+    for k in (1, 2, 3):
+        out[f"within_{k}"] = float(np.mean(z[ok] <= k)) if n else float("nan")
+    out["nees"] = [float(np.nanmean(z[:, a] ** 2)) if ok[:, a].any() else float("nan") for a in range(z.shape[1])]
+    return out

@@ -1,0 +1,106 @@
+"""The σ of the methods on error models they do not contain, and the χ² test of the fixes."""
+
+from __future__ import annotations
+
+import tempfile
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import navinterp
+from navinterp.estimate.methods import METHODS, interpolate
+from navinterp.estimate.uncertainty import Unmodelled, coverage, unmodelled_variance
+from navinterp.model import Fixes
+from navinterp.sim import presets
+from navinterp.sim.fixes import reference_fixes
+from navinterp.sim.temperature import Ramp
+
+
+def _simulated(sc: presets.Scenario, seed: int):
+    res = presets.run(sc, seed=seed)
+    with tempfile.TemporaryDirectory() as d:
+        presets.write(res, d)
+        rec = navinterp.read(Path(d) / "board.log", rate=sc.rate_hz).recording
+        fixes = navinterp.read_fixes(Path(d) / "fixes.csv")
+    return res, rec, fixes
+
+
+def test_random_walk_pinned_at_fixes_is_the_brownian_bridge():
+    # a position random walk of q² m²/s measured exactly at 0, 10 and 30 s: q²·(t−a)(b−t)/(b−a)
+    # between fixes, q²·(t − 30) after the last
+    q = 0.2
+    t = np.linspace(0.0, 40.0, 401)
+    var = unmodelled_variance(t, np.array([0.0, 10.0, 30.0]), np.full(3, 1e-6), Unmodelled(position_m_sqrt_s=q))
+    a = np.where(t <= 10, 0.0, 10.0)
+    b = np.where(t <= 10, 10.0, 30.0)
+    bridge = q**2 * (t - a) * (b - t) / (b - a)
+    inside = t <= 30
+    np.testing.assert_allclose(var[inside], bridge[inside], atol=2e-4)
+    np.testing.assert_allclose(var[~inside], q**2 * (t[~inside] - 30.0), rtol=0.02)
+
+
+def test_acceleration_walk_grows_as_t_to_the_5_after_the_last_fix():
+    q = Unmodelled(acceleration_m_s2_sqrt_s=0.01)
+    t = np.array([0.0, 5.0, 10.0, 20.0])
+    var = unmodelled_variance(t, np.array([0.0]), np.array([1e-6]), q)
+    np.testing.assert_allclose(var[1:], 1e-4 * t[1:] ** 5 / 20, rtol=0.01)
+
+
+def test_sigma_covers_the_truth_on_an_error_model_the_defaults_were_not_set_on():
+    # the thesis walk with a tilt drifting 2.5° unseen by the gyro and the board warming by 6 °C (the
+    # defaults were set on the benchmark's --calibrate draws, seeds 1000 and up): free-double's fit σ
+    # alone holds the truth within 3σ on 78–93 % of the samples; with what the model leaves out
+    # on ≥ 95 % at each seed
+    sc = replace(presets.scenario("thesis-walk"), tilt_drift_deg=2.5, tilt_drift_azimuth_deg=60.0,
+                 temperature=Ramp(26.5, 32.5, 0.0, 38.0))
+    old, new = [], []
+    for seed in range(3):
+        res, rec, fixes = _simulated(sc, seed)
+        sol = interpolate(rec, fixes, "free-double", history=False)
+        fit_only = METHODS["free-double"].fit(rec, fixes)
+        e = sol.position - res.truth.p
+        new.append(coverage(e, sol.position_sigma)["within_3"])
+        old.append(coverage(e, fit_only.position_sigma)["within_3"])
+        assert "σ includes what the model leaves out (thesis IMU" in " ".join(sol.notes)
+    assert min(new) >= 0.95, new
+    assert max(old) < 0.95 and np.mean(old) < 0.9, old
+
+
+def _trolley(sigma_stated: float, noise: float, seed: int = 3) -> tuple:
+    """The trolley-line preset with a fix every 4 s, each off the truth by `noise` m (std) and
+    stating `sigma_stated`."""
+    sc = presets.scenario("trolley-line")
+    _, rec, _ = _simulated(sc, seed)
+    fixes, truth = reference_fixes(sc.trajectory, np.append(np.arange(0.0, rec.t[-1], 4.0), rec.t[-1]),
+                                   sigma=sigma_stated)
+    rng = np.random.default_rng(seed)
+    fixes = replace(fixes, position=truth + noise * rng.standard_normal(truth.shape))
+    return rec, fixes
+
+
+def test_chi2_warning_names_the_worst_fix_when_the_sigma_is_wrong():
+    rec, fixes = _trolley(sigma_stated=0.05, noise=0.02)
+    pos = fixes.position.copy()
+    pos[5, 0] += 0.6  # one fix 0.6 m off in x, stating 5 cm
+    bad = Fixes(t=fixes.t, position=pos, sigma=fixes.sigma, frame_name=fixes.frame_name)
+    sol = interpolate(rec, bad, "parallel-double", history=False)
+    warnings = [n for n in sol.notes if "inconsistent with their σ" in n]
+    assert len(warnings) == 1, sol.notes
+    assert f"fix 5 at t = {fixes.t[5]:.6g} s, x residual" in warnings[0]
+    assert sol.metadata["fix_consistency"]["worst"][:3] == [5, pytest.approx(fixes.t[5]), "x"]
+    assert sol.metadata["fix_consistency"]["p"] < 1e-3
+
+
+def test_chi2_warning_fires_when_every_sigma_is_too_small():
+    rec, fixes = _trolley(sigma_stated=0.002, noise=0.05)  # 5 cm errors stated as 2 mm
+    sol = interpolate(rec, fixes, "parallel-double", history=False)
+    assert any("inconsistent with their σ" in n for n in sol.notes), sol.notes
+
+
+def test_no_chi2_warning_on_consistent_fixes():
+    rec, fixes = _trolley(sigma_stated=0.05, noise=0.05)
+    sol = interpolate(rec, fixes, "parallel-double", history=False)
+    assert not any("inconsistent with their σ" in n for n in sol.notes), sol.notes
+    assert sol.metadata["fix_consistency"]["p"] >= 1e-3
