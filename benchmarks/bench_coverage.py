@@ -180,10 +180,13 @@ class Calibration:
         return lines
 
 
-def run_sims(rows: Rows, names, methods, seeds, variants, calibration: Calibration | None = None):
-    for name in names:
-        for variant in variants:
-            for seed in seeds:
+def run_sims(rows: Rows, names, methods, seeds, variants, calibration: Calibration | None = None,
+             partial: str | None = None):
+    """Seed by seed over every case, so that a run stopped early has every row at fewer seeds; the
+    table so far is rewritten to `partial` after each seed."""
+    for i, seed in enumerate(seeds):
+        for name in names:
+            for variant in variants:
                 res, rec, fixes = simulate(name, seed, variant == "randomised")
                 for m in methods:
                     opts = dict(BASELINE_SPEED.get(m, {}))
@@ -202,7 +205,8 @@ def run_sims(rows: Rows, names, methods, seeds, variants, calibration: Calibrati
 
                         calibration.add(key[0], sol, rec, sol.position - res.truth.p, _default_fix_sigma(m, opts))
                 print(f"  {name} {variant} seed {seed} done", file=sys.stderr, flush=True)
-            print("\n".join(rows.table(f"{name} {variant}")[2:]), file=sys.stderr, flush=True)  # as it goes
+        if partial:
+            Path(partial).write_text(f"after {i + 1} seeds\n" + "\n".join(rows.table()) + "\n", encoding="utf-8")
 
 
 def ms_indoor(rows: Rows, methods):
@@ -260,6 +264,7 @@ def main() -> None:
     ap.add_argument("--presets", nargs="*", default=None, help=f"of {', '.join(presets.PRESETS)}")
     ap.add_argument("--methods", nargs="*", default=None, help=f"of {', '.join(METHODS)}")
     ap.add_argument("--no-real", action="store_true", help="simulations only")
+    ap.add_argument("--partial", metavar="FILE", default=None, help="rewrite the table so far here after each seed")
     ap.add_argument("--real-only", action="store_true", help="the real recordings only")
     ap.add_argument("--fit-sigma-only", action="store_true",
                     help="σ as the fits give it, without what the models leave out (the σ before issue 18)")
@@ -276,7 +281,7 @@ def main() -> None:
     started = time.perf_counter()
     calibration = Calibration() if a.calibrate else None
     if not a.real_only:
-        run_sims(rows, a.presets or list(presets.PRESETS), methods, seeds, variants, calibration)
+        run_sims(rows, a.presets or list(presets.PRESETS), methods, seeds, variants, calibration, a.partial)
     if not (a.no_real or a.calibrate):
         ms_indoor(rows, methods)
         if not a.quick:  # free-strapdown's fits on 2000 RTK epochs take a minute or more each

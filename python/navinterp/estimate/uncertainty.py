@@ -3,15 +3,20 @@
 A least-squares method's covariance knows only the errors its model contains: on data it did not
 simulate (a tilt drifting that the gyro does not see, a bias that wanders, a temperature ramp) the
 path drifts away between the fixes while σ stays at the fixes' level. `account` adds to each
-method's σ (not the smoother's: its filter carries process noise of its own)
+least-squares method's σ
 
 1. an unmodelled error process per axis — a position random walk, a velocity random walk and an
    acceleration random walk (what tilt drift leaks of gravity, g·δθ, and bias instability) with
    densities per IMU grade and method family (`UNMODELLED`) — conditioned on the fixes (a
-   Kalman filter and Rauch–Tung–Striebel smoother of the 3-state process over a grid): it vanishes
-   to the fix σ at the fixes and grows with the time from the nearest one, fastest after the last;
+   Kalman filter and Rauch–Tung–Striebel smoother of the 3-state process over a grid, measured at
+   the fixes to `PIN` of their σ, which the fit's σ already holds): it vanishes at the fixes and
+   grows with the time from the nearest one, fastest after the last;
 2. the fit's own misfit: σ² is scaled by χ²/dof when that exceeds 1 (the Birge ratio: the fixes
    scatter more about the model than their σ allows, so every standard error is too small by √).
+
+The smoother's filter carries process noise of its own; its σ² is scaled by the forward filter's
+NIS per row when that exceeds 1 (innovations at the fixes larger than predicted). The straight
+line's σ is a bound on a mover's excursion already and stays as it is.
 
 `fix_consistency` is the χ² test of the residuals at the fixes against their σ, naming the worst
 fix; `coverage` is the fraction of samples with the truth within 1σ, 2σ, 3σ and the NEES per axis.
@@ -69,6 +74,9 @@ UNMODELLED: dict[str, dict[str, Unmodelled]] = {
                  "gundog": Unmodelled(0.0, 0.345, 0.0)},
 }
 
+# the process is taken as measured at the fixes to this fraction of their σ: the fit's own σ holds
+# the fixes' (the path meets a fix to its σ); the unmodelled part vanishes there, as the fit absorbs it
+PIN = 0.1
 GRID_POINTS = 1500  # the process is smoothed on this many points (plus the fix times) and interpolated
 CONSISTENCY_P = 1e-3  # the χ² test's level: a warning when the residuals are this unlikely under their σ
 
@@ -109,7 +117,7 @@ def unmodelled_variance(t: np.ndarray, fix_t: np.ndarray, fix_sigma: np.ndarray,
     grid = np.unique(np.concatenate([np.linspace(start, max(t[-1], fix_t[-1]), GRID_POINTS), fix_t]))
     measured = np.full(len(grid), np.inf)
     at = np.searchsorted(grid, fix_t)
-    np.minimum.at(measured, at, fix_sigma**2)  # two fixes at one time: the better one
+    np.minimum.at(measured, at, (PIN * fix_sigma) ** 2)  # two fixes at one time: the better one
     n = len(grid)
     P_pred, P_filt = np.zeros((n, 3, 3)), np.zeros((n, 3, 3))
     Fs = np.zeros((n, 3, 3))
@@ -157,6 +165,9 @@ def account(sol: Solution, recording: Recording, default_fix_sigma_m: float, imu
     text); `metadata["uncertainty"]` records the grade, the densities and the misfit factor."""
     method = sol.method.split(" (")[0]
     g = imu_grade or grade(recording)
+    if method == "smoother":
+        _filter_consistency(sol)
+        return
     if method not in UNMODELLED[g]:
         return
     q = UNMODELLED[g][method]
@@ -179,6 +190,18 @@ def account(sol: Solution, recording: Recording, default_fix_sigma_m: float, imu
     if scale > 1.0:
         what += f", scaled by √(χ²/dof) = {np.sqrt(scale):.3g}"
     sol.notes.append(what)
+
+
+def _filter_consistency(sol: Solution) -> None:
+    """The smoother's σ scaled by √NIS when its forward filter's innovations at the fixes were larger
+    than their predicted σ (NIS per row > 1: the filter was overconfident by that factor)."""
+    nis = float(sol.metadata.get("nis_per_row", np.nan))
+    if not np.isfinite(nis) or nis <= 1.0:
+        return
+    sol.position_sigma[:] = sol.position_sigma * np.sqrt(nis)
+    sol.metadata["uncertainty"] = {"nis_scale": nis}
+    sol.notes.append(f"σ scaled by √(NIS per row) = {np.sqrt(nis):.3g}: the forward filter's innovations at the "
+                     "fixes were larger than their predicted σ")
 
 
 @dataclass(frozen=True)
