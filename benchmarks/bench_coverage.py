@@ -40,6 +40,7 @@ from navinterp.sim.temperature import Ramp
 DATASETS = Path(__file__).resolve().parents[2] / "shared" / "datasets"
 # the dead-reckoning baselines need a speed: a walker's 1.2 m/s (assumed), as in bench_accuracy
 BASELINE_SPEED = {"fit-tracks": {"speed_m_s": 1.2}, "gundog": {"speed_m_s": 1.2}}
+NEAR_TARGET = 0.94  # --calibrate counts a row covered from 94 % within 3σ (the target is 95 %)
 SIZE = 3.0  # each error parameter's size is multiplied by a log-uniform factor in [1/SIZE, SIZE]
 
 
@@ -166,16 +167,18 @@ class Calibration:
                         var = np.vstack([r[4] + np.tensordot(dens**2, r[5], 1) for r in runs if r[2] == k])
                         c = coverage(err, np.sqrt(var))
                         nees = [v for v in c["nees"] if np.isfinite(v)]  # type: ignore[union-attr]
-                        covered += c["within_3"] >= 0.95
+                        covered += c["within_3"] >= NEAR_TARGET
                         met += c["within_3"] >= 0.95 and all(0.5 <= v <= 2 for v in nees)
                         logs += [abs(np.log(v)) for v in nees if v > 0]
-                    score = (met, covered, -float(np.median(logs)))
+                    # the most rows covered, then the NEES nearest 1: one row at 94.6 % is not worth
+                    # a σ ten times too large on the others
+                    score = (covered, -float(np.median(logs)), met)
                     if best is None or score > best[0]:
                         best = (score, dens.copy())
             assert best is not None
-            (met, covered, neg), dens = best
+            (covered, neg, met), dens = best
             lines.append(f"{g} {fam}: Unmodelled({', '.join(f'{v:.3g}' for v in dens)}) (position m/√s, velocity "
-                         f"m/s/√s, acceleration m/s²/√s): {covered}/{len(keys)} rows ≥ 95 % within 3σ, "
+                         f"m/s/√s, acceleration m/s²/√s): {covered}/{len(keys)} rows ≥ {NEAR_TARGET:.0%} within 3σ, "
                          f"{met} also NEES 0.5–2; median |ln NEES| {-neg:.2f}")
         return lines
 

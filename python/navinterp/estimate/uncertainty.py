@@ -58,14 +58,14 @@ TERMS = {"parallel-double": (1, 2), "free-double": (1, 2), "free-strapdown": (1,
 # (position m/√s, velocity m/s/√s, acceleration m/s²/√s). Calibrated with
 # `benchmarks/bench_coverage.py --calibrate` (the simulator with randomised error models, seeds 1000
 # and up, never the benchmark's): per grade and method the densities that bring the most rows of
-# presets to ≥ 95 % of samples within 3σ, then the NEES nearest 1 (benchmarks/README.md), capped at
+# presets to ≥ 94 % of samples within 3σ, then the NEES nearest 1 (benchmarks/README.md), capped at
 # 0.5 m/√s, 0.5 m/s/√s, 0.05 m/s²/√s. Large where the model plainly fails on some presets (the
 # heading methods' 0.24–0.5 m/s/√s: a turning walk with a start and an end fix), so conservative
 # where it holds.
 UNMODELLED: dict[str, dict[str, Unmodelled]] = {
-    "thesis": {"parallel-double": Unmodelled(0.0, 0.0178, 0.00134), "free-double": Unmodelled(0.0, 0.0028, 0.00193),
-               "free-strapdown": Unmodelled(0.0, 0.0374, 0.0374), "parallel-heading": Unmodelled(0.114, 0.238, 0.0),
-               "free-heading": Unmodelled(0.114, 0.238, 0.0), "fit-tracks": Unmodelled(0.345, 0.0542, 0.0),
+    "thesis": {"parallel-double": Unmodelled(0.0, 0.0123, 0.0028), "free-double": Unmodelled(0.0, 0.0028, 0.00193),
+               "free-strapdown": Unmodelled(0.0, 0.00588, 0.0), "parallel-heading": Unmodelled(0.114, 0.238, 0.0),
+               "free-heading": Unmodelled(0.114, 0.238, 0.0), "fit-tracks": Unmodelled(0.345, 0.0178, 0.0),
                "gundog": Unmodelled(0.0, 0.238, 0.0)},
     "consumer": {"parallel-double": Unmodelled(0.0, 0.00588, 0.00193),
                  "free-double": Unmodelled(0.0, 0.00588, 0.000922),
