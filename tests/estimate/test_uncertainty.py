@@ -104,3 +104,21 @@ def test_no_chi2_warning_on_consistent_fixes():
     sol = interpolate(rec, fixes, "parallel-double", history=False)
     assert not any("inconsistent with their σ" in n for n in sol.notes), sol.notes
     assert sol.metadata["fix_consistency"]["p"] >= 1e-3
+
+
+def test_run_prints_the_chi2_warning_naming_the_worst_fix(tmp_path, capsys):
+    from navinterp.cli import run
+    from navinterp.export import write_fixes
+
+    sc = presets.scenario("trolley-line")
+    res = presets.run(sc, seed=3)
+    presets.write(res, tmp_path)
+    fixes, truth = reference_fixes(sc.trajectory, np.append(np.arange(0.0, res.t[-1], 4.0), res.t[-1]))
+    pos = truth + 0.02 * np.random.default_rng(3).standard_normal(truth.shape)
+    pos[7, 1] -= 0.8  # fix 7 (28 s) 0.8 m off in y, stating 5 cm
+    write_fixes(replace(fixes, position=pos), tmp_path / "bad.csv")
+    assert run(["run", str(tmp_path / "board.log"), "--rate", str(sc.rate_hz), "--fixes", str(tmp_path / "bad.csv"),
+                "--method", "parallel-double", "-o", str(tmp_path / "out")]) == 0
+    out = capsys.readouterr().out
+    line = next(ln for ln in out.splitlines() if "inconsistent with their σ" in ln)
+    assert line.startswith("note: warning:") and "worst: fix 7 at t = 28 s, y residual" in line
