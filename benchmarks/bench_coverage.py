@@ -140,7 +140,7 @@ class Calibration:
             known = np.isfinite(sol.fixes.position[:, a])
             for j, q in enumerate((u.Unmodelled(1.0, 0, 0), u.Unmodelled(0, 1.0, 0), u.Unmodelled(0, 0, 1.0))):
                 unit[j, :, a] = u.unmodelled_variance(sol.t[every], sol.fixes.t[known], s[known, a], q)
-        scale = u.misfit_scale(sol)
+        scale = u.misfit_scale(sol) if sol.method in u.SCALED_BY_MISFIT else 1.0
         self.runs.append((u.grade(rec), sol.method, f"{case} | {sol.method}", err[every],
                           scale * sol.position_sigma[every] ** 2, scale * unit))
 

@@ -11,7 +11,8 @@ least-squares method's σ
    Kalman filter and Rauch–Tung–Striebel smoother of the 3-state process over a grid, measured at
    the fixes to `PIN` of their σ, which the fit's σ already holds): it vanishes at the fixes and
    grows with the time from the nearest one, fastest after the last;
-2. the fit's own misfit: σ² is scaled by χ²/dof when that exceeds 1 (the Birge ratio: the fixes
+2. the fit's own misfit (the double integrations, `SCALED_BY_MISFIT`: the others' σ carries their
+   misfit already): σ² is scaled by χ²/dof when that exceeds 1 (the Birge ratio: the fixes
    scatter more about the model than their σ allows, so every standard error is too small by √).
 
 The smoother's filter carries process noise of its own; its σ² is scaled by the forward filter's
@@ -77,6 +78,11 @@ UNMODELLED: dict[str, dict[str, Unmodelled]] = {
 # the process is taken as measured at the fixes to this fraction of their σ: the fit's own σ holds
 # the fixes' (the path meets a fix to its σ); the unmodelled part vanishes there, as the fit absorbs it
 PIN = 0.1
+# the methods whose σ is their fit's covariance alone, scaled by χ²/dof; the heading methods and the
+# dead-reckoning baselines turn their misfit at the fixes into path noise already (a random walk of
+# the excess misfit per second): scaling them too would count it twice (on the rtklib drive's 2000
+# RTK epochs, with σ of centimetres, by a factor of 10⁵)
+SCALED_BY_MISFIT = ("parallel-double", "free-double", "free-strapdown")
 GRID_POINTS = 1500  # the process is smoothed on this many points (plus the fix times) and interpolated
 CONSISTENCY_P = 1e-3  # the χ² test's level: a warning when the residuals are this unlikely under their σ
 
@@ -171,7 +177,7 @@ def account(sol: Solution, recording: Recording, default_fix_sigma_m: float, imu
     if method not in UNMODELLED[g]:
         return
     q = UNMODELLED[g][method]
-    scale = misfit_scale(sol)
+    scale = misfit_scale(sol) if method in SCALED_BY_MISFIT else 1.0
     s = fix_sigmas(sol.fixes, default_fix_sigma_m)
     sig = sol.position_sigma
     for a in range(3):
