@@ -122,3 +122,25 @@ def test_run_prints_the_chi2_warning_naming_the_worst_fix(tmp_path, capsys):
     out = capsys.readouterr().out
     line = next(ln for ln in out.splitlines() if "inconsistent with their σ" in ln)
     assert line.startswith("note: warning:") and "worst: fix 7 at t = 28 s, y residual" in line
+
+
+def test_smoother_sigma_scaled_by_root_nis_only_when_overconfident():
+    from navinterp.estimate.uncertainty import account
+    from navinterp.solution import Solution
+
+    t = np.linspace(0.0, 10.0, 11)
+    fixes = Fixes(t=np.array([0.0, 10.0]), position=np.zeros((2, 3)), sigma=np.full((2, 3), 0.05))
+    rec = _recording(t)
+    for nis, factor in ((4.0, 2.0), (0.3, 1.0)):
+        sol = Solution("smoother", t, np.zeros((11, 3)), np.full((11, 3), 0.1), fixes, np.zeros((2, 3)),
+                       metadata={"nis_per_row": nis})
+        account(sol, rec, 0.05)
+        np.testing.assert_allclose(sol.position_sigma, 0.1 * factor)
+        assert any("NIS" in n for n in sol.notes) == (factor > 1)
+
+
+def _recording(t):
+    from navinterp.model import Channel, Recording
+
+    accel = Channel("accelerometer", np.zeros((len(t), 3)), "m/s^2", axes=("x", "y", "z"))
+    return Recording(t=t, channels={"accelerometer": accel}, metadata={"format": "imu-csv"})
