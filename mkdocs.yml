@@ -22,6 +22,7 @@ nav:
       - Navigation filter and smoother: navigation_filter.md
       - Walkers (pdr): walkers.md
       - Animal tags: animals.md
+      - Uncertainty: uncertainty.md
       - Exports and report: report.md
       - Many recordings (batch): batch.md
   - API reference:

@@ -561,6 +561,8 @@ def interpolate(recording: Recording, fixes: Fixes | None, method: str = "auto",
         if gaps is not None and "pieces" not in sol.metadata:
             sol.notes.append(f"warning: {gaps}; the path across a gap is the model's extrapolation, not measured")
         sol.metadata["fix_edges"] = edges
+        if "pieces" not in sol.metadata:  # the pieces had theirs (`_in_pieces`)
+            _honest_sigma(sol, recording, options)
         if history and sol.method in DOUBLE_INTEGRATION and "pieces" not in sol.metadata:
             _parameter_history(sol, recording, used, options)
     return sol
@@ -582,8 +584,40 @@ def _in_pieces(recording: Recording, fixes: Fixes, method: str, options: dict) -
         r = METHODS[name].requirements(piece, used, opts)
         return None if r.ok else "needs " + "; ".join(r.missing)
 
-    return solve_in_pieces(recording, fixes, method, options, solve=lambda r, f, m, o: _interpolate(r, f, m, **o),
-                           fixes_inside=fixes_inside, meets=lacks)
+    def solve(piece: Recording, used: Fixes, name: str, opts: dict) -> Solution:
+        sol = _interpolate(piece, used, name, **opts)
+        _honest_sigma(sol, piece, opts)
+        return sol
+
+    return solve_in_pieces(recording, fixes, method, options, solve=solve, fixes_inside=fixes_inside, meets=lacks)
+
+
+def _default_fix_sigma(method: str, options: dict) -> float:
+    """The σ (m) `method` gives a fix that states none: the user's `fix_sigma_m`, else its options' default."""
+    from dataclasses import MISSING, fields
+
+    if "fix_sigma_m" in options:
+        return float(options["fix_sigma_m"])
+    for cls in METHODS[method.split(" (")[0]].options_type:
+        for f in fields(cls):
+            if f.name == "fix_sigma_m" and f.default is not MISSING:
+                return float(f.default)  # type: ignore[arg-type]
+    return 0.05
+
+
+def _honest_sigma(sol: Solution, recording: Recording, options: dict) -> None:
+    """What the model leaves out added to σ, and a warning when the residuals at the fixes are
+    inconsistent with their σ (`navinterp.estimate.uncertainty`)."""
+    from .uncertainty import account, fix_consistency
+
+    default = _default_fix_sigma(sol.method, options)
+    account(sol, recording, default)
+    check = fix_consistency(sol, default)
+    if check is not None:
+        sol.metadata["fix_consistency"] = {"chi2": check.chi2, "dof": check.dof, "p": check.p,
+                                           "worst": list(check.worst)}
+        if not check.consistent:
+            sol.notes.append(check.warning())
 
 
 def _parameter_history(sol: Solution, recording: Recording, fixes: Fixes, options: dict) -> None:
