@@ -1,5 +1,6 @@
 //! Property-based fuzzing of every core entry point that takes bytes or arrays (issue 14): the
-//! board-log parser on arbitrary and mutated logs, and the strapdown, attitude filter and smoother,
+//! board-log parser on arbitrary and mutated logs, and the strapdown, attitude filters (complementary
+//! and real-time) and smoother,
 //! double integration, attitude-error columns, gyro calibration and the navigation filter on
 //! random small inputs with NaN, ±∞, huge values, empty and mismatched arrays. None may panic;
 //! each returns `Ok` or an error whose message names what is wrong.
@@ -10,6 +11,7 @@
 //! benchmarks/README.md, "Fuzzing").
 
 use navinterp_core::attitude::filter::{self, Aiding, FilterOptions, Inputs as FilterInputs};
+use navinterp_core::attitude::realtime::{self, RealtimeOptions};
 use navinterp_core::attitude::smoother;
 use navinterp_core::corrections::gyro_rate::GyroRate;
 use navinterp_core::estimate::attitude_errors::{self, Basis};
@@ -421,6 +423,53 @@ proptest! {
             Ok(m) => {
                 prop_assert_eq!(m.still.len(), t.len());
                 prop_assert_eq!(m.acc_still.len(), t.len());
+            }
+            Err(e) => named(e)?,
+        }
+    }
+}
+
+fn realtime_options() -> BoxedStrategy<RealtimeOptions> {
+    prop_oneof![
+        4 => Just(RealtimeOptions::default()),
+        1 => (
+            (num(), num(), num(), num(), num(), num(), num(), num()),
+            (num(), num(), num(), num(), num(), num(), num(), num()),
+        )
+            .prop_map(|(a, b)| RealtimeOptions {
+                tau_acc: a.0,
+                tau_mag: a.1,
+                tau_bias: a.2,
+                gravity: a.3,
+                acc_tolerance: a.4,
+                declination: a.5,
+                bias_limit: a.6,
+                rest_gyro: a.7,
+                rest_acc: b.0,
+                rest_time: b.1,
+                mag_norm_tol: b.2,
+                mag_dip_tol: b.3,
+                tau_mag_ref: b.4,
+                mag_new_time: b.5,
+                mag_new_min_turn: b.6,
+                min_horizontal: b.7,
+            }),
+    ]
+    .boxed()
+}
+
+proptest! {
+    #![proptest_config(config())]
+
+    #[test]
+    fn proptest_attitude_realtime(case in filter_case(), q0 in quaternion(), b0 in vec3(), opt in realtime_options()) {
+        let (t, gyro, accel, mag, mag_weight, _, _) = case;
+        let inp = FilterInputs { t: &t, gyro: &gyro, accel: &accel, mag: mag.as_deref(), mag_weight: mag_weight.as_deref() };
+        match realtime::run(&inp, q0, b0, &opt) {
+            Ok(out) => {
+                prop_assert_eq!(out.q.len(), t.len());
+                prop_assert_eq!(out.bias.len(), t.len());
+                prop_assert_eq!(out.mag_weight.len(), t.len());
             }
             Err(e) => named(e)?,
         }
