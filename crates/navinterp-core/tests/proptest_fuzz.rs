@@ -724,3 +724,15 @@ proptest! {
         }
     }
 }
+
+/// Found by `proptest_attitude_realtime`: sample intervals of 1e-12 s made the rest guard's ring
+/// buffer ask for 5·10¹¹ entries (12 TB) and the allocation abort the process (a Python caller's too).
+#[test]
+fn realtime_filter_with_tiny_intervals_allocates_per_sample_at_most() {
+    let t: Vec<f64> = (0..50).map(|i| i as f64 * 1e-12).collect();
+    let gyro = vec![[0.0, 0.0, 0.0]; 50];
+    let accel = vec![[0.0, 0.0, 9.81]; 50];
+    let inp = FilterInputs { t: &t, gyro: &gyro, accel: &accel, mag: None, mag_weight: None };
+    let out = realtime::run(&inp, Quaternion::IDENTITY, [0.0; 3], &RealtimeOptions::default()).unwrap();
+    assert_eq!(out.q.len(), 50);
+}

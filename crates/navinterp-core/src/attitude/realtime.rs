@@ -287,7 +287,8 @@ pub fn run(
     let mut rest_t = 0.0f64;
     let (mut win_w, mut win_e, mut win_t, mut was_rest) = ([0.0f64; 3], [0.0f64; 3], 0.0f64, false);
     let (mut u_start, mut u_t) = ([0.0f64, 0.0, 1.0], 0.0f64);
-    let mut ring = vec![[0.0f64; 3]; ((REST_GUARD / ts).round() as usize).max(1)];
+    // at most one entry per sample: a recording of tiny intervals must not ask for a huge buffer
+    let mut ring = vec![[0.0f64; 3]; ((REST_GUARD / ts).round() as usize).clamp(1, n)];
     let mut ring_at = 0usize;
     let mut mag = MagState {
         norm: 0.0,
