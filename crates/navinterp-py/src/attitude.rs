@@ -5,12 +5,12 @@ use navinterp_core::attitude::filter as att_filter;
 use navinterp_core::attitude::realtime as att_realtime;
 use navinterp_core::attitude::smoother as att_smoother;
 use navinterp_core::nav::quaternion::Quaternion;
-use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2};
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 
-use crate::arrays::{rows3, vec_n};
+use crate::arrays::{contiguous, rows3, vec_n};
 
 /// The attitude filter's per-sample inputs and start, converted once for both filter bindings.
 struct FilterArrays {
@@ -57,6 +57,16 @@ impl FilterArrays {
             mag_weight: self.mag_weight.as_deref(),
         }
     }
+}
+
+/// An (N, 3) C-contiguous array borrowed as N rows of three (no copy), or a ValueError naming `what`.
+fn rows3_borrowed<'a>(a: &'a PyReadonlyArray2<'_, f64>, what: &str) -> PyResult<&'a [[f64; 3]]> {
+    if a.shape()[1] != 3 {
+        return Err(PyValueError::new_err(format!("{what} must have shape (N, 3), got {:?}", a.shape())));
+    }
+    let (rows, rest) = contiguous(a, what)?.as_chunks::<3>();
+    debug_assert!(rest.is_empty());
+    Ok(rows)
 }
 
 /// Attitude (N×4), gyro offset (N×3) and accelerometer weight (N) of the attitude filter.
@@ -163,7 +173,22 @@ pub(crate) fn attitude_realtime<'py>(
     mag_new_min_turn: f64,
     min_horizontal: f64,
 ) -> PyResult<RealtimeOut<'py>> {
-    let arrays = FilterArrays::new(&t, &gyro, &accel, &mag, &mag_weight, &q0, &b0)?;
+    // the inputs borrowed from numpy and the outputs handed over as they are: no copies
+    let inputs = att_filter::Inputs {
+        t: contiguous(&t, "t")?,
+        gyro: rows3_borrowed(&gyro, "gyro")?,
+        accel: rows3_borrowed(&accel, "accel")?,
+        mag: match &mag {
+            Some(m) => Some(rows3_borrowed(m, "mag")?),
+            None => None,
+        },
+        mag_weight: match &mag_weight {
+            Some(w) => Some(contiguous(w, "mag_weight")?),
+            None => None,
+        },
+    };
+    let q = vec_n::<4>(&q0, "q0")?;
+    let (q0, b0) = (Quaternion::new(q[0], q[1], q[2], q[3]), vec_n::<3>(&b0, "b0")?);
     let options = att_realtime::RealtimeOptions {
         tau_acc,
         tau_mag,
@@ -182,15 +207,12 @@ pub(crate) fn attitude_realtime<'py>(
         mag_new_min_turn,
         min_horizontal,
     };
-    let out = py
-        .detach(|| att_realtime::run(&arrays.inputs(), arrays.q0, arrays.b0, &options))
-        .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let out =
+        py.detach(|| att_realtime::run(&inputs, q0, b0, &options)).map_err(|e| PyValueError::new_err(e.to_string()))?;
     let n = out.q.len();
-    let qs: Vec<f64> = out.q.iter().flat_map(|q| [q.w, q.x, q.y, q.z]).collect();
-    let bs: Vec<f64> = out.bias.iter().flat_map(|b| *b).collect();
     Ok((
-        PyArray1::from_vec(py, qs).reshape([n, 4])?,
-        PyArray1::from_vec(py, bs).reshape([n, 3])?,
+        PyArray1::from_vec(py, out.q.into_flattened()).reshape([n, 4])?,
+        PyArray1::from_vec(py, out.bias.into_flattened()).reshape([n, 3])?,
         PyArray1::from_vec(py, out.acc_weight),
         PyArray1::from_vec(py, out.mag_weight),
         PyArray1::from_vec(py, out.rest),

@@ -140,11 +140,12 @@ impl RealtimeOptions {
     }
 }
 
-/// Per-sample output: attitude (body → ENU), offset (rad/s, body), accelerometer weight w_a,
-/// magnetometer weight (1 used, 0 not: disturbed, missing or not given), rest flag.
+/// Per-sample output: attitude (w, x, y, z; body → ENU), offset (rad/s, body), accelerometer
+/// weight w_a, magnetometer weight (1 used, 0 not: disturbed, missing or not given), rest flag.
+/// Rows of plain arrays so that the binding hands them to numpy without a copy.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RealtimeOutput {
-    pub q: Vec<Quaternion>,
+    pub q: Vec<[f64; 4]>,
     pub bias: Vec<[f64; 3]>,
     pub acc_weight: Vec<f64>,
     pub mag_weight: Vec<f64>,
@@ -164,6 +165,44 @@ fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
 
 fn finite3(a: [f64; 3]) -> bool {
     a.iter().all(|x| x.is_finite())
+}
+
+/// q/|q| with one square root and one division.
+#[inline(always)]
+fn unit(q: Quaternion) -> Quaternion {
+    let r = 1.0 / (q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z).sqrt();
+    Quaternion::new(q.w * r, q.x * r, q.y * r, q.z * r)
+}
+
+/// q renormalised when it is already unit to rounding (a product of unit quaternions): one
+/// Newton step of 1/√(|q|²) from 1, (3 − |q|²)/2, no square root or division on the per-sample
+/// dependency chain (the norm error e becomes O(e²), so it does not accumulate).
+#[inline(always)]
+fn renorm(q: Quaternion) -> Quaternion {
+    let r = 1.5 - 0.5 * (q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z);
+    Quaternion::new(q.w * r, q.x * r, q.y * r, q.z * r)
+}
+
+/// atan2(y, x); for |y| < x/10 (the heading error once settled) its odd series in z = y/x to
+/// z¹¹ (truncation below 8e-15 relative), else the library function.
+#[inline(always)]
+fn small_atan2(y: f64, x: f64) -> f64 {
+    if x > 0.0 && y.abs() < 0.1 * x {
+        let z = y / x;
+        let z2 = z * z;
+        z * (1.0 + z2 * (-1.0 / 3.0 + z2 * (1.0 / 5.0 + z2 * (-1.0 / 7.0 + z2 * (1.0 / 9.0 + z2 * (-1.0 / 11.0))))))
+    } else {
+        y.atan2(x)
+    }
+}
+
+/// A unit 2-vector (cos, sin of an angle) moved a fraction `f` toward (c, s), renormalised: the
+/// running mean / low-pass of an angle without its trig (the same to first order in the spread).
+#[inline(always)]
+fn blend_dir(d: [f64; 2], c: f64, s: f64, f: f64) -> [f64; 2] {
+    let v = [d[0] + f * (c - d[0]), d[1] + f * (s - d[1])];
+    let r = 1.0 / (v[0] * v[0] + v[1] * v[1]).sqrt();
+    [v[0] * r, v[1] * r]
 }
 
 /// q·v·q* for a unit q (no renormalisation: the loop keeps its quaternions unit).
@@ -231,14 +270,15 @@ impl Butter2 {
     }
 }
 
-/// The magnetic reference and the candidate for a new one (norm, dip in rad), with the time a
-/// candidate has been steady and how far the board turned meanwhile.
+/// The magnetic reference and the candidate for a new one (norm; dip as its unit (cos, sin) pair,
+/// so that the dip test |dip − dip_ref| ≤ tol is a dot product against cos(tol), no asin), with
+/// the time a candidate has been steady and how far the board turned meanwhile.
 struct MagState {
     norm: f64,
-    dip: f64,
+    dip: [f64; 2],
     learned: f64, // samples in the reference's running mean while it is young
     cand_norm: f64,
-    cand_dip: f64,
+    cand_dip: [f64; 2],
     cand_time: f64,
     cand_turn: f64,
     psi_updates: f64,
@@ -264,7 +304,11 @@ pub fn run(
     let n = inp.t.len();
     let lim = opt.bias_limit;
     let (sd, cd) = opt.declination.sin_cos();
-    let (dip_tol, norm_tol) = (opt.mag_dip_tol, opt.mag_norm_tol);
+    // |dip − dip_ref| ≤ tol ⟺ cos(dip − dip_ref) ≥ cos(tol) (both dips in [−π/2, π/2])
+    let (cos_dip_tol, norm_tol) = (opt.mag_dip_tol.min(std::f64::consts::PI).cos(), opt.mag_norm_tol);
+    let inv_tau_bias = 1.0 / opt.tau_bias;
+    let inv_acc_tol = 1.0 / opt.acc_tolerance;
+    let (rest_gyro2, rest_acc2) = (opt.rest_gyro * opt.rest_gyro, opt.rest_acc * opt.rest_acc);
     let mut out = RealtimeOutput {
         q: Vec::with_capacity(n),
         bias: Vec::with_capacity(n),
@@ -272,10 +316,15 @@ pub fn run(
         mag_weight: Vec::with_capacity(n),
         rest: Vec::with_capacity(n),
     };
-    let mut qg = q0.normalized();
+    let mut qg = unit(q0);
     let mut delta = Quaternion::IDENTITY;
     let (mut hc, mut hs) = (1.0f64, 0.0f64); // cos, sin of ψ/2
     let mut b = b0.map(|x| x.clamp(-lim, lim));
+    // the offset the strapdown subtracts: b as it was a sample earlier. The motion update of b
+    // (time constant `tau_bias`, 100 s) then reaches the strapdown one sample (~3 ms) later, so
+    // that the chain tilt correction → b → q_g → next correction spans two samples and the CPU
+    // overlaps them (the loop's longest per-sample dependency)
+    let (mut b_lag, mut b_last) = (b, b);
     // filter coefficients from the mean sample interval (computed once: no exp per sample)
     let ts = (inp.t[n - 1] - inp.t[0]) / (n - 1) as f64;
     let alpha_r = 1.0 - (-ts / 0.5).exp();
@@ -291,10 +340,10 @@ pub fn run(
     let mut ring_at = 0usize;
     let mut mag = MagState {
         norm: 0.0,
-        dip: 0.0,
+        dip: [1.0, 0.0],
         learned: 0.0,
         cand_norm: 0.0,
-        cand_dip: 0.0,
+        cand_dip: [1.0, 0.0],
         cand_time: 0.0,
         cand_turn: 0.0,
         psi_updates: 0.0,
@@ -304,8 +353,8 @@ pub fn run(
         let g = inp.gyro[k];
         // 1. strapdown: the rate sample at t_k held over (t_{k−1}, t_k], minus the offset
         if k > 0 {
-            let w = [g[0] - b[0], g[1] - b[1], g[2] - b[2]];
-            qg = (qg * exp_small([w[0] * dt, w[1] * dt, w[2] * dt])).normalized();
+            let w = [g[0] - b_lag[0], g[1] - b_lag[1], g[2] - b_lag[2]];
+            qg = renorm(qg * exp_small([w[0] * dt, w[1] * dt, w[2] * dt]));
             if mag.cand_time > 0.0 {
                 mag.cand_turn += (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]).sqrt() * dt;
             }
@@ -321,7 +370,7 @@ pub fn run(
             }
             let dg = [g[0] - g_rest[0], g[1] - g_rest[1], g[2] - g_rest[2]];
             let da = [a[0] - a_rest[0], a[1] - a_rest[1], a[2] - a_rest[2]];
-            if dot(dg, dg) < opt.rest_gyro * opt.rest_gyro && dot(da, da) < opt.rest_acc * opt.rest_acc {
+            if dot(dg, dg) < rest_gyro2 && dot(da, da) < rest_acc2 {
                 rest_t += dt;
             } else {
                 rest_t = 0.0;
@@ -335,7 +384,7 @@ pub fn run(
         if rest_t > 0.0 && k > 0 {
             for i in 0..3 {
                 win_w[i] += g[i] * dt;
-                win_e[i] += (g[i] - b[i]) * dt;
+                win_e[i] += (g[i] - b_lag[i]) * dt;
             }
             win_t += dt;
             if u_t == 0.0 && win_t >= REST_GUARD {
@@ -365,7 +414,7 @@ pub fn run(
                 // rest just detected: what the strapdown turned over the window beyond the
                 // board's own slow tilt is offset error — undo it (past samples only: causal)
                 let e = [win_e[0] - turn[0], win_e[1] - turn[1], win_e[2] - turn[2]];
-                let q_new = (qg * exp_small([-e[0], -e[1], -e[2]])).normalized();
+                let q_new = unit(qg * exp_small([-e[0], -e[1], -e[2]]));
                 let r = q_new * qg.conj(); // the same turn as a rotation of the gyro frame
                 qg = q_new;
                 if let Some(f) = a_lp.as_mut() {
@@ -387,6 +436,7 @@ pub fn run(
         was_rest = rest;
         // 3. tilt: low-pass the specific force in the gyro frame, turn δ to put it up
         let mut w_a = 0.0;
+        let mut q6 = None;
         if a_ok {
             let a_i = rot(qg, a);
             let lp = match a_lp.as_mut() {
@@ -397,30 +447,34 @@ pub fn run(
                 Some(f) => f.step(a_i),
             };
             let a_e = rot(delta, lp);
-            let an = dot(a_e, a_e).sqrt();
+            // |a_e| = |lp| (a rotation): taken from lp, the norm and w_a's exp are off δ's
+            // sample-to-sample dependency chain
+            let an = dot(lp, lp).sqrt();
             if an > 0.0 {
-                let d = (an - opt.gravity) / opt.acc_tolerance;
-                w_a = (-0.5 * d * d).exp();
-                let u = [a_e[0] / an, a_e[1] / an, a_e[2] / an];
-                // half-angle form of the rotation taking u to up: (1 + u·z, u × z) normalised
-                let axis = [u[1], -u[0], 0.0];
-                let c = Quaternion::new(1.0 + u[2], w_a * axis[0], w_a * axis[1], 0.0);
-                let cn = c.norm();
-                if cn > 1e-9 {
-                    let c = Quaternion::new(c.w / cn, c.x / cn, c.y / cn, c.z / cn);
-                    delta = (c * delta).normalized();
+                let d = (an - opt.gravity) * inv_acc_tol;
+                // below e^(−0.5·1500) the weight is 0 in f64 anyway: skip the exp
+                w_a = if d * d < 1500.0 { (-0.5 * d * d).exp() } else { 0.0 };
+                // half-angle form of the rotation taking u = a_e/|a_e| to up: (1 + u·z, u × z)
+                // normalised, here scaled by |a_e| (no division by it), the axis weighted by w_a
+                let c = Quaternion::new(an + a_e[2], w_a * a_e[1], -w_a * a_e[0], 0.0);
+                let cn2 = c.w * c.w + c.x * c.x + c.y * c.y;
+                if cn2 > 1e-18 * an * an {
+                    let r = 1.0 / cn2.sqrt();
+                    let c = Quaternion::new(c.w * r, c.x * r, c.y * r, 0.0);
+                    delta = renorm(c * delta);
+                    let p = delta * qg;
                     if !rest && k > 0 {
                         // the correction as a rotation vector in body axes: 2·(vector part)
-                        let q6 = delta * qg;
-                        let c_b = rot(q6.conj(), [2.0 * c.x, 2.0 * c.y, 0.0]);
+                        let c_b = rot(p.conj(), [2.0 * c.x, 2.0 * c.y, 0.0]);
                         for i in 0..3 {
-                            b[i] = (b[i] - c_b[i] / opt.tau_bias).clamp(-lim, lim);
+                            b[i] = (b[i] - c_b[i] * inv_tau_bias).clamp(-lim, lim);
                         }
                     }
+                    q6 = Some(p);
                 }
             }
         }
-        let q6 = delta * qg;
+        let q6 = q6.unwrap_or_else(|| delta * qg);
         // 4. heading from the magnetometer, disturbances rejected
         let mut w_m = 0.0;
         if let Some(ms) = inp.mag {
@@ -430,32 +484,34 @@ pub fn run(
             if finite3(m) && mn > 0.0 && given > 0.0 {
                 let m_e = rot(q6, m);
                 let h = (m_e[0] * m_e[0] + m_e[1] * m_e[1]).sqrt();
-                let dip = (-m_e[2] / mn).clamp(-1.0, 1.0).asin();
+                // the dip as its (cos, sin): (h, −m_z)/|m|, of unit length since |m_e| = |m|
+                let im = 1.0 / mn;
+                let (dc, ds) = (h * im, -m_e[2] * im);
+                let dip_ok = |d: [f64; 2]| dc * d[0] + ds * d[1] >= cos_dip_tol;
                 // the reference: a running mean while young, then a low-pass of undisturbed samples
-                let undisturbed = mag.learned > 0.0
-                    && (mn - mag.norm).abs() <= norm_tol * mag.norm
-                    && (dip - mag.dip).abs() <= dip_tol;
+                let undisturbed = mag.learned > 0.0 && (mn - mag.norm).abs() <= norm_tol * mag.norm && dip_ok(mag.dip);
                 if mag.learned == 0.0 || (undisturbed && mag.learned < young_n) {
                     mag.learned += 1.0;
-                    mag.norm += (mn - mag.norm) / mag.learned;
-                    mag.dip += (dip - mag.dip) / mag.learned;
+                    let f = 1.0 / mag.learned;
+                    mag.norm += (mn - mag.norm) * f;
+                    mag.dip = blend_dir(mag.dip, dc, ds, f);
                     mag.cand_time = 0.0;
                 } else if undisturbed {
                     mag.norm += alpha_ref * (mn - mag.norm);
-                    mag.dip += alpha_ref * (dip - mag.dip);
+                    mag.dip = blend_dir(mag.dip, dc, ds, alpha_ref);
                     mag.cand_time = 0.0;
                 } else {
                     // a candidate new field: steady relative to its own running value?
                     let steady = mag.cand_time > 0.0
                         && (mn - mag.cand_norm).abs() <= norm_tol * mag.cand_norm
-                        && (dip - mag.cand_dip).abs() <= dip_tol;
+                        && dip_ok(mag.cand_dip);
                     if steady {
                         mag.cand_norm += alpha_ref * (mn - mag.cand_norm);
-                        mag.cand_dip += alpha_ref * (dip - mag.cand_dip);
+                        mag.cand_dip = blend_dir(mag.cand_dip, dc, ds, alpha_ref);
                         mag.cand_time += dt;
                     } else {
                         mag.cand_norm = mn;
-                        mag.cand_dip = dip;
+                        mag.cand_dip = [dc, ds];
                         mag.cand_time = dt.max(1e-12);
                         mag.cand_turn = 0.0;
                     }
@@ -466,31 +522,28 @@ pub fn run(
                         mag.cand_time = 0.0;
                     }
                 }
-                let use_it = mag.learned > 0.0
-                    && (mn - mag.norm).abs() <= norm_tol * mag.norm
-                    && (dip - mag.dip).abs() <= dip_tol;
+                let use_it = mag.learned > 0.0 && (mn - mag.norm).abs() <= norm_tol * mag.norm && dip_ok(mag.dip);
                 if use_it && h > opt.min_horizontal * mn {
                     // the heading error: the angle from the field, turned by the current ψ, to
                     // north (sin δ, cos δ); cos ψ, sin ψ from the half-angle pair
                     let (cps, sps) = (hc * hc - hs * hs, 2.0 * hc * hs);
                     let (mx, my) = (cps * m_e[0] - sps * m_e[1], sps * m_e[0] + cps * m_e[1]);
-                    let err = (mx * cd - my * sd).atan2(mx * sd + my * cd);
+                    let err = small_atan2(mx * cd - my * sd, mx * sd + my * cd);
                     mag.psi_updates += 1.0;
                     // a running mean at first (fast initial heading), then the first-order filter
                     let k_mag = k_mag0.max(1.0 / mag.psi_updates);
                     let step = exp_small([0.0, 0.0, given * k_mag * err]);
                     let (c2, s2) = (hc * step.w - hs * step.z, hc * step.z + hs * step.w);
-                    let hn = (c2 * c2 + s2 * s2).sqrt();
-                    (hc, hs) = (c2 / hn, s2 / hn);
+                    let r = 1.5 - 0.5 * (c2 * c2 + s2 * s2); // unit to rounding: as `renorm`
+                    (hc, hs) = (c2 * r, s2 * r);
                     w_m = given;
                 }
             }
         }
         // q = R_z(ψ) ⊗ q6, the product with (hc, 0, 0, hs) written out
-        let q =
-            Quaternion::new(hc * q6.w - hs * q6.z, hc * q6.x - hs * q6.y, hc * q6.y + hs * q6.x, hc * q6.z + hs * q6.w);
-        out.q.push(q);
+        out.q.push([hc * q6.w - hs * q6.z, hc * q6.x - hs * q6.y, hc * q6.y + hs * q6.x, hc * q6.z + hs * q6.w]);
         out.bias.push(b);
+        (b_lag, b_last) = (b_last, b);
         out.acc_weight.push(w_a);
         out.mag_weight.push(w_m);
         out.rest.push(rest);
@@ -506,6 +559,10 @@ mod tests {
     use crate::nav::strapdown::STANDARD_GRAVITY as G;
 
     const FIELD: [f64; 3] = [0.0, 21.6, -43.4]; // µT, ENU, dip 63.5°
+
+    fn quat(q: &[f64; 4]) -> Quaternion {
+        Quaternion::new(q[0], q[1], q[2], q[3])
+    }
 
     /// A level board, still for 2 s, then shaken along x for 58 s (x = 0.2 m·(1 − cos 2πt): ±8 m/s² at 1 Hz, no mean velocity): the low-passed
     /// specific force keeps the tilt within 0.35° (from 20 s on), where the per-sample complementary
@@ -523,7 +580,7 @@ mod tests {
         let inp = Inputs { t: &t, gyro: &gyro, accel: &accel, mag: None, mag_weight: None };
         let out = run(&inp, Quaternion::IDENTITY, [0.0; 3], &RealtimeOptions::default()).unwrap();
         let k20 = (20.0 * rate) as usize; // the periodic steady state
-        let worst = out.q[k20..].iter().map(|&q| tilt_deg(q, Quaternion::IDENTITY)).fold(0.0, f64::max);
+        let worst = out.q[k20..].iter().map(|q| tilt_deg(quat(q), Quaternion::IDENTITY)).fold(0.0, f64::max);
         let old = filter::run(
             &inp,
             Quaternion::IDENTITY,
@@ -573,7 +630,7 @@ mod tests {
         }
         let k40 = (40.0 * rate) as usize;
         let worst =
-            out.q[k40..].iter().zip(&truth[k40..]).map(|(a, b)| a.angle_to(*b).to_degrees()).fold(0.0, f64::max);
+            out.q[k40..].iter().zip(&truth[k40..]).map(|(a, b)| quat(a).angle_to(*b).to_degrees()).fold(0.0, f64::max);
         assert!(worst < 0.5, "worst {worst}° after 40 s");
         assert!(out.mag_weight.iter().all(|&w| w == 1.0));
     }
@@ -591,7 +648,7 @@ mod tests {
             t.iter().map(|&ti| if (20.0..30.0).contains(&ti) { turned.map(|x| 1.4 * x) } else { FIELD }).collect();
         let inp = Inputs { t: &t, gyro: &gyro, accel: &accel, mag: Some(&mag), mag_weight: None };
         let out = run(&inp, Quaternion::IDENTITY, [0.0; 3], &RealtimeOptions::default()).unwrap();
-        let worst = out.q.iter().map(|q| q.angle_to(Quaternion::IDENTITY).to_degrees()).fold(0.0, f64::max);
+        let worst = out.q.iter().map(|q| quat(q).angle_to(Quaternion::IDENTITY).to_degrees()).fold(0.0, f64::max);
         assert!(worst < 1e-6, "moved {worst}°");
         assert_eq!(out.mag_weight[(25.0 * rate) as usize], 0.0);
         assert_eq!(out.mag_weight[(35.0 * rate) as usize], 1.0);
