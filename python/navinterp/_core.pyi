@@ -21,6 +21,7 @@ __all__ = [
     "attitude_error_columns",
     "attitude_filter",
     "attitude_realtime",
+    "magnetic_disturbance",
     "attitude_smoother",
     "block_average",
     "compensate_linear",
@@ -203,6 +204,24 @@ def attitude_realtime(
     `acc_tolerance`/`rest_acc` in m/s², `rest_gyro` and `bias_limit` in rad/s, `mag_dip_tol`,
     `mag_new_min_turn` and `declination` in rad, `mag_norm_tol` relative. Returns (q N×4 body →
     ENU, bias N×3 rad/s, acc_weight N, mag_weight N, rest N bool)."""
+
+def magnetic_disturbance(
+    t: _F64,
+    mag: _F64,
+    q_gyro: _F64,
+    expected_norm: float | None = None,
+    expected_dip_deg: float | None = None,
+    window_s: float = 1.0,
+    rate_tol_deg_s: float = 6.0,
+    rate_rel_tol: float = 0.1,
+    norm_tol: float = 0.05,
+    dip_tol_deg: float = 4.0,
+    persist_s: float = 0.5,
+    margin_s: float = 0.5,
+) -> tuple[_Bool, NDArray[np.uint8], _F64, _F64, _F64, float, float]:
+    """Magnetic disturbance detection over whole arrays (`detect_magnetic_disturbance`): `mag`
+    N×3 body, `q_gyro` N×4 body → ENU without the magnetometer. Returns (mask, reason bits,
+    heading-rate difference °/s, norm, dip °, expected norm, expected dip °)."""
 
 def attitude_filter(
     t: _F64,

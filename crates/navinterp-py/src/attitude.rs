@@ -1,6 +1,7 @@
 //! The attitude bindings: the complementary filter and the real-time (causal) filter per sample,
 //! the still masks, and the offline forward-backward smoother.
 
+use navinterp_core::attitude::disturbance as att_disturbance;
 use navinterp_core::attitude::filter as att_filter;
 use navinterp_core::attitude::realtime as att_realtime;
 use navinterp_core::attitude::smoother as att_smoother;
@@ -9,40 +10,59 @@ use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArra
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
+use std::borrow::Cow;
 
 use crate::arrays::{contiguous, rows3, vec_n};
 
-/// The attitude filter's per-sample inputs and start, converted once for both filter bindings.
-struct FilterArrays {
-    t: Vec<f64>,
-    gyro: Vec<[f64; 3]>,
-    accel: Vec<[f64; 3]>,
-    mag: Option<Vec<[f64; 3]>>,
-    mag_weight: Option<Vec<f64>>,
+/// The attitude filter's per-sample inputs and start for the filter bindings: borrowed from numpy
+/// where the arrays are C-contiguous (the Python package passes them so), copied otherwise.
+struct FilterArrays<'a> {
+    t: Cow<'a, [f64]>,
+    gyro: Cow<'a, [[f64; 3]]>,
+    accel: Cow<'a, [[f64; 3]]>,
+    mag: Option<Cow<'a, [[f64; 3]]>>,
+    mag_weight: Option<Cow<'a, [f64]>>,
     q0: Quaternion,
     b0: [f64; 3],
 }
 
-impl FilterArrays {
+/// An (N, 3) array as rows of three: borrowed when C-contiguous, else copied.
+fn rows3_cow<'a>(a: &'a PyReadonlyArray2<'_, f64>, what: &str) -> PyResult<Cow<'a, [[f64; 3]]>> {
+    if a.is_c_contiguous() {
+        Ok(Cow::Borrowed(rows3_borrowed(a, what)?))
+    } else {
+        Ok(Cow::Owned(rows3(a, what)?))
+    }
+}
+
+/// A 1-D array: borrowed when contiguous, else copied.
+fn slice_cow<'a, T: numpy::Element + Clone>(a: &'a PyReadonlyArray1<'_, T>) -> Cow<'a, [T]> {
+    match a.as_slice() {
+        Ok(s) => Cow::Borrowed(s),
+        Err(_) => Cow::Owned(a.as_array().to_vec()),
+    }
+}
+
+impl<'a> FilterArrays<'a> {
     fn new(
-        t: &PyReadonlyArray1<'_, f64>,
-        gyro: &PyReadonlyArray2<'_, f64>,
-        accel: &PyReadonlyArray2<'_, f64>,
-        mag: &Option<PyReadonlyArray2<'_, f64>>,
-        mag_weight: &Option<PyReadonlyArray1<'_, f64>>,
+        t: &'a PyReadonlyArray1<'_, f64>,
+        gyro: &'a PyReadonlyArray2<'_, f64>,
+        accel: &'a PyReadonlyArray2<'_, f64>,
+        mag: &'a Option<PyReadonlyArray2<'_, f64>>,
+        mag_weight: &'a Option<PyReadonlyArray1<'_, f64>>,
         q0: &[f64],
         b0: &[f64],
     ) -> PyResult<Self> {
         let q = vec_n::<4>(q0, "q0")?;
         Ok(FilterArrays {
-            t: t.as_array().to_vec(),
-            gyro: rows3(gyro, "gyro")?,
-            accel: rows3(accel, "accel")?,
+            t: slice_cow(t),
+            gyro: rows3_cow(gyro, "gyro")?,
+            accel: rows3_cow(accel, "accel")?,
             mag: match mag {
-                Some(m) => Some(rows3(m, "mag")?),
+                Some(m) => Some(rows3_cow(m, "mag")?),
                 None => None,
             },
-            mag_weight: mag_weight.as_ref().map(|w| w.as_array().to_vec()),
+            mag_weight: mag_weight.as_ref().map(slice_cow),
             q0: Quaternion::new(q[0], q[1], q[2], q[3]),
             b0: vec_n::<3>(b0, "b0")?,
         })
@@ -277,9 +297,9 @@ pub(crate) fn attitude_smoother<'py>(
     min_horizontal: f64,
 ) -> PyResult<Bound<'py, PyTuple>> {
     let arrays = FilterArrays::new(&t, &gyro, &accel, &mag, &mag_weight, &q0, &b0)?;
-    let still = acc_still.as_array().to_vec();
+    let still = slice_cow(&acc_still);
     let bias = match &bias {
-        Some(b) => Some(rows3(b, "bias")?),
+        Some(b) => Some(rows3_cow(b, "bias")?),
         None => None,
     };
     let options = att_filter::FilterOptions {
@@ -317,4 +337,65 @@ pub(crate) fn attitude_smoother<'py>(
         PyArray1::from_vec(py, out.weight_backward).into_any(),
     ];
     PyTuple::new(py, items)
+}
+
+/// (mask N bool, reason N uint8, rate_deg_s N, norm N, dip_deg N, expected_norm, expected_dip_deg).
+type DisturbanceOut<'py> = (
+    Bound<'py, PyArray1<bool>>,
+    Bound<'py, PyArray1<u8>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+    f64,
+    f64,
+);
+
+/// Magnetic disturbance detection over whole arrays (see `navinterp_core::attitude::disturbance`):
+/// `t` (N, s), `mag` (N×3, body, any unit), `q_gyro` (N×4, w x y z, body → ENU, from a filter that
+/// did not use the magnetometer); `expected_norm` / `expected_dip_deg` None: the medians.
+#[pyfunction]
+#[pyo3(signature = (t, mag, q_gyro, expected_norm=None, expected_dip_deg=None, window_s=1.0, rate_tol_deg_s=6.0,
+    rate_rel_tol=0.1, norm_tol=0.05, dip_tol_deg=4.0, persist_s=0.5, margin_s=0.5))]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn magnetic_disturbance<'py>(
+    py: Python<'py>,
+    t: PyReadonlyArray1<'py, f64>,
+    mag: PyReadonlyArray2<'py, f64>,
+    q_gyro: PyReadonlyArray2<'py, f64>,
+    expected_norm: Option<f64>,
+    expected_dip_deg: Option<f64>,
+    window_s: f64,
+    rate_tol_deg_s: f64,
+    rate_rel_tol: f64,
+    norm_tol: f64,
+    dip_tol_deg: f64,
+    persist_s: f64,
+    margin_s: f64,
+) -> PyResult<DisturbanceOut<'py>> {
+    if q_gyro.shape()[1] != 4 {
+        return Err(PyValueError::new_err(format!("q_gyro must have shape (N, 4), got {:?}", q_gyro.shape())));
+    }
+    let (q, _) = contiguous(&q_gyro, "q_gyro")?.as_chunks::<4>();
+    let (tv, m) = (contiguous(&t, "t")?, rows3_borrowed(&mag, "mag")?);
+    let o = att_disturbance::DisturbanceOptions {
+        expected_norm,
+        expected_dip_deg,
+        window_s,
+        rate_tol_deg_s,
+        rate_rel_tol,
+        norm_tol,
+        dip_tol_deg,
+        persist_s,
+        margin_s,
+    };
+    let d = py.detach(|| att_disturbance::detect(tv, m, q, &o)).map_err(|e| PyValueError::new_err(e.to_string()))?;
+    Ok((
+        PyArray1::from_vec(py, d.mask),
+        PyArray1::from_vec(py, d.reason),
+        PyArray1::from_vec(py, d.rate_deg_s),
+        PyArray1::from_vec(py, d.norm),
+        PyArray1::from_vec(py, d.dip_deg),
+        d.expected_norm,
+        d.expected_dip_deg,
+    ))
 }

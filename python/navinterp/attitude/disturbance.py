@@ -1,7 +1,7 @@
 """Magnetic disturbance detection (the thesis's 4.5.6; DIGEST error 6): a field distorted by a
 steel door, a radiator or a magnet on the board must be detected, not trusted.
 
-Three independent tests per sample, all vectorised:
+Three independent tests per sample, over whole arrays in the Rust core:
 - **heading rate** (`RATE`): the field rotated into ENU with a gyro-only attitude (tilt from gravity,
   heading from the integrated gyro, see `orient(..., use_magnetometer=False)`) keeps a constant
   horizontal direction φ while the field is the Earth's. φ's rate over a centred window of
@@ -25,8 +25,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import _core
 from ..errors import NavinterpError
-from .tilt import _rows3, to_rotation
+from .tilt import _rows3
 
 RATE, NORM, DIP = 1, 2, 4
 REASONS = {RATE: "heading rate (magnetometer vs gyro)", NORM: "field norm", DIP: "dip angle"}
@@ -66,25 +67,6 @@ class MagneticDisturbance:
         return out
 
 
-def _centred_rate(t: np.ndarray, x: np.ndarray, window_s: float) -> np.ndarray:
-    """(x(t + w/2) − x(t − w/2)) / (their time difference), clipped at the record's ends."""
-    n = len(t)
-    lo = np.clip(np.searchsorted(t, t - window_s / 2), 0, n - 1)
-    hi = np.clip(np.searchsorted(t, t + window_s / 2, side="right") - 1, 0, n - 1)
-    dt = t[hi] - t[lo]
-    with np.errstate(invalid="ignore", divide="ignore"):
-        return np.where(dt > 0, (x[hi] - x[lo]) / dt, 0.0)
-
-
-def _widen(mask: np.ndarray, t: np.ndarray, margin_s: float) -> np.ndarray:
-    if margin_s <= 0 or not mask.any():
-        return mask.copy()
-    c = np.concatenate([[0], np.cumsum(mask)])
-    lo = np.searchsorted(t, t - margin_s)
-    hi = np.searchsorted(t, t + margin_s, side="right")
-    return (c[hi] - c[lo]) > 0
-
-
 def detect_magnetic_disturbance(t, mag, q_gyro, *, expected_norm: float | None = None,
                                 expected_dip_deg: float | None = None, window_s: float = 1.0,
                                 rate_tol_deg_s: float = 6.0, rate_rel_tol: float = 0.1, norm_tol: float = 0.05,
@@ -95,42 +77,19 @@ def detect_magnetic_disturbance(t, mag, q_gyro, *, expected_norm: float | None =
     `mag` (N, 3) body frame; `q_gyro` (N, 4) body → ENU from a filter that did **not** use the
     magnetometer (tilt from gravity, heading from the gyro); `t` (N, s).
     """
-    t = np.asarray(t, dtype=np.float64)
-    m = _rows3(mag, "magnetometer")
-    q = np.asarray(q_gyro, dtype=np.float64)
+    t = np.ascontiguousarray(t, dtype=np.float64)
+    m = np.ascontiguousarray(_rows3(mag, "magnetometer"))
+    q = np.ascontiguousarray(q_gyro, dtype=np.float64)
     if len(m) != len(t) or q.shape != (len(t), 4):
         raise NavinterpError(f"t ({len(t)}), mag {m.shape} and q_gyro {q.shape} must have N samples")
-    m_n = to_rotation(q).apply(m)  # field in the gyro's ENU frame
-    norm = np.linalg.norm(m, axis=1)
-    dip = np.degrees(np.arctan2(-m_n[:, 2], np.hypot(m_n[:, 0], m_n[:, 1])))
-    phi = np.unwrap(np.arctan2(m_n[:, 1], m_n[:, 0]))
-    rate = np.degrees(_centred_rate(t, phi, window_s))
-    n = len(t)
-    lo = np.clip(np.searchsorted(t, t - window_s / 2), 0, n - 1)
-    hi = np.clip(np.searchsorted(t, t + window_s / 2, side="right") - 1, 0, n - 1)
-    turned = _angle_between(q[lo], q[hi])  # rad over the window (< π assumed)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        spin = np.degrees(np.where(hi > lo, turned / (t[hi] - t[lo]), 0.0))
-    b0 = float(np.median(norm)) if expected_norm is None else float(expected_norm)
-    d0 = float(np.median(dip)) if expected_dip_deg is None else float(expected_dip_deg)
-    reason = np.zeros(len(t), dtype=np.uint8)
-    reason |= np.where(np.abs(rate) > rate_tol_deg_s + rate_rel_tol * spin, RATE, 0).astype(np.uint8)
-    reason |= np.where(np.abs(norm - b0) > norm_tol * b0, NORM, 0).astype(np.uint8)
-    reason |= np.where(np.abs(dip - d0) > dip_tol_deg, DIP, 0).astype(np.uint8)
-    # persistence: a sample counts when most of the centred window tripped (isolated noise spikes
-    # do not), then the mask is widened by the margin
-    c = np.concatenate([[0], np.cumsum(reason > 0)])
-    lo = np.searchsorted(t, t - persist_s / 2)
-    hi = np.searchsorted(t, t + persist_s / 2, side="right")
-    steady = (c[hi] - c[lo]) > 0.5 * (hi - lo)
-    mask = _widen(steady, t, margin_s)
+    # the tests over whole arrays in the Rust core (`navinterp_core::attitude::disturbance`); the
+    # numpy formulation it replaced is the reference in tests/attitude/test_disturbance_port.py
+    try:
+        mask, reason, rate, norm, dip, b0, d0 = _core.magnetic_disturbance(
+            t, m, q, expected_norm=None if expected_norm is None else float(expected_norm),
+            expected_dip_deg=None if expected_dip_deg is None else float(expected_dip_deg), window_s=window_s,
+            rate_tol_deg_s=rate_tol_deg_s, rate_rel_tol=rate_rel_tol, norm_tol=norm_tol, dip_tol_deg=dip_tol_deg,
+            persist_s=persist_s, margin_s=margin_s)
+    except ValueError as e:
+        raise NavinterpError(f"magnetic disturbance detection: {e}") from None
     return MagneticDisturbance(t, mask, reason, rate, norm, dip, b0, d0)
-
-
-def _angle_between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """The rotation angle (rad) from unit quaternions a to b (N × 4 each, w x y z): 2·atan2(‖v‖, |w|)
-    of conj(a) ⊗ b, its vector part v = a_w·b_v − b_w·a_v − a_v × b_v written out (accurate for
-    small angles, unlike an arccos of the dot product; 6× faster than scipy's Rotation products)."""
-    w = np.abs(np.sum(a * b, axis=1))
-    v = a[:, :1] * b[:, 1:] - b[:, :1] * a[:, 1:] - np.cross(a[:, 1:], b[:, 1:])
-    return 2.0 * np.arctan2(np.linalg.norm(v, axis=1), w)

@@ -118,7 +118,12 @@ def _attitude(recording: Recording, smoothing: bool | str = "auto", declination_
         smoothing = ends and max(gaps, default=0.0) <= 45.0
     from ..attitude.options import FilterOptions
 
-    est = orient(recording, smooth=bool(smoothing), options=FilterOptions(declination_deg=declination_deg))
+    # the complementary filter, not orient's default real-time filter: double integration needs the
+    # tilt under a sustained centripetal acceleration, which the real-time filter's 3 s low-pass of
+    # the specific force lets through (MEMS circle, free-double: 5.06 m with this filter, 13.85 m
+    # with the real-time one; benchmarks/README.md). Explicit so that it does not hinge on `options`.
+    est = orient(recording, smooth=bool(smoothing), realtime=False,
+                 options=FilterOptions(declination_deg=declination_deg))
     est.notes.append("forward-backward smoothed between rests" if smoothing else "forward filter (not smoothed)")
     return est
 

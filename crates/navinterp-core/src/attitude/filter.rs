@@ -32,6 +32,7 @@
 
 use std::fmt;
 
+use super::quat_ops::{exp_small, matrix_of_unit, renorm, small_atan2};
 use crate::nav::quaternion::Quaternion;
 use crate::samples::{self, SampleError};
 
@@ -238,8 +239,9 @@ pub fn run_aided(
         None => b0.map(|x| x.clamp(-lim, lim)),
     };
     let mut out = Output { q: Vec::with_capacity(n), bias: Vec::with_capacity(n), acc_weight: Vec::with_capacity(n) };
+    let inv_acc_tol = 1.0 / opt.acc_tolerance;
     for k in 0..n {
-        let r = q.to_matrix();
+        let r = matrix_of_unit(q); // q is kept unit
         let up = [r[2][0], r[2][1], r[2][2]]; // Rᵀ·(0, 0, 1): ENU up in body coordinates
                                               // tilt from gravity
         let a = inp.accel[k];
@@ -247,9 +249,10 @@ pub fn run_aided(
         let (mut e_a, mut w_a) = ([0.0; 3], 0.0);
         let still = aid.acc_still.is_some_and(|s| s[k]);
         if finite3(a) && an > 0.0 {
-            let d = (an - opt.gravity) / opt.acc_tolerance;
+            let d = (an - opt.gravity) * inv_acc_tol;
             w_a = if still { 1.0 } else { (-0.5 * d * d).exp() };
-            e_a = cross([a[0] / an, a[1] / an, a[2] / an], up);
+            let ia = 1.0 / an;
+            e_a = cross([a[0] * ia, a[1] * ia, a[2] * ia], up);
         }
         // heading from the magnetic field
         let (mut e_m, mut w_m) = ([0.0; 3], 0.0);
@@ -258,13 +261,18 @@ pub fn run_aided(
             let w = inp.mag_weight.map_or(1.0, |w| w[k]);
             let mn = norm(m);
             if w > 0.0 && finite3(m) && mn > 0.0 {
-                let m_n = q.rotate(m);
+                // R·m with the matrix already formed for `up` (q.rotate would form it again)
+                let m_n = [
+                    r[0][0] * m[0] + r[0][1] * m[1] + r[0][2] * m[2],
+                    r[1][0] * m[0] + r[1][1] * m[1] + r[1][2] * m[2],
+                    r[2][0] * m[0] + r[2][1] * m[1] + r[2][2] * m[2],
+                ];
                 let h = (m_n[0] * m_n[0] + m_n[1] * m_n[1]).sqrt();
                 if h > opt.min_horizontal * mn {
                     // signed angle (about up) from the field's horizontal projection to north
                     let s = m_n[0] * north[1] - m_n[1] * north[0];
                     let c = m_n[0] * north[0] + m_n[1] * north[1];
-                    let dpsi = s.atan2(c);
+                    let dpsi = small_atan2(s, c);
                     e_m = [dpsi * up[0], dpsi * up[1], dpsi * up[2]];
                     w_m = w;
                 }
@@ -297,7 +305,9 @@ pub fn run_aided(
                 }
             }
         }
-        q = (q * Quaternion::from_rotation_vector([w[0] * dt, w[1] * dt, w[2] * dt])).normalized();
+        // the per-sample step's exp by its series (trig above 0.05 rad), the product renormalised
+        // by a Newton step (both to rounding: `quat_ops`)
+        q = renorm(q * exp_small([w[0] * dt, w[1] * dt, w[2] * dt]));
     }
     Ok(out)
 }

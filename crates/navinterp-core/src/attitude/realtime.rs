@@ -42,6 +42,7 @@
 //! board turns). The output's magnetometer weight is 1 where the heading was corrected, else 0.
 
 use super::filter::FilterError;
+use super::quat_ops::{exp_small, renorm, small_atan2};
 use crate::nav::quaternion::Quaternion;
 use crate::samples::SampleError;
 
@@ -174,28 +175,6 @@ fn unit(q: Quaternion) -> Quaternion {
     Quaternion::new(q.w * r, q.x * r, q.y * r, q.z * r)
 }
 
-/// q renormalised when it is already unit to rounding (a product of unit quaternions): one
-/// Newton step of 1/√(|q|²) from 1, (3 − |q|²)/2, no square root or division on the per-sample
-/// dependency chain (the norm error e becomes O(e²), so it does not accumulate).
-#[inline(always)]
-fn renorm(q: Quaternion) -> Quaternion {
-    let r = 1.5 - 0.5 * (q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z);
-    Quaternion::new(q.w * r, q.x * r, q.y * r, q.z * r)
-}
-
-/// atan2(y, x); for |y| < x/10 (the heading error once settled) its odd series in z = y/x to
-/// z¹¹ (truncation below 8e-15 relative), else the library function.
-#[inline(always)]
-fn small_atan2(y: f64, x: f64) -> f64 {
-    if x > 0.0 && y.abs() < 0.1 * x {
-        let z = y / x;
-        let z2 = z * z;
-        z * (1.0 + z2 * (-1.0 / 3.0 + z2 * (1.0 / 5.0 + z2 * (-1.0 / 7.0 + z2 * (1.0 / 9.0 + z2 * (-1.0 / 11.0))))))
-    } else {
-        y.atan2(x)
-    }
-}
-
 /// A unit 2-vector (cos, sin of an angle) moved a fraction `f` toward (c, s), renormalised: the
 /// running mean / low-pass of an angle without its trig (the same to first order in the spread).
 #[inline(always)]
@@ -212,19 +191,6 @@ fn rot(q: Quaternion, v: [f64; 3]) -> [f64; 3] {
     let t = [2.0 * t[0], 2.0 * t[1], 2.0 * t[2]];
     let c = cross(u, t);
     [v[0] + q.w * t[0] + c[0], v[1] + q.w * t[1] + c[1], v[2] + q.w * t[2] + c[2]]
-}
-
-/// exp of a rotation vector (rad): a Taylor series of cos(θ/2) and sin(θ/2)/θ for the per-sample
-/// angles (θ < 0.05, truncation below 1e-12), the trig functions above.
-fn exp_small(r: [f64; 3]) -> Quaternion {
-    let t2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
-    if t2 < 2.5e-3 {
-        let c = 1.0 - t2 / 8.0 + t2 * t2 / 384.0;
-        let s = 0.5 - t2 / 48.0 + t2 * t2 / 3840.0;
-        Quaternion::new(c, s * r[0], s * r[1], s * r[2])
-    } else {
-        Quaternion::from_rotation_vector(r)
-    }
 }
 
 /// A second-order Butterworth low-pass (bilinear transform, pre-warped), per axis, in transposed

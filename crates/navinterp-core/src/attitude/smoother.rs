@@ -18,6 +18,7 @@
 //!   blend cancels them (to first order); inside a still period it takes the converged pass.
 
 use super::filter::{run_aided, Aiding, FilterError, FilterOptions, Inputs, Output};
+use super::quat_ops::{exp_small, renorm};
 use crate::nav::quaternion::Quaternion;
 
 /// Per-sample still flags (see the module text).
@@ -167,7 +168,7 @@ pub fn smooth(
         let w = ef[k] / (ef[k] + eb[k]);
         let qf = forward.q[k];
         let d = rotation_vector(qf.conj() * backward.q[k]); // body-frame rotation forward → backward
-        q.push((qf * Quaternion::from_rotation_vector(d.map(|c| w * c))).normalized());
+        q.push(renorm(qf * exp_small(d.map(|c| w * c))));
         wb.push(w);
     }
     Ok(Smoothed { q, forward, backward, weight_backward: wb })
