@@ -32,8 +32,10 @@ __all__ = [
     "midpoint_values",
     "navigation_filter",
     "parse_board_log",
+    "rest_at_start",
     "rotate_vectors",
     "still_masks",
+    "still_offsets",
     "strapdown",
     "strapdown_attitude",
 ]
@@ -222,6 +224,26 @@ def magnetic_disturbance(
     """Magnetic disturbance detection over whole arrays (`detect_magnetic_disturbance`): `mag`
     N×3 body, `q_gyro` N×4 body → ENU without the magnetometer. Returns (mask, reason bits,
     heading-rate difference °/s, norm, dip °, expected norm, expected dip °)."""
+
+def rest_at_start(
+    t: _F64,
+    gyro: _F64,
+    accel: _F64,
+    window_s: float = 0.25,
+    gyro_std_max: float = 0.03,
+    accel_std_max: float = 0.2,
+    max_seconds: float | None = None,
+) -> int:
+    """The number of samples of the initial rest (`navinterp.attitude.tilt.rest_at_start`)."""
+
+def still_offsets(
+    t: _F64,
+    gyro: _F64,
+    accel: _F64,
+    still: _Bool,
+    min_still_s: float = 0.3,
+) -> tuple[_F64, _F64]:
+    """The still segments' tilt-corrected gyro offsets: (t_mid K s, offset K×3 rad/s)."""
 
 def attitude_filter(
     t: _F64,

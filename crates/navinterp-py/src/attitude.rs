@@ -4,6 +4,7 @@
 use navinterp_core::attitude::disturbance as att_disturbance;
 use navinterp_core::attitude::filter as att_filter;
 use navinterp_core::attitude::realtime as att_realtime;
+use navinterp_core::attitude::rest as att_rest;
 use navinterp_core::attitude::smoother as att_smoother;
 use navinterp_core::nav::quaternion::Quaternion;
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
@@ -398,4 +399,47 @@ pub(crate) fn magnetic_disturbance<'py>(
         d.expected_norm,
         d.expected_dip_deg,
     ))
+}
+
+/// The initial rest's sample count (see `navinterp_core::attitude::rest::rest_at_start`).
+#[pyfunction]
+#[pyo3(signature = (t, gyro, accel, window_s=0.25, gyro_std_max=0.03, accel_std_max=0.2, max_seconds=None))]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn rest_at_start(
+    py: Python<'_>,
+    t: PyReadonlyArray1<'_, f64>,
+    gyro: PyReadonlyArray2<'_, f64>,
+    accel: PyReadonlyArray2<'_, f64>,
+    window_s: f64,
+    gyro_std_max: f64,
+    accel_std_max: f64,
+    max_seconds: Option<f64>,
+) -> PyResult<usize> {
+    let (tv, g, a) = (slice_cow(&t), rows3_cow(&gyro, "gyro")?, rows3_cow(&accel, "accel")?);
+    py.detach(|| att_rest::rest_at_start(&tv, &g, &a, window_s, gyro_std_max, accel_std_max, max_seconds))
+        .map_err(|e| PyValueError::new_err(e.to_string()))
+}
+
+/// The still segments' mid-times (K, s) and tilt-corrected offsets (K×3, rad/s).
+type Knots<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>);
+
+/// The still segments' tilt-corrected offsets: (t_mid K, offset K×3 rad/s).
+#[pyfunction]
+#[pyo3(signature = (t, gyro, accel, still, min_still_s=0.3))]
+pub(crate) fn still_offsets<'py>(
+    py: Python<'py>,
+    t: PyReadonlyArray1<'py, f64>,
+    gyro: PyReadonlyArray2<'py, f64>,
+    accel: PyReadonlyArray2<'py, f64>,
+    still: PyReadonlyArray1<'py, bool>,
+    min_still_s: f64,
+) -> PyResult<Knots<'py>> {
+    let (tv, g, a, s) = (slice_cow(&t), rows3_cow(&gyro, "gyro")?, rows3_cow(&accel, "accel")?, slice_cow(&still));
+    let knots = py
+        .detach(|| att_rest::still_offsets(&tv, &g, &a, &s, min_still_s))
+        .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let k = knots.len();
+    let tm: Vec<f64> = knots.iter().map(|x| x.0).collect();
+    let off: Vec<f64> = knots.iter().flat_map(|x| x.1).collect();
+    Ok((PyArray1::from_vec(py, tm), PyArray1::from_vec(py, off).reshape([k, 3])?))
 }

@@ -34,6 +34,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(attitude::attitude_filter, m)?)?;
     m.add_function(wrap_pyfunction!(attitude::attitude_realtime, m)?)?;
     m.add_function(wrap_pyfunction!(attitude::magnetic_disturbance, m)?)?;
+    m.add_function(wrap_pyfunction!(attitude::rest_at_start, m)?)?;
+    m.add_function(wrap_pyfunction!(attitude::still_offsets, m)?)?;
     m.add_function(wrap_pyfunction!(attitude::still_masks, m)?)?;
     m.add_function(wrap_pyfunction!(attitude::attitude_smoother, m)?)?;
     m.add_function(wrap_pyfunction!(filter::navigation_filter, m)?)?;

@@ -26,8 +26,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import _core
+from ..errors import NavinterpError
 from .options import FilterOptions, contiguous_inputs
-from .tilt import G, _rows3, static_gyro_offset
+from .tilt import G, _rows3
 
 
 @dataclass
@@ -68,17 +69,19 @@ def still_offsets(t, gyro, accel, still, min_still_s: float = 0.3, fallback=None
     """Per-sample gyro offset (N, 3, rad/s) interpolated between the tilt-corrected static offsets of
     the `still` segments (≥ `min_still_s`), and the list of (t_mid, offset) used. None (and []) when
     there is no such segment and no `fallback` (3,)."""
-    t = np.asarray(t, dtype=np.float64)
-    w, a = _rows3(gyro, "gyroscope"), _rows3(accel, "accelerometer")
-    knots = []
-    for i, j in segments(still):
-        if j - i >= 10 and t[j - 1] - t[i] >= min_still_s:
-            o = static_gyro_offset(t[i:j], w[i:j], a[i:j], seconds=np.inf)
-            knots.append((0.5 * (t[i] + t[j - 1]), o.offset))
+    t = np.ascontiguousarray(t, dtype=np.float64)
+    # the segments' offsets (`static_gyro_offset`'s tilt-corrected mean) in the Rust core
+    # (`navinterp_core::attitude::rest::still_offsets`); the per-segment numpy loop it replaced is
+    # the reference in tests/attitude/test_rest_port.py
+    try:
+        tk, bk = _core.still_offsets(t, np.ascontiguousarray(_rows3(gyro, "gyroscope")),
+                                     np.ascontiguousarray(_rows3(accel, "accelerometer")),
+                                     np.ascontiguousarray(still, dtype=bool), min_still_s=min_still_s)
+    except ValueError as e:
+        raise NavinterpError(f"still_offsets: {e}") from None
+    knots = [(float(tm), bk[i]) for i, tm in enumerate(tk)]
     if not knots:
         return (None if fallback is None else np.tile(np.asarray(fallback, dtype=np.float64), (len(t), 1))), []
-    tk = np.array([k[0] for k in knots])
-    bk = np.array([k[1] for k in knots])
     return np.column_stack([np.interp(t, tk, bk[:, i]) for i in range(3)]), knots
 
 

@@ -16,7 +16,6 @@ needs gravity, heading needs gravity *and* the field. Nothing here uses atan(x/z
 from __future__ import annotations
 
 from dataclasses import dataclass
-from itertools import pairwise
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -195,21 +194,18 @@ def rest_at_start(t, gyro, accel, window_s: float = 0.25, gyro_std_max: float = 
     the start whose per-axis gyro std (rad/s) stays below `gyro_std_max` and accelerometer norm std
     (m/s²) below `accel_std_max`. The rate's *mean* is free (it is the offset being sought). 0 when
     the recording does not start at rest."""
-    t = np.asarray(t, dtype=np.float64)
-    w = _rows3(gyro, "gyroscope")
-    a = np.linalg.norm(_rows3(accel, "accelerometer"), axis=1)
-    end = len(t) if max_seconds is None else int(np.searchsorted(t, t[0] + max_seconds, side="right"))
-    edges = np.searchsorted(t, np.arange(t[0], t[end - 1] + window_s, window_s))
-    n_rest = 0
-    for i0, i1 in pairwise(edges):
-        i1 = min(i1, end)
-        if i1 - i0 < 3:
-            break
-        if np.all(w[i0:i1].std(axis=0) < gyro_std_max) and a[i0:i1].std() < accel_std_max:
-            n_rest = i1
-        else:
-            break
-    return int(n_rest)
+    # over whole arrays in the Rust core (`navinterp_core::attitude::rest`); the numpy loop it
+    # replaced is the reference in tests/attitude/test_rest_port.py
+    from .. import _core
+
+    try:
+        return int(_core.rest_at_start(np.ascontiguousarray(t, dtype=np.float64),
+                                       np.ascontiguousarray(_rows3(gyro, "gyroscope")),
+                                       np.ascontiguousarray(_rows3(accel, "accelerometer")), window_s=window_s,
+                                       gyro_std_max=gyro_std_max, accel_std_max=accel_std_max,
+                                       max_seconds=None if max_seconds is None else float(max_seconds)))
+    except ValueError as e:
+        raise NavinterpError(f"rest_at_start: {e}") from None
 
 
 def static_gyro_offset(t, gyro, accel=None, seconds: float | None = None, correct_tilt: bool = True,

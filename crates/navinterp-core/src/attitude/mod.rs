@@ -8,6 +8,7 @@ pub mod disturbance;
 pub mod filter;
 mod quat_ops;
 pub mod realtime;
+pub mod rest;
 pub mod smoother;
 
 /// Test helper shared by the filter's and smoother's tests: the angle (degrees) between the
