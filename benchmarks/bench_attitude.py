@@ -147,7 +147,7 @@ def run(skip_slow: bool, repeat: int):
     if not files:
         sys.exit(f"no BROAD trials in {BROAD}")
     est = estimators(skip_slow)
-    rows: dict[str, dict] = {name: {"trials": {}, "n": 0, "seconds": 0.0} for name in est}
+    rows: dict[str, dict] = {name: {"trials": {}, "n": 0, "seconds": 0.0, "rates": {}} for name in est}
     groups = {}
     for f in files:
         ds, t, arrays, movement, group = load(f)
@@ -158,6 +158,7 @@ def run(skip_slow: bool, repeat: int):
                                                           movement)
             rows[name]["n"] += len(t)
             rows[name]["seconds"] += sec
+            rows[name]["rates"][f.stem] = len(t) / sec
         print(f.stem, {k[:14]: round(v["trials"][f.stem], 2) for k, v in rows.items()}, file=sys.stderr)
     return files, groups, rows
 
@@ -165,17 +166,22 @@ def run(skip_slow: bool, repeat: int):
 def table(files, groups, rows) -> str:
     names = [f.stem for f in files]
     short = [n.split("_")[0] for n in names]
-    lines = ["| estimator | " + " | ".join(short) + " | undisturbed mean | disturbed mean | samples/s |",
-             "|---|" + "---|" * (len(names) + 3)]
+    lines = ["| estimator | " + " | ".join(short) + " | undisturbed mean | disturbed mean | samples/s "
+             "| per trial: median / worst |",
+             "|---|" + "---|" * (len(names) + 4)]
     for est, r in rows.items():
         per = [r["trials"][n] for n in names]
         und = np.mean([r["trials"][n] for n in names if groups[n] == "undisturbed"])
         dis = np.mean([r["trials"][n] for n in names if groups[n] == "disturbed"])
         rate = r["n"] / r["seconds"]
+        per_rate = np.array(list(r["rates"].values()))
         lines.append(f"| {est} | " + " | ".join(f"{v:.2f}" for v in per)
-                     + f" | **{und:.2f}** | **{dis:.2f}** | {rate / 1e6:.3g} M |")
+                     + f" | **{und:.2f}** | **{dis:.2f}** | {rate / 1e6:.3g} M "
+                     f"| {np.median(per_rate) / 1e6:.3g} / {per_rate.min() / 1e6:.3g} M |")
     legend = ", ".join(f"{s} = {n}" for s, n in zip(short, names, strict=True))
-    return "\n".join(lines) + f"\n\nTotal-angle RMSE (°) over the `movement` samples; trials: {legend}."
+    return "\n".join(lines) + (f"\n\nTotal-angle RMSE (°) over the `movement` samples; trials: {legend}. "
+                                "samples/s: all samples over the summed best times; per trial: the median and "
+                                "the slowest trial's rate.")
 
 
 def write_readme(text: str, command: str):
