@@ -28,11 +28,14 @@ __all__ = [
     "double_integration_path",
     "double_integration_rows",
     "gyro_rate_corrected",
+    "magnetic_disturbance",
     "midpoint_values",
     "navigation_filter",
     "parse_board_log",
+    "rest_at_start",
     "rotate_vectors",
     "still_masks",
+    "still_offsets",
     "strapdown",
     "strapdown_attitude",
 ]
@@ -203,6 +206,44 @@ def attitude_realtime(
     `acc_tolerance`/`rest_acc` in m/s², `rest_gyro` and `bias_limit` in rad/s, `mag_dip_tol`,
     `mag_new_min_turn` and `declination` in rad, `mag_norm_tol` relative. Returns (q N×4 body →
     ENU, bias N×3 rad/s, acc_weight N, mag_weight N, rest N bool)."""
+
+def magnetic_disturbance(
+    t: _F64,
+    mag: _F64,
+    q_gyro: _F64,
+    expected_norm: float | None = None,
+    expected_dip_deg: float | None = None,
+    window_s: float = 1.0,
+    rate_tol_deg_s: float = 6.0,
+    rate_rel_tol: float = 0.1,
+    norm_tol: float = 0.05,
+    dip_tol_deg: float = 4.0,
+    persist_s: float = 0.5,
+    margin_s: float = 0.5,
+) -> tuple[_Bool, NDArray[np.uint8], _F64, _F64, _F64, float, float]:
+    """Magnetic disturbance detection over whole arrays (`detect_magnetic_disturbance`): `mag`
+    N×3 body, `q_gyro` N×4 body → ENU without the magnetometer. Returns (mask, reason bits,
+    heading-rate difference °/s, norm, dip °, expected norm, expected dip °)."""
+
+def rest_at_start(
+    t: _F64,
+    gyro: _F64,
+    accel: _F64,
+    window_s: float = 0.25,
+    gyro_std_max: float = 0.03,
+    accel_std_max: float = 0.2,
+    max_seconds: float | None = None,
+) -> int:
+    """The number of samples of the initial rest (`navinterp.attitude.tilt.rest_at_start`)."""
+
+def still_offsets(
+    t: _F64,
+    gyro: _F64,
+    accel: _F64,
+    still: _Bool,
+    min_still_s: float = 0.3,
+) -> tuple[_F64, _F64]:
+    """The still segments' tilt-corrected gyro offsets: (t_mid K s, offset K×3 rad/s)."""
 
 def attitude_filter(
     t: _F64,
