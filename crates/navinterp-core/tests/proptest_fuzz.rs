@@ -10,8 +10,10 @@
 //! `PROPTEST_CASES=100000 cargo test -p navinterp-core --release --test proptest_fuzz` (figures in
 //! benchmarks/README.md, "Fuzzing").
 
+use navinterp_core::attitude::disturbance::{self, DisturbanceOptions};
 use navinterp_core::attitude::filter::{self, Aiding, FilterOptions, Inputs as FilterInputs};
 use navinterp_core::attitude::realtime::{self, RealtimeOptions};
+use navinterp_core::attitude::rest;
 use navinterp_core::attitude::smoother;
 use navinterp_core::corrections::gyro_rate::GyroRate;
 use navinterp_core::estimate::attitude_errors::{self, Basis};
@@ -471,6 +473,52 @@ proptest! {
                 prop_assert_eq!(out.bias.len(), t.len());
                 prop_assert_eq!(out.mag_weight.len(), t.len());
             }
+            Err(e) => named(e)?,
+        }
+    }
+}
+
+fn disturbance_options() -> BoxedStrategy<DisturbanceOptions> {
+    prop_oneof![
+        4 => Just(DisturbanceOptions::default()),
+        1 => (prop::option::of(num()), prop::option::of(num()), (num(), num(), num(), num(), num(), num(), num()))
+            .prop_map(|(norm, dip, o)| DisturbanceOptions {
+                expected_norm: norm,
+                expected_dip_deg: dip,
+                window_s: o.0,
+                rate_tol_deg_s: o.1,
+                rate_rel_tol: o.2,
+                norm_tol: o.3,
+                dip_tol_deg: o.4,
+                persist_s: o.5,
+                margin_s: o.6,
+            }),
+    ]
+    .boxed()
+}
+
+proptest! {
+    #![proptest_config(config())]
+
+    #[test]
+    fn proptest_magnetic_disturbance_and_rests(
+        case in filter_case(), opt in disturbance_options(),
+        q in prop::collection::vec(prop_oneof![6 => [finite(), finite(), finite(), finite()], 1 => [num(), num(), num(), num()]], 0..14),
+        window in num(), gyro_max in num(), acc_max in num(), max_s in prop::option::of(num()), min_still in num(),
+    ) {
+        let (t, gyro, accel, mag, _, still, _) = case;
+        let mag = mag.unwrap_or_default();
+        match disturbance::detect(&t, &mag, &q, &opt) {
+            Ok(d) => prop_assert_eq!(d.mask.len(), t.len()),
+            Err(e) => named(e)?,
+        }
+        match rest::rest_at_start(&t, &gyro, &accel, window, gyro_max, acc_max, max_s) {
+            Ok(k) => prop_assert!(k <= t.len()),
+            Err(e) => named(e)?,
+        }
+        let still = still.unwrap_or_default();
+        match rest::still_offsets(&t, &gyro, &accel, &still, min_still) {
+            Ok(knots) => prop_assert!(knots.iter().all(|(tk, _)| tk.is_finite())),
             Err(e) => named(e)?,
         }
     }
