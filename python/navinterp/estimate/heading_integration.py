@@ -85,6 +85,22 @@ def _drot(d: float) -> np.ndarray:
     return np.array([[-s, -c], [c, -s]])
 
 
+# the heading model's unknowns in x: the start position s0 (m, x and y), the heading offset δ (rad),
+# the speed terms θ (`theta_slice(m)`: m of them, per speed basis), and the current c (m/s, x and y;
+# `current_slice(m)`) when it is estimated
+START, OFFSET, THETA0 = slice(0, 2), 2, 3
+
+
+def theta_slice(m: int) -> slice:
+    """Where the m speed terms θ sit in x."""
+    return slice(THETA0, THETA0 + m)
+
+
+def current_slice(m: int) -> slice:
+    """Where the current c (x, y) sits in x, after m speed terms."""
+    return slice(THETA0 + m, THETA0 + m + 2)
+
+
 class _HeadingModel:
     """p = s0 + R(δ) Σ θ_j S_j + c τ at the given rows of S (m, n, 2) and τ (n,)."""
 
@@ -94,12 +110,12 @@ class _HeadingModel:
 
     @property
     def n_params(self) -> int:
-        return 3 + self.m + (2 if self.current else 0)
+        return THETA0 + self.m + (2 if self.current else 0)
 
     def split(self, x):
-        th = x[3:3 + self.m]
-        c = x[3 + self.m:5 + self.m] if self.current else np.zeros(2)
-        return x[:2], x[2], th, c
+        th = x[theta_slice(self.m)]
+        c = x[current_slice(self.m)] if self.current else np.zeros(2)
+        return x[START], x[OFFSET], th, c
 
     def position(self, x) -> np.ndarray:
         s0, d, th, c = self.split(x)
@@ -118,7 +134,7 @@ class _HeadingModel:
         for j in range(self.m):
             J[:, :, 3 + j] = self.S[j] @ R.T
         if self.current:
-            J[:, 0, 3 + self.m] = J[:, 1, 4 + self.m] = self.tau
+            J[:, 0, current_slice(self.m).start] = J[:, 1, current_slice(self.m).start + 1] = self.tau
         return J
 
 
@@ -157,7 +173,7 @@ def _jacobian_maps(x: np.ndarray, m: int, current: bool) -> list[np.ndarray]:
     """Per axis a, the (P, k) matrix L_a with ∂p_a/∂x = L_a·w at a sample, w = (1, S_0x, S_0y, …,
     S_(m−1)x, S_(m−1)y[, τ]): the Jacobian is linear in the sums, so a block of its rows is one small
     matrix product instead of an (N, 2, P) array."""
-    d, th = x[2], x[3:3 + m]
+    d, th = x[OFFSET], x[theta_slice(m)]
     cd, sd = np.cos(d), np.sin(d)
     k = 1 + 2 * m + (1 if current else 0)
     maps = []
@@ -168,9 +184,9 @@ def _jacobian_maps(x: np.ndarray, m: int, current: bool) -> list[np.ndarray]:
             # ∂p/∂δ = R'(δ)·Σθ_j S_j, ∂p/∂θ_j = R(δ)·S_j (rows of R' = [[−s, −c], [c, −s]], R = [[c, −s], [s, c]])
             rd, rr = ((-sd, -cd), (cd, -sd)) if a == 0 else ((cd, -sd), (sd, cd))
             L[2, 1 + 2 * j], L[2, 2 + 2 * j] = rd[0] * th[j], rd[1] * th[j]
-            L[3 + j, 1 + 2 * j], L[3 + j, 2 + 2 * j] = rr
+            L[THETA0 + j, 1 + 2 * j], L[THETA0 + j, 2 + 2 * j] = rr
         if current:
-            L[3 + m + a, k - 1] = 1.0  # c·τ
+            L[current_slice(m).start + a, k - 1] = 1.0  # c·τ
         maps.append(L)
     return maps
 
@@ -182,8 +198,8 @@ def _path_outputs(t, S, cols, trig, x, cov, current, bridge):
     J_a = L_a·w (`_jacobian_maps`). (Expanding σ² as one quadratic form wᵀ L_aᵀ C L_a w would be
     cheaper but loses digits: S and τ reach 10⁴ while σ² is small.)"""
     n, m = len(t), len(cols)
-    s0, d, th = x[:2], x[2], x[3:3 + m]
-    c = x[3 + m:5 + m] if current else np.zeros(2)
+    s0, d, th = x[START], x[OFFSET], x[theta_slice(m)]
+    c = x[current_slice(m)] if current else np.zeros(2)
     cd, sd = np.cos(d), np.sin(d)
     maps = [(L[:, 1:], L[:, :1]) for L in _jacobian_maps(x, m, current)]
     pos, vel, sig = np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3))
@@ -380,8 +396,9 @@ class HeadingIntegration:
 
         x0 = self._initial(model, F, w, extra)
         if constant is not None:  # start from the constant-speed fit
-            x0[:3] = [constant.parameters[n].value for n in ("s0_x", "s0_y", "heading_offset")]
-            x0[3:3 + n_theta] = constant.parameters["speed"].value
+            x0[START] = [constant.parameters[n].value for n in ("s0_x", "s0_y")]
+            x0[OFFSET] = constant.parameters["heading_offset"].value
+            x0[theta_slice(n_theta)] = constant.parameters["speed"].value
         self._check_rank(jac(x0), names, "at the initial guess")
         if len(resid(x0)) < model.n_params:
             raise TooFewFixesError(f"{self.name}: {len(resid(x0))} equations for {model.n_params} unknowns ({why})")
@@ -389,13 +406,13 @@ class HeadingIntegration:
         x = res.x
         # (δ + π, −θ) gives the same path: choose the branch that moves forward (mean speed > 0)
         col_means = np.array([c[0] if _is_one(c) else c.mean() for c in cols])
-        if float(col_means @ x[3:3 + n_theta]) < 0:
+        if float(col_means @ x[theta_slice(n_theta)]) < 0:
             x = x.copy()
-            x[2] += np.pi
-            x[3:3 + n_theta] *= -1
+            x[OFFSET] += np.pi
+            x[theta_slice(n_theta)] *= -1
             res = least_squares(resid, x, jac=jac, method="lm", x_scale="jac", max_nfev=o.max_iterations * 10)
             x = res.x
-        x[2] = float(np.angle(np.exp(1j * x[2])))  # report the offset in (−π, π]
+        x[OFFSET] = float(np.angle(np.exp(1j * x[OFFSET])))  # report the offset in (−π, π]
         Jw = jac(x)
         self._check_rank(Jw, names, "at the solution")
         cov = np.linalg.pinv(Jw.T @ Jw)
@@ -485,12 +502,12 @@ class HeadingIntegration:
         k = int(np.argmax(reach))
         d0 = float(np.angle(z[k])) if abs(z[k]) > 0 else 0.0
         x0 = np.zeros(model.n_params)
-        x0[:2] = sol[:2]
-        x0[2] = d0
+        x0[START] = sol[:2]
+        x0[OFFSET] = d0
         for i, j in enumerate(use):
-            x0[3 + j] = float((z[i] * np.exp(-1j * d0)).real)
+            x0[THETA0 + j] = float((z[i] * np.exp(-1j * d0)).real)
         if cur:
-            x0[3 + model.m:5 + model.m] = sol[-2:]
+            x0[current_slice(model.m)] = sol[-2:]
         return x0
 
     def _check_rank(self, J, names, where):
