@@ -214,6 +214,92 @@ def fixes_for(draw, rec: Recording) -> Fixes:
         return Fixes(np.zeros(0), np.zeros((0, 3)))
 
 
+# ------------------------------------------------------------------ tagtools NetCDF files, by structure
+
+_NC_VALUES = st.one_of(st.floats(allow_nan=True, allow_infinity=True, width=64),
+                       st.sampled_from([0.0, -1.0, 1e300, 16.0, 5.0, 1.0]))
+_NC_ATTRS = {
+    "sampling_rate": st.one_of(_NC_VALUES, st.text(max_size=4), st.just("16")),
+    "units": st.sampled_from(["g", "m/s2", "m s-2", "microTesla", "uT", "nT", "m H2O", "m", "", "furlongs"]),
+    "axes": st.sampled_from(["FRU", "FLU", "NED", "ENU", "XYZ", "FR", "", "frux"]),
+    "frame": st.sampled_from(["animal", "tag", "", "sideways"]),
+}
+
+
+@st.composite
+def tag_file(draw):
+    """A NetCDF file in tagtools' layout with random variables, shapes, attributes and values (a
+    missing attribute, a wrong shape, NaN samples, a string rate), or nothing valid at all."""
+    spec = {}
+    for name in draw(st.lists(st.sampled_from(["A", "M", "G", "P", "T", "S", "POS", "X"]), max_size=6, unique=True)):
+        rows = draw(st.integers(0, 40))
+        cols = draw(st.sampled_from([None, 1, 2, 3, 4]))
+        values = draw(st.lists(_NC_VALUES, min_size=rows * (cols or 1), max_size=rows * (cols or 1)))
+        attrs = {k: draw(v) for k, v in _NC_ATTRS.items() if draw(st.booleans())}
+        spec[name] = (rows, cols, values, attrs)
+    return spec
+
+
+def _write_tag(path: Path, spec: dict) -> None:
+    import h5netcdf
+
+    with h5netcdf.File(path, "w") as nc:
+        for name, (rows, cols, values, attrs) in spec.items():
+            dims = (f"{name}_rows",) if cols is None else (f"{name}_rows", f"{name}_cols")
+            nc.dimensions[f"{name}_rows"] = rows
+            if cols is not None:
+                nc.dimensions[f"{name}_cols"] = cols
+            var = nc.create_variable(name, dims, float)
+            shape = (rows,) if cols is None else (rows, cols)
+            var[...] = np.asarray(values, dtype=float).reshape(shape)
+            var.attrs.update(attrs)
+
+
+@FUZZ
+@given(spec=tag_file())
+def test_tagtools_nc_fuzz(spec):
+    pytest.importorskip("h5netcdf")
+    with tempfile.TemporaryDirectory() as d:
+        p = Path(d) / "tag.nc"
+        _write_tag(p, spec)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            try:
+                navinterp.read(p, format="tagtools-nc")
+            except NavinterpError as e:
+                check_one_line(e)
+
+
+@FUZZ
+@given(data=st.data())
+def test_tagtools_nc_bytes_fuzz(data):
+    """A valid tag file with bytes flipped, cut or inserted: HDF5's own errors must come out as
+    NavinterpError naming the file."""
+    pytest.importorskip("h5netcdf")
+    with tempfile.TemporaryDirectory() as d:
+        p = Path(d) / "tag.nc"
+        rows = 20
+        _write_tag(p, {"A": (rows, 3, [0.0, 0.0, 1.0] * rows, {"sampling_rate": 5.0, "units": "g", "axes": "FRU"}),
+                       "P": (rows, None, [float(i) for i in range(rows)], {"sampling_rate": 5.0, "units": "m"})})
+        raw = bytearray(p.read_bytes())
+        for _ in range(data.draw(st.integers(1, 8))):
+            kind = data.draw(st.sampled_from(["flip", "cut", "insert"]))
+            at = data.draw(st.integers(0, max(len(raw) - 1, 0)))
+            if kind == "flip" and raw:
+                raw[at] ^= 1 << data.draw(st.integers(0, 7))
+            elif kind == "cut":
+                del raw[at:at + data.draw(st.integers(1, 64))]
+            else:
+                raw[at:at] = data.draw(st.binary(min_size=1, max_size=16))
+        p.write_bytes(bytes(raw))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            try:
+                navinterp.read(p, format="tagtools-nc")
+            except NavinterpError as e:
+                check_one_line(e)
+
+
 @settings(FUZZ, max_examples=EXAMPLES * 3)
 @given(data=st.data())
 def test_interpolate_fuzz(data):
@@ -303,3 +389,41 @@ def test_rtklib_date_out_of_range(tmp_path, date, time):
     text = POS.replace("2025/07/08 19:34:18.499", f"{date} {time}", 1)
     with pytest.raises(navinterp.MalformedLinesError, match=r"line 3.*is not a GPST date and time"):
         _read_text(tmp_path, "gnss.pos", text, navinterp.read_fixes)
+
+
+@pytest.mark.parametrize(("spec", "message"), [
+    ({"A": (0, 3, [], {"sampling_rate": 1.0, "units": "g"})}, "has no samples"),
+    ({"A": (1, 3, [0.0, 0.0, 0.0], {"sampling_rate": 1.0, "units": "microTesla"})}, "not a unit of acceleration"),
+])
+def test_tagtools_nc_found_by_fuzzing(tmp_path, spec, message):
+    """Found by test_tagtools_nc_fuzz: an empty A was an IndexError, a magnetometer unit on A a
+    ValueError from the unit conversion; both are now one-line errors naming the variable."""
+    pytest.importorskip("h5netcdf")
+    p = tmp_path / "tag.nc"
+    _write_tag(p, spec)
+    with pytest.raises(NavinterpError, match=message) as e:
+        navinterp.read(p, format="tagtools-nc")
+    check_one_line(e.value)
+    assert "variable A" in str(e.value)
+
+
+def test_a_damaged_tag_file_is_a_format_error(tmp_path):
+    """Found by test_tagtools_nc_bytes_fuzz: a flipped byte in an object header was h5py's KeyError."""
+    pytest.importorskip("h5netcdf")
+    p = tmp_path / "tag.nc"
+    rows = 20
+    _write_tag(p, {"A": (rows, 3, [0.0, 0.0, 1.0] * rows, {"sampling_rate": 5.0, "units": "g", "axes": "FRU"})})
+    raw = bytearray(p.read_bytes())
+    hits = 0
+    for at in range(0, len(raw), max(1, len(raw) // 200)):
+        bad = bytearray(raw)
+        bad[at] ^= 0xFF
+        p.write_bytes(bytes(bad))
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            try:
+                navinterp.read(p, format="tagtools-nc")
+            except NavinterpError as e:
+                check_one_line(e)
+                hits += "damaged" in str(e) or "not a readable" in str(e)
+    assert hits > 0  # some damage is seen as such (others leave the data readable)

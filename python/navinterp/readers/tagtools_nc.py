@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import FormatError
+from ..errors import FormatError, NavinterpError
 from ..model import Channel, Dataset, Fixes, LocalFrame, Recording
 from ..units import to_si
 from . import check_on_bad_line, register
@@ -73,6 +73,10 @@ def _unit(path: Path, name: str, attrs, quantity: str) -> str:
     if unit is None:
         raise FormatError(path, f"variable {name}: unit {raw!r} is not one navinterp reads for {quantity} "
                           f"(tagtools spellings: {', '.join(sorted(UNIT_NAMES))})", field=name)
+    try:
+        to_si(np.zeros(1), unit, quantity)
+    except ValueError as e:  # a unit of another quantity (µT on the accelerometer)
+        raise FormatError(path, f"variable {name}: {e}", field=name) from None
     return unit
 
 
@@ -100,9 +104,22 @@ def read_tagtools_nc(path: str | Path, *, on_bad_line: str = "strict") -> Datase
     check_on_bad_line(on_bad_line)
     try:
         nc = h5netcdf.File(path, "r")
-    except (OSError, ValueError) as e:
+    except (OSError, ValueError, KeyError, RuntimeError, TypeError) as e:
         raise FormatError(path, f"not a readable NetCDF-4 file ({e})") from None
     notes: list[str] = []
+    try:
+        sensors, pos, meta, other = _variables(path, nc)
+    except NavinterpError:
+        raise
+    except (OSError, ValueError, KeyError, RuntimeError, TypeError, IndexError, AttributeError) as e:
+        # a damaged file: HDF5 reports a bad header, checksum or address from wherever it trips
+        raise FormatError(path, f"damaged NetCDF-4/HDF5 file ({type(e).__name__}: {e})") from None
+    return _dataset(path, sensors, pos, meta, other, notes)
+
+
+def _variables(path: Path, nc) -> tuple[dict, np.ndarray | None, dict[str, Any], list[str]]:
+    """The sensor variables' (data, rate, unit, axes, frame), POS, the global attributes and the
+    names of other sampled variables, read from an open file."""
     with nc:
         meta: dict[str, Any] = {k: _text(v) for k, v in nc.attrs.items() if not k.startswith("_")}
         found = {v: nc.variables[v] for v in SENSORS if v in nc.variables}
@@ -113,7 +130,7 @@ def read_tagtools_nc(path: str | Path, *, on_bad_line: str = "strict") -> Datase
                               f"{', '.join(nc.variables) or 'none'}")
         sensors = {}
         for name, var in found.items():
-            channel, quantity, vector = SENSORS[name]
+            _, quantity, vector = SENSORS[name]
             data = np.asarray(var[...], dtype=float)
             if vector:
                 if data.ndim != 2 or 3 not in data.shape:
@@ -126,10 +143,17 @@ def read_tagtools_nc(path: str | Path, *, on_bad_line: str = "strict") -> Datase
             sensors[name] = (data, _rate(path, name, var.attrs), _unit(path, name, var.attrs, quantity),
                              _text(var.attrs.get("axes", "")).strip(), _text(var.attrs.get("frame", "")).strip())
         pos = np.asarray(nc.variables["POS"][...], dtype=float) if "POS" in nc.variables else None
+    return sensors, pos, meta, other
+
+
+def _dataset(path: Path, sensors: dict, pos: np.ndarray | None, meta: dict[str, Any], other: list[str],
+             notes: list[str]) -> Dataset:
     vectors = [n for n in sensors if SENSORS[n][2]]
     base = max(vectors or sensors, key=lambda n: sensors[n][1])
     fs = sensors[base][1]
     n = len(sensors[base][0])
+    if n == 0:
+        raise FormatError(path, f"variable {base} (the time base: the fastest sensor) has no samples", field=base)
     t = np.arange(n) / fs
     channels: dict[str, Channel] = {}
     frames = {}
