@@ -257,6 +257,25 @@ def _write_tag(path: Path, spec: dict) -> None:
             var.attrs.update(attrs)
 
 
+def _read_tag(path: Path) -> str | None:
+    """Read a tag file: None when it reads, else the message of its NavinterpError (one line);
+    anything else raised is a bug and fails the test."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            navinterp.read(path, format="tagtools-nc")
+        except NavinterpError as e:
+            check_one_line(e)
+            return str(e)
+    return None
+
+
+def _seed_tag(path: Path, rows: int = 20) -> None:
+    """A valid small tag file: A (g, FRU) and P (m) at 5 Hz."""
+    _write_tag(path, {"A": (rows, 3, [0.0, 0.0, 1.0] * rows, {"sampling_rate": 5.0, "units": "g", "axes": "FRU"}),
+                      "P": (rows, None, [float(i) for i in range(rows)], {"sampling_rate": 5.0, "units": "m"})})
+
+
 @FUZZ
 @given(spec=tag_file())
 def test_tagtools_nc_fuzz(spec):
@@ -264,12 +283,7 @@ def test_tagtools_nc_fuzz(spec):
     with tempfile.TemporaryDirectory() as d:
         p = Path(d) / "tag.nc"
         _write_tag(p, spec)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            try:
-                navinterp.read(p, format="tagtools-nc")
-            except NavinterpError as e:
-                check_one_line(e)
+        _read_tag(p)
 
 
 @FUZZ
@@ -280,9 +294,7 @@ def test_tagtools_nc_bytes_fuzz(data):
     pytest.importorskip("h5netcdf")
     with tempfile.TemporaryDirectory() as d:
         p = Path(d) / "tag.nc"
-        rows = 20
-        _write_tag(p, {"A": (rows, 3, [0.0, 0.0, 1.0] * rows, {"sampling_rate": 5.0, "units": "g", "axes": "FRU"}),
-                       "P": (rows, None, [float(i) for i in range(rows)], {"sampling_rate": 5.0, "units": "m"})})
+        _seed_tag(p)
         raw = bytearray(p.read_bytes())
         for _ in range(data.draw(st.integers(1, 8))):
             kind = data.draw(st.sampled_from(["flip", "cut", "insert"]))
@@ -294,12 +306,7 @@ def test_tagtools_nc_bytes_fuzz(data):
             else:
                 raw[at:at] = data.draw(st.binary(min_size=1, max_size=16))
         p.write_bytes(bytes(raw))
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            try:
-                navinterp.read(p, format="tagtools-nc")
-            except NavinterpError as e:
-                check_one_line(e)
+        _read_tag(p)
 
 
 @settings(FUZZ, max_examples=EXAMPLES * 3)
@@ -413,19 +420,13 @@ def test_a_damaged_tag_file_is_a_format_error(tmp_path):
     """Found by test_tagtools_nc_bytes_fuzz: a flipped byte in an object header was h5py's KeyError."""
     pytest.importorskip("h5netcdf")
     p = tmp_path / "tag.nc"
-    rows = 20
-    _write_tag(p, {"A": (rows, 3, [0.0, 0.0, 1.0] * rows, {"sampling_rate": 5.0, "units": "g", "axes": "FRU"})})
+    _seed_tag(p)
     raw = bytearray(p.read_bytes())
     hits = 0
     for at in range(0, len(raw), max(1, len(raw) // 200)):
         bad = bytearray(raw)
         bad[at] ^= 0xFF
         p.write_bytes(bytes(bad))
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            try:
-                navinterp.read(p, format="tagtools-nc")
-            except NavinterpError as e:
-                check_one_line(e)
-                hits += "damaged" in str(e) or "not a readable" in str(e)
+        message = _read_tag(p) or ""
+        hits += "damaged" in message or "not a readable" in message
     assert hits > 0  # some damage is seen as such (others leave the data readable)
