@@ -32,17 +32,24 @@ DATASETS = Path(__file__).resolve().parents[2] / "shared" / "datasets"
 BASELINE_SPEED = {"fit-tracks": {"speed_m_s": 1.2}, "gundog": {"speed_m_s": 1.2}}
 
 
+def read_back(res, gnss: bool):
+    """The simulation `res` written to its files and read back as a user would: the recording
+    (board.log at the preset's rate, or imu.csv) and the fixes (gnss.csv when `gnss`, else fixes.csv)."""
+    with tempfile.TemporaryDirectory() as d:
+        presets.write(res, d)
+        if res.counts is not None:
+            rec = navinterp.read(Path(d) / "board.log", rate=res.scenario.rate_hz).recording
+        else:
+            rec = navinterp.read(Path(d) / "imu.csv").recording
+        fixes = navinterp.read_fixes(Path(d) / ("gnss.csv" if gnss else "fixes.csv"))
+    return rec, fixes
+
+
 def simulate(name: str, seed: int, board: str | None = None, fix_every: float | None = None,
              stops: bool = False, gnss: bool = False):
     sc = presets.scenario(name, board=board)
     res = presets.run(sc, seed=seed)
-    with tempfile.TemporaryDirectory() as d:
-        presets.write(res, d)
-        if res.counts is not None:
-            rec = navinterp.read(Path(d) / "board.log", rate=sc.rate_hz).recording
-        else:
-            rec = navinterp.read(Path(d) / "imu.csv").recording
-        fixes = navinterp.read_fixes(Path(d) / ("gnss.csv" if gnss else "fixes.csv"))
+    rec, fixes = read_back(res, gnss)
     if fix_every:
         times = np.arange(0.0, rec.t[-1], fix_every)
         fixes, _ = reference_fixes(sc.trajectory, np.append(times, rec.t[-1]))

@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import argparse
 import sys
-import tempfile
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -31,15 +30,13 @@ from pathlib import Path
 import numpy as np
 
 import navinterp
+from bench_accuracy import BASELINE_SPEED, DATASETS, read_back
 from navinterp.estimate.methods import METHODS, interpolate
 from navinterp.estimate.uncertainty import coverage
 from navinterp.sim import imu as imu_models
 from navinterp.sim import presets
 from navinterp.sim.temperature import Ramp
 
-DATASETS = Path(__file__).resolve().parents[2] / "shared" / "datasets"
-# the dead-reckoning baselines need a speed: a walker's 1.2 m/s (assumed), as in bench_accuracy
-BASELINE_SPEED = {"fit-tracks": {"speed_m_s": 1.2}, "gundog": {"speed_m_s": 1.2}}
 NEAR_TARGET = 0.94  # --calibrate counts a row covered from 94 % within 3σ (the target is 95 %)
 SIZE = 3.0  # each error parameter's size is multiplied by a log-uniform factor in [1/SIZE, SIZE]
 
@@ -77,13 +74,7 @@ def simulate(name: str, seed: int, randomised: bool):
     if randomised:
         sc = randomise(sc, np.random.default_rng([seed, 18]))
     res = presets.run(sc, seed=seed)
-    with tempfile.TemporaryDirectory() as d:
-        presets.write(res, d)
-        if res.counts is not None:
-            rec = navinterp.read(Path(d) / "board.log", rate=sc.rate_hz).recording
-        else:
-            rec = navinterp.read(Path(d) / "imu.csv").recording
-        fixes = navinterp.read_fixes(Path(d) / ("gnss.csv" if sc.gnss else "fixes.csv"))
+    rec, fixes = read_back(res, bool(sc.gnss))
     return res, rec, fixes
 
 
