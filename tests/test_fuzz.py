@@ -219,8 +219,8 @@ def fixes_for(draw, rec: Recording) -> Fixes:
 _NC_VALUES = st.one_of(st.floats(allow_nan=True, allow_infinity=True, width=64),
                        st.sampled_from([0.0, -1.0, 1e300, 16.0, 5.0, 1.0]))
 _NC_ATTRS = {
-    # (no NUL: HDF5 cannot store it in a string attribute, so no file can hold one)
-    "sampling_rate": st.one_of(_NC_VALUES, st.text(st.characters(exclude_characters="\x00"), max_size=4),
+    # (no NUL and no lone surrogate: HDF5 cannot store them in a string attribute, so no file holds one)
+    "sampling_rate": st.one_of(_NC_VALUES, st.text(st.characters(codec="utf-8", exclude_characters="\x00"), max_size=4),
                                st.just("16")),
     "units": st.sampled_from(["g", "m/s2", "m s-2", "microTesla", "uT", "nT", "m H2O", "m", "", "furlongs"]),
     "axes": st.sampled_from(["FRU", "FLU", "NED", "ENU", "XYZ", "FR", "", "frux"]),
