@@ -430,3 +430,4 @@ def test_a_damaged_tag_file_is_a_format_error(tmp_path):
         message = _read_tag(p) or ""
         hits += "damaged" in message or "not a readable" in message
     assert hits > 0  # some damage is seen as such (others leave the data readable)
+

@@ -102,18 +102,29 @@ def read_tagtools_nc(path: str | Path, *, on_bad_line: str = "strict") -> Datase
 
     path = Path(path)
     check_on_bad_line(on_bad_line)
+    import h5py
+
+    # the HDF5 file is opened here and closed here whatever happens (the long byte fuzz run ended
+    # with 88 descriptors of damaged files still open: h5netcdf's constructor, failing on a damaged
+    # file, leaves the one it opened to the garbage collector)
     try:
-        nc = h5netcdf.File(path, "r")
+        h5 = h5py.File(path, "r")
     except (OSError, ValueError, KeyError, RuntimeError, TypeError) as e:
         raise FormatError(path, f"not a readable NetCDF-4 file ({e})") from None
     notes: list[str] = []
     try:
+        try:
+            nc = h5netcdf.File(h5, "r")
+        except (OSError, ValueError, KeyError, RuntimeError, TypeError, AttributeError) as e:
+            raise FormatError(path, f"not a readable NetCDF-4 file ({e})") from None
         sensors, pos, meta, other = _variables(path, nc)
     except NavinterpError:
         raise
     except (OSError, ValueError, KeyError, RuntimeError, TypeError, IndexError, AttributeError) as e:
         # a damaged file: HDF5 reports a bad header, checksum or address from wherever it trips
         raise FormatError(path, f"damaged NetCDF-4/HDF5 file ({type(e).__name__}: {e})") from None
+    finally:
+        h5.close()
     return _dataset(path, sensors, pos, meta, other, notes)
 
 
