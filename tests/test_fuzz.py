@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import os
 import tempfile
+import time
 import warnings
 from pathlib import Path
 
@@ -431,3 +432,24 @@ def test_a_damaged_tag_file_is_a_format_error(tmp_path):
         hits += "damaged" in message or "not a readable" in message
     assert hits > 0  # some damage is seen as such (others leave the data readable)
 
+
+
+def test_a_tag_file_that_hangs_the_hdf5_library_is_an_error(monkeypatch):
+    """Found by test_tagtools_nc_bytes_fuzz: this damaged file (a byte-mutated tag file) makes the
+    HDF5 library loop without end while it reads a dataset's attributes. The reader's child process
+    is abandoned after READ_TIME_LIMIT_S and the read is a one-line error naming the file."""
+    pytest.importorskip("h5netcdf")
+    import multiprocessing as mp
+
+    from navinterp.readers import tagtools_nc
+
+    if "fork" not in mp.get_all_start_methods():
+        pytest.skip("the time limit needs fork")
+    monkeypatch.setattr(tagtools_nc, "READ_TIME_LIMIT_S", 3.0)
+    path = Path(__file__).parent / "data" / "damaged_tag_hangs_hdf5.nc"
+    t0 = time.perf_counter()
+    with pytest.raises(NavinterpError, match="did not finish reading the file within 3 s") as e:
+        navinterp.read(path, format="tagtools-nc")
+    assert time.perf_counter() - t0 < 30.0
+    check_one_line(e.value)
+    assert str(path) in str(e.value)

@@ -98,10 +98,65 @@ def _rate(path: Path, name: str, attrs) -> float:
 def read_tagtools_nc(path: str | Path, *, on_bad_line: str = "strict") -> Dataset:
     """Read a tagtools NetCDF file (see the module). `on_bad_line` is accepted for a uniform
     interface: a NetCDF file has no lines; a non-finite vector sample is an error naming it."""
-    import h5netcdf
 
     path = Path(path)
     check_on_bad_line(on_bad_line)
+    sensors, pos, meta, other = _read_with_time_limit(path)
+    return _dataset(path, sensors, pos, meta, other, [])
+
+
+# how long (s) the HDF5 library may take over one file before the read is abandoned: a damaged
+# attribute header can make it loop without end (found by fuzzing), and C code cannot be interrupted
+READ_TIME_LIMIT_S = 120.0
+
+
+def _read_with_time_limit(path: Path) -> tuple[dict, np.ndarray | None, dict[str, Any], list[str]]:
+    """`_open_and_read` in a forked child process that is killed after READ_TIME_LIMIT_S (where
+    fork exists: Linux, macOS); the arrays come back through a pipe."""
+    import multiprocessing as mp
+
+    if "fork" not in mp.get_all_start_methods():
+        return _open_and_read(path)
+    ctx = mp.get_context("fork")
+    receive, send = ctx.Pipe(duplex=False)
+    child = ctx.Process(target=_read_in_child, args=(path, send), daemon=True)
+    child.start()
+    send.close()
+    try:
+        if not receive.poll(READ_TIME_LIMIT_S):
+            child.kill()
+            raise FormatError(path, f"the HDF5 library did not finish reading the file within {READ_TIME_LIMIT_S:g} s "
+                              "(a damaged file makes it loop without end)")
+        try:
+            kind, payload = receive.recv()
+        except EOFError:  # the child died (a crash of the HDF5 library on a damaged file)
+            raise FormatError(path, f"reading the file killed the HDF5 library (exit code {child.exitcode}); "
+                              "the file is damaged") from None
+    finally:
+        receive.close()
+        child.join(timeout=5.0)
+    if kind == "format":
+        raise FormatError(*payload)
+    if kind == "error":
+        raise NavinterpError(payload)
+    return payload
+
+
+def _read_in_child(path: Path, send) -> None:
+    try:
+        send.send(("ok", _open_and_read(path)))
+    except FormatError as e:
+        send.send(("format", (e.path, e.reason, e.line, e.field)))
+    except NavinterpError as e:
+        send.send(("error", str(e)))
+    except BaseException as e:  # anything else: the parent reports it in one line
+        send.send(("error", f"{path}: {type(e).__name__}: {e}"))
+    finally:
+        send.close()
+
+
+def _open_and_read(path: Path) -> tuple[dict, np.ndarray | None, dict[str, Any], list[str]]:
+    import h5netcdf
     import h5py
 
     # the HDF5 file is opened here and closed here whatever happens (the long byte fuzz run ended
@@ -111,7 +166,6 @@ def read_tagtools_nc(path: str | Path, *, on_bad_line: str = "strict") -> Datase
         h5 = h5py.File(path, "r")
     except (OSError, ValueError, KeyError, RuntimeError, TypeError) as e:
         raise FormatError(path, f"not a readable NetCDF-4 file ({e})") from None
-    notes: list[str] = []
     try:
         try:
             nc = h5netcdf.File(h5, "r")
@@ -125,7 +179,7 @@ def read_tagtools_nc(path: str | Path, *, on_bad_line: str = "strict") -> Datase
         raise FormatError(path, f"damaged NetCDF-4/HDF5 file ({type(e).__name__}: {e})") from None
     finally:
         h5.close()
-    return _dataset(path, sensors, pos, meta, other, notes)
+    return sensors, pos, meta, other
 
 
 def _variables(path: Path, nc) -> tuple[dict, np.ndarray | None, dict[str, Any], list[str]]:
