@@ -510,12 +510,15 @@ def test_sigint_never_leaves_a_set_that_report_accepts(tmp_path, capsys):
     rng = random.Random(14)
     outcomes = {"finished": 0, "interrupted": 0, "accepted": 0, "refused": 0}
     for _ in range(SIGINT_TRIES):
+        started = time.perf_counter()
         p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
         time.sleep(rng.uniform(0.3, 1.05) * full)
         p.send_signal(signal.SIGINT)
         _, stderr = p.communicate(timeout=120)
         assert b"Traceback" not in stderr, stderr.decode()
         outcomes["finished" if p.returncode == 0 else "interrupted"] += 1
+        if p.returncode == 0:  # it ran faster than the first timing (a cold start, a loaded machine)
+            full = min(full, time.perf_counter() - started)
         code, _, err = cli(["report", out, "-o", tmp_path / "r.html"], capsys)
         if code == 0:
             outcomes["accepted"] += 1
