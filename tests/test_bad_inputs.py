@@ -495,6 +495,13 @@ def test_no_traceback_in_a_subprocess(tmp_path, args):
 SIGINT_TRIES = int(os.environ.get("NAVINTERP_SIGINT_TRIES", "50"))
 
 
+def _sigint_default() -> None:
+    """In the child before it starts: SIGINT to its default. A test suite started in the background
+    of a non-interactive shell inherits SIGINT ignored, and a Python started so never turns it into
+    KeyboardInterrupt: every run would finish (0 of 50 interrupted)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_sigint_never_leaves_a_set_that_report_accepts(tmp_path, capsys):
     """SIGINT `navinterp run` at random moments (the same folder throughout, so that replacing a
     previous set is interrupted too): afterwards `report` either refuses the folder, or the set it
@@ -511,7 +518,7 @@ def test_sigint_never_leaves_a_set_that_report_accepts(tmp_path, capsys):
     outcomes = {"finished": 0, "interrupted": 0, "accepted": 0, "refused": 0}
     for _ in range(SIGINT_TRIES):
         started = time.perf_counter()
-        p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+        p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, preexec_fn=_sigint_default)
         time.sleep(rng.uniform(0.3, 1.05) * full)
         p.send_signal(signal.SIGINT)
         _, stderr = p.communicate(timeout=120)
