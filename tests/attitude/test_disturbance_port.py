@@ -5,8 +5,6 @@ flagged for the same reasons, with the same rates, norms and dips."""
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
@@ -14,8 +12,6 @@ from scipy.spatial.transform import Rotation
 import navinterp
 from navinterp.attitude import orient
 from navinterp.attitude.disturbance import DIP, NORM, RATE, detect_magnetic_disturbance
-
-BROAD = Path(__file__).resolve().parents[2].parent / "shared" / "datasets" / "broad"
 
 
 def _centred_rate(t, x, window_s):
@@ -70,11 +66,8 @@ def reference(t, m, q, window_s=1.0, rate_tol_deg_s=6.0, rate_rel_tol=0.1, norm_
 
 @pytest.mark.parametrize("trial", ["30_disturbed_stationary_magnet_C", "32_disturbed_attached_magnet_1cm",
                                    "02_undisturbed_slow_rotation_B"])
-def test_rust_port_equals_the_numpy_reference(trial):
-    path = BROAD / f"{trial}.hdf5"
-    if not path.exists():
-        pytest.skip(f"{path} not present")
-    rec = navinterp.read(path).recording
+def test_rust_port_equals_the_numpy_reference(datasets, trial):
+    rec = navinterp.read(datasets / "broad" / f"{trial}.hdf5").recording
     q = orient(rec, use_magnetometer=False).q  # tilt from gravity, heading from the gyro
     m = rec["magnetometer"].data
     got = detect_magnetic_disturbance(rec.t, m, q)

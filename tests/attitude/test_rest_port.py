@@ -6,7 +6,6 @@ the same rest length, the same segments and the same offsets."""
 from __future__ import annotations
 
 from itertools import pairwise
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -14,8 +13,6 @@ import pytest
 import navinterp
 from navinterp.attitude.smoother import segments, still_masks, still_offsets
 from navinterp.attitude.tilt import rest_at_start, static_gyro_offset
-
-BROAD = Path(__file__).resolve().parents[2].parent / "shared" / "datasets" / "broad"
 
 
 def reference_rest_at_start(t, w, accel, window_s=0.25, gyro_std_max=0.03, accel_std_max=0.2, max_seconds=None):
@@ -44,11 +41,8 @@ def reference_still_offsets(t, w, a, still, min_still_s=0.3):
 
 @pytest.mark.parametrize("trial", ["05_undisturbed_slow_rotation_with_breaks_B", "07_undisturbed_fast_rotation_B",
                                    "24_disturbed_tapping_A"])
-def test_rust_ports_equal_the_numpy_reference(trial):
-    path = BROAD / f"{trial}.hdf5"
-    if not path.exists():
-        pytest.skip(f"{path} not present")
-    rec = navinterp.read(path).recording
+def test_rust_ports_equal_the_numpy_reference(datasets, trial):
+    rec = navinterp.read(datasets / "broad" / f"{trial}.hdf5").recording
     t, w, a = rec.t, rec["gyroscope"].data, rec["accelerometer"].data
     for max_seconds in (None, 5.0):
         want = reference_rest_at_start(t, w, a, max_seconds=max_seconds)
