@@ -95,23 +95,32 @@ def withheld_error(sol, withheld) -> np.ndarray:
     return np.linalg.norm(sol.position_at(withheld.t)[:, :2] - withheld.position[:, :2], axis=1)
 
 
+MS_INDOOR_WALKS = ("site1_F1_5dd9ef979191710006b57086.txt", "site1_F1_5dd9efa7c5b77e0006b17367.txt")
+
+
+def ms_indoor_splits():
+    """(walk id, split, recording, fixes used, fixes withheld) for both ms-indoor walks: every other
+    waypoint (from the first inside the recording) as a fix, the others withheld; both splits."""
+    for f in MS_INDOOR_WALKS:
+        ds = navinterp.read(DATASETS / "ms-indoor-2.0" / f)
+        fx = ds.fixes.select(ds.fixes.t >= ds.recording.t[0])
+        for split in (0, 1):
+            yield f[9:17], split, ds.recording, fx.select(slice(split, None, 2)), fx.select(slice(1 - split, None, 2))
+
+
 def ms_indoor() -> None:
     """Every other waypoint as a fix, the others withheld; both splits of both walks."""
     print("\n| ms-indoor walk | split | method | median error at withheld waypoints (m) |")
     print("|---|---|---|---|")
-    for f in ("site1_F1_5dd9ef979191710006b57086.txt", "site1_F1_5dd9efa7c5b77e0006b17367.txt"):
-        ds = navinterp.read(DATASETS / "ms-indoor-2.0" / f)
-        fx = ds.fixes.select(ds.fixes.t >= ds.recording.t[0])
-        for split in (0, 1):
-            use, withheld = fx.select(slice(split, None, 2)), fx.select(slice(1 - split, None, 2))
-            for m in ["auto", *METHODS]:
-                try:
-                    sol = interpolate(ds.recording, use, m, **BASELINE_SPEED.get(m, {}))
-                    name = sol.method if m == "auto" else m
-                    print(f"| {f[9:17]} | {split} | {'auto → ' + name if m == 'auto' else m} | "
-                          f"{np.median(withheld_error(sol, withheld)):.2f} |")
-                except navinterp.NavinterpError as e:
-                    print(f"| {f[9:17]} | {split} | {m} | refused: {str(e)[:80]} |")
+    for walk, split, recording, use, withheld in ms_indoor_splits():
+        for m in ["auto", *METHODS]:
+            try:
+                sol = interpolate(recording, use, m, **BASELINE_SPEED.get(m, {}))
+                name = sol.method if m == "auto" else m
+                print(f"| {walk} | {split} | {'auto → ' + name if m == 'auto' else m} | "
+                      f"{np.median(withheld_error(sol, withheld)):.2f} |")
+            except navinterp.NavinterpError as e:
+                print(f"| {walk} | {split} | {m} | refused: {str(e)[:80]} |")
 
 
 def gaitmap() -> None:

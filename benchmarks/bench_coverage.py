@@ -30,7 +30,7 @@ from pathlib import Path
 import numpy as np
 
 import navinterp
-from bench_accuracy import BASELINE_SPEED, DATASETS, read_back
+from bench_accuracy import BASELINE_SPEED, DATASETS, ms_indoor_splits, read_back
 from navinterp.estimate.methods import METHODS, interpolate
 from navinterp.estimate.uncertainty import coverage
 from navinterp.sim import imu as imu_models
@@ -204,24 +204,20 @@ def run_sims(rows: Rows, names, methods, seeds, variants, calibration: Calibrati
 
 
 def ms_indoor(rows: Rows, methods):
-    for f in ("site1_F1_5dd9ef979191710006b57086.txt", "site1_F1_5dd9efa7c5b77e0006b17367.txt"):
-        ds = navinterp.read(DATASETS / "ms-indoor-2.0" / f)
-        fx = ds.fixes.select(ds.fixes.t >= ds.recording.t[0])
-        for split in (0, 1):
-            use, withheld = fx.select(slice(split, None, 2)), fx.select(slice(1 - split, None, 2))
-            for m in methods:
-                key = ("ms-indoor (withheld waypoints)", m)
-                started = time.perf_counter()
-                try:
-                    sol = interpolate(ds.recording, use, m, history=False, **BASELINE_SPEED.get(m, {}))
-                except navinterp.NavinterpError as e:
-                    rows.refused.setdefault(key, " ".join(str(e).split()))
-                    continue
-                err = sol.position_at(withheld.t) - withheld.position
-                sig = np.column_stack([np.interp(withheld.t, sol.t, sol.position_sigma[:, a]) for a in range(3)])
-                err[:, 2] = np.nan  # the waypoints are on a floor plan: their z is not a measurement
-                rows.add(key, err, sig, time.perf_counter() - started)
-        print(f"  ms-indoor {f[9:17]} done", file=sys.stderr, flush=True)
+    for walk, split, recording, use, withheld in ms_indoor_splits():
+        for m in methods:
+            key = ("ms-indoor (withheld waypoints)", m)
+            started = time.perf_counter()
+            try:
+                sol = interpolate(recording, use, m, history=False, **BASELINE_SPEED.get(m, {}))
+            except navinterp.NavinterpError as e:
+                rows.refused.setdefault(key, " ".join(str(e).split()))
+                continue
+            err = sol.position_at(withheld.t) - withheld.position
+            sig = np.column_stack([np.interp(withheld.t, sol.t, sol.position_sigma[:, a]) for a in range(3)])
+            err[:, 2] = np.nan  # the waypoints are on a floor plan: their z is not a measurement
+            rows.add(key, err, sig, time.perf_counter() - started)
+        print(f"  ms-indoor {walk} split {split} done", file=sys.stderr, flush=True)
 
 
 def drive(rows: Rows, methods, length: float = 30.0, spacing: float = 60.0):

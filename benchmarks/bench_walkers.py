@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 import navinterp
-from bench_accuracy import BASELINE_SPEED, DATASETS, withheld_error
+from bench_accuracy import BASELINE_SPEED, ms_indoor_splits, withheld_error
 from navinterp.estimate.methods import interpolate
 from navinterp.sim import presets
 
@@ -80,19 +80,15 @@ def sim(seeds: int) -> None:
 def ms_indoor() -> None:
     print("\n| ms-indoor walk | split | method | median (m) | p90 (m) | worst (m) | worst error / fix spacing |")
     print("|---|---|---|---|---|---|---|")
-    for f in ("site1_F1_5dd9ef979191710006b57086.txt", "site1_F1_5dd9efa7c5b77e0006b17367.txt"):
-        ds = navinterp.read(DATASETS / "ms-indoor-2.0" / f)
-        fx = ds.fixes.select(ds.fixes.t >= ds.recording.t[0])
-        for split in (0, 1):
-            use, withheld = fx.select(slice(split, None, 2)), fx.select(slice(1 - split, None, 2))
-            for m in METHODS:
-                sol, label = fit(ds.recording, use, m)
-                e = withheld_error(sol, withheld)
-                c = chord(use, withheld.t)
-                r = np.where(np.isfinite(c), e / c, np.inf)
-                outside = ~np.isfinite(r)
-                tag = f" (extrapolated: {', '.join(f'{v:.1f} m' for v in e[outside])})" if outside.any() else ""
-                row(f"{f[9:17]} | {split}", ("auto → " + label if m == "auto" else m) + tag, e, r)
+    for walk, split, recording, use, withheld in ms_indoor_splits():
+        for m in METHODS:
+            sol, label = fit(recording, use, m)
+            e = withheld_error(sol, withheld)
+            c = chord(use, withheld.t)
+            r = np.where(np.isfinite(c), e / c, np.inf)
+            outside = ~np.isfinite(r)
+            tag = f" (extrapolated: {', '.join(f'{v:.1f} m' for v in e[outside])})" if outside.any() else ""
+            row(f"{walk} | {split}", ("auto → " + label if m == "auto" else m) + tag, e, r)
 
 
 def main() -> None:
