@@ -453,3 +453,5 @@ def test_a_tag_file_that_hangs_the_hdf5_library_is_an_error(monkeypatch):
     assert time.perf_counter() - t0 < 30.0
     check_one_line(e.value)
     assert str(path) in str(e.value)
+    with pytest.raises(NavinterpError, match="did not finish reading the file within 3 s"):
+        navinterp.read(path)  # format detection reads it too: bounded the same way

@@ -57,11 +57,19 @@ def _sniff(path: Path) -> bool:
         with open(path, "rb") as f:
             if f.read(8) != HDF5_SIGNATURE:
                 return False
+    except OSError:  # sniffing must never raise for a file it cannot read
+        return False
+    # the HDF5 part in the time-limited child too: a damaged file hangs detection as it hangs reading
+    return bool(_with_time_limit(_has_sensor_variables, Path(path)))
+
+
+def _has_sensor_variables(path: Path) -> bool:
+    try:
         import h5netcdf
 
         with h5netcdf.File(path, "r") as nc:
             return any("sampling_rate" in nc.variables[v].attrs for v in nc.variables if v in SENSORS)
-    except Exception:  # sniffing must never raise
+    except Exception:  # not a tag file (or not one that opens): another reader's, or none
         return False
 
 
@@ -111,15 +119,20 @@ READ_TIME_LIMIT_S = 120.0
 
 
 def _read_with_time_limit(path: Path) -> tuple[dict, np.ndarray | None, dict[str, Any], list[str]]:
-    """`_open_and_read` in a forked child process that is killed after READ_TIME_LIMIT_S (where
-    fork exists: Linux, macOS); the arrays come back through a pipe."""
+    return _with_time_limit(_open_and_read, path)
+
+
+def _with_time_limit(read, path: Path):
+    """`read(path)` in a forked child process that is killed after READ_TIME_LIMIT_S (where fork
+    exists: Linux, macOS; elsewhere called directly); its result comes back through a pipe, its
+    NavinterpError is raised here."""
     import multiprocessing as mp
 
     if "fork" not in mp.get_all_start_methods():
-        return _open_and_read(path)
+        return read(path)
     ctx = mp.get_context("fork")
     receive, send = ctx.Pipe(duplex=False)
-    child = ctx.Process(target=_read_in_child, args=(path, send), daemon=True)
+    child = ctx.Process(target=_read_in_child, args=(read, path, send), daemon=True)
     child.start()
     send.close()
     try:
@@ -142,9 +155,9 @@ def _read_with_time_limit(path: Path) -> tuple[dict, np.ndarray | None, dict[str
     return payload
 
 
-def _read_in_child(path: Path, send) -> None:
+def _read_in_child(read, path: Path, send) -> None:
     try:
-        send.send(("ok", _open_and_read(path)))
+        send.send(("ok", read(path)))
     except FormatError as e:
         send.send(("format", (e.path, e.reason, e.line, e.field)))
     except NavinterpError as e:
