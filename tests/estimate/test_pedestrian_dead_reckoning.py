@@ -86,3 +86,13 @@ def test_ms_indoor_pedestrian_dead_reckoning_and_auto(datasets, name, parity):
     assert _median_withheld(pdr, held) < _median_withheld(compass_constant, held)
     sol = interpolate(r, use, "auto")
     assert _median_withheld(sol, held) <= 1.2, sol.notes[0]
+
+
+def test_auto_on_a_walk_does_not_pick_a_current(datasets):
+    """A walker carries no current: with pdr a candidate, parallel-heading on step activity with a
+    current is not one. On 5dd9efa7, the second split, it won the 4-fold cross-validation by chance
+    (0.96 m median at the withheld waypoints); auto now picks pdr (0.64 m measured)."""
+    r, use, held = _split(datasets, WALKS[1], 1)
+    sol = interpolate(r, use, "auto")
+    assert sol.method.startswith("pdr"), sol.method
+    assert _median_withheld(sol, held) < 0.7

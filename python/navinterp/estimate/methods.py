@@ -287,8 +287,13 @@ def candidates(recording: Recording) -> dict[str, dict]:
 
         steps = step_activity(recording)
         out["parallel-heading"] = {}
-        out["parallel-heading (step activity, current)"] = {
-            "speed_values": steps, "options": {"speed": "channel", "current": True}}
+        if not ("gyroscope" in recording and "accelerometer" in recording):
+            # a walker carries no current: on step activity the constant drift velocity only absorbed the
+            # heading offset and step-length errors that pdr (below) models as such, per segment; kept
+            # where pdr cannot run. As a candidate beside pdr it won the cross-validation by chance on
+            # ms-indoor 5dd9efa7 (4 folds; 0.96 m at the withheld waypoints against pdr's 0.64 m)
+            out["parallel-heading (step activity, current)"] = {
+                "speed_values": steps, "options": {"speed": "channel", "current": True}}
         if "gyroscope" in recording:
             out["free-heading (step activity)"] = {"speed_values": steps, "options": {"speed": "channel"}}
         if "magnetometer" in recording:  # dead reckoning with the misfit spread linearly; skipped without a speed
