@@ -75,7 +75,8 @@ def _median_withheld(sol, held) -> float:
 
 # measured median errors at the withheld waypoints (m), PDR / gundog at 1 m/s with the compass /
 # auto (its choice) — 5dd9ef97: 0.62 / 1.19 / 0.63 (PDR), 0.56 / 1.45 / 0.57 (PDR);
-# 5dd9efa7: 0.50 / 1.32 / 0.50 (PDR), 0.55 / 1.30 / 0.96 (parallel-heading, step activity, current)
+# 5dd9efa7: 0.50 / 1.32 / 0.50 (PDR), 0.55 / 1.30 / 0.96 (parallel-heading, step activity, current;
+# 0.64 with pdr since that candidate left walks, test_auto_on_a_walk_does_not_pick_a_current)
 @pytest.mark.parametrize("name", WALKS)
 @pytest.mark.parametrize("parity", [0, 1])
 def test_ms_indoor_pedestrian_dead_reckoning_and_auto(datasets, name, parity):
