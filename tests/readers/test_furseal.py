@@ -46,8 +46,12 @@ def test_real_recording(datasets):
     depth = rec["depth"].data
     assert m["n_depth_samples"] == 8319 == int(np.isfinite(depth).sum())
     assert depth[8] == 2.5 and np.isnan(depth[:8]).all()
-    assert rec["magnetometer"].unit == "raw" and rec["magnetometer"].axes == ("surge", "sway", "heave")
-    assert rec["accelerometer"].data[0] == pytest.approx([-0.428, -0.34, 9.095])
+    assert rec["magnetometer"].unit == "raw" and rec["magnetometer"].axes == ("x", "y", "z")
+    # forward-left-up: the magnetometer's sway and heave negated (FRD), the accelerometer's surge and sway (BRU)
+    assert rec["accelerometer"].data[0] == pytest.approx([0.428, 0.34, 9.095])
+    assert rec["accelerometer"].raw[0] == pytest.approx([-0.428, -0.34, 9.095])
+    assert rec["magnetometer"].data[0] == pytest.approx([14.72, 16.12, -63.6])
+    assert m["file_axes"] == {"magnetometer": "FRD", "accelerometer": "BRU"}
     # fixes: 276 in the file, 6 inside the recording (01:23:39 ... 03:37:25)
     fx = d.fixes
     assert len(fx) == 6
@@ -125,3 +129,72 @@ def test_gps_fixes_inside_only_and_malformed_gps(tmp_path):
     (tmp_path / "gpsdata02.csv").unlink()
     with pytest.raises(FormatError, match=r"no GPS file gpsdata02\.csv beside it"):
         navinterp.read(p, format="furseal")
+
+
+def _calibrated(datasets):
+    from dataclasses import replace
+
+    from navinterp.calibration.magnetometer import fit_ellipsoid
+
+    d = navinterp.read(datasets / "furseal-trackreconstruction/rawdata.csv", format="furseal")
+    rec = d.recording
+    raw = rec["magnetometer"].data
+    cal = fit_ellipsoid(raw, "rawdata.csv magnetometer")
+    calibrated = (raw - cal.hard_iron) @ np.asarray(cal.soft_iron).T
+    rec.channels["magnetometer"] = replace(rec["magnetometer"], data=calibrated, unit="uT")
+    rec.channels["accelerometer"] = replace(rec["accelerometer"], unit="m/s^2")  # reads about g in m/s² already
+    return d, rec
+
+
+def _low_pass(x, n=32):
+    k = np.ones(n) / n
+    return np.column_stack([np.convolve(x[:, i], k, "same") for i in range(x.shape[1])])
+
+
+def test_real_recording_frame_dip_angle_and_pitch(datasets):
+    """The body frame the reader gives passes the two gyro-less checks: the angle between the field
+    and the specific force (2 s means) is the local dip, 65.9° down (the field points down in the
+    Bering Sea, the accelerometer up at rest), everywhere; and the nose points down when the depth
+    grows. As logged (both sensors' sway the same way) the dip is nowhere near constant."""
+    _, rec = _calibrated(datasets)
+    a, m = _low_pass(rec["accelerometer"].data), _low_pass(rec["magnetometer"].data)
+
+    def dip_deg(a, m):
+        c = np.sum(a * m, axis=1) / np.linalg.norm(a, axis=1) / np.linalg.norm(m, axis=1)
+        return np.degrees(np.arcsin(np.clip(c, -1, 1)))
+
+    dip = dip_deg(a, m)
+    assert np.median(dip) == pytest.approx(-65.9, abs=3.0)
+    iqr = np.subtract(*np.percentile(dip, [75, 25]))
+    assert iqr < 10.0
+    as_logged = dip_deg(a * [1, -1, 1], m)  # the accelerometer's sway the magnetometer's way
+    assert np.subtract(*np.percentile(as_logged, [75, 25])) > 5 * iqr
+    # pitch against the depth rate (1 Hz): nose-down (forward specific force < 0) while descending
+    depth = rec["depth"].data
+    ok = np.isfinite(depth)
+    rate = np.convolve(np.gradient(depth[ok], rec.t[ok]), np.ones(5) / 5, "same")
+    fwd = _low_pass(rec["accelerometer"].data, 16)[ok, 0] / 9.81
+    assert np.corrcoef(rate, fwd)[0, 1] < -0.1
+    assert np.median(fwd[rate > 0.3]) < -0.15 < 0.15 < np.median(fwd[rate < -0.3])
+
+
+def test_real_recording_handedness_from_the_gps_fixes(datasets):
+    """The frame and its mirror image (both sensors' sway negated) pass the dip and pitch checks
+    alike; only the GPS tells them apart. Dead reckoning at a constant 1.5 m/s through all six
+    fixes: the reader's frame leaves segment misfits of 190–620 m, its mirror image 1.5–6.7 km
+    (the drift estimated from them 52.8 against 4030 m²/s)."""
+    from dataclasses import replace
+
+    from navinterp.estimate.methods import interpolate
+
+    d, rec = _calibrated(datasets)
+    opts = {"declination_deg": 10.23, "speed_m_s": 1.5}
+    mine = interpolate(rec, d.fixes, "fit-tracks", **opts).metadata
+    mirror = replace(rec, channels=dict(rec.channels))
+    for name in ("accelerometer", "magnetometer"):
+        mirror.channels[name] = replace(rec[name], data=rec[name].data * [1, -1, 1])
+    theirs = interpolate(mirror, d.fixes, "fit-tracks", **opts).metadata
+    mis = np.hypot(*np.asarray(mine["segment_misfit_m"]).T)
+    mis_mirror = np.hypot(*np.asarray(theirs["segment_misfit_m"]).T)
+    assert np.median(mis) < 0.4 * np.median(mis_mirror)
+    assert mine["drift_m2_s"] < 0.05 * theirs["drift_m2_s"]

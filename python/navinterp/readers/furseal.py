@@ -9,7 +9,23 @@ second inside the file, or one with more than 16 rows, is malformed. Clock times
 `metadata["epoch_unix_s"]` is t = 0.
 
 Magnetometer and accelerometer stay in the file's raw units ("raw": they need per-axis
-calibration). Depth (m) is a channel sampled at 1 Hz: NaN on the 15 rows per second without it.
+calibration) but are re-expressed on navinterp's body frame, forward-left-up (`readers.axes`; `raw`
+keeps the values as logged): the magnetometer's surge, sway, heave point forward, right, down (FRD),
+the accelerometer's backward, right, up (BRU, specific force). Both are right-handed triads, the
+accelerometer turned 180° about the lateral axis against the magnetometer. The evidence, each checked
+on the file by tests/readers/test_furseal.py:
+(1) dip: the angle between the calibrated field and the specific force is the local dip (65.9°
+    down, the package's figure) with an IQR of 8° only when the two sensors' sway axes point
+    opposite ways (as logged: IQR 78°); the package's own example for this recording flips its
+    sway magnetometer against the other five channels (`Standardize(1,1,-1,1,1,1,…)`);
+(2) pitch: the surge accelerometer reads + while the depth grows: backwards, for a nose-down dive;
+(3) handedness: (1) and (2) leave this frame or its mirror image (both sways negated); only this
+    one makes both sensors right-handed, and only its dead reckoning fits the GPS fixes (segment
+    misfits 190–620 m against 1.5–6.7 km at 1.5 m/s). The package's documentation ("Sway is the
+    right to left axis") does not settle it.
+Left open: a roll of 180° (upright FRD/BRU or on its back FLU/BLD) changes no heading, pitch or
+track; upright is taken, the heave accelerometer reading +g on 71 % of the samples.
+Depth (m) is a channel sampled at 1 Hz: NaN on the 15 rows per second without it.
 Only GPS fixes inside the recording's span become `Fixes` (ENU about the first of them, heights
 unknown: NaN); the others are counted, before and after, in metadata and notes.
 """
@@ -28,11 +44,15 @@ import numpy as np
 from ..errors import BadLine, FormatError, MalformedLinesError
 from ..model import Channel, Dataset, Fixes, LocalFrame, Recording
 from . import check_on_bad_line, head_text, register
+from .axes import conversion_note, to_body
 from .text import read_text
 
 HEADER = "Date,Time,Depth,MagSurge,MagSway,MagHeave,AccSurge,AccSway,AccHeave"
 RATE_HZ = 16
-_AXES = ("surge", "sway", "heave")
+_AXES = ("x", "y", "z")
+# the file's surge, sway, heave as body axes (see the module docstring for the evidence)
+MAG_AXES = "FRD"
+ACC_AXES = "BRU"
 _MONTHS = {m: i for i, m in enumerate(("Jan", "Feb", "Mar", "Apr", "May", "Jun", "Jul", "Aug", "Sep", "Oct",
                                        "Nov", "Dec"), start=1)}
 
@@ -193,8 +213,10 @@ def read_furseal(path: str | Path, *, gps: str | Path | Literal[False] | None = 
     epoch = int(sec[0]) + float(sub[0])
     t = (sec - sec[0]).astype(np.float64) + (sub - sub[0])
     channels = {
-        "magnetometer": Channel("magnetometer", v[:, 1:4], "raw", _AXES, raw=v[:, 1:4], raw_unit="raw"),
-        "accelerometer": Channel("accelerometer", v[:, 4:7], "raw", _AXES, raw=v[:, 4:7], raw_unit="raw"),
+        "magnetometer": Channel("magnetometer", to_body(v[:, 1:4], MAG_AXES), "raw", _AXES, raw=v[:, 1:4],
+                                raw_unit="raw"),
+        "accelerometer": Channel("accelerometer", to_body(v[:, 4:7], ACC_AXES), "raw", _AXES, raw=v[:, 4:7],
+                                 raw_unit="raw"),
         "depth": Channel("depth", v[:, 0], "m"),
     }
     n_depth = int(np.isfinite(v[:, 0]).sum())
@@ -209,12 +231,16 @@ def read_furseal(path: str | Path, *, gps: str | Path | Literal[False] | None = 
         "bad_lines": bad,
         "n_bad_lines": len(bad),
         "line_numbers": lines,
-        "body_frame": "animal axes surge (forward), sway (lateral), heave (vertical), as logged",
+        "body_frame": "forward-left-up; the file's surge, sway, heave are the magnetometer's forward, right, "
+                      f"down ({MAG_AXES}), the accelerometer's backward, right, up ({ACC_AXES}); raw: as logged",
+        "file_axes": {"magnetometer": MAG_AXES, "accelerometer": ACC_AXES},
         "units_note": "magnetometer and accelerometer are raw sensor units needing per-axis calibration",
     }
     notes = [str(b) for b in bad[:10]] + ([f"... {len(bad) - 10} more malformed lines"] if len(bad) > 10 else [])
     notes += [f"partial {p['which']} second {p['second']}: {p['rows']} rows (lines {p['lines'][0]}-"
               f"{p['lines'][1]}), placed at the {p['placed']}" for p in partial]
+    notes += [n for n in (conversion_note(MAG_AXES, ["magnetometer"]), conversion_note(ACC_AXES, ["accelerometer"]))
+              if n]
     notes.append(f"depth is sampled at 1 Hz: {n_depth} of {len(t)} rows have it, NaN between")
     rec = Recording(t, channels, meta)
 
