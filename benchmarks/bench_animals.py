@@ -5,10 +5,12 @@ best method ≤ 0.7 × its error at the interior fixes).
     python benchmarks/bench_animals.py                 # fur seal and 3 seeds of the whale dive
     python benchmarks/bench_animals.py --seeds 1 --cases whale-dive [--auto]
 
-- fur seal (shared/datasets/furseal-trackreconstruction, 6 GPS fixes inside 2.3 h): the raw
-  magnetometer calibrated by the ellipsoid fit, the raw accelerometer (about g in m/s² already)
-  taken as m/s² for the pitch, declination 10.23° (the dataset's README); scored against the
-  withheld GPS fix itself. Fixes 0 and 5 are extrapolation, the interior ones 1–4 count for the target.
+- fur seal (shared/datasets/furseal-trackreconstruction, 6 GPS fixes inside 2.3 h): the sensors on
+  forward-left-up as the reader gives them (magnetometer FRD, accelerometer BRU as logged; see
+  navinterp/readers/furseal.py), the raw magnetometer calibrated by the ellipsoid fit, the raw
+  accelerometer (about g in m/s² already) taken as m/s² for the pitch, declination 10.23° (the
+  dataset's README); scored against the withheld GPS fix itself. Fixes 0 and 5 are extrapolation,
+  the interior ones 1–4 count for the target.
 - whale-dive (navinterp.sim.presets.ANIMAL_PRESETS): 2 h, acc + mag 5 Hz, depth 1 Hz, a fix every
   60 s at the surface (σ 5 m); scored against the simulated truth at the withheld fix's time.
 
@@ -39,6 +41,8 @@ def variants(declination: float, speed: float) -> dict[str, tuple[str, dict]]:
         "fit-tracks (depth-rate speed)": ("fit-tracks", {**d, "speed_channel": "depth-rate"}),
         "gundog (depth-rate speed)": ("gundog", {**d, "speed_channel": "depth-rate"}),
         "parallel-heading (speed per segment)": ("parallel-heading", {**d, "speed": "segments"}),
+        # one speed and one heading offset for the whole recording: auto's plain "parallel-heading" candidate
+        "parallel-heading (one speed)": ("parallel-heading", d),
         "auto": ("auto", {**d, "speed_m_s": speed}),
     }
 
