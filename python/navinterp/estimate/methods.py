@@ -269,10 +269,9 @@ def _pdr(recording: Recording, fixes: Fixes, heading: np.ndarray | None = None,
 
 
 def _turning(recording: Recording) -> bool:
-    if "gyroscope" not in recording:
-        return False
-    g = recording["gyroscope"].data
-    return bool(np.percentile(np.linalg.norm(g - np.median(g, axis=0), axis=1), 95) > 0.2)
+    from .stillness import turning
+
+    return turning(recording)
 
 
 def candidates(recording: Recording) -> dict[str, dict]:

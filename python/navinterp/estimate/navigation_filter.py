@@ -60,6 +60,14 @@ GATE_RELEASE = 4
 # temperature_coefficients="auto": on when the temperature channel spans more than this (°C, 1st to
 # 99th percentile): over less, a coefficient's effect is below what the fixes tell from the bias
 TEMPERATURE_SPAN_C = 2.0
+# constant_attitude="auto": the board is held (its gyro not integrated) when `stillness.turning` says
+# it does not turn (auto's rule for the parallel board) and the gyro's rate about its mean, integrated
+# over the recording, stays within this angle (rad) on every axis: no turn and back
+CONSTANT_ATTITUDE_SPAN_RAD = 0.1
+# gyro bias prior (rad/s) and walk (rad/s/√s) where the attitude is held: the gyro is not integrated,
+# so its bias does not enter (tiny, not 0: the covariance must stay positive definite)
+HELD_GYRO_BIAS_SIGMA = 1e-6
+HELD_GYRO_BIAS_WALK = 1e-9
 
 
 @dataclass(frozen=True)
@@ -126,6 +134,10 @@ class SmootherOptions:
     # the thesis grade (percent-level errors, tens of cm over a walk), off for MEMS grades
     temperature_coefficients: bool | str = "auto"  # temperature coefficients of the biases (6 states),
     # fed by the temperature channel; auto: on when it spans more than TEMPERATURE_SPAN_C
+    constant_attitude: bool | str = "auto"  # the board does not turn (a parallel board, a level trolley on
+    # a line): its attitude is held, a random walk of attitude_wobble, instead of integrating the gyro;
+    # auto: where the gyro shows no turning (see CONSTANT_ATTITUDE_SPAN_RAD)
+    attitude_wobble: float = 1e-4  # rad/√s: how much a board that does not turn still tilts and turns
 
 
 def _search_end(t: np.ndarray, fixes: Fixes, seconds: float = 120.0) -> int | None:
@@ -213,6 +225,7 @@ class _Prepared:
     constraint_epoch: float = 0.05  # the epoch interval when the non-holonomic constraint applies
     scale_factors: bool = False
     dtemp: np.ndarray | None = None  # T − T_ref per sample (K) where the temperature coefficients run
+    constant_attitude: bool = False  # the attitude is held (the gyro not integrated)
 
 
 def _rotation_zyx(yaw: float, pitch: float, roll: float) -> np.ndarray:
@@ -273,11 +286,44 @@ class NavigationSmoother:
         gate = _dense(fixes, t) if o.gate == "auto" else bool(o.gate)
         grade = self._noise(recording, fixes, zv)
         scale_factors, dtemp = self._optional_states(recording, grade, notes)
+        held = self._constant_attitude(recording, gyro, notes)
+        if held:
+            # the attitude a random walk of the board's wobble; the gyro (not integrated) has no bias
+            # to find, so no zero-rate rows either
+            grade = replace(grade, gyro_noise=float(o.attitude_wobble), gyro_bias_walk=HELD_GYRO_BIAS_WALK)
+            at_rest = None
         return _Prepared(t, gyro, accel, fixes.t.copy(), np.ascontiguousarray(fixes.position),
                          np.ascontiguousarray(sigma), vel_t, np.ascontiguousarray(vel),
                          np.ascontiguousarray(vel_s), gravity, earth, grade,
                          zero_velocity, at_rest, notes, gate, self._epoch_interval(t, zv == "stance"),
-                         self._epoch_interval(t, True), scale_factors, dtemp)
+                         self._epoch_interval(t, True), scale_factors, dtemp, held)
+
+    def _constant_attitude(self, recording: Recording, gyro: np.ndarray, notes: list[str]) -> bool:
+        """Whether the board's attitude is held: it does not turn, so its attitude is better known
+        from that than from integrating its gyro, whose noise (the 2006 board's: 0.05 °/s/√Hz and
+        1 °/s ADC steps) tilts the integrated attitude and leaks gravity into the horizontal (tens
+        of metres over the trolley's 40 s)."""
+        from .stillness import turning
+
+        o = self.o
+        want = o.constant_attitude
+        if not (isinstance(want, bool) or want == "auto"):
+            raise NavinterpError(f"smoother: constant_attitude must be True, False or 'auto', got {want!r}")
+        if not (np.isfinite(o.attitude_wobble) and o.attitude_wobble > 0):
+            raise NavinterpError(f"smoother: attitude_wobble must be finite and > 0, got {o.attitude_wobble}")
+        if want is False:
+            return False
+        t = recording.t
+        dt = np.diff(t, prepend=t[0])
+        # the angle the rate about its mean turns through: a turn and back shows, a bias does not
+        span = float(np.max(np.abs(np.cumsum((gyro - gyro.mean(axis=0)) * dt[:, None], axis=0))))
+        if want == "auto" and (turning(recording) or span > CONSTANT_ATTITUDE_SPAN_RAD):
+            return False
+        notes.append(f"constant attitude: the gyro shows no turning (its rate about its mean turns through at most "
+                     f"{np.degrees(span):.1f}°), so the attitude is held (a random walk of "
+                     f"{o.attitude_wobble:g} rad/√s) rather than integrated from the gyro; constant_attitude=False "
+                     "integrates it")
+        return True
 
     def _optional_states(self, recording: Recording, grade: ImuGrade, notes: list[str]):
         """Whether the scale factors run, and the temperature from its reference per sample (K)
@@ -454,6 +500,9 @@ class NavigationSmoother:
         start_rest = prep.at_rest is not None and bool(prep.at_rest[: max(2, int(head.sum()))].all())
         if start_rest:
             gyro_bias = prep.gyro[head].mean(axis=0)
+        gyro_sigma = g.gyro_bias_sigma * (0.1 if start_rest else 1.0)
+        if prep.constant_attitude:
+            gyro_sigma = HELD_GYRO_BIAS_SIGMA
         known = np.flatnonzero(np.isfinite(fixes.position).any(axis=1))
         first = known[0]
         p0 = np.where(np.isfinite(fixes.position[first]), fixes.position[first], 0.0)
@@ -461,7 +510,7 @@ class NavigationSmoother:
         sp = np.where(np.isfinite(fixes.position[first]), np.maximum(prep.fix_sigma[first], 0.01) + 30.0 * gap, 1e3)
         sv = 0.05 if start_rest else 10.0
         sigma0 = np.concatenate([sp, [sv] * 3, [0.03, 0.03, np.pi], [g.accel_bias_sigma] * 3,
-                                 [g.gyro_bias_sigma * (0.1 if start_rest else 1.0)] * 3])
+                                 [gyro_sigma] * 3])
         if prep.scale_factors:
             sigma0 = np.concatenate([sigma0, [g.accel_scale_sigma] * 3, [g.gyro_scale_sigma] * 3])
         if prep.dtemp is not None:
@@ -483,17 +532,24 @@ class NavigationSmoother:
         def mask(m):
             return None if m is None else np.ascontiguousarray(m[sl])
 
+        gyro = prep.gyro
+        if prep.constant_attitude:
+            # held: the board turns only with the Earth, as its gyro would read that (body frame)
+            from scipy.spatial.transform import Rotation
+
+            earth_b = Rotation.from_quat(q0, scalar_first=True).inv().apply(prep.earth_rate)
+            gyro = np.ascontiguousarray(np.broadcast_to(earth_b, prep.gyro.shape))
         try:
-            return self._core_run(_core, prep, sl, mask, q0, p0, gyro_bias, sigma0, g, o, smooth, forward,
+            return self._core_run(_core, prep, gyro, sl, mask, q0, p0, gyro_bias, sigma0, g, o, smooth, forward,
                                   nonholonomic, vehicle_axes, time_offset, gate, magnetic)
         except ValueError as e:  # the core's named errors (a covariance that is not positive definite, ...)
             raise NavinterpError(f"smoother: {e}") from None
 
     @staticmethod
-    def _core_run(_core, prep, sl, mask, q0, p0, gyro_bias, sigma0, g, o, smooth, forward, nonholonomic,
+    def _core_run(_core, prep, gyro, sl, mask, q0, p0, gyro_bias, sigma0, g, o, smooth, forward, nonholonomic,
                   vehicle_axes, time_offset, gate, magnetic) -> dict:
         return _core.navigation_filter(
-            prep.t[sl], prep.gyro[sl], prep.accel[sl], prep.fix_t, prep.fix_position, prep.fix_sigma,
+            prep.t[sl], gyro[sl], prep.accel[sl], prep.fix_t, prep.fix_position, prep.fix_sigma,
             prep.vel_t, prep.velocity, prep.velocity_sigma, list(q0), [0.0, 0.0, 0.0], list(p0),
             [0.0, 0.0, 0.0], list(gyro_bias), list(sigma0),
             zero_velocity=mask(prep.zero_velocity), at_rest=mask(prep.at_rest), nonholonomic=mask(nonholonomic),
@@ -776,6 +832,12 @@ class NavigationSmoother:
         es = out["epoch_sigma"]
         prior = prep.grade
         params = {}
+        if prep.constant_attitude:
+            from scipy.spatial.transform import Rotation
+
+            earth_b = Rotation.from_quat(out["quaternion"], scalar_first=True).inv().apply(prep.earth_rate)
+            held_bias = (prep.gyro - earth_b).mean(axis=0)
+            held_sigma = prep.gyro.std(axis=0) / np.sqrt(len(prep.gyro))
         for i, ax in enumerate("xyz"):
             for kind, col, unit, prior_sigma in (
                     ("accel_bias", out["epoch_accel_bias"], "m/s^2", prior.accel_bias_sigma),
@@ -783,6 +845,13 @@ class NavigationSmoother:
                 j = (9 if kind == "accel_bias" else 12) + i
                 s = float(es[0, j])
                 info = float(np.clip(1.0 - (s / prior_sigma) ** 2, 0.0, 1.0))
+                if kind == "gyro_bias" and prep.constant_attitude:
+                    # held: the gyro was not integrated; a board that does not turn reads its bias,
+                    # the mean of its samples (σ of the mean of white noise)
+                    params[f"{kind}_{ax}"] = Parameter(
+                        f"{kind}_{ax}", float(held_bias[i]), float(held_sigma[i]), unit, "mean of the samples",
+                        0.0, prior_sigma, 1.0, f"gyro bias, body {ax}: the mean rate of a board that does not turn")
+                    continue
                 params[f"{kind}_{ax}"] = Parameter(
                     f"{kind}_{ax}", float(col[0, i]), s, unit, "fixes+prior", 0.0, prior_sigma, info,
                     f"{'accelerometer' if kind == 'accel_bias' else 'gyro'} bias at the start, body {ax} (smoothed)")

@@ -86,3 +86,13 @@ def zero_velocity_times(intervals: list[tuple[float, float]], spacing_s: float =
     """Times inside still periods at which to state v = 0: every `spacing_s`, both ends included."""
     times = [np.linspace(a, b, max(2, int((b - a) / spacing_s) + 1)) for a, b in intervals]
     return np.unique(np.concatenate(times)) if times else np.zeros(0)
+
+
+def turning(recording: Recording, rate_rad_s: float = 0.2) -> bool:
+    """Whether the gyroscope shows the board turning: the 95th percentile of the rate about its
+    median (the bias) above `rate_rad_s`. False without a gyroscope. `auto` takes the parallel
+    board's model where it is False; the smoother holds the attitude (`constant_attitude`)."""
+    if "gyroscope" not in recording:
+        return False
+    g = recording["gyroscope"].data
+    return bool(np.percentile(np.linalg.norm(g - np.median(g, axis=0), axis=1), 95) > rate_rad_s)

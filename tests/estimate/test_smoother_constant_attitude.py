@@ -1,0 +1,68 @@
+"""The smoother on a board that does not turn (`constant_attitude`): the simulated thesis board on a
+level trolley pushed 20 m east and pulled back, read back from its board log. Its analogue gyros
+(0.05 °/s/√Hz, ADC steps of 0.9 °/s, biases of 1–3 °/s) integrated tilt the attitude and leak
+gravity into the horizontal; held, the attitude leaves the path to the accelerometer and the fixes."""
+
+from __future__ import annotations
+
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import navinterp
+from navinterp.errors import NavinterpError
+from navinterp.estimate.methods import interpolate
+from navinterp.sim import presets
+
+
+def _trolley_line(seed: int):
+    res = presets.run(presets.scenario("trolley-line"), seed=seed)
+    with tempfile.TemporaryDirectory() as d:
+        presets.write(res, d)
+        rec = navinterp.read(Path(d) / "board.log", rate=res.scenario.rate_hz).recording
+        fixes = navinterp.read_fixes(Path(d) / "fixes.csv")
+    return res, rec, fixes
+
+
+def _max_error(sol, res) -> float:
+    return float(np.nanmax(np.linalg.norm((sol.position - res.truth.p)[:, :2], axis=1)))
+
+
+@pytest.mark.parametrize("seed", [0, 3])
+def test_a_board_that_does_not_turn_is_held(seed):
+    """Fixes at 0 s, 20 s (the far end) and the end: held (auto), the max horizontal error is below
+    0.7 m (5 seeds: 0.33–0.52 m); the gyro integrated instead, it is tens of metres (26 m before the
+    constant attitude existed). The gyro bias reported is the samples' mean, near the simulated
+    board's turn-on bias."""
+    res, rec, fixes = _trolley_line(seed)
+    # the simulated field's declination, as a user gives their site's (the start heading is the
+    # magnetometer's: two fixes on one line do not tell it)
+    declination = res.scenario.magnetometer.earth.declination_deg
+    held = interpolate(rec, fixes, "smoother", declination_deg=declination)
+    free = interpolate(rec, fixes, "smoother", constant_attitude=False, declination_deg=declination)
+    e_held, e_free = _max_error(held, res), _max_error(free, res)
+    print(f"max error held {e_held:.3f} m, gyro integrated {e_free:.3f} m")
+    assert any(n.startswith("constant attitude") for n in held.notes)
+    assert not any(n.startswith("constant attitude") for n in free.notes)
+    assert e_held < 0.7, e_held
+    assert e_free > 5.0, e_free
+    truth = np.asarray(res.scenario.gyroscope.bias)
+    for i, ax in enumerate("xyz"):
+        assert abs(held.parameters[f"gyro_bias_{ax}"].value - truth[i]) < 0.002
+
+
+def test_a_turning_board_is_not_held_unless_asked():
+    """The thesis walk turns round at 10 m: auto integrates its gyro; the option is checked."""
+    res = presets.run(presets.scenario("thesis-walk"), seed=0)
+    with tempfile.TemporaryDirectory() as d:
+        presets.write(res, d)
+        rec = navinterp.read(Path(d) / "board.log", rate=res.scenario.rate_hz).recording
+        fixes = navinterp.read_fixes(Path(d) / "fixes.csv")
+    sol = interpolate(rec, fixes, "smoother")
+    assert not any(n.startswith("constant attitude") for n in sol.notes)
+    with pytest.raises(NavinterpError, match="constant_attitude"):
+        interpolate(rec, fixes, "smoother", constant_attitude="yes")
+    with pytest.raises(NavinterpError, match="attitude_wobble"):
+        interpolate(rec, fixes, "smoother", attitude_wobble=0.0)
