@@ -66,3 +66,27 @@ def test_a_turning_board_is_not_held_unless_asked():
         interpolate(rec, fixes, "smoother", constant_attitude="yes")
     with pytest.raises(NavinterpError, match="attitude_wobble"):
         interpolate(rec, fixes, "smoother", attitude_wobble=0.0)
+
+
+def test_the_thesis_boards_magnetometer_gives_the_heading():
+    """The thesis board's magnetometer is read as counts less the zero levels its description
+    states (the hard iron): auto takes its heading. Two laps of a circle with a fix every 30 s:
+    with it the max horizontal error is below 3 m (5 seeds: 2.1–2.4 m), without it (the gyro's
+    1 °/s bias uncertainty turning the heading between fixes) about 9 m."""
+    from navinterp.sim.fixes import reference_fixes
+
+    sc = presets.scenario("circle")
+    res = presets.run(sc, seed=0)
+    with tempfile.TemporaryDirectory() as d:
+        presets.write(res, d)
+        rec = navinterp.read(Path(d) / "board.log", rate=sc.rate_hz).recording
+    assert rec.metadata["magnetometer_hard_iron_corrected"]
+    fixes, _ = reference_fixes(sc.trajectory, np.append(np.arange(0.0, rec.t[-1], 30.0), rec.t[-1]))
+    declination = sc.magnetometer.earth.declination_deg
+    on = interpolate(rec, fixes, "smoother", declination_deg=declination)
+    off = interpolate(rec, fixes, "smoother", declination_deg=declination, magnetometer="off")
+    assert any(n.startswith("magnetometer heading updates") for n in on.notes)
+    e_on, e_off = _max_error(on, res), _max_error(off, res)
+    print(f"max error with the magnetometer {e_on:.2f} m, without {e_off:.2f} m")
+    assert e_on < 3.0, e_on
+    assert e_off > 5.0, e_off

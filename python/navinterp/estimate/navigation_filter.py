@@ -714,6 +714,13 @@ class NavigationSmoother:
         if vehicle not in ("auto", "on", "off"):
             raise NavinterpError(f"smoother: vehicle must be auto, on or off, got {vehicle!r}")
         mag = self._magnetometer(recording)
+        if mag is not None and prep.constant_attitude and o.magnetometer == "auto":
+            # held, the heading is one constant: the field's error (soft iron, a disturbance) is the
+            # same at every epoch, not the independent noise the rows assume (400 rows of 5° would
+            # claim 0.25°); the fixes tell the heading
+            mag = None
+            notes.append("magnetometer heading updates not applied: the attitude is held (one heading, which the "
+                         "fixes tell; magnetometer='on' applies them)")
         first = None
         if vehicle != "off" or mag is not None:
             first = self._run(prep, fixes, yaw, yaw_sigma, offset, smooth=True)
@@ -788,7 +795,10 @@ class NavigationSmoother:
                 raise NavinterpError("smoother: magnetometer='on' but the recording has no magnetometer channel")
             return None
         ch = recording["magnetometer"]
-        if o.magnetometer == "auto" and ch.unit != "uT":
+        # auto: µT, or counts less the zero levels a board description states (the 2006 board's
+        # hard iron): only the field's direction enters the heading rows, not its unit
+        corrected = ch.unit == "count" and bool(recording.metadata.get("magnetometer_hard_iron_corrected"))
+        if o.magnetometer == "auto" and ch.unit != "uT" and not corrected:
             return None
         if not (np.isfinite(o.magnetic_heading_sigma_deg) and o.magnetic_heading_sigma_deg > 0):
             raise NavinterpError("smoother: magnetic_heading_sigma_deg must be finite and > 0")

@@ -152,6 +152,11 @@ def read_board_log(
         "corrections": corrections,
         "line_numbers": line_numbers,
     }
+    mag = board.sensors.get("magnetometer")
+    if mag is not None and any(mag.zero_counts):
+        # the description states the magnetometer's zero levels (its hard iron, Table 4.3 on the
+        # thesis board): the counts point along the field, the heading can be taken from them
+        meta["magnetometer_hard_iron_corrected"] = True
     notes = [str(b) for b in bad[:10]]
     if board.axes:
         from .axes import conversion_note
