@@ -32,10 +32,11 @@ def _max_error(sol, res) -> float:
 
 @pytest.mark.parametrize("seed", [0, 3])
 def test_a_board_that_does_not_turn_is_held(seed):
-    """Fixes at 0 s, 20 s (the far end) and the end: held (auto), the max horizontal error is below
-    0.7 m (5 seeds: 0.33–0.52 m); the gyro integrated instead, it is tens of metres (26 m before the
-    constant attitude existed). The gyro bias reported is the samples' mean, near the simulated
-    board's turn-on bias."""
+    """Fixes at 0 s, 20 s (the far end) and the end: held (auto), with the parallel board's start and
+    end rests, the max horizontal error is below 0.2 m (5 seeds: 0.016–0.13 m; parallel-double
+    0.063 m median); the gyro integrated instead, it is tens of metres (26 m before the constant
+    attitude existed). The gyro bias reported is the samples' mean, near the simulated board's
+    turn-on bias."""
     res, rec, fixes = _trolley_line(seed)
     # the simulated field's declination, as a user gives their site's (the start heading is the
     # magnetometer's: two fixes on one line do not tell it)
@@ -46,7 +47,8 @@ def test_a_board_that_does_not_turn_is_held(seed):
     print(f"max error held {e_held:.3f} m, gyro integrated {e_free:.3f} m")
     assert any(n.startswith("constant attitude") for n in held.notes)
     assert not any(n.startswith("constant attitude") for n in free.notes)
-    assert e_held < 0.7, e_held
+    assert any(n.startswith("zero velocity over the first and last second") for n in held.notes)
+    assert e_held < 0.2, e_held
     assert e_free > 5.0, e_free
     truth = np.asarray(res.scenario.gyroscope.bias)
     for i, ax in enumerate("xyz"):

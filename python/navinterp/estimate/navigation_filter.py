@@ -292,11 +292,34 @@ class NavigationSmoother:
             # to find, so no zero-rate rows either
             grade = replace(grade, gyro_noise=float(o.attitude_wobble), gyro_bias_walk=HELD_GYRO_BIAS_WALK)
             at_rest = None
+            if o.zero_velocity == "auto":
+                zero_velocity = self._held_rests(recording, zero_velocity, notes)
         return _Prepared(t, gyro, accel, fixes.t.copy(), np.ascontiguousarray(fixes.position),
                          np.ascontiguousarray(sigma), vel_t, np.ascontiguousarray(vel),
                          np.ascontiguousarray(vel_s), gravity, earth, grade,
                          zero_velocity, at_rest, notes, gate, self._epoch_interval(t, zv == "stance"),
                          self._epoch_interval(t, True), scale_factors, dtemp, held)
+
+    @staticmethod
+    def _held_rests(recording: Recording, zero_velocity: np.ndarray | None, notes: list[str]) -> np.ndarray | None:
+        """The parallel board's rests: zero velocity over the first and the last second where they
+        look static (`fix_checks.detect_rest`, what parallel-double assumes), the board's start and
+        end velocity being otherwise free (σ 10 m/s) and, on a line, not told apart from a heading
+        error and a bias by the fixes."""
+        from .fix_checks import detect_rest
+
+        t = recording.t
+        ends = np.zeros(len(t), dtype=bool)
+        found = []
+        for at, part in (("start", t <= t[0] + 1.0), ("end", t >= t[-1] - 1.0)):
+            if detect_rest(recording, at=at):
+                ends |= part
+                found.append(at)
+        if not found:
+            return zero_velocity
+        notes.append(f"zero velocity over the first and last second where static ({' and '.join(found)}), as the "
+                     "parallel board's model assumes")
+        return ends if zero_velocity is None else zero_velocity | ends
 
     def _constant_attitude(self, recording: Recording, gyro: np.ndarray, notes: list[str]) -> bool:
         """Whether the board's attitude is held: it does not turn, so its attitude is better known
