@@ -505,7 +505,19 @@ class NavigationSmoother:
             inside = (i >= 0) & (i < len(fixes) - 1)
             pair = np.clip(i, 0, len(dt) - 1)
             if np.median(dt) <= 1.0:
-                return still & inside & close[pair] & (speed[pair] < 0.3), "confirmed by the dense fixes"
+                rests = still & inside & close[pair] & (speed[pair] < 0.3)
+                if not walker:
+                    return rests, "confirmed by the dense fixes"
+                # a walker between fixes of metres (GNSS without RTK: the speed between two of them
+                # is uncertain by more than 0.1 m/s, they cannot confirm 0.3 m/s): standing counts
+                # unless they show motion beyond their noise
+                sh = np.nanmax(np.where(np.isfinite(fixes.sigma[:, :2]), fixes.sigma[:, :2], 0.0), axis=1)
+                noise = np.hypot(sh[1:], sh[:-1]) / dt
+                moving = close & (speed > 0.5 + 3.0 * noise)
+                vague = still & inside & (noise[pair] > 0.1) & ~moving[pair]
+                if vague.any():
+                    return rests | vague, "a walker standing where the fixes cannot tell, else confirmed by them"
+                return rests, "confirmed by the dense fixes"
             if walker:
                 return still & ~(inside & close[pair] & (speed[pair] > 0.5)), "a walker standing"
         elif walker:
