@@ -438,6 +438,10 @@ class NavigationSmoother:
         elif zv == "rest":
             rests, how = still_mask(recording), "as detected, zero_velocity='rest'"
             walker = confirm and walking(recording)
+            if walker:
+                # a walker's steps always show in the accelerometer: steady, it is standing, also
+                # while turning round on the spot (the board rotates; the stairs' landings)
+                rests = still_mask(recording, gyro_std_rad_s=None)
             if confirm:
                 rests, how = self._rests_the_fixes_allow(recording.t, rests, fixes, walker)
             zero_velocity = rests
