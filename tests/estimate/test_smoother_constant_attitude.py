@@ -5,6 +5,7 @@ gravity into the horizontal; held, the attitude leaves the path to the accelerom
 
 from __future__ import annotations
 
+import re
 import tempfile
 from pathlib import Path
 
@@ -92,3 +93,26 @@ def test_the_thesis_boards_magnetometer_gives_the_heading():
     print(f"max error with the magnetometer {e_on:.2f} m, without {e_off:.2f} m")
     assert e_on < 3.0, e_on
     assert e_off > 5.0, e_off
+
+
+def test_a_walker_turning_round_on_the_spot_is_standing():
+    """The stairs (thesis board): three floors, the walker standing and turning round on every
+    landing (38 % of the samples at zero speed). Found from the accelerometer alone, the landings
+    are rests (about 35 % of the samples, where the gyro test found 11 %) and, with a fix every
+    30 s, the max horizontal error is below 0.2 m (5 seeds: 0.04–0.08 m; 0.39 m with the rests
+    the gyro test allowed, 2.9 m before the magnetometer was taken)."""
+    from navinterp.sim.fixes import reference_fixes
+
+    sc = presets.scenario("stairs")
+    res = presets.run(sc, seed=0)
+    with tempfile.TemporaryDirectory() as d:
+        presets.write(res, d)
+        rec = navinterp.read(Path(d) / "board.log", rate=sc.rate_hz).recording
+    fixes, _ = reference_fixes(sc.trajectory, np.append(np.arange(0.0, rec.t[-1], 30.0), rec.t[-1]))
+    sol = interpolate(rec, fixes, "smoother", declination_deg=sc.magnetometer.earth.declination_deg)
+    note = next(n for n in sol.notes if n.startswith("zero velocity at rests"))
+    share = float(re.search(r"(\d+)% of the samples", note).group(1))
+    assert share > 30.0, note
+    e = _max_error(sol, res)
+    print(f"stairs: rests {share:.0f} % of the samples, max error {e:.3f} m")
+    assert e < 0.2, e
