@@ -22,6 +22,7 @@
 
 use nalgebra::{Matrix3, SMatrix, SVector};
 
+use super::linalg::Rows;
 use super::mechanization::Interval;
 
 /// Number of error states without the optional blocks.
@@ -178,6 +179,7 @@ impl<const S: usize, const E: usize> Transition<S, E> {
 
     /// Φ·M without forming Φ: only the position, velocity and attitude rows change, each by a
     /// few 3 × 3 blocks times rows of M (a third of the work of a dense product).
+    #[inline(always)] // once per epoch; inlined into the pass's AVX2 instance
     pub fn apply_left(&self, m: &Matrix<S>) -> Matrix<S> {
         let rows = |i: usize| m.fixed_rows::<3>(i).into_owned();
         let (mp, mv, ma, mb, mg) = (rows(POS), rows(VEL), rows(ATT), rows(ACC_BIAS), rows(GYRO_BIAS));
@@ -199,7 +201,66 @@ impl<const S: usize, const E: usize> Transition<S, E> {
         out
     }
 
+    /// Φ·M on rows (`m[i]` row i of M): the same sums in the same order as [`Self::apply_left`]
+    /// (so the same numbers), each row a contiguous array the compiler vectorises.
+    #[inline(always)] // once per epoch; inlined into the pass's AVX2 instance
+    pub fn apply_left_rows(&self, m: &Rows<S>) -> Rows<S> {
+        // out[r] += blk·rows(from): each element ((b₀·m₀ + 0) + b₁·m₁) + b₂·m₂, as nalgebra's product
+        fn add_product<const S: usize>(out: &mut [f64; S], blk: &Matrix3<f64>, r: usize, m: &Rows<S>, from: usize) {
+            let (b0, b1, b2) = (blk[(r, 0)], blk[(r, 1)], blk[(r, 2)]);
+            let (m0, m1, m2) = (&m[from], &m[from + 1], &m[from + 2]);
+            for c in 0..S {
+                out[c] += b2 * m2[c] + (b1 * m1[c] + b0 * m0[c]);
+            }
+        }
+        let mut out = *m;
+        for r in 0..3 {
+            let p = &mut out[POS + r];
+            for c in 0..S {
+                p[c] = m[POS + r][c] + m[VEL + r][c] * self.elapsed;
+            }
+            add_product(p, &self.p_theta, r, m, ATT);
+            add_product(p, &self.p_acc, r, m, ACC_BIAS);
+            add_product(p, &self.p_gyro, r, m, GYRO_BIAS);
+            for (j, x) in self.extra.iter().enumerate() {
+                add_product(p, &x.p, r, m, N + 3 * j);
+            }
+            let v = &mut out[VEL + r];
+            add_product(v, &self.v_theta, r, m, ATT);
+            add_product(v, &self.v_acc, r, m, ACC_BIAS);
+            add_product(v, &self.v_gyro, r, m, GYRO_BIAS);
+            for (j, x) in self.extra.iter().enumerate() {
+                add_product(v, &x.v, r, m, N + 3 * j);
+            }
+            let a = &mut out[ATT + r];
+            add_product(a, &self.theta_gyro, r, m, GYRO_BIAS);
+            for (j, x) in self.extra.iter().enumerate() {
+                if j % 2 == 1 {
+                    add_product(a, &x.theta, r, m, N + 3 * j);
+                }
+            }
+        }
+        out
+    }
+
+    /// Φ·P·Φᵀ (before symmetrizing: its transpose, as a matrix) and Φ·P (rows) for a symmetric P,
+    /// on rows: Φ·P, then Φ·(Φ·P)ᵀ, the same sums as [`Self::propagate`].
+    #[inline(always)]
+    pub fn propagate_rows(&self, p: &Matrix<S>) -> (Matrix<S>, Rows<S>) {
+        // P is symmetric: its columns (nalgebra's storage) are its rows
+        let phi_p = self.apply_left_rows(&p.data.0);
+        let mut t = phi_p;
+        for (i, row) in t.iter_mut().enumerate() {
+            for (j, v) in row.iter_mut().enumerate() {
+                *v = phi_p[j][i];
+            }
+        }
+        // rows of Φ·(Φ·P)ᵀ stored as columns: the transpose, which symmetrizes to the same P⁻
+        (Matrix::<S>::from_data(nalgebra::ArrayStorage(self.apply_left_rows(&t))), phi_p)
+    }
+
     /// Φ·P·Φᵀ for a symmetric P, from two `apply_left` (Φ·(Φ·P)ᵀ).
+    #[inline(always)]
     pub fn propagate(&self, p: &Matrix<S>) -> (Matrix<S>, Matrix<S>) {
         let phi_p = self.apply_left(p);
         (self.apply_left(&phi_p.transpose()), phi_p)
@@ -271,6 +332,10 @@ mod tests {
         let (pm, phi_p) = acc.propagate(&p);
         assert!((pm - dense * p * dense.transpose()).abs().max() < 1e-8 * p.abs().max());
         assert!((phi_p - dense * p).abs().max() < 1e-9 * p.abs().max());
+        // on rows: the same numbers (the transpose of Φ·P·Φᵀ before symmetrizing)
+        let (pm_t, phi_p_rows) = acc.propagate_rows(&p);
+        assert_eq!(pm_t, pm.transpose());
+        assert_eq!(Matrix::<S>::from_fn(|i, j| phi_p_rows[i][j]), phi_p);
     }
 
     #[test]

@@ -15,9 +15,11 @@
 //! - [`error_model`]: the 15 error states (position, velocity, attitude, accelerometer and gyro
 //!   bias) and the optional blocks, their transition over an epoch and the process noise;
 //! - [`aiding`]: the measurements and their Jacobians;
-//! - [`smoother`]: the forward filter, the backward smoother and the per-sample output.
+//! - [`smoother`]: the forward filter, the backward smoother and the per-sample output
+//!   ([`linalg`]: the dense algebra of its epoch links; [`buffers`]: its large buffers).
 
 pub mod aiding;
+pub mod buffers;
 pub mod calibration;
 pub mod error_model;
 pub mod linalg;

@@ -9,9 +9,14 @@
 //! the nominal state is stored: the memory grows with the epochs, not the samples.
 //!
 //! Backward: per epoch link the forward pass keeps the smoother gain C = P⁺·Φᵀ·(P⁻)⁻¹ and
-//! D = P⁺ − C·Φ·P⁺ (single precision: they only scale corrections and variances); the smoothed
-//! error δs_j = C_j·(δs_{j+1} + δx_{j+1}) (δx_{j+1} the update the filter applied there) and
-//! P^s_j = D_j + C_j·P^s_{j+1}·C_jᵀ.
+//! D = P⁺ − C·Φ·P⁺ (single precision: they only scale corrections and variances; D symmetric, as
+//! its upper triangle); the smoothed error δs_j = C_j·(δs_{j+1} + δx_{j+1}) (δx_{j+1} the update
+//! the filter applied there) and P^s_j = D_j + C_j·P^s_{j+1}·C_jᵀ. Both come from one Cholesky
+//! factor P⁻ = L·Lᵀ: with W = L⁻¹·Φ·P⁺, Cᵀ = L⁻ᵀ·W and C·Φ·P⁺ = Wᵀ·W ([`linalg::smoother_link`]).
+//!
+//! On x86-64 CPUs with AVX2 the pass runs as an AVX2 instance of the same code (four lanes instead
+//! of two; no fused multiply-add, so every operation rounds as in the baseline instance: the same
+//! numbers, bit for bit).
 //!
 //! Output: the nominal state is integrated once more from each epoch's stored state (bit for bit
 //! the forward pass), and the smoothed correction, linear in time between two epochs, is added.
@@ -21,17 +26,14 @@
 
 use std::fmt;
 
-use nalgebra::SMatrix;
-
 use super::aiding::{self, PositionFix, Row, VelocityFix};
+use super::buffers;
 use super::calibration::{Calibration, Extras};
 use super::error_model::{Matrix, NoiseModel, Transition, Vector, ACC_BIAS, ATT, GYRO_BIAS, POS, VEL};
-use super::linalg;
+use super::linalg::{self, Rows};
 use super::mechanization::{mat_vec, Interval, Mechanization, NominalState};
 use crate::nav::quaternion::Quaternion;
 use crate::samples::{self, SampleError};
-
-type Stored<const S: usize> = SMatrix<f32, S, S>;
 
 /// Settings of a run.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -200,6 +202,7 @@ fn diag<const S: usize>(p: &Matrix<S>) -> [f64; S] {
 }
 
 /// (P + Pᵀ)/2 in place (no temporaries: an epoch symmetrizes three times).
+#[inline(always)]
 fn symmetrize<const S: usize>(p: &mut Matrix<S>) {
     for j in 0..S {
         for i in 0..j {
@@ -213,6 +216,7 @@ fn symmetrize<const S: usize>(p: &mut Matrix<S>) {
 /// One gated group of rows (≤ 3): the normalised innovation squared from the joint covariance,
 /// then sequential scalar updates (exact for the diagonal noise here). Returns (nis, ln det S,
 /// accepted).
+#[inline(always)] // in the pass's AVX2 instance too
 fn update<const S: usize>(p: &mut Matrix<S>, dx: &mut Vector<S>, rows: &[Row<S>], gate: &[f64; 3]) -> (f64, f64, bool) {
     let m = rows.len();
     debug_assert!((1..=3).contains(&m));
@@ -246,6 +250,7 @@ fn update<const S: usize>(p: &mut Matrix<S>, dx: &mut Vector<S>, rows: &[Row<S>]
     (nis, logdet, true)
 }
 
+#[inline(always)]
 fn reset<const S: usize>(s: &mut NominalState, dx: &Vector<S>) {
     for i in 0..3 {
         s.p[i] += dx[POS + i];
@@ -422,8 +427,43 @@ fn advance<const E: usize>(
     (interval, std::array::from_fn(|j| std::array::from_fn(|a| 0.5 * (s0[j][a] + s1[j][a]))))
 }
 
-/// The pass with S error states, E optional blocks of 3 (S = 15 + 3·E).
+/// The pass with S error states, E optional blocks of 3 (S = 15 + 3·E): its AVX2 instance where
+/// the CPU has AVX2.
 fn run_states<const S: usize, const E: usize>(
+    n: usize,
+    inputs: &Inputs,
+    initial: &Initial,
+    settings: &Settings,
+) -> Result<Output, FilterError> {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (detected just now); the body is the same safe code.
+            return unsafe { run_states_avx2::<S, E>(n, inputs, initial, settings) };
+        }
+    }
+    run_states_body::<S, E>(n, inputs, initial, settings)
+}
+
+/// `run_states_body` compiled for AVX2 (no FMA: each operation rounds as in the baseline).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn run_states_avx2<const S: usize, const E: usize>(
+    n: usize,
+    inputs: &Inputs,
+    initial: &Initial,
+    settings: &Settings,
+) -> Result<Output, FilterError> {
+    run_states_body::<S, E>(n, inputs, initial, settings)
+}
+
+/// Per epoch link, the f32s the backward pass reads: Cᵀ (S × S, row-major) and D's upper triangle.
+const fn link_len(s: usize) -> usize {
+    s * s + s * (s + 1) / 2
+}
+
+#[inline(always)]
+fn run_states_body<const S: usize, const E: usize>(
     n: usize,
     inputs: &Inputs,
     initial: &Initial,
@@ -443,8 +483,8 @@ fn run_states<const S: usize, const E: usize>(
     let mut trans = Transition::<S, E>::default();
     // epochs: one per interval, fix and velocity fix (reserved, so that growing never copies them)
     let expected = ((t[n - 1] - t[0]) / settings.epoch_interval) as usize + fix_at.len() + vel_at.len() + 2;
-    let mut epochs: Vec<Epoch<S>> = Vec::with_capacity(expected);
-    let mut gains: Vec<(Stored<S>, Stored<S>)> = Vec::with_capacity(if settings.smooth { expected } else { 0 });
+    let mut epochs: Vec<Epoch<S>> = buffers::with_capacity(expected);
+    let mut links: Vec<f32> = buffers::with_capacity(if settings.smooth { expected * link_len(S) } else { 0 });
     let (mut fi, mut vi) = (0usize, 0usize);
     let mut rows: Vec<Row<S>> = Vec::with_capacity(3);
     let mut last_epoch_t = t[0];
@@ -464,16 +504,27 @@ fn run_states<const S: usize, const E: usize>(
         // propagate the covariance over the epoch, keep the smoother's link from the last one
         if k > 0 {
             // p is still the last epoch's P⁺: Φ·P⁺ serves the prediction and the smoother's gain
-            let (mut pm, phi_p) = trans.propagate(&p);
+            let (mut pm, phi_p) = trans.propagate_rows(&p);
             settings.noise.add_discrete(&mut pm, trans.elapsed);
             symmetrize(&mut pm);
             if settings.smooth {
-                let gain = linalg::cholesky_solve(&pm, &phi_p)
-                    .ok_or(FilterError::NotPositiveDefinite { t: t[k] })?
-                    .transpose(); // C = P⁺·Φᵀ·(P⁻)⁻¹
-                let mut d = p - gain * phi_p;
-                symmetrize(&mut d);
-                gains.push((gain.cast::<f32>(), d.cast::<f32>()));
+                // Cᵀ = (P⁻)⁻¹·Φ·P⁺ and C·Φ·P⁺; D = P⁺ − C·Φ·P⁺
+                let (ct, reduction) =
+                    linalg::smoother_link(&pm, &phi_p).ok_or(FilterError::NotPositiveDefinite { t: t[k] })?;
+                let at = links.len();
+                links.resize(at + link_len(S), 0.0);
+                let (c_out, d_out) = links[at..].split_at_mut(S * S);
+                for (o, &v) in c_out.iter_mut().zip(ct.as_flattened()) {
+                    *o = v as f32;
+                }
+                // P⁺ is symmetric: its columns are its rows
+                let mut d_out = d_out.iter_mut();
+                for (i, (r, pr)) in reduction.iter().zip(&p.data.0).enumerate() {
+                    // the bounded iterators first: zip pulls its left side before it sees the end
+                    for ((&x, &y), o) in pr[i..].iter().zip(&r[i..]).zip(&mut d_out) {
+                        *o = (x - y) as f32;
+                    }
+                }
             }
             p = pm;
             trans = Transition::default();
@@ -582,16 +633,32 @@ fn run_states<const S: usize, const E: usize>(
     let mut ds = vec![Vector::<S>::zeros(); ne];
     let mut ps: Vec<[f64; S]> = epochs.iter().map(|e| e.p_plus).collect();
     if settings.smooth {
-        let mut ps_full = p;
+        let mut ps_full: Rows<S> = std::array::from_fn(|i| std::array::from_fn(|j| p[(i, j)]));
         for j in (0..ne - 1).rev() {
-            let (c, d) = (&gains[j].0.cast::<f64>(), &gains[j].1.cast::<f64>());
-            ds[j] = c * (ds[j + 1] + epochs[j + 1].dx);
-            ps_full = d + c * ps_full * c.transpose();
-            symmetrize(&mut ps_full);
-            ps[j] = diag(&ps_full);
+            let link = &links[j * link_len(S)..(j + 1) * link_len(S)];
+            let ct: Rows<S> = std::array::from_fn(|i| std::array::from_fn(|c| f64::from(link[i * S + c])));
+            let mut d = [[0.0f64; S]; S];
+            let mut packed = link[S * S..].iter();
+            for (i, row) in d.iter_mut().enumerate() {
+                for (v, &x) in row[i..].iter_mut().zip(&mut packed) {
+                    *v = f64::from(x);
+                }
+            }
+            linalg::mirror_upper(&mut d);
+            // δs_j = C·(δs_{j+1} + δx_{j+1}): the rows of Cᵀ are the columns of C
+            let next = ds[j + 1] + epochs[j + 1].dx;
+            let mut s = [0.0f64; S];
+            for (row, &x) in ct.iter().zip(next.iter()) {
+                for (v, c) in s.iter_mut().zip(row) {
+                    *v += c * x;
+                }
+            }
+            ds[j] = Vector::<S>::from(s);
+            ps_full = linalg::add_congruence(&d, &ct, &ps_full);
+            ps[j] = std::array::from_fn(|i| ps_full[i][i]);
         }
     }
-    drop(gains);
+    drop(links);
     write_output::<S, E>(inputs, &mech, &extras, settings.forward_output, &epochs, &ds, &ps, &mut out);
     out.fixes = fix_reports;
     out.velocities = vel_reports;
@@ -603,6 +670,7 @@ fn transpose(m: &[[f64; 3]; 3]) -> [[f64; 3]; 3] {
 }
 
 #[allow(clippy::too_many_arguments)]
+#[inline(always)] // the per-sample loop, in the pass's AVX2 instance too
 fn write_output<const S: usize, const E: usize>(
     inputs: &Inputs,
     mech: &Mechanization,
@@ -615,13 +683,13 @@ fn write_output<const S: usize, const E: usize>(
 ) {
     let t = inputs.t;
     let n = t.len();
-    out.position = Vec::with_capacity(3 * n);
-    out.velocity = Vec::with_capacity(3 * n);
-    out.quaternion = Vec::with_capacity(4 * n);
-    out.position_sigma = Vec::with_capacity(3 * n);
+    out.position = buffers::with_capacity(3 * n);
+    out.velocity = buffers::with_capacity(3 * n);
+    out.quaternion = buffers::with_capacity(4 * n);
+    out.position_sigma = buffers::with_capacity(3 * n);
     if forward {
-        out.forward_position = Vec::with_capacity(3 * n);
-        out.forward_position_sigma = Vec::with_capacity(3 * n);
+        out.forward_position = buffers::with_capacity(3 * n);
+        out.forward_position_sigma = buffers::with_capacity(3 * n);
     }
     let emit = |s: &NominalState, corr: &Vector<S>, var: [f64; 3], fvar: [f64; 3], out: &mut Output| {
         for i in 0..3 {
@@ -869,6 +937,114 @@ mod tests {
             );
         }
         (x, out)
+    }
+
+    /// The pass against the textbook computation in double precision with dense matrices (Φ
+    /// formed, P⁻ = Φ·P⁺·Φᵀ + Q, the gain C = P⁺·Φᵀ·(P⁻)⁻¹ by an inverse, and the smoothed
+    /// covariance in the other form of the recursion, P^s = P⁺ + C·(P^s_{j+1} − P⁻)·Cᵀ), on the
+    /// accelerating, turning board with process noise and fixes every 0.5 s: the smoothed
+    /// positions at the epochs agree to 1e-6 of the corrections' size and the σ to 1e-6 relative
+    /// (what the single-precision gains allow), the forward filter to rounding (1e-9).
+    #[test]
+    fn smoother_equals_the_dense_textbook_recursion() {
+        let truth0 = NominalState::new(
+            Quaternion::from_rotation_vector([0.01, -0.02, 0.5]),
+            [1.0, 0.5, 0.0],
+            [2.0, -1.0, 0.3],
+            [0.003, -0.002, 0.005],
+            [0.0002, -0.0001, 0.0003],
+        );
+        let c = case(truth0);
+        let mut rng = Lcg(3);
+        let positions: Vec<PositionFix> = (0..=20)
+            .map(|i| {
+                let p = c.truth[i * 50].p;
+                PositionFix { t: c.t[i * 50], position: p.map(|x| x + 0.05 * rng.next()), sigma: [0.05; 3] }
+            })
+            .collect();
+        let inputs = case_inputs(&c, &positions);
+        let mut set = settings(true);
+        set.noise = NoiseModel { accel_noise: 0.02, gyro_noise: 0.002, accel_bias_walk: 1e-3, gyro_bias_walk: 1e-4 };
+        set.epoch_interval = 0.1;
+        let guess = NominalState::new(
+            Quaternion::from_rotation_vector([0.0, 0.0, 0.45]),
+            [1.1, 0.4, 0.0],
+            [2.1, -0.9, 0.2],
+            [0.0; 3],
+            [0.0; 3],
+        );
+        let init = Initial { state: guess, calibration: Calibration::default(), sigma: SIGMA15.to_vec() };
+        let out = run(&inputs, &init, &set).unwrap();
+
+        // the reference: forward with dense products, then the textbook backward recursion
+        let (t, n) = (&c.t, c.t.len());
+        let mech = Mechanization::default();
+        let mut state = guess;
+        let mut p = Matrix::<N>::from_diagonal(&Vector::<N>::from_iterator(SIGMA15.iter().map(|s| s * s)));
+        let mut trans = Transition::<N, 0>::default();
+        let mut epochs: Vec<(usize, NominalState, Vector<N>, Matrix<N>)> = Vec::new();
+        let mut links: Vec<(Matrix<N>, Matrix<N>, Matrix<N>)> = Vec::new(); // Φ, P⁺ before, P⁻ after
+        let mut last = t[0];
+        let mut rows: Vec<Row<N>> = Vec::new();
+        for k in 0..n {
+            if k > 0 {
+                let (interval, sens) =
+                    advance::<0>(&mech, &mut state, &Calibration::default(), &Extras::default(), &inputs, k);
+                trans.step(&interval, &sens);
+            }
+            let fix = positions.iter().find(|f| f.t == t[k]);
+            if !(k == 0 || k == n - 1 || fix.is_some() || t[k] - last >= set.epoch_interval * (1.0 - 1e-9)) {
+                continue;
+            }
+            if k > 0 {
+                let phi = trans.matrix();
+                let mut pm = phi * p * phi.transpose();
+                set.noise.add_discrete(&mut pm, trans.elapsed);
+                pm = (pm + pm.transpose()) * 0.5;
+                links.push((phi, p, pm));
+                p = pm;
+                trans = Transition::default();
+            }
+            let mut dx = Vector::<N>::zeros();
+            if let Some(f) = fix {
+                rows.clear();
+                aiding::position_rows(&state, f, 0.0, [0.0; 3], &mut rows);
+                assert!(update(&mut p, &mut dx, &rows, &[f64::INFINITY; 3]).2);
+            }
+            reset(&mut state, &dx);
+            epochs.push((k, state, dx, p));
+            last = t[k];
+        }
+        let ne = epochs.len();
+        assert_eq!(out.epoch_t.len(), ne);
+        let mut ds = vec![Vector::<N>::zeros(); ne];
+        let mut ps = vec![epochs[ne - 1].3; ne];
+        for j in (0..ne - 1).rev() {
+            let (phi, pp, pm) = &links[j];
+            let gain = pp * phi.transpose() * pm.try_inverse().unwrap();
+            ds[j] = gain * (ds[j + 1] + epochs[j + 1].2);
+            ps[j] = pp + gain * (ps[j + 1] - pm) * gain.transpose();
+        }
+        let size = ds.iter().map(|d| d.fixed_rows::<3>(POS).abs().max()).fold(0.0, f64::max);
+        assert!(size > 0.01, "the smoother corrects the path by {size} m");
+        let (mut worst_p, mut worst_s, mut worst_f) = (0.0f64, 0.0f64, 0.0f64);
+        for (j, (k, s, _, pplus)) in epochs.iter().enumerate() {
+            for ax in 0..3 {
+                worst_p = worst_p.max((out.position[3 * k + ax] - (s.p[ax] + ds[j][POS + ax])).abs());
+                worst_f = worst_f.max((out.forward_position[3 * k + ax] - s.p[ax]).abs());
+                let fsig = pplus[(POS + ax, POS + ax)].sqrt();
+                worst_f = worst_f.max((out.forward_position_sigma[3 * k + ax] - fsig).abs() / fsig);
+            }
+            for i in 0..N {
+                let sig = ps[j][(i, i)].sqrt();
+                worst_s = worst_s.max((out.epoch_sigma[N * j + i] - sig).abs() / sig);
+            }
+        }
+        // the stored gains are single precision (relative 6e-8, compounded over the recursion):
+        // 2e-7 of the corrections, 2e-7 of the σ here
+        assert!(worst_p < 1e-6 * size, "smoothed positions differ by {worst_p} m (corrections {size} m)");
+        assert!(worst_s < 1e-6, "smoothed σ differ by {worst_s} (relative)");
+        assert!(worst_f < 1e-9, "forward filter differs by {worst_f}");
     }
 
     const SIGMA15: [f64; 15] = [0.5, 0.5, 0.5, 0.2, 0.2, 0.2, 0.03, 0.03, 0.03, 0.1, 0.1, 0.1, 0.01, 0.01, 0.01];
