@@ -79,7 +79,9 @@ def one_pass(n: int, fix_rate: float, epoch: float | None = None, rate: float = 
         out = core.navigation_filter(*args, noise=[5e-3, 5e-4, 3e-4, 3e-5],
                                      epoch_interval=epoch if epoch is not None else max(0.1, t[-1] / 1e5), **extra)
         best = min(best, clock() - t0)
-    return best, len(out["epoch_t"])
+        epochs = len(out["epoch_t"])
+        del out  # one pass's output at a time (the next pass would run beside it: the peak of two)
+    return best, epochs
 
 
 def load_core(path: str):
@@ -95,7 +97,7 @@ def load_core(path: str):
     return module
 
 
-def compare(path: str, rounds: int = 3, rows: int = 4) -> None:
+def compare(path: str, rounds: int = 3, rows: int = 5) -> None:
     """The 15-state pass of this build and of the one at `path`, interleaved (`rounds` times
     each, the order swapped every round, best of 3 passes per round): ratios measured side by side,
     of the wall time and of the thread's CPU time."""
@@ -109,7 +111,8 @@ def compare(path: str, rounds: int = 3, rows: int = 4) -> None:
     print("| IMU | samples | fixes | epochs | this build | other build | speed ratio, wall | speed ratio, CPU |")
     print("|---|---|---|---|---|---|---|---|")
     for imu_rate, n, rate, epoch in ((200.0, 1_000_000, 1.0, None), (200.0, 1_000_000, 5.0, None),
-                                     (200.0, 1_000_000, 1.0, 1.0), (100.0, 1_000_000, 1.0, None))[:rows]:
+                                     (200.0, 1_000_000, 1.0, 1.0), (100.0, 1_000_000, 1.0, None),
+                                     (100.0, 1_000_000, 5.0, None))[:rows]:
         best = {(c, cpu): np.inf for c in ("mine", "other") for cpu in (False, True)}
         for r in range(rounds):
             order = [("mine", _core), ("other", other)]
