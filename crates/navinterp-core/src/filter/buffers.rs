@@ -16,11 +16,7 @@ pub fn with_capacity<T>(capacity: usize) -> Vec<T> {
 
 #[cfg(target_os = "linux")]
 fn advise_huge(addr: usize, bytes: usize) {
-    const MADV_HUGEPAGE: i32 = 14;
     const HUGE: usize = 2 << 20;
-    extern "C" {
-        fn madvise(addr: *mut std::ffi::c_void, len: usize, advice: i32) -> i32;
-    }
     if bytes < MIN_BYTES {
         return;
     }
@@ -32,7 +28,7 @@ fn advise_huge(addr: usize, bytes: usize) {
         // MADV_HUGEPAGE changes neither its contents nor its mapping, only how it is backed.
         // A refusal (old kernel, THP disabled) returns an error that changes nothing: ignored.
         unsafe {
-            madvise(start as *mut std::ffi::c_void, end - start, MADV_HUGEPAGE);
+            libc::madvise(start as *mut libc::c_void, end - start, libc::MADV_HUGEPAGE);
         }
     }
 }
