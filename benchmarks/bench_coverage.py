@@ -38,6 +38,8 @@ from navinterp.sim import presets
 from navinterp.sim.temperature import Ramp
 
 NEAR_TARGET = 0.94  # --calibrate counts a row covered from 94 % within 3σ (the target is 95 %)
+# --cross-validate: each method's σ tested at withheld fixes (`interpolate(cross_validate=True)`)
+CROSS_VALIDATE = False
 SIZE = 3.0  # each error parameter's size is multiplied by a log-uniform factor in [1/SIZE, SIZE]
 
 
@@ -189,7 +191,7 @@ def run_sims(rows: Rows, names, methods, seeds, variants, calibration: Calibrati
                     key = (f"{name} {variant}", m)
                     started = time.perf_counter()
                     try:
-                        sol = interpolate(rec, fixes, m, history=False, **opts)
+                        sol = interpolate(rec, fixes, m, history=False, cross_validate=CROSS_VALIDATE, **opts)
                     except navinterp.NavinterpError as e:
                         rows.refused.setdefault(key, " ".join(str(e).split()))
                         continue
@@ -209,7 +211,8 @@ def ms_indoor(rows: Rows, methods):
             key = ("ms-indoor (withheld waypoints)", m)
             started = time.perf_counter()
             try:
-                sol = interpolate(recording, use, m, history=False, **BASELINE_SPEED.get(m, {}))
+                sol = interpolate(recording, use, m, history=False, cross_validate=CROSS_VALIDATE,
+                                  **BASELINE_SPEED.get(m, {}))
             except navinterp.NavinterpError as e:
                 rows.refused.setdefault(key, " ".join(str(e).split()))
                 continue
@@ -232,7 +235,8 @@ def drive(rows: Rows, methods, length: float = 30.0, spacing: float = 60.0):
             key = (f"rtklib drive_0708 ({length:g} s outages)", m)
             started = time.perf_counter()
             try:
-                sol = interpolate(rec, full.select(~gone), m, history=False, **BASELINE_SPEED.get(m, {}))
+                sol = interpolate(rec, full.select(~gone), m, history=False, cross_validate=CROSS_VALIDATE,
+                                  **BASELINE_SPEED.get(m, {}))
             except navinterp.NavinterpError as e:
                 rows.refused.setdefault(key, " ".join(str(e).split()))
                 continue
@@ -258,7 +262,12 @@ def main() -> None:
     ap.add_argument("--real-only", action="store_true", help="the real recordings only")
     ap.add_argument("--fit-sigma-only", action="store_true",
                     help="σ as the fits give it, without what the models leave out (the σ before issue 18)")
+    ap.add_argument("--cross-validate", action="store_true",
+                    help="each method cross-validated (a refit per withheld fix, up to 10) and its σ scaled where "
+                         "the withheld errors exceed it (navinterp.estimate.loo_sigma), as auto does for its choice")
     a = ap.parse_args()
+    global CROSS_VALIDATE
+    CROSS_VALIDATE = a.cross_validate
     if a.fit_sigma_only or a.calibrate:
         from navinterp.estimate import uncertainty
 

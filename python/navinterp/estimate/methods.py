@@ -22,6 +22,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 from itertools import pairwise
+from typing import TYPE_CHECKING
 
 import numpy as np
 from threadpoolctl import threadpool_limits
@@ -31,6 +32,9 @@ from ..model import Fixes, Recording, gap_note
 from ..solution import Solution
 from . import requirements as req
 from .requirements import Requirements
+
+if TYPE_CHECKING:
+    from .loo_sigma import Fold
 
 
 @dataclass(frozen=True)
@@ -373,6 +377,29 @@ def _withheld_sets(fixes: Fixes, folds: np.ndarray) -> list[np.ndarray]:
     return [inner[np.abs(fixes.t[inner] - fixes.t[k]) <= GAP_S / 2] for k in folds]
 
 
+def _fold_plan(fixes: Fixes) -> list[np.ndarray]:
+    """The fixes each cross-validation fold withholds: each interior fix with x and y (up to 10
+    spread over the recording), or the dense fixes around it (`_withheld_sets`)."""
+    known = np.isfinite(fixes.position[:, :2]).all(axis=1)
+    interior = np.flatnonzero(known)[1:-1]
+    folds = interior if len(interior) <= 10 else interior[np.linspace(0, len(interior) - 1, 10).astype(int)]
+    return _withheld_sets(fixes, folds) if len(folds) else []
+
+
+def _refits(fixes: Fixes, withheld: list[np.ndarray], default_fix_sigma_m: float,
+            fit: Callable[[Fixes], Solution]) -> list[Fold]:
+    """Each fold's refit by `fit` (of the fixes kept) at the fixes it withheld; a NavinterpError
+    when a fold cannot be fitted."""
+    from .loo_sigma import fold
+
+    out = []
+    for gone in withheld:
+        keep = np.ones(len(fixes), bool)
+        keep[gone] = False
+        out.append(fold(fit(fixes.select(keep)), fixes, gone, default_fix_sigma_m))
+    return out
+
+
 def _bracket(fixes: Fixes, gone: np.ndarray) -> float:
     """The distance between the kept fixes with x and y around a withheld set (m)."""
     keep = np.ones(len(fixes), bool)
@@ -396,21 +423,22 @@ def cv_score(errors: np.ndarray, spacing: np.ndarray) -> float:
 
 
 def choose(recording: Recording, fixes: Fixes, options: dict | None = None,
-           scores: dict[str, float] | None = None) -> tuple[str, dict, str]:
+           scores: dict[str, float] | None = None,
+           refits: dict[str, list[Fold]] | None = None) -> tuple[str, dict, str]:
     """The method `auto` picks, its options, and why. With 5 or more fixes, by cross-validation:
     each interior fix (of up to 10 spread over the recording) is withheld in turn — with dense
     fixes the GAP_S seconds around it — every candidate is fitted to the others (with those of the
     user's `options` its method takes), and the one with the smallest `cv_score` of the largest
     horizontal errors at the withheld fixes wins (median and 90th percentile, and a penalty on
     errors beyond the fixes' spacing). Otherwise by rules. `scores`, when given, is filled with
-    each cross-validated candidate's `cv_score` (m)."""
+    each cross-validated candidate's `cv_score` (m), `refits` with its folds' predictions at the
+    withheld fixes (`loo_sigma.Fold`: the σ's leave-one-out check)."""
     scores = {} if scores is None else scores
     options = options or {}
     cands = {n: _with_user_options(n, s, options) for n, s in candidates(recording).items()}
-    known = np.isfinite(fixes.position[:, :2]).all(axis=1)
-    interior = np.flatnonzero(known)[1:-1]
-    folds = interior if len(interior) <= 10 else interior[np.linspace(0, len(interior) - 1, 10).astype(int)]
-    if len(fixes) >= 5 and len(folds) and len(recording) * len(folds) * len(cands) <= MAX_CV_WORK:
+    withheld = _fold_plan(fixes)
+    if len(fixes) >= 5 and withheld and len(recording) * len(withheld) * len(cands) <= MAX_CV_WORK:
+        folds = withheld
         costly = [n for n, cap in MAX_CV_SAMPLE_FOLDS.items() if n in cands and len(recording) * len(folds) > cap]
         many = [n for n, cap in MAX_CV_FIXES.items() if n in cands and n not in costly and len(fixes) > cap]
         for name in costly + many:
@@ -423,23 +451,19 @@ def choose(recording: Recording, fixes: Fixes, options: dict | None = None,
         for name in unfit:
             del cands[name]
         skipped += "".join(f"; {n} skipped (needs {m})" for n, m in unfit.items())
-        withheld = _withheld_sets(fixes, folds)
         spans = np.array([_bracket(fixes, gone) for gone in withheld])
         for name, spec in cands.items():
-            errs: list[float] = []
-            for gone in withheld:
-                keep = np.ones(len(fixes), bool)
-                keep[gone] = False
-                try:
-                    sol = _fit_variant(recording, fixes.select(keep), name, spec)
-                except NavinterpError as e:  # the fixes left in a fold, or their geometry
-                    skipped += f"; {name} failed with a fix withheld ({' '.join(str(e).split())})"
-                    errs = []
-                    break
-                miss = np.linalg.norm(sol.position_at(fixes.t[gone])[:, :2] - fixes.position[gone, :2], axis=1)
-                errs.append(float(np.max(miss)))
+            try:
+                fits = _refits(fixes, withheld, _default_fix_sigma(name, spec.get("options", {})),
+                               lambda kept, name=name, spec=spec: _fit_variant(recording, kept, name, spec))
+            except NavinterpError as e:  # the fixes left in a fold, or their geometry
+                skipped += f"; {name} failed with a fix withheld ({' '.join(str(e).split())})"
+                continue
+            errs = [float(np.max(np.hypot(*f.error.T))) for f in fits]
             if errs and np.all(np.isfinite(errs)):
                 scores[name] = cv_score(np.array(errs), spans)
+                if refits is not None:
+                    refits[name] = fits
         if scores:
             best = min(scores, key=lambda n: scores[n])
             table = ", ".join(f"{n} {v:.3g} m" for n, v in sorted(scores.items(), key=lambda kv: kv[1]))
@@ -516,7 +540,7 @@ def _rule_by_model(recording: Recording, fixes: Fixes, options: dict) -> tuple[s
 
 
 def interpolate(recording: Recording, fixes: Fixes | None, method: str = "auto", *, options: object = None,
-                history: bool = True, **kw_options) -> Solution:
+                history: bool = True, cross_validate: bool = False, **kw_options) -> Solution:
     """The path travelled during `recording`, through `fixes`, by `method` (a `--method` name, see
     METHODS, or "auto"); the method's options (units in their names; an option it does not take is
     an error that lists the ones it does) as keywords, or as `options`: a dict, the method's typed
@@ -528,7 +552,10 @@ def interpolate(recording: Recording, fixes: Fixes | None, method: str = "auto",
        intervals (at least 1 ms, at most 1 s) of the first or last sample they are taken at that sample; farther
        outside they are dropped with a note; an error only when none is left inside (or fewer than
        the method needs: its error says how many);
-    2. the fit;
+    2. the fit; its σ with what the model leaves out (`navinterp.estimate.uncertainty`), and —
+       where auto cross-validated its choice, or a named method with `cross_validate` — scaled
+       when the errors at the withheld fixes exceed the σ the refits predicted there
+       (`navinterp.estimate.loo_sigma`; `cross_validate` costs a refit per fold, up to 10);
     3. for the double-integration methods (parallel-double, free-double, free-strapdown) and
        `history`: the calibration as it stood after each fix (`metadata["parameter_history"]`,
        the ongoing calibration the report plots).
@@ -551,9 +578,9 @@ def interpolate(recording: Recording, fixes: Fixes | None, method: str = "auto",
     with threadpool_limits(limits=1, user_api="blas"):
         try:
             try:
-                sol = _in_pieces(recording, used, method, options)
+                sol = _in_pieces(recording, used, method, options, cross_validate)
                 if sol is None:
-                    sol = _interpolate(recording, used, method, **options)
+                    sol = _interpolate(recording, used, method, cross_validate, **options)
             except np.linalg.LinAlgError as e:  # degenerate inputs the checks above let through
                 raise NavinterpError(f"{method}: the least-squares problem broke down numerically ({e}); the "
                                      "recording or the fixes are degenerate for this method") from None
@@ -573,7 +600,8 @@ def interpolate(recording: Recording, fixes: Fixes | None, method: str = "auto",
     return sol
 
 
-def _in_pieces(recording: Recording, fixes: Fixes, method: str, options: dict) -> Solution | None:
+def _in_pieces(recording: Recording, fixes: Fixes, method: str, options: dict,
+               cross_validate: bool = False) -> Solution | None:
     """The solution solved piece by piece between the recording's gaps (`navinterp.estimate.gaps`),
     or None when it has none to split at."""
     from .edges import fixes_inside
@@ -590,7 +618,7 @@ def _in_pieces(recording: Recording, fixes: Fixes, method: str, options: dict) -
         return None if r.ok else "needs " + "; ".join(r.missing)
 
     def solve(piece: Recording, used: Fixes, name: str, opts: dict) -> Solution:
-        sol = _interpolate(piece, used, name, **opts)
+        sol = _interpolate(piece, used, name, cross_validate, **opts)
         _honest_sigma(sol, piece, opts)
         return sol
 
@@ -613,10 +641,13 @@ def _default_fix_sigma(method: str, options: dict) -> float:
 def _honest_sigma(sol: Solution, recording: Recording, options: dict) -> None:
     """What the model leaves out added to σ, and a warning when the residuals at the fixes are
     inconsistent with their σ (`navinterp.estimate.uncertainty`)."""
+    from .loo_sigma import inflate
     from .uncertainty import account, fix_consistency
 
     default = _default_fix_sigma(sol.method, options)
     account(sol, recording, default)
+    if "loo_sigma" in sol.metadata:  # the errors at withheld fixes, against the σ just accounted
+        inflate(sol)
     check = fix_consistency(sol, default)
     if check is not None:
         sol.metadata["fix_consistency"] = {"chi2": check.chi2, "dof": check.dof, "p": check.p,
@@ -701,7 +732,8 @@ def check_inputs(recording: Recording, fixes: Fixes | None, options: dict) -> No
                                  f"{MIN_FIX_SIGMA_M:g} m")
 
 
-def _interpolate(recording: Recording, fixes: Fixes, method: str, **options) -> Solution:
+def _interpolate(recording: Recording, fixes: Fixes, method: str, cross_validate: bool = False,
+                 **options) -> Solution:
     from .method_options import accepted_options, check_options
 
     if method == "auto":
@@ -715,10 +747,13 @@ def _interpolate(recording: Recording, fixes: Fixes, method: str, **options) -> 
             raise NavinterpError(f"no method takes option {', '.join(map(repr, unknown))}; each method's options: "
                                  "navinterp.estimate.method_options.describe(name)")
         scores: dict[str, float] = {}
-        name, spec, reason = choose(recording, fixes, options, scores)
+        refits: dict[str, list[Fold]] = {}
+        name, spec, reason = choose(recording, fixes, options, scores, refits)
         sol = _fit_variant(recording, fixes, name, spec)
         if name in scores:  # the winner's cross-validation error, for calibration.json and batch summaries
             sol.metadata["cross_validation_error_m"] = scores[name]
+        if name in refits:  # its σ tested at the withheld fixes (`_honest_sigma` applies it)
+            _loo_check(sol, refits[name], recording, _default_fix_sigma(name, spec.get("options", {})))
         if name == "smoother" and "cross-validation" not in reason and "withheld" not in reason:
             name, spec, sol, reason = _unless_dead_reckoning_failed(recording, fixes, sol, reason, options)
         sol.method = name
@@ -742,9 +777,41 @@ def _interpolate(recording: Recording, fixes: Fixes, method: str, **options) -> 
             raise
         raise NavinterpError(f"{method}: {e}") from None
     sol.method = method
+    if cross_validate:
+        _cross_validate(sol, recording, fixes, method, options)
     _say_unused_velocities(sol, fixes)
     _say_far_from_priors(sol)
     return sol
+
+
+def _cross_validate(sol: Solution, recording: Recording, fixes: Fixes, method: str, options: dict) -> None:
+    """A named method's σ tested at withheld fixes as `auto` tests its choice (`choose`'s folds):
+    `metadata["loo_sigma"]`, or a note saying why there was no test."""
+    withheld = _fold_plan(fixes)
+    if not withheld:
+        sol.notes.append("σ not cross-validated: no interior fix with x and y to withhold")
+        return
+
+    def fit(kept: Fixes) -> Solution:
+        check_requirements(method, recording, kept, options)
+        return METHODS[method].fit(recording, kept, **options)
+
+    try:
+        fits = _refits(fixes, withheld, _default_fix_sigma(method, options), fit)
+    except NavinterpError as e:
+        sol.notes.append(f"σ not cross-validated: {method} cannot be fitted with a fix withheld "
+                         f"({' '.join(str(e).split())})")
+        return
+    _loo_check(sol, fits, recording, _default_fix_sigma(method, options))
+
+
+def _loo_check(sol: Solution, fits: list[Fold], recording: Recording, default_fix_sigma_m: float) -> None:
+    from .loo_sigma import check
+    from .uncertainty import grade
+
+    result = check(fits, grade(recording), default_fix_sigma_m)
+    if result is not None:
+        sol.metadata["loo_sigma"] = result.record()
 
 
 # a parameter this many prior standard deviations from its prior's mean is not believable

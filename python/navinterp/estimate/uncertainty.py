@@ -160,54 +160,65 @@ def fix_sigmas(fixes: Fixes, default_m: float) -> np.ndarray:
 
 def misfit_scale(sol: Solution) -> float:
     """χ²/dof of the fit when above 1 (the variance factor its σ is too small by), else 1."""
-    chi2, dof = sol.metadata.get("chi2"), sol.metadata.get("dof")
+    return _misfit_scale(sol.metadata)
+
+
+def _misfit_scale(metadata: dict) -> float:
+    chi2, dof = metadata.get("chi2"), metadata.get("dof")
     if chi2 is None or not dof or dof <= 0 or not np.isfinite(chi2):
         return 1.0
     return max(1.0, float(chi2) / float(dof))
 
 
-def account(sol: Solution, recording: Recording, default_fix_sigma_m: float, imu_grade: str | None = None) -> None:
-    """Add what the method's model leaves out to `sol.position_sigma` (in place; see the module's
-    text); `metadata["uncertainty"]` records the grade, the densities and the misfit factor."""
-    method = sol.method.split(" (")[0]
-    g = imu_grade or grade(recording)
+def model_sigma(method: str, imu_grade: str, t: np.ndarray, sigma: np.ndarray, fixes: Fixes, metadata: dict,
+                default_fix_sigma_m: float) -> tuple[np.ndarray, dict]:
+    """The σ (n, 3) m at the times `t` of a fit by `method` through `fixes` whose own σ there is
+    `sigma` (n, 3) and whose `metadata` holds its chi2/dof or NIS: with what its model leaves out
+    (see the module's text). Returns it and what was added (`metadata["uncertainty"]`'s record,
+    empty when nothing was). `account` applies it to a whole path; the leave-one-out check
+    (`navinterp.estimate.loo_sigma`) to a refit at the fixes it withheld."""
+    method = method.split(" (")[0]
+    sig = np.array(sigma, dtype=float)
     if method == "smoother":
-        _filter_consistency(sol)
-        return
-    if method not in UNMODELLED[g]:
-        return
-    q = UNMODELLED[g][method]
-    scale = misfit_scale(sol) if method in SCALED_BY_MISFIT else 1.0
-    s = fix_sigmas(sol.fixes, default_fix_sigma_m)
-    sig = sol.position_sigma
+        nis = float(metadata.get("nis_per_row", np.nan))
+        if not np.isfinite(nis) or nis <= 1.0:
+            return sig, {}
+        return sig * np.sqrt(nis), {"nis_scale": nis}
+    if method not in UNMODELLED[imu_grade]:
+        return sig, {}
+    q = UNMODELLED[imu_grade][method]
+    scale = _misfit_scale(metadata) if method in SCALED_BY_MISFIT else 1.0
+    s = fix_sigmas(fixes, default_fix_sigma_m)
     for a in range(3):
         if not np.isfinite(sig[:, a]).any():
             continue
-        known = np.isfinite(sol.fixes.position[:, a])
-        var = unmodelled_variance(sol.t, sol.fixes.t[known], s[known, a], q)
+        known = np.isfinite(fixes.position[:, a])
+        var = unmodelled_variance(t, fixes.t[known], s[known, a], q)
         sig[:, a] = np.sqrt(scale * (sig[:, a] ** 2 + var))
-    sol.metadata["uncertainty"] = {"imu_grade": g, "chi2_per_dof_scale": scale,
-                                   "position_m_sqrt_s": q.position_m_sqrt_s,
-                                   "velocity_m_s_sqrt_s": q.velocity_m_s_sqrt_s,
-                                   "acceleration_m_s2_sqrt_s": q.acceleration_m_s2_sqrt_s}
-    what = f"σ includes what the model leaves out ({g} IMU: random walks of " \
-           f"{q.position_m_sqrt_s:g} m/√s, {q.velocity_m_s_sqrt_s:g} m/s/√s, {q.acceleration_m_s2_sqrt_s:g} m/s²/√s " \
-           "conditioned on the fixes)"
-    if scale > 1.0:
-        what += f", scaled by √(χ²/dof) = {np.sqrt(scale):.3g}"
-    sol.notes.append(what)
+    return sig, {"imu_grade": imu_grade, "chi2_per_dof_scale": scale, "position_m_sqrt_s": q.position_m_sqrt_s,
+                 "velocity_m_s_sqrt_s": q.velocity_m_s_sqrt_s, "acceleration_m_s2_sqrt_s": q.acceleration_m_s2_sqrt_s}
 
 
-def _filter_consistency(sol: Solution) -> None:
-    """The smoother's σ scaled by √NIS when its forward filter's innovations at the fixes were larger
-    than their predicted σ (NIS per row > 1: the filter was overconfident by that factor)."""
-    nis = float(sol.metadata.get("nis_per_row", np.nan))
-    if not np.isfinite(nis) or nis <= 1.0:
+def account(sol: Solution, recording: Recording, default_fix_sigma_m: float, imu_grade: str | None = None) -> None:
+    """Add what the method's model leaves out to `sol.position_sigma` (in place; see the module's
+    text); `metadata["uncertainty"]` records the grade, the densities and the misfit factor (the
+    smoother's: the NIS factor)."""
+    g = imu_grade or grade(recording)
+    sig, info = model_sigma(sol.method, g, sol.t, sol.position_sigma, sol.fixes, sol.metadata, default_fix_sigma_m)
+    if not info:
         return
-    sol.position_sigma[:] = sol.position_sigma * np.sqrt(nis)
-    sol.metadata["uncertainty"] = {"nis_scale": nis}
-    sol.notes.append(f"σ scaled by √(NIS per row) = {np.sqrt(nis):.3g}: the forward filter's innovations at the "
-                     "fixes were larger than their predicted σ")
+    sol.position_sigma[:] = sig
+    sol.metadata["uncertainty"] = info
+    if "nis_scale" in info:
+        sol.notes.append(f"σ scaled by √(NIS per row) = {np.sqrt(info['nis_scale']):.3g}: the forward filter's "
+                         "innovations at the fixes were larger than their predicted σ")
+        return
+    what = f"σ includes what the model leaves out ({g} IMU: random walks of " \
+           f"{info['position_m_sqrt_s']:g} m/√s, {info['velocity_m_s_sqrt_s']:g} m/s/√s, " \
+           f"{info['acceleration_m_s2_sqrt_s']:g} m/s²/√s conditioned on the fixes)"
+    if info["chi2_per_dof_scale"] > 1.0:
+        what += f", scaled by √(χ²/dof) = {np.sqrt(info['chi2_per_dof_scale']):.3g}"
+    sol.notes.append(what)
 
 
 @dataclass(frozen=True)
