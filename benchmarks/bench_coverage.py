@@ -43,6 +43,16 @@ CROSS_VALIDATE = False
 SIZE = 3.0  # each error parameter's size is multiplied by a log-uniform factor in [1/SIZE, SIZE]
 
 
+def cross_validates(method: str, recording, fixes) -> bool:
+    """--cross-validate, within the cost caps auto keeps to (free-strapdown sits out beyond 2·10⁶
+    samples × folds or 400 fixes: 10 refits would take minutes per run)."""
+    from navinterp.estimate.methods import MAX_CV_FIXES, MAX_CV_SAMPLE_FOLDS
+
+    folds = min(10, max(len(fixes) - 2, 0))
+    return CROSS_VALIDATE and len(recording) * folds <= MAX_CV_SAMPLE_FOLDS.get(method, np.inf) \
+        and len(fixes) <= MAX_CV_FIXES.get(method, np.inf)
+
+
 def _factor(rng: np.random.Generator, n: int | None = None):
     return np.exp(rng.uniform(-np.log(SIZE), np.log(SIZE), n))
 
@@ -176,6 +186,65 @@ class Calibration:
         return lines
 
 
+# --calibrate-smoother: the factors tried on the grades' bias random walks (accelerometer, gyro): the
+# process noise for what the 15-state model leaves out (a bias that wanders or follows a temperature
+# ramp, a tilt that drifts unseen by the gyro)
+SMOOTHER_FACTORS = (1.0, 3.0, 10.0)
+
+
+def calibrate_smoother(names, seeds) -> list[str]:
+    """The smoother's coverage per IMU grade with its bias random walks scaled by each pair of
+    `SMOOTHER_FACTORS`, on randomised draws of `seeds` (1000 and up: never the benchmark's): per
+    grade and pair, the rows ≥ NEAR_TARGET within 3σ, those that also have NEES 0.5–2 per axis, and
+    the median |ln NEES|. Each case is simulated once and refitted per pair."""
+    from navinterp.estimate import navigation_filter as nf
+    from navinterp.estimate.uncertainty import grade
+
+    nominal = dict(nf.IMU_GRADES)
+    cases = []
+    for seed in seeds:
+        for name in names:
+            res, rec, fixes = simulate(name, seed, True)
+            cases.append((name, grade(rec), rec, fixes, res.truth.p,
+                          res.scenario.magnetometer.earth.declination_deg))
+        print(f"  seed {seed} simulated", file=sys.stderr, flush=True)
+    lines = []
+    summary: dict[str, list[tuple]] = {}
+    for fa in SMOOTHER_FACTORS:
+        for fg in SMOOTHER_FACTORS:
+            for g, base in nominal.items():
+                nf.IMU_GRADES[g] = replace(base, accel_bias_walk=fa * base.accel_bias_walk,
+                                           gyro_bias_walk=fg * base.gyro_bias_walk)
+            pooled: dict[tuple[str, str], list[tuple[np.ndarray, np.ndarray]]] = {}
+            for name, g, rec, fixes, truth, declination in cases:
+                try:
+                    sol = interpolate(rec, fixes, "smoother", history=False, declination_deg=declination)
+                except navinterp.NavinterpError:
+                    continue
+                pooled.setdefault((g, name), []).append((sol.position - truth, sol.position_sigma))
+            for g in sorted({k[0] for k in pooled}):
+                covered = met = 0
+                logs = []
+                keys = sorted(k for k in pooled if k[0] == g)
+                for k in keys:
+                    c = coverage(np.vstack([e for e, _ in pooled[k]]), np.vstack([s for _, s in pooled[k]]))
+                    nees = [v for v in c["nees"] if np.isfinite(v)]  # type: ignore[union-attr]
+                    covered += c["within_3"] >= NEAR_TARGET
+                    met += c["within_3"] >= 0.95 and all(0.5 <= v <= 2 for v in nees)
+                    logs += [abs(np.log(v)) for v in nees if v > 0]
+                summary.setdefault(g, []).append((covered, -float(np.median(logs)), met, fa, fg, len(keys)))
+                lines.append(f"{g} accel bias walk ×{fa:g}, gyro bias walk ×{fg:g}: {covered}/{len(keys)} rows ≥ "
+                             f"{NEAR_TARGET:.0%} within 3σ, {met} also NEES 0.5–2; median |ln NEES| "
+                             f"{float(np.median(logs)):.2f}")
+            print(f"  factors {fa:g}, {fg:g} done", file=sys.stderr, flush=True)
+    nf.IMU_GRADES.update(nominal)
+    for g, rows in sorted(summary.items()):
+        covered, neg, met, fa, fg, n = max(rows)  # the most rows covered, then the NEES nearest 1
+        lines.append(f"best for {g}: accel bias walk ×{fa:g}, gyro bias walk ×{fg:g} ({covered}/{n} rows, "
+                     f"median |ln NEES| {-neg:.2f})")
+    return lines
+
+
 def run_sims(rows: Rows, names, methods, seeds, variants, calibration: Calibration | None = None,
              partial: str | None = None):
     """Seed by seed over every case, so that a run stopped early has every row at fewer seeds; the
@@ -191,7 +260,8 @@ def run_sims(rows: Rows, names, methods, seeds, variants, calibration: Calibrati
                     key = (f"{name} {variant}", m)
                     started = time.perf_counter()
                     try:
-                        sol = interpolate(rec, fixes, m, history=False, cross_validate=CROSS_VALIDATE, **opts)
+                        sol = interpolate(rec, fixes, m, history=False, cross_validate=cross_validates(m, rec, fixes),
+                                          **opts)
                     except navinterp.NavinterpError as e:
                         rows.refused.setdefault(key, " ".join(str(e).split()))
                         continue
@@ -211,7 +281,7 @@ def ms_indoor(rows: Rows, methods):
             key = ("ms-indoor (withheld waypoints)", m)
             started = time.perf_counter()
             try:
-                sol = interpolate(recording, use, m, history=False, cross_validate=CROSS_VALIDATE,
+                sol = interpolate(recording, use, m, history=False, cross_validate=cross_validates(m, recording, use),
                                   **BASELINE_SPEED.get(m, {}))
             except navinterp.NavinterpError as e:
                 rows.refused.setdefault(key, " ".join(str(e).split()))
@@ -235,7 +305,8 @@ def drive(rows: Rows, methods, length: float = 30.0, spacing: float = 60.0):
             key = (f"rtklib drive_0708 ({length:g} s outages)", m)
             started = time.perf_counter()
             try:
-                sol = interpolate(rec, full.select(~gone), m, history=False, cross_validate=CROSS_VALIDATE,
+                kept = full.select(~gone)
+                sol = interpolate(rec, kept, m, history=False, cross_validate=cross_validates(m, rec, kept),
                                   **BASELINE_SPEED.get(m, {}))
             except navinterp.NavinterpError as e:
                 rows.refused.setdefault(key, " ".join(str(e).split()))
@@ -265,7 +336,14 @@ def main() -> None:
     ap.add_argument("--cross-validate", action="store_true",
                     help="each method cross-validated (a refit per withheld fix, up to 10) and its σ scaled where "
                          "the withheld errors exceed it (navinterp.estimate.loo_sigma), as auto does for its choice")
+    ap.add_argument("--calibrate-smoother", action="store_true",
+                    help="the smoother's coverage with its grades' bias random walks scaled ×1, ×3, ×10 (seeds 1000+, "
+                         "randomised; --seeds, --presets)")
     a = ap.parse_args()
+    if a.calibrate_smoother:
+        n = a.seeds or 3
+        print("\n".join(calibrate_smoother(a.presets or list(presets.PRESETS), range(1000, 1000 + n))))
+        return
     global CROSS_VALIDATE
     CROSS_VALIDATE = a.cross_validate
     if a.fit_sigma_only or a.calibrate:

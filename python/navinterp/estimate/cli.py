@@ -67,13 +67,17 @@ def _in_range(value, name, limit):
               help="Speed model of parallel-heading and free-heading: one constant (default), a channel x a scale, "
                    "one speed per segment between fixes (prior: the constant fit's, or --speed, +- 50 %), or the "
                    "integrated accelerometer.")
+@click.option("--cross-validate", "cross_validate", is_flag=True,
+              help="Test the named method's σ at withheld fixes, as auto does for its choice: a refit per interior "
+                   "fix (up to 10), and σ scaled with a warning where the withheld errors exceed it (χ² test).")
 @reader_options
 def run_command(recording, fixes_path, method, fix_sigma, output, make_report, overwrite, origin, speed_m_s,
-                declination_deg, speed_channel, heading_speed, fmt, **reader_opts):
+                declination_deg, speed_channel, heading_speed, fmt, cross_validate=False, **reader_opts):
     """Reconstruct the path between the fixes with the sensor calibration solved from them, and
     carry it past the last fix. Positions in m in the fixes' frame (ENU unless they say otherwise)."""
     sol, written = solve_and_write(recording, fixes_path, method, fix_sigma, output, make_report, overwrite, origin,
-                                   speed_m_s, declination_deg, speed_channel, heading_speed, fmt, **reader_opts)
+                                   speed_m_s, declination_deg, speed_channel, heading_speed, fmt,
+                                   cross_validate=cross_validate, **reader_opts)
     click.echo(sol.summary())
     for p in written:
         click.echo(f"wrote {p}")
@@ -81,7 +85,7 @@ def run_command(recording, fixes_path, method, fix_sigma, output, make_report, o
 
 
 def solve_and_write(recording, fixes_path, method, fix_sigma, output, make_report, overwrite, origin, speed_m_s,
-                    declination_deg, speed_channel, heading_speed, fmt, **reader_opts):
+                    declination_deg, speed_channel, heading_speed, fmt, cross_validate=False, **reader_opts):
     """What `navinterp run` does with its (parsed) options, without printing: read, fit, write the
     output set (atomically, manifest last). Returns the Solution and the paths written. One place
     for it: `navinterp batch` calls it per recording, so its outputs are `run`'s."""
@@ -106,7 +110,7 @@ def solve_and_write(recording, fixes_path, method, fix_sigma, output, make_repor
              "speed_channel": speed_channel, "speed": heading_speed}
     options = {k: v for k, v in given.items() if v is not None}
     # everything between reading and writing is the API's: what `run` does, a Python caller gets
-    sol = interpolate(ds.recording, fixes, method, **options)
+    sol = interpolate(ds.recording, fixes, method, cross_validate=cross_validate, **options)
     with out:
         written = write_solution_files(sol, out, origin=origin)
         if make_report:

@@ -453,9 +453,11 @@ def choose(recording: Recording, fixes: Fixes, options: dict | None = None,
         skipped += "".join(f"; {n} skipped (needs {m})" for n, m in unfit.items())
         spans = np.array([_bracket(fixes, gone) for gone in withheld])
         for name, spec in cands.items():
+            def refit(kept: Fixes, name: str = name, spec: dict = spec) -> Solution:
+                return _fit_variant(recording, kept, name, spec)
+
             try:
-                fits = _refits(fixes, withheld, _default_fix_sigma(name, spec.get("options", {})),
-                               lambda kept, name=name, spec=spec: _fit_variant(recording, kept, name, spec))
+                fits = _refits(fixes, withheld, _default_fix_sigma(name, spec.get("options", {})), refit)
             except NavinterpError as e:  # the fixes left in a fold, or their geometry
                 skipped += f"; {name} failed with a fix withheld ({' '.join(str(e).split())})"
                 continue

@@ -1,0 +1,100 @@
+"""σ scaled by the errors at withheld fixes (navinterp.estimate.loo_sigma): where the model leaves
+out more than its σ holds, and not where the model holds."""
+
+from __future__ import annotations
+
+import tempfile
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import navinterp
+from navinterp.estimate.loo_sigma import Fold, check
+from navinterp.estimate.methods import interpolate
+from navinterp.estimate.uncertainty import coverage
+from navinterp.model import Fixes, Recording
+from navinterp.sim import presets
+from navinterp.sim.fixes import reference_fixes
+
+
+def _walk(preset: str, seed: int, every_s: float, **errors) -> tuple:
+    """The preset (with `errors` added to its scenario) read back from its log, and fixes every
+    `every_s` s off the truth by 5 cm (std), stating 5 cm."""
+    sc = replace(presets.scenario(preset), **errors)
+    res = presets.run(sc, seed=seed)
+    with tempfile.TemporaryDirectory() as d:
+        presets.write(res, d)
+        rec = navinterp.read(Path(d) / "board.log", rate=sc.rate_hz).recording
+    fixes, truth = reference_fixes(sc.trajectory, np.append(np.arange(0.0, rec.t[-1], every_s), rec.t[-1]),
+                                   sigma=0.05)
+    fixes = replace(fixes, position=truth + 0.05 * np.random.default_rng(seed).standard_normal(truth.shape))
+    return res, rec, fixes
+
+
+def test_scale_is_the_factor_the_errors_exceed_sigma_by():
+    # 400 folds whose errors are drawn with twice the σ they state, the fix σ negligible: σ² ×4
+    rng = np.random.default_rng(1)
+    kept = Fixes(t=np.array([0.0, 10.0]), position=np.zeros((2, 3)), sigma=np.full((2, 3), 1e-3))
+    folds = [Fold(np.array([5.0]), 2.0 * 0.3 * rng.standard_normal((1, 2)), np.full((1, 3), 0.3),
+                  np.full((1, 2), 1e-3), "straight-line", kept, {}) for _ in range(400)]
+    r = check(folds, "consumer", 1e-3)
+    assert r is not None and r.dof == 800 and r.p < 1e-6
+    assert r.scale == pytest.approx(np.mean([np.mean(f.error**2) for f in folds]) / 0.09, rel=1e-3)
+    assert 3.5 < r.scale < 4.5
+    # the same errors at the σ they were drawn with: no scaling
+    same = [replace(f, sigma=np.full((1, 3), 0.6)) for f in folds]
+    assert check(same, "consumer", 1e-3).scale == 1.0  # type: ignore[union-attr]
+
+
+def test_withheld_errors_inflate_sigma_where_the_model_leaves_out_a_tilt_drift():
+    # the thesis walk with a 3° tilt drift unseen by the gyro and a fix every 4 s: free-double's
+    # model σ (with the unmodelled terms and χ²/dof) holds the truth within 3σ on 87–89 % of the
+    # samples at these seeds; scaled by the leave-one-out errors, on all of them
+    for seed in (0, 2):
+        res, rec, fixes = _walk("thesis-walk", seed, 4.0, tilt_drift_deg=3.0, tilt_drift_azimuth_deg=60.0)
+        plain = interpolate(rec, fixes, "free-double", history=False)
+        tested = interpolate(rec, fixes, "free-double", history=False, cross_validate=True)
+        e = (plain.position - res.truth.p)[:, :2]
+        before, after = coverage(e, plain.position_sigma[:, :2]), coverage(e, tested.position_sigma[:, :2])
+        assert before["within_3"] < 0.92, before
+        assert after["within_3"] >= 0.99, after
+        assert all(v < 1.0 for v in after["nees"]), after  # type: ignore[union-attr]
+        loo = tested.metadata["loo_sigma"]
+        assert loo["p"] < 0.05 and loo["scale"] > 2.0 and loo["folds"] == len(fixes) - 2
+        np.testing.assert_allclose(tested.position_sigma[:, :2], plain.position_sigma[:, :2] * np.sqrt(loo["scale"]))
+        np.testing.assert_array_equal(tested.position_sigma[:, 2], plain.position_sigma[:, 2])
+        warning = next(n for n in tested.notes if "withheld fixes exceed the σ" in n)
+        assert warning.startswith("warning:") and f"worst: t = {loo['worst'][0]:.6g} s" in warning
+
+
+def test_no_inflation_where_the_model_holds():
+    # the trolley line as simulated, a fix every 4 s: parallel-double's σ covers the truth there,
+    # the withheld errors agree with it and σ stays as the model gives it
+    res, rec, fixes = _walk("trolley-line", 3, 4.0)
+    plain = interpolate(rec, fixes, "parallel-double", history=False)
+    tested = interpolate(rec, fixes, "parallel-double", history=False, cross_validate=True)
+    loo = tested.metadata["loo_sigma"]
+    assert loo["scale"] == 1.0 and loo["p"] >= 0.05 and loo["dof"] == 2 * (len(fixes) - 2)
+    np.testing.assert_array_equal(tested.position_sigma, plain.position_sigma)
+    assert any(n.startswith("σ agrees with the errors at") for n in tested.notes)
+    assert coverage((plain.position - res.truth.p)[:, :2], plain.position_sigma[:, :2])["within_3"] >= 0.95
+
+
+def test_auto_tests_its_choice_at_the_withheld_fixes():
+    # auto's cross-validation folds feed the test: the trolley line's accelerometer alone (the
+    # candidates: parallel-double and straight lines), a fix every 4 s
+    _, rec, fixes = _walk("trolley-line", 3, 4.0)
+    accel = Recording(t=rec.t, channels={"accelerometer": rec["accelerometer"]}, metadata=rec.metadata)
+    sol = interpolate(accel, fixes, history=False)
+    assert "leave-one-out" in sol.notes[0]
+    loo = sol.metadata["loo_sigma"]
+    assert loo["folds"] == len(fixes) - 2 and loo["dof"] == 2 * loo["folds"]
+
+
+def test_named_method_without_a_fix_to_withhold_says_so():
+    _, rec, fixes = _walk("trolley-line", 3, 1e3)  # the start and the end fix only
+    sol = interpolate(rec, fixes, "straight-line", history=False, cross_validate=True)
+    assert "loo_sigma" not in sol.metadata
+    assert "σ not cross-validated: no interior fix with x and y to withhold" in sol.notes
