@@ -46,6 +46,10 @@ def test_scale_is_the_factor_the_errors_exceed_sigma_by():
     # the same errors at the σ they were drawn with: no scaling
     same = [replace(f, sigma=np.full((1, 3), 0.6)) for f in folds]
     assert check(same, "consumer", 1e-3).scale == 1.0  # type: ignore[union-attr]
+    # two folds 10σ off fail the test, but are too few to scale σ by
+    two = [replace(f, error=np.array([[3.0, -3.0]])) for f in folds[:2]]
+    r2 = check(two, "consumer", 1e-3)
+    assert r2 is not None and r2.p < 1e-6 and r2.scale == 1.0
 
 
 def test_withheld_errors_inflate_sigma_where_the_model_leaves_out_a_tilt_drift():
