@@ -5,6 +5,8 @@ per axis (mean of (error/σ)²; 1 when σ is right), for every preset and method
     python benchmarks/bench_coverage.py --quick          # 3 seeds, randomised only, no rtklib drive
     python benchmarks/bench_coverage.py --seeds 5 --presets thesis-walk stairs --methods free-strapdown
     python benchmarks/bench_coverage.py --calibrate      # the draws the defaults were set on (seeds 1000+)
+    python benchmarks/bench_coverage.py --quick --cross-validate   # each method's σ tested at withheld fixes
+    python benchmarks/bench_coverage.py --calibrate-smoother       # the smoother's bias walks ×1, ×3, ×10
 
 Each simulated case runs the simulator (navinterp.sim presets), writes the log, reads it back as a
 user would, fits each method to the preset's fixes (its GNSS where it has GNSS) and compares the

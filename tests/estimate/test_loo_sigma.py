@@ -102,3 +102,32 @@ def test_named_method_without_a_fix_to_withhold_says_so():
     sol = interpolate(rec, fixes, "straight-line", history=False, cross_validate=True)
     assert "loo_sigma" not in sol.metadata
     assert "σ not cross-validated: no interior fix with x and y to withhold" in sol.notes
+
+
+def test_run_cross_validate_prints_the_warning_and_writes_the_scaled_sigma(tmp_path, capsys):
+    import csv
+
+    from navinterp.cli import run
+    from navinterp.export import write_fixes
+
+    sc = replace(presets.scenario("thesis-walk"), tilt_drift_deg=3.0, tilt_drift_azimuth_deg=60.0)
+    res = presets.run(sc, seed=0)
+    presets.write(res, tmp_path)
+    fixes, truth = reference_fixes(sc.trajectory, np.append(np.arange(0.0, res.t[-1], 4.0), res.t[-1]), sigma=0.05)
+    write_fixes(replace(fixes, position=truth + 0.05 * np.random.default_rng(0).standard_normal(truth.shape)),
+                tmp_path / "fixes4.csv")
+    args = ["run", str(tmp_path / "board.log"), "--rate", str(sc.rate_hz), "--fixes", str(tmp_path / "fixes4.csv"),
+            "--method", "free-double"]
+    assert run([*args, "-o", str(tmp_path / "plain")]) == 0
+    assert "withheld" not in capsys.readouterr().out
+    assert run([*args, "--cross-validate", "-o", str(tmp_path / "tested")]) == 0
+    line = next(ln for ln in capsys.readouterr().out.splitlines() if "withheld fixes exceed" in ln)
+    assert line.startswith("note: warning: the errors at 9 withheld fixes") and "σ of x and y scaled by" in line
+    factor = float(line.split("σ of x and y scaled by ")[1].split()[0])
+
+    def sigma_x(folder):
+        with open(tmp_path / folder / "path.csv", newline="") as f:
+            rows = csv.DictReader(line for line in f if not line.startswith("#"))
+            return np.array([float(r["sigma_x[m]"]) for r in rows])
+
+    np.testing.assert_allclose(sigma_x("tested"), factor * sigma_x("plain"), rtol=2e-3)
