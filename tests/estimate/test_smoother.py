@@ -50,6 +50,7 @@ def test_drive_outage_bridged_without_magnetometer(drive):
     assert straight > 10 * smoothed
     assert -0.4 < sol.metadata["time_offset_s"] < -0.1
     assert any("non-holonomic" in n for n in sol.notes)
+    assert not any("pedestrian" in n for n in sol.notes)  # a vehicle: no walker's constraint
     # the fixes are consistent with the filter's σ where it has them
     assert 0.3 < sol.metadata["nis_per_row"] < 3.0
 

@@ -58,6 +58,12 @@ fn reports<'py>(py: Python<'py>, r: &[FixReport]) -> PyResult<Bound<'py, PyDict>
     Ok(d)
 }
 
+fn contiguous<'a>(a: &'a Option<PyReadonlyArray1<'_, f64>>, what: &str) -> PyResult<Option<&'a [f64]>> {
+    a.as_ref()
+        .map(|a| a.as_slice().map_err(|_| PyValueError::new_err(format!("{what} must be a C-contiguous array"))))
+        .transpose()
+}
+
 fn counts<'py>(py: Python<'py>, c: &Counts) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("applied", c.applied)?;
@@ -79,7 +85,8 @@ fn counts<'py>(py: Python<'py>, c: &Counts) -> PyResult<Bound<'py, PyDict>> {
 /// for 1, 2, 3 rows of the constraints and velocity fixes, and of the position fixes; `gate_release`: after so many position fixes rejected in a row the next is applied. `vehicle_axes` (3×3): rows forward, lateral, vertical in the body frame.
 /// `magnetometer` (N×3, body, calibrated) with `magnetometer_use` (N, bool: undisturbed): heading
 /// updates toward `magnetic_reference` (rad, ENU angle of the field's horizontal direction), σ
-/// `magnetic_sigma` (rad). Optional error states: `scale_factors` (accelerometer and gyro, 3 + 3,
+/// `magnetic_sigma` (rad). `body_speed` with `body_speed_sigma` (N, m/s; NaN = none): the speed along
+/// row 0 of `vehicle_axes` (a walker's from the steps). Optional error states: `scale_factors` (accelerometer and gyro, 3 + 3,
 /// fractions) and `temperature_coefficients` (of the accelerometer and gyro biases, m/s²/K and
 /// rad/s/K, 3 + 3; `temperature` (N): T − T_ref per sample, K), their σ appended to `sigma0` in
 /// that order, their start values in `calibration0` (12: accelerometer scale, gyro scale,
@@ -98,7 +105,8 @@ fn counts<'py>(py: Python<'py>, c: &Counts) -> PyResult<Bound<'py, PyDict>> {
     epoch_interval=0.05, lever_arm=vec![0.0, 0.0, 0.0], time_offset=0.0, gate=vec![f64::INFINITY; 3], fix_gate=vec![f64::INFINITY; 3], gate_release=0,
     zero_velocity_sigma=0.01, zero_rate_sigma=0.0, nonholonomic_sigma=0.1, vehicle_axes=None, magnetometer=None,
     magnetometer_use=None, magnetic_reference=std::f64::consts::FRAC_PI_2, magnetic_sigma=0.1, smooth=true,
-    forward_output=false, scale_factors=false, temperature_coefficients=false, temperature=None, calibration0=None))]
+    forward_output=false, scale_factors=false, temperature_coefficients=false, temperature=None, calibration0=None,
+    body_speed=None, body_speed_sigma=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn navigation_filter<'py>(
     py: Python<'py>,
@@ -143,6 +151,8 @@ pub fn navigation_filter<'py>(
     temperature_coefficients: bool,
     temperature: Option<PyReadonlyArray1<'py, f64>>,
     calibration0: Option<Vec<f64>>,
+    body_speed: Option<PyReadonlyArray1<'py, f64>>,
+    body_speed_sigma: Option<PyReadonlyArray1<'py, f64>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let ts = t.as_slice().map_err(|_| PyValueError::new_err("t must be a C-contiguous array"))?;
     let gyro = triples(&gyro, "gyro")?;
@@ -216,6 +226,11 @@ pub fn navigation_filter<'py>(
         (None, None) => None,
         _ => return Err(PyValueError::new_err("give magnetometer and magnetometer_use together")),
     };
+    let speed = match (contiguous(&body_speed, "body_speed")?, contiguous(&body_speed_sigma, "body_speed_sigma")?) {
+        (Some(v), Some(s)) => Some((v, s)),
+        (None, None) => None,
+        _ => return Err(PyValueError::new_err("give body_speed and body_speed_sigma together")),
+    };
     let inputs = Inputs {
         t: ts,
         gyro,
@@ -226,6 +241,7 @@ pub fn navigation_filter<'py>(
         at_rest: mask(&at_rest, "at_rest")?,
         nonholonomic: mask(&nonholonomic, "nonholonomic")?,
         magnetometer: mag,
+        body_speed: speed,
         temperature: temperature
             .as_ref()
             .map(|a| a.as_slice().map_err(|_| PyValueError::new_err("temperature must be a C-contiguous array")))
@@ -264,6 +280,7 @@ pub fn navigation_filter<'py>(
     d.set_item("zero_rate", counts(py, &out.zero_rate)?)?;
     d.set_item("nonholonomic", counts(py, &out.nonholonomic)?)?;
     d.set_item("magnetic_heading", counts(py, &out.magnetic_heading)?)?;
+    d.set_item("body_speed", counts(py, &out.body_speed)?)?;
     d.set_item("log_likelihood", out.log_likelihood)?;
     Ok(d)
 }

@@ -118,6 +118,12 @@ class SmootherOptions:
     zero_rate_sigma_rad_s: float = 0.002  # at rests
     vehicle: str = "auto"  # auto | on | off: non-holonomic constraint
     nonholonomic_sigma_m_s: float = 0.1
+    pedestrian: str = "auto"  # auto | on | off: a walker's device moves along the direction of travel
+    pedestrian_sigma_m_s: float = 0.5  # its velocity across that direction (m/s)
+    pedestrian_vertical_sigma_m_s: float = 0.1  # its velocity normal to the ground (m/s)
+    pedestrian_correlation_s: float = 1.5  # how long those velocities stay alike (s): σ per update ×√(this/epoch)
+    step_speed: bool = True  # with the pedestrian constraint: the speed from the steps where the fixes stop
+    step_speed_sigma: float = 0.2  # its σ, a fraction of the speed (floor STEP_SPEED_FLOOR_M_S)
     time_offset_s: float | str = "auto"  # auto: estimated when the fixes are dense (≥ 1 Hz), else 0
     heading_deg: float | None = None  # initial heading (° counter-clockwise from east, ENU), if known
     declination_deg: float = 0.0  # for a magnetometer heading
@@ -559,7 +565,9 @@ class NavigationSmoother:
     def _run(self, prep: _Prepared, fixes: Fixes, yaw: float, yaw_sigma: float, time_offset: float, *,
              smooth: bool, forward: bool = False, nonholonomic: np.ndarray | None = None,
              vehicle_axes: np.ndarray | None = None, end: int | None = None, gate: bool | None = None,
-             magnetic: tuple[np.ndarray, np.ndarray, float] | None = None) -> dict:
+             magnetic: tuple[np.ndarray, np.ndarray, float] | None = None,
+             nonholonomic_sigma: float | None = None,
+             body_speed: tuple[np.ndarray, np.ndarray] | None = None) -> dict:
         from .. import _core
 
         o = self.o
@@ -580,13 +588,16 @@ class NavigationSmoother:
             gyro = np.ascontiguousarray(np.broadcast_to(earth_b, prep.gyro.shape))
         try:
             return self._core_run(_core, prep, gyro, sl, mask, q0, p0, gyro_bias, sigma0, g, o, smooth, forward,
-                                  nonholonomic, vehicle_axes, time_offset, gate, magnetic)
+                                  nonholonomic, vehicle_axes, time_offset, gate, magnetic,
+                                  o.nonholonomic_sigma_m_s if nonholonomic_sigma is None else nonholonomic_sigma,
+                                  None if body_speed is None else
+                                  tuple(np.ascontiguousarray(b[sl]) for b in body_speed))
         except ValueError as e:  # the core's named errors (a covariance that is not positive definite, ...)
             raise NavinterpError(f"smoother: {e}") from None
 
     @staticmethod
     def _core_run(_core, prep, gyro, sl, mask, q0, p0, gyro_bias, sigma0, g, o, smooth, forward, nonholonomic,
-                  vehicle_axes, time_offset, gate, magnetic) -> dict:
+                  vehicle_axes, time_offset, gate, magnetic, nonholonomic_sigma, body_speed) -> dict:
         return _core.navigation_filter(
             prep.t[sl], gyro[sl], prep.accel[sl], prep.fix_t, prep.fix_position, prep.fix_sigma,
             prep.vel_t, prep.velocity, prep.velocity_sigma, list(q0), [0.0, 0.0, 0.0], list(p0),
@@ -600,7 +611,7 @@ class NavigationSmoother:
             fix_gate=list(GATE_9999) if (prep.gate if gate is None else gate) else [np.inf] * 3,
             gate_release=GATE_RELEASE,
             zero_velocity_sigma=o.zero_velocity_sigma_m_s,
-            zero_rate_sigma=o.zero_rate_sigma_rad_s, nonholonomic_sigma=o.nonholonomic_sigma_m_s,
+            zero_rate_sigma=o.zero_rate_sigma_rad_s, nonholonomic_sigma=nonholonomic_sigma,
             vehicle_axes=None if vehicle_axes is None else np.ascontiguousarray(vehicle_axes),
             magnetometer=None if magnetic is None else np.ascontiguousarray(magnetic[0][sl]),
             magnetometer_use=None if magnetic is None else np.ascontiguousarray(magnetic[1][sl] & np.isfinite(
@@ -609,7 +620,9 @@ class NavigationSmoother:
             magnetic_sigma=float(np.radians(o.magnetic_heading_sigma_deg)),
             smooth=smooth, forward_output=forward, scale_factors=prep.scale_factors,
             temperature_coefficients=prep.dtemp is not None,
-            temperature=None if prep.dtemp is None else np.ascontiguousarray(prep.dtemp[sl]))
+            temperature=None if prep.dtemp is None else np.ascontiguousarray(prep.dtemp[sl]),
+            body_speed=None if body_speed is None else body_speed[0],
+            body_speed_sigma=None if body_speed is None else body_speed[1])
 
     # -- heading, clock offset, vehicle axes ---------------------------------------------------
     def _choose_heading(self, prep: _Prepared, recording: Recording, fixes: Fixes) -> tuple[float, float, str]:
@@ -782,6 +795,10 @@ class NavigationSmoother:
                              f"vehicle forward axis in the body frame {np.round(vehicle_axes[0], 3).tolist()}: the "
                              f"first pass's direction of travel turned by ({turn[0]:+.1f}°, {turn[1]:+.1f}°) in yaw "
                              "and pitch, the most likely")
+        axes, aid = vehicle_axes, {}
+        if nonholonomic is None:
+            nonholonomic, axes, aid, first = self._pedestrian(prep, recording, fixes, yaw, yaw_sigma, offset, first,
+                                                              notes)
         magnetic = None
         if mag is not None:
             from ..attitude.disturbance import detect_magnetic_disturbance
@@ -796,27 +813,78 @@ class NavigationSmoother:
                 reference = float(np.pi / 2 - np.radians(o.declination_deg))
                 how = f"declination {o.declination_deg:g}°"
             else:  # a floor plan's axes: where magnetic north lies in them, the fixes tell
-                reference = self._magnetic_reference(prep, fixes, yaw, yaw_sigma, offset, nonholonomic, vehicle_axes,
-                                                     mag, usable)
+                reference = self._magnetic_reference(prep, fixes, yaw, yaw_sigma, offset, nonholonomic, axes,
+                                                     mag, usable, aid)
                 how = (f"magnetic north at {np.degrees(reference):.0f}° from the fixes' x axis, the most likely "
                        f"(the fixes' frame, {fixes.frame_name!r}, is not ENU)")
             magnetic = (mag, usable, reference)
             notes.append(f"magnetometer heading updates (σ {o.magnetic_heading_sigma_deg:g}°, {how}) where "
                          f"undisturbed: {np.mean(usable):.0%} of the samples")
         out = self._run(prep, fixes, yaw, yaw_sigma, offset, smooth=o.smooth, forward=True,
-                        nonholonomic=nonholonomic, vehicle_axes=vehicle_axes, magnetic=magnetic)
+                        nonholonomic=nonholonomic, vehicle_axes=axes, magnetic=magnetic, **aid)
         if magnetic is not None and out["magnetic_heading"]["rejected"]:
             c = out["magnetic_heading"]
             notes.append(f"magnetometer heading: {c['rejected']} of {c['applied'] + c['rejected']} updates rejected "
                          "by the gate")
         return self._solution(recording, fixes, prep, out, offset, vehicle_axes, notes)
 
-    def _magnetic_reference(self, prep, fixes, yaw, yaw_sigma, offset, nonholonomic, vehicle_axes, mag, usable):
+    def _pedestrian(self, prep, recording, fixes, yaw, yaw_sigma, offset, first, notes):
+        """The pedestrian motion constraint (`pedestrian_constraint`): (mask, walker axes in the
+        body frame, σ, the first pass) where a walker carries the device steadily, else
+        (None, None, {}, first); the dict holds the `_run` keywords of the constraint's σ and of the
+        step speed (`step_speed`)."""
+        from .pedestrian_constraint import STEADY_HOLD, STEP_SPEED_FLOOR_M_S, carried_by_walker, step_speed, walker_axes
+
+        o = self.o
+        if o.pedestrian not in ("auto", "on", "off"):
+            raise NavinterpError(f"smoother: pedestrian must be auto, on or off, got {o.pedestrian!r}")
+        for name in ("pedestrian_sigma_m_s", "pedestrian_vertical_sigma_m_s", "pedestrian_correlation_s"):
+            value = getattr(o, name)
+            if not (np.isfinite(value) and value > 0):
+                raise NavinterpError(f"smoother: {name} must be finite and > 0, got {value}")
+        # auto: the first pass's velocity must be good enough to tell the walker's axes: dense fixes
+        if o.pedestrian == "off" or (o.pedestrian == "auto" and not (_dense(fixes, prep.t)
+                                                                     and carried_by_walker(recording, fixes))):
+            return None, None, {}, first
+        if first is None:
+            first = self._run(prep, fixes, yaw, yaw_sigma, offset, smooth=True)
+        found = walker_axes(first["quaternion"], first["velocity"], prep.accel)
+        if found is None or (o.pedestrian == "auto" and found[1] < STEADY_HOLD):
+            why = "too little walking in the first pass" if found is None else (
+                f"the device turns relative to the direction of travel (steadiness {found[1]:.2f} < {STEADY_HOLD})")
+            notes.append(f"pedestrian motion constraint not applied: {why}")
+            return None, None, {}, first
+        axes, steadiness = found
+        # everywhere: standing or turning on the spot, the velocity across is zero as well
+        mask = np.ones(len(prep.t), dtype=bool)
+        notes.append(f"pedestrian motion constraint (velocity across the walker's direction of travel 0 ± "
+                     f"{o.pedestrian_sigma_m_s:g} m/s, normal to the ground 0 ± {o.pedestrian_vertical_sigma_m_s:g} "
+                     f"m/s), walker's forward axis in the body frame {np.round(axes[0], 3).tolist()} (steadiness "
+                     f"{steadiness:.2f})")
+        # the walker's sway and bob stay alike over about a second: applied at every constraint epoch
+        # as if white, their σ would be trusted √(τ/Δt) times too much; one σ-worth per τ instead
+        inflate = float(np.sqrt(max(1.0, o.pedestrian_correlation_s / prep.constraint_epoch)))
+        sigma = float(o.pedestrian_vertical_sigma_m_s) * inflate
+        # the core's non-holonomic rows take one σ: a row scaled by k is k·v = 0 ± σ, i.e. v = 0 ± σ/k
+        scaled = axes * np.array([[1.0], [o.pedestrian_vertical_sigma_m_s / o.pedestrian_sigma_m_s], [1.0]])
+        aid: dict[str, Any] = {"nonholonomic_sigma": sigma}
+        if o.step_speed:
+            speed, note = step_speed(recording, fixes, offset)
+            notes.append(note)
+            if np.isfinite(speed).any():
+                # a fraction of the speed and a floor, as correlated over the steps as the sway
+                sd = np.maximum(o.step_speed_sigma * speed, STEP_SPEED_FLOOR_M_S) * inflate
+                aid["body_speed"] = (speed, np.where(np.isfinite(speed), sd, np.nan))
+        return mask, scaled, aid, first
+
+    def _magnetic_reference(self, prep, fixes, yaw, yaw_sigma, offset, nonholonomic, vehicle_axes, mag, usable,
+                            aid=None):
         """The angle of magnetic north's horizontal direction in the fixes' frame: 12 hypotheses
         30° apart, then 5° steps about the best, by the fixes' forward log-likelihood."""
         def likelihood(reference: float) -> float:
             return self._run(prep, fixes, yaw, yaw_sigma, offset, smooth=False, nonholonomic=nonholonomic,
-                             vehicle_axes=vehicle_axes, magnetic=(mag, usable, reference))["log_likelihood"]
+                             vehicle_axes=vehicle_axes, magnetic=(mag, usable, reference),
+                             **(aid or {}))["log_likelihood"]
 
         coarse = np.radians(np.arange(0.0, 360.0, 30.0))
         best = coarse[int(np.argmax([likelihood(r) for r in coarse]))]

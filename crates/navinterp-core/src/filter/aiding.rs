@@ -7,7 +7,9 @@
 //! - zero velocity (a stance or a rest) and, at rest, zero angular rate (the gyro then reads its bias);
 //! - the magnetometer's heading (the horizontal direction of the field in ENU);
 //! - the non-holonomic constraint of a wheeled vehicle: no velocity across or normal to the
-//!   vehicle's forward axis, the vehicle's axes given in the body frame.
+//!   vehicle's forward axis, the vehicle's axes given in the body frame;
+//! - a speed along a body-frame axis (a walker's speed from the steps, along the walker's forward
+//!   axis in the body frame).
 
 use super::error_model::{matrix3, skew, Vector, ATT, GYRO_BIAS, POS, VEL};
 use super::mechanization::{mat_vec, NominalState};
@@ -160,6 +162,29 @@ pub fn nonholonomic_rows<const S: usize>(
     }
 }
 
+/// A speed along a body-frame axis: the velocity along `forward` (a unit vector in the body frame)
+/// is `speed` (m/s), to `sigma` m/s. Same Jacobian as a non-holonomic row, with a measured value.
+pub fn body_speed_rows<const S: usize>(
+    s: &NominalState,
+    forward: [f64; 3],
+    speed: f64,
+    sigma: f64,
+    out: &mut Vec<Row<S>>,
+) {
+    let r = matrix3(&s.q.to_matrix());
+    let v = nalgebra::Vector3::new(s.v[0], s.v[1], s.v[2]);
+    let a = nalgebra::RowVector3::new(forward[0], forward[1], forward[2]);
+    // v_b,true ≈ R̂ᵀ·(v + δv) + R̂ᵀ·[v×]·φ, as for the non-holonomic rows
+    let hv = a * r.transpose();
+    let ha = a * r.transpose() * skew(s.v);
+    let mut h = Vector::<S>::zeros();
+    for j in 0..3 {
+        h[VEL + j] = hv[j];
+        h[ATT + j] = ha[j];
+    }
+    out.push(Row { h, residual: speed - (a * r.transpose() * v)[0], variance: sigma * sigma });
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -197,6 +222,8 @@ mod tests {
             zero_rate_rows(&t, [0.0; 3], [0.0; 3], 0.1, &[], &mut b);
             magnetic_heading_rows(&s, [20.0, -5.0, -40.0], 1.0, 0.1, &mut a);
             magnetic_heading_rows(&t, [20.0, -5.0, -40.0], 1.0, 0.1, &mut b);
+            body_speed_rows(&s, axes[0], 1.3, 0.2, &mut a);
+            body_speed_rows(&t, axes[0], 1.3, 0.2, &mut b);
             for (ra, rb) in a.iter().zip(&b) {
                 // residual = measured − predicted, so its change is −h·δx
                 let numeric = -(rb.residual - ra.residual) / eps;

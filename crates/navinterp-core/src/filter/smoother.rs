@@ -90,6 +90,9 @@ pub struct Inputs<'a> {
     pub nonholonomic: Option<&'a [bool]>,
     /// Magnetometer samples (body, calibrated; any unit) and where they may be used (undisturbed).
     pub magnetometer: Option<(&'a [[f64; 3]], &'a [bool])>,
+    /// Per sample: a speed (m/s) along the forward axis (row 0 of `vehicle_axes`, body frame) and
+    /// its σ (m/s); NaN where none (a walker's speed from the steps).
+    pub body_speed: Option<(&'a [f64], &'a [f64])>,
     /// Per sample: the temperature from the reference, T − T_ref (K), for the temperature
     /// coefficients (required when they run).
     pub temperature: Option<&'a [f64]>,
@@ -183,6 +186,7 @@ pub struct Output {
     pub zero_rate: Counts,
     pub nonholonomic: Counts,
     pub magnetic_heading: Counts,
+    pub body_speed: Counts,
     /// Log-likelihood of the position fixes' forward innovations (rejected ones at the gate).
     pub log_likelihood: f64,
 }
@@ -291,6 +295,15 @@ fn check(inputs: &Inputs, initial: &Initial, settings: &Settings) -> Result<usiz
     {
         if let Some(m) = mask {
             samples::check_len(what, m.len(), n)?;
+        }
+    }
+    if let Some((speed, sigma)) = inputs.body_speed {
+        samples::check_len("body_speed", speed.len(), n)?;
+        samples::check_len("body_speed_sigma", sigma.len(), n)?;
+        if let Some(k) = (0..n).find(|&k| speed[k].is_finite() && !(sigma[k].is_finite() && sigma[k] > 0.0)) {
+            return Err(FilterError::Setting(format!(
+                "body speed sigma must be > 0 m/s where a speed is given (sample {k})"
+            )));
         }
     }
     for (i, f) in inputs.positions.iter().enumerate() {
@@ -605,6 +618,13 @@ fn run_states_body<const S: usize, const E: usize>(
             aiding::nonholonomic_rows(&state, &settings.vehicle_axes, settings.nonholonomic_sigma, &mut rows);
             constraint(&rows, &mut out.nonholonomic, &mut p, &mut dx);
         }
+        if let Some((speed, sigma)) = inputs.body_speed {
+            if speed[k].is_finite() {
+                rows.clear();
+                aiding::body_speed_rows(&state, settings.vehicle_axes[0], speed[k], sigma[k], &mut rows);
+                constraint(&rows, &mut out.body_speed, &mut p, &mut dx);
+            }
+        }
         if let Some((m, usable)) = inputs.magnetometer {
             if usable[k] {
                 rows.clear();
@@ -798,6 +818,7 @@ mod tests {
             at_rest: None,
             nonholonomic: None,
             magnetometer: None,
+            body_speed: None,
             temperature: Some(&c.dtemp),
         }
     }
@@ -1234,6 +1255,7 @@ mod tests {
             at_rest: Some(&still),
             nonholonomic: None,
             magnetometer: None,
+            body_speed: None,
             temperature: None,
         };
         let mut s = settings(true);
