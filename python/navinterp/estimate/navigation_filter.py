@@ -2,7 +2,8 @@
 the IMU samples and a Rauch–Tung–Striebel smoother run backward (Rust core,
 `navinterp_core::filter`), aided by the fixes and by whatever else the recording says: zero
 velocity in the stances of a foot-mounted IMU and at rests (with zero angular rate), the
-non-holonomic constraint of a wheeled vehicle, fix velocities. It needs a gyroscope and an
+non-holonomic constraint of a wheeled vehicle, a walker's motion constraint and step speed, fix
+velocities. It needs a gyroscope and an
 accelerometer — no magnetometer, no parallel board, and one fix is enough (dead reckoning from
 it, with a σ that grows honestly).
 
@@ -19,6 +20,8 @@ The steps, in the order `fit` makes them:
 3. the IMU-to-fix clock offset (dense fixes only): the most likely by a golden-section search;
 4. vehicles: a first smoothed pass gives the body-frame direction of travel, the second applies
    the non-holonomic constraint along it;
+   walkers (`pedestrian_constraint`): likewise the walker's axes, with the speed from the steps
+   where the fixes stop;
 5. the smoothed pass, whose path, velocity, attitude, biases and σ make the Solution.
 
 Optional error states (`scale_factors`, `temperature_coefficients`): the accelerometer and gyro
