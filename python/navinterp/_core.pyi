@@ -346,6 +346,8 @@ def navigation_filter(
     temperature_coefficients: bool = False,
     temperature: _F64 | None = None,
     calibration0: _Floats | None = None,
+    body_speed: _F64 | None = None,
+    body_speed_sigma: _F64 | None = None,
 ) -> dict[str, Any]:
     """The error-state Kalman filter forward and (with `smooth`) the Rauch–Tung–Striebel smoother
     backward over IMU samples `t` (N, s), `gyro` (N×3, rad/s) and `accel` (N×3, m/s²), body frame.
@@ -368,7 +370,8 @@ def navigation_filter(
     `magnetic_sigma` (rad). Optional error states: `scale_factors` (accelerometer and gyro,
     fractions) and `temperature_coefficients` (of the biases, m/s²/K and rad/s/K; `temperature`
     (N): T − T_ref per sample, K), 3 + 3 each, their σ appended to `sigma0` in that order and
-    their start values in `calibration0` (12; default 0).
+    their start values in `calibration0` (12; default 0). `body_speed` with `body_speed_sigma` (N,
+    m/s; NaN = none): the speed along row 0 of `vehicle_axes` (a walker's from the steps).
 
     Returns a dict of arrays: position, velocity, position_sigma (N×3), quaternion (N×4),
     forward_position and forward_position_sigma (N×3, with `forward_output`), epoch_t (E),
@@ -376,5 +379,5 @@ def navigation_filter(
     optional states also epoch_accel_scale, epoch_gyro_scale, epoch_accel_temperature,
     epoch_gyro_temperature), fixes / velocities (dicts per
     fix: sample (−1 = outside), innovation, nis, rows, accepted), zero_velocity, zero_rate,
-    nonholonomic, magnetic_heading (dicts of counts: applied, rejected, nis_sum, rows) and the
+    nonholonomic, magnetic_heading, body_speed (dicts of counts: applied, rejected, nis_sum, rows) and the
     fixes' log_likelihood (float)."""
