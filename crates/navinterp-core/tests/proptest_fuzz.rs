@@ -759,6 +759,7 @@ proptest! {
             at_rest: at_rest.as_deref(),
             nonholonomic: nonholonomic.as_deref(),
             magnetometer: magnetometer.as_ref().map(|(m, u)| (m.as_slice(), u.as_slice())),
+            body_speed: None,
             temperature: Some(&temperature),
         };
         match nav_filter::run(&inputs, &init, &settings) {
