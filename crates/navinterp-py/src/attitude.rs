@@ -256,9 +256,8 @@ pub(crate) fn still_masks<'py>(
     acc_std_max: f64,
     gyro_std_max: f64,
 ) -> PyResult<StillMasks<'py>> {
-    let tv = t.as_array().to_vec();
-    let g = rows3(&gyro, "gyro")?;
-    let a = rows3(&accel, "accel")?;
+    // borrowed from numpy (copied only where not C-contiguous)
+    let (tv, g, a) = (slice_cow(&t), rows3_cow(&gyro, "gyro")?, rows3_cow(&accel, "accel")?);
     let m = py
         .detach(|| att_smoother::still_masks(&tv, &g, &a, window, acc_std_max, gyro_std_max))
         .map_err(|e| PyValueError::new_err(e.to_string()))?;

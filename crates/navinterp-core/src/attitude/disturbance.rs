@@ -12,6 +12,7 @@
 //! `searchsorted` finds them (the same samples as the Python reference in the tests).
 
 use super::filter::FilterError;
+use super::quat_ops::matrix_of_unit;
 use crate::nav::quaternion::Quaternion;
 use crate::samples::{self, SampleError};
 
@@ -106,17 +107,19 @@ fn unwrap(p: &mut [f64]) {
     for x in p.iter_mut().skip(1) {
         let d = *x - prev;
         prev = *x;
-        // np.mod(d + π, 2π): fmod with the divisor's sign
-        let mut m = (d + PI) % TAU;
-        if m != 0.0 && m < 0.0 {
-            m += TAU;
+        // numpy corrects only jumps of at least π (the fmod below is then needed; a step is rarely one)
+        if d.abs() >= PI {
+            // np.mod(d + π, 2π): fmod with the divisor's sign
+            let mut m = (d + PI) % TAU;
+            if m != 0.0 && m < 0.0 {
+                m += TAU;
+            }
+            let mut dd = m - PI;
+            if dd == -PI && d > 0.0 {
+                dd = PI;
+            }
+            correction += dd - d;
         }
-        let mut dd = m - PI;
-        if dd == -PI && d > 0.0 {
-            dd = PI;
-        }
-        let c = if d.abs() < PI { 0.0 } else { dd - d };
-        correction += c;
         *x += correction;
     }
 }
@@ -157,10 +160,16 @@ pub fn detect(t: &[f64], mag: &[[f64; 3]], q: &[[f64; 4]], o: &DisturbanceOption
     let mut dip = Vec::with_capacity(n);
     let mut phi = Vec::with_capacity(n);
     for (m, qk) in mag.iter().zip(q) {
-        let qn = Quaternion::new(qk[0], qk[1], qk[2], qk[3]);
-        let m_n = qn.normalized().rotate(*m);
+        // normalised once (`rotate` would normalise again); the horizontal norm by its square root
+        // (hypot's overflow care is not needed for a field)
+        let r = matrix_of_unit(Quaternion::new(qk[0], qk[1], qk[2], qk[3]).normalized());
+        let m_n = [
+            r[0][0] * m[0] + r[0][1] * m[1] + r[0][2] * m[2],
+            r[1][0] * m[0] + r[1][1] * m[1] + r[1][2] * m[2],
+            r[2][0] * m[0] + r[2][1] * m[1] + r[2][2] * m[2],
+        ];
         norm.push((m[0] * m[0] + m[1] * m[1] + m[2] * m[2]).sqrt());
-        dip.push((-m_n[2]).atan2(m_n[0].hypot(m_n[1])).to_degrees());
+        dip.push((-m_n[2]).atan2((m_n[0] * m_n[0] + m_n[1] * m_n[1]).sqrt()).to_degrees());
         phi.push(m_n[1].atan2(m_n[0]));
     }
     unwrap(&mut phi);

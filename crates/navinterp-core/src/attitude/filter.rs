@@ -211,6 +211,19 @@ pub fn run_aided(
     b0: [f64; 3],
     opt: &FilterOptions,
 ) -> Result<Output, FilterError> {
+    check_aided(inp, aid, opt)?;
+    let n = inp.t.len();
+    let mut out = Output { q: Vec::with_capacity(n), bias: Vec::with_capacity(n), acc_weight: Vec::with_capacity(n) };
+    pass(inp, aid, q0, b0, opt, Direction::Forward, |_, q, b, w_a| {
+        out.q.push(q);
+        out.bias.push(b);
+        out.acc_weight.push(w_a);
+    })?;
+    Ok(out)
+}
+
+/// The checks of `run_aided` that do not depend on the start (inputs, aiding, options).
+pub(crate) fn check_aided(inp: &Inputs<'_>, aid: &Aiding<'_>, opt: &FilterOptions) -> Result<(), FilterError> {
     check(inp)?;
     opt.check()?;
     let n = inp.t.len();
@@ -224,6 +237,31 @@ pub fn run_aided(
     if !(aid.kp_still.is_finite() && aid.kp_still >= 0.0) {
         return Err(FilterError::BadOption { name: "kp_still", value: aid.kp_still });
     }
+    Ok(())
+}
+
+/// The way a pass runs through the record.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(crate) enum Direction {
+    Forward,
+    /// The time-reversed record (time −t, rate −ω, known offset −b) from its last sample to its
+    /// first, read in place: the same arithmetic as a forward pass over reversed, negated copies.
+    Backward,
+}
+
+/// One pass of the filter over inputs already checked (`check_aided`): from q0, b0 at the pass's
+/// first sample, `sink(k, q_k, b_k, w_a)` for every sample index k in the pass's order (b_k in the
+/// pass's own time direction: negated offsets backward).
+pub(crate) fn pass(
+    inp: &Inputs<'_>,
+    aid: &Aiding<'_>,
+    q0: Quaternion,
+    b0: [f64; 3],
+    opt: &FilterOptions,
+    dir: Direction,
+    mut sink: impl FnMut(usize, Quaternion, [f64; 3], f64),
+) -> Result<(), FilterError> {
+    let n = inp.t.len();
     let qn = q0.norm();
     if !qn.is_finite() || qn == 0.0 {
         return Err(FilterError::ZeroQuaternion);
@@ -231,16 +269,21 @@ pub fn run_aided(
     if !finite3(b0) {
         return Err(SampleError::NotFinite { what: "initial offset b0", index: 0 }.into());
     }
+    let backward = dir == Direction::Backward;
+    // the j-th sample of the pass and the sign of rates and offsets in its time direction
+    let at = |j: usize| if backward { n - 1 - j } else { j };
+    let sign = if backward { -1.0 } else { 1.0 };
+    let signed = |v: [f64; 3]| [sign * v[0], sign * v[1], sign * v[2]];
     let north = [opt.declination.sin(), opt.declination.cos()];
     let lim = opt.bias_limit;
     let mut q = q0.normalized();
     let mut b = match aid.bias {
-        Some(bias) => bias[0],
+        Some(bias) => signed(bias[at(0)]),
         None => b0.map(|x| x.clamp(-lim, lim)),
     };
-    let mut out = Output { q: Vec::with_capacity(n), bias: Vec::with_capacity(n), acc_weight: Vec::with_capacity(n) };
     let inv_acc_tol = 1.0 / opt.acc_tolerance;
-    for k in 0..n {
+    for j in 0..n {
+        let k = at(j);
         let r = matrix_of_unit(q); // q is kept unit
         let up = [r[2][0], r[2][1], r[2][2]]; // Rᵀ·(0, 0, 1): ENU up in body coordinates
                                               // tilt from gravity
@@ -278,15 +321,14 @@ pub fn run_aided(
                 }
             }
         }
-        out.q.push(q);
-        out.bias.push(b);
-        out.acc_weight.push(w_a);
-        if k + 1 == n {
+        sink(k, q, b, w_a);
+        if j + 1 == n {
             break;
         }
-        let dt = inp.t[k + 1] - inp.t[k];
-        let g0 = inp.gyro[k];
-        let g1 = inp.gyro[k + 1];
+        let k1 = at(j + 1);
+        let dt = sign * (inp.t[k1] - inp.t[k]);
+        let g0 = signed(inp.gyro[k]);
+        let g1 = signed(inp.gyro[k1]);
         let (kp_a, ki_a) = if still { (aid.kp_still, 0.0) } else { (opt.kp_acc, opt.ki_acc) };
         let mut w = [0.0; 3];
         for i in 0..3 {
@@ -294,9 +336,10 @@ pub fn run_aided(
             match aid.bias {
                 // the known offset, trapezoid over the interval like the rates
                 Some(bias) => {
-                    let bm = 0.5 * (bias[k][i] + bias[k + 1][i]);
+                    let (bk, bk1) = (sign * bias[k][i], sign * bias[k1][i]);
+                    let bm = 0.5 * (bk + bk1);
                     w[i] = 0.5 * (g0[i] + g1[i]) - bm + corr;
-                    b[i] = bias[k + 1][i];
+                    b[i] = bk1;
                 }
                 None => {
                     w[i] = 0.5 * (g0[i] + g1[i]) - b[i] + corr;
@@ -309,7 +352,7 @@ pub fn run_aided(
         // by a Newton step (both to rounding: `quat_ops`)
         q = renorm(q * exp_small([w[0] * dt, w[1] * dt, w[2] * dt]));
     }
-    Ok(out)
+    Ok(())
 }
 
 #[cfg(test)]

@@ -17,7 +17,7 @@
 //!   for a constant residual offset δb the two errors are δb·τ_f and −δb·τ_b, and this linear
 //!   blend cancels them (to first order); inside a still period it takes the converged pass.
 
-use super::filter::{run_aided, Aiding, FilterError, FilterOptions, Inputs, Output};
+use super::filter::{check_aided, pass, Aiding, Direction, FilterError, FilterOptions, Inputs, Output};
 use super::quat_ops::{exp_small, renorm};
 use crate::nav::quaternion::Quaternion;
 
@@ -108,26 +108,36 @@ fn rotation_vector(q: Quaternion) -> [f64; 3] {
 
 /// A pass's expected error growth, in its own time direction: `eps` (s) at its start, + Δt per
 /// moving interval (a residual offset integrates), × exp(−kp_still·Δt) per still interval (the
-/// accelerometer pulls the tilt in at kp_still).
-fn error_growth(t: &[f64], still: &[bool], kp_still: f64, eps: f64, reverse: bool) -> Vec<f64> {
-    let n = t.len();
-    let mut out = vec![0.0; n];
-    let mut e = eps;
-    for j in 0..n {
-        let k = if reverse { n - 1 - j } else { j };
-        if j > 0 {
-            let prev = if reverse { k + 1 } else { k - 1 };
-            let dt = (t[k] - t[prev]).abs();
-            e = if still[prev] { e * (-kp_still * dt).exp() } else { e + dt };
-        }
-        out[k] = e.max(1e-300);
+/// accelerometer pulls the tilt in at kp_still). Stepped sample by sample inside the pass.
+struct ErrorGrowth<'a> {
+    t: &'a [f64],
+    still: &'a [bool],
+    kp_still: f64,
+    e: f64,
+    prev: Option<usize>,
+}
+
+impl<'a> ErrorGrowth<'a> {
+    fn new(t: &'a [f64], still: &'a [bool], kp_still: f64, eps: f64) -> Self {
+        ErrorGrowth { t, still, kp_still, e: eps, prev: None }
     }
-    out
+
+    /// The expected error at sample k, the pass's next sample.
+    #[inline(always)]
+    fn step(&mut self, k: usize) -> f64 {
+        if let Some(p) = self.prev {
+            let dt = (self.t[k] - self.t[p]).abs();
+            self.e = if self.still[p] { self.e * (-self.kp_still * dt).exp() } else { self.e + dt };
+        }
+        self.prev = Some(k);
+        self.e.max(1e-300)
+    }
 }
 
 /// Forward–backward smoothing (module text). `aid.acc_still` is required (it sets the blend);
 /// `eps` (s, > 0) keeps the weights finite at the still samples. Without `aid.bias` the backward
-/// pass starts from the negated final forward offset.
+/// pass starts from the negated final forward offset. The backward pass reads the record in place
+/// (`Direction::Backward`) and blends each sample as it reaches it.
 pub fn smooth(
     inp: &Inputs<'_>,
     aid: &Aiding<'_>,
@@ -142,41 +152,42 @@ pub fn smooth(
     let Some(acc_still) = aid.acc_still else {
         return Err(FilterError::BadOption { name: "acc_still (required)", value: f64::NAN });
     };
-    let forward = run_aided(inp, aid, q0, b0, opt)?;
+    check_aided(inp, aid, opt)?;
     let n = inp.t.len();
-    let rev3 = |v: &[[f64; 3]], sign: f64| -> Vec<[f64; 3]> { v.iter().rev().map(|x| x.map(|c| sign * c)).collect() };
-    let t_r: Vec<f64> = inp.t.iter().rev().map(|x| -x).collect();
-    let gyro_r = rev3(inp.gyro, -1.0);
-    let accel_r = rev3(inp.accel, 1.0);
-    let mag_r = inp.mag.map(|m| rev3(m, 1.0));
-    let mw_r: Option<Vec<f64>> = inp.mag_weight.map(|w| w.iter().rev().copied().collect());
-    let still_r: Vec<bool> = acc_still.iter().rev().copied().collect();
-    let bias_r = aid.bias.map(|b| rev3(b, -1.0));
-    let inp_r = Inputs { t: &t_r, gyro: &gyro_r, accel: &accel_r, mag: mag_r.as_deref(), mag_weight: mw_r.as_deref() };
-    let aid_r = Aiding { acc_still: Some(&still_r), kp_still: aid.kp_still, bias: bias_r.as_deref() };
+    let mut forward =
+        Output { q: Vec::with_capacity(n), bias: Vec::with_capacity(n), acc_weight: Vec::with_capacity(n) };
+    let mut ef = Vec::with_capacity(n);
+    let mut grow_f = ErrorGrowth::new(inp.t, acc_still, aid.kp_still, eps);
+    pass(inp, aid, q0, b0, opt, Direction::Forward, |k, q, b, w_a| {
+        forward.q.push(q);
+        forward.bias.push(b);
+        forward.acc_weight.push(w_a);
+        ef.push(grow_f.step(k));
+    })?;
     let b_end = forward.bias[n - 1].map(|c| -c);
-    let mut backward = run_aided(&inp_r, &aid_r, forward.q[n - 1], b_end, opt)?;
-    backward.q.reverse();
-    backward.bias.reverse();
-    backward.bias.iter_mut().for_each(|b| *b = b.map(|c| -c));
-    backward.acc_weight.reverse();
-    let ef = error_growth(inp.t, acc_still, aid.kp_still, eps, false);
-    let eb = error_growth(inp.t, acc_still, aid.kp_still, eps, true);
-    let mut q = Vec::with_capacity(n);
-    let mut wb = Vec::with_capacity(n);
-    for k in 0..n {
-        let w = ef[k] / (ef[k] + eb[k]);
+    let mut backward = Output { q: vec![Quaternion::IDENTITY; n], bias: vec![[0.0; 3]; n], acc_weight: vec![0.0; n] };
+    let mut q = vec![Quaternion::IDENTITY; n];
+    let mut wb = vec![0.0; n];
+    let mut grow_b = ErrorGrowth::new(inp.t, acc_still, aid.kp_still, eps);
+    pass(inp, aid, forward.q[n - 1], b_end, opt, Direction::Backward, |k, qb, b, w_a| {
+        // the backward offset back in forward time
+        backward.q[k] = qb;
+        backward.bias[k] = b.map(|c| -c);
+        backward.acc_weight[k] = w_a;
+        let eb = grow_b.step(k);
+        let w = ef[k] / (ef[k] + eb);
         let qf = forward.q[k];
-        let d = rotation_vector(qf.conj() * backward.q[k]); // body-frame rotation forward → backward
-        q.push(renorm(qf * exp_small(d.map(|c| w * c))));
-        wb.push(w);
-    }
+        let d = rotation_vector(qf.conj() * qb); // body-frame rotation forward → backward
+        q[k] = renorm(qf * exp_small(d.map(|c| w * c)));
+        wb[k] = w;
+    })?;
     Ok(Smoothed { q, forward, backward, weight_backward: wb })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::attitude::filter::run_aided;
     use crate::attitude::tilt_deg;
     use crate::nav::strapdown::STANDARD_GRAVITY as G;
     use crate::samples::SampleError;
