@@ -34,6 +34,7 @@ __all__ = [
     "parse_board_log",
     "rest_at_start",
     "rotate_vectors",
+    "static_offset",
     "still_masks",
     "still_offsets",
     "strapdown",
@@ -242,8 +243,14 @@ def still_offsets(
     accel: _F64,
     still: _Bool,
     min_still_s: float = 0.3,
-) -> tuple[_F64, _F64]:
-    """The still segments' tilt-corrected gyro offsets: (t_mid K s, offset K×3 rad/s)."""
+) -> tuple[_F64, _F64, _F64 | None]:
+    """The still segments' tilt-corrected gyro offsets: (t_mid K s, offset K×3 rad/s, the offset
+    interpolated at every sample N×3 rad/s — linear between the mid-times, constant outside — or
+    None without segments)."""
+
+def static_offset(t: _F64, gyro: _F64, accel: _F64 | None = None) -> tuple[list[float], list[float], list[float]]:
+    """The gyro offset of a still stretch (`navinterp.attitude.tilt.static_gyro_offset`): (offset,
+    standard error, per-axis std ddof 1), rad/s; tilt-corrected when `accel` is given."""
 
 def attitude_filter(
     t: _F64,

@@ -12,7 +12,9 @@ import pytest
 
 import navinterp
 from navinterp.attitude.smoother import segments, still_masks, still_offsets
-from navinterp.attitude.tilt import rest_at_start, static_gyro_offset
+from navinterp.attitude.tilt import rest_at_start
+
+from .test_static_offset_port import reference_static_offset
 
 
 def reference_rest_at_start(t, w, accel, window_s=0.25, gyro_std_max=0.03, accel_std_max=0.2, max_seconds=None):
@@ -35,7 +37,8 @@ def reference_still_offsets(t, w, a, still, min_still_s=0.3):
     knots = []
     for i, j in segments(still):
         if j - i >= 10 and t[j - 1] - t[i] >= min_still_s:
-            knots.append((0.5 * (t[i] + t[j - 1]), static_gyro_offset(t[i:j], w[i:j], a[i:j], seconds=np.inf).offset))
+            # the numpy static offset (static_gyro_offset itself is in Rust since)
+            knots.append((0.5 * (t[i] + t[j - 1]), reference_static_offset(t[i:j], w[i:j], a[i:j])[0]))
     return knots
 
 

@@ -139,10 +139,9 @@ pub(crate) fn attitude_filter<'py>(
         .map_err(|e| PyValueError::new_err(e.to_string()))?;
     let n = out.q.len();
     let qs: Vec<f64> = out.q.iter().flat_map(|q| [q.w, q.x, q.y, q.z]).collect();
-    let bs: Vec<f64> = out.bias.iter().flat_map(|b| *b).collect();
     Ok((
         PyArray1::from_vec(py, qs).reshape([n, 4])?,
-        PyArray1::from_vec(py, bs).reshape([n, 3])?,
+        PyArray1::from_vec(py, out.bias.into_flattened()).reshape([n, 3])?,
         PyArray1::from_vec(py, out.acc_weight),
     ))
 }
@@ -324,16 +323,16 @@ pub(crate) fn attitude_smoother<'py>(
         let v: Vec<f64> = qs.iter().flat_map(|q| [q.w, q.x, q.y, q.z]).collect();
         PyArray1::from_vec(py, v).reshape([n, 4])
     };
-    let vecs = |bs: &[[f64; 3]]| -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let v: Vec<f64> = bs.iter().flat_map(|b| *b).collect();
-        PyArray1::from_vec(py, v).reshape([n, 3])
+    // offsets handed over as they are (rows of three are already the flat layout)
+    let vecs = |bs: Vec<[f64; 3]>| -> PyResult<Bound<'py, PyArray2<f64>>> {
+        PyArray1::from_vec(py, bs.into_flattened()).reshape([n, 3])
     };
     let items: Vec<Bound<'py, PyAny>> = vec![
         quats(&out.q)?.into_any(),
         quats(&out.forward.q)?.into_any(),
         quats(&out.backward.q)?.into_any(),
-        vecs(&out.forward.bias)?.into_any(),
-        vecs(&out.backward.bias)?.into_any(),
+        vecs(out.forward.bias)?.into_any(),
+        vecs(out.backward.bias)?.into_any(),
         PyArray1::from_vec(py, out.weight_backward).into_any(),
     ];
     PyTuple::new(py, items)
@@ -419,10 +418,12 @@ pub(crate) fn rest_at_start(
         .map_err(|e| PyValueError::new_err(e.to_string()))
 }
 
-/// The still segments' mid-times (K, s) and tilt-corrected offsets (K×3, rad/s).
-type Knots<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>);
+/// The still segments' mid-times (K, s), tilt-corrected offsets (K×3, rad/s) and the offset
+/// interpolated at every sample (N×3, rad/s; None without segments).
+type Knots<'py> = (Bound<'py, PyArray1<f64>>, Bound<'py, PyArray2<f64>>, Option<Bound<'py, PyArray2<f64>>>);
 
-/// The still segments' tilt-corrected offsets: (t_mid K, offset K×3 rad/s).
+/// The still segments' tilt-corrected offsets and their per-sample interpolation: (t_mid K,
+/// offset K×3 rad/s, per-sample offset N×3 rad/s or None when there is no segment).
 #[pyfunction]
 #[pyo3(signature = (t, gyro, accel, still, min_still_s=0.3))]
 pub(crate) fn still_offsets<'py>(
@@ -434,11 +435,43 @@ pub(crate) fn still_offsets<'py>(
     min_still_s: f64,
 ) -> PyResult<Knots<'py>> {
     let (tv, g, a, s) = (slice_cow(&t), rows3_cow(&gyro, "gyro")?, rows3_cow(&accel, "accel")?, slice_cow(&still));
-    let knots = py
-        .detach(|| att_rest::still_offsets(&tv, &g, &a, &s, min_still_s))
+    let (knots, per_sample) = py
+        .detach(|| {
+            att_rest::still_offsets(&tv, &g, &a, &s, min_still_s).map(|k| {
+                let p = att_rest::interpolate_offsets(&tv, &k);
+                (k, p)
+            })
+        })
         .map_err(|e| PyValueError::new_err(e.to_string()))?;
     let k = knots.len();
     let tm: Vec<f64> = knots.iter().map(|x| x.0).collect();
     let off: Vec<f64> = knots.iter().flat_map(|x| x.1).collect();
-    Ok((PyArray1::from_vec(py, tm), PyArray1::from_vec(py, off).reshape([k, 3])?))
+    let n = tv.len();
+    let per_sample = match per_sample {
+        Some(p) => Some(PyArray1::from_vec(py, p.into_flattened()).reshape([n, 3])?),
+        None => None,
+    };
+    Ok((PyArray1::from_vec(py, tm), PyArray1::from_vec(py, off).reshape([k, 3])?, per_sample))
+}
+
+/// The gyro offset of a still stretch (see `navinterp_core::attitude::rest::static_offset`):
+/// (offset, standard error, per-axis std), each 3 values in rad/s; `accel` None: no tilt
+/// correction.
+#[pyfunction]
+#[pyo3(signature = (t, gyro, accel=None))]
+pub(crate) fn static_offset(
+    py: Python<'_>,
+    t: PyReadonlyArray1<'_, f64>,
+    gyro: PyReadonlyArray2<'_, f64>,
+    accel: Option<PyReadonlyArray2<'_, f64>>,
+) -> PyResult<([f64; 3], [f64; 3], [f64; 3])> {
+    let (tv, g) = (slice_cow(&t), rows3_cow(&gyro, "gyro")?);
+    let a = match &accel {
+        Some(a) => Some(rows3_cow(a, "accel")?),
+        None => None,
+    };
+    let o = py
+        .detach(|| att_rest::static_offset(&tv, &g, a.as_deref(), 0))
+        .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    Ok((o.offset, o.standard_error, o.std))
 }

@@ -36,6 +36,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(attitude::magnetic_disturbance, m)?)?;
     m.add_function(wrap_pyfunction!(attitude::rest_at_start, m)?)?;
     m.add_function(wrap_pyfunction!(attitude::still_offsets, m)?)?;
+    m.add_function(wrap_pyfunction!(attitude::static_offset, m)?)?;
     m.add_function(wrap_pyfunction!(attitude::still_masks, m)?)?;
     m.add_function(wrap_pyfunction!(attitude::attitude_smoother, m)?)?;
     m.add_function(wrap_pyfunction!(filter::navigation_filter, m)?)?;

@@ -157,6 +157,7 @@ def _rate_sample_timing(w: np.ndarray) -> np.ndarray:
     on w_{k+1}. On BROAD's 1400 °/s rotations (trial 07) the unshifted trapezoid, half a sample
     late, scores markedly worse."""
     out = np.empty_like(w)
-    out[:-1] = 0.5 * (w[:-1] + w[1:])
+    np.add(w[:-1], w[1:], out=out[:-1])  # in place: no temporaries
+    out[:-1] *= 0.5
     out[-1] = w[-1]
     return out

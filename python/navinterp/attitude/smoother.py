@@ -74,15 +74,16 @@ def still_offsets(t, gyro, accel, still, min_still_s: float = 0.3, fallback=None
     # (`navinterp_core::attitude::rest::still_offsets`); the per-segment numpy loop it replaced is
     # the reference in tests/attitude/test_rest_port.py
     try:
-        tk, bk = _core.still_offsets(t, np.ascontiguousarray(_rows3(gyro, "gyroscope")),
-                                     np.ascontiguousarray(_rows3(accel, "accelerometer")),
-                                     np.ascontiguousarray(still, dtype=bool), min_still_s=min_still_s)
+        tk, bk, per_sample = _core.still_offsets(t, np.ascontiguousarray(_rows3(gyro, "gyroscope")),
+                                                 np.ascontiguousarray(_rows3(accel, "accelerometer")),
+                                                 np.ascontiguousarray(still, dtype=bool), min_still_s=min_still_s)
     except ValueError as e:
         raise NavinterpError(f"still_offsets: {e}") from None
     knots = [(float(tm), bk[i]) for i, tm in enumerate(tk)]
     if not knots:
         return (None if fallback is None else np.tile(np.asarray(fallback, dtype=np.float64), (len(t), 1))), []
-    return np.column_stack([np.interp(t, tk, bk[:, i]) for i in range(3)]), knots
+    # per_sample: numpy's interp of each axis between the knots, done in the same Rust call
+    return per_sample, knots
 
 
 @dataclass

@@ -230,18 +230,15 @@ def static_gyro_offset(t, gyro, accel=None, seconds: float | None = None, correc
     if n < 10:
         raise NavinterpError(f"no initial rest period to estimate the gyro offset from ({n} samples); "
                              "pass `seconds` of a known rest, or estimate the offset in the filter")
-    std = w[:n].std(axis=0, ddof=1)
-    offset = w[:n].mean(axis=0)
-    var = std**2 / n
+    # over the arrays in the Rust core (`navinterp_core::attitude::rest::static_offset`); the numpy
+    # formulation it replaced is the reference in tests/attitude/test_static_offset_port.py
+    from .. import _core
+
+    acc = None
     if accel is not None and correct_tilt:
-        u = _unit(_rows3(accel, "accelerometer")[:n], "accelerometer")
-        tc = t[:n] - t[:n].mean()
-        sxx = float(np.sum(tc**2))
-        slope = tc @ (u - u.mean(axis=0)) / sxx  # du/dt, 1/s
-        resid = u - u.mean(axis=0) - np.outer(tc, slope)
-        slope_var = np.sum(resid**2, axis=0) / max(n - 2, 1) / sxx
-        um = u.mean(axis=0)
-        ux = np.array([[0.0, -um[2], um[1]], [um[2], 0.0, -um[0]], [-um[1], um[0], 0.0]])
-        offset = offset + ux @ slope  # minus the true rate ω⊥ = −u × du/dt
-        var = var + np.diag(ux @ np.diag(slope_var) @ ux.T)
-    return GyroOffset(offset, np.sqrt(var), std, n, float(t[0]), float(t[n - 1]))
+        acc = np.ascontiguousarray(_rows3(accel, "accelerometer")[:n])
+    try:
+        offset, se, std = _core.static_offset(np.ascontiguousarray(t[:n]), np.ascontiguousarray(w[:n]), acc)
+    except ValueError as e:
+        raise NavinterpError(f"static_gyro_offset: {e}") from None
+    return GyroOffset(np.array(offset), np.array(se), np.array(std), n, float(t[0]), float(t[n - 1]))

@@ -83,8 +83,65 @@ pub fn rest_at_start(
     Ok(n_rest)
 }
 
-/// The tilt-corrected mean rate of one still stretch (rad/s, body).
-fn segment_offset(t: &[f64], w: &[[f64; 3]], a: &[[f64; 3]], first: usize) -> Result<[f64; 3], FilterError> {
+/// A still stretch's gyro offset (rad/s, body): the mean rate, tilt-corrected when the
+/// accelerometer is given; its standard error (the mean's std/√n and, tilt-corrected, the slope
+/// fit's) and the per-axis sample std (ddof 1) of the rate.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StaticOffset {
+    pub offset: [f64; 3],
+    pub standard_error: [f64; 3],
+    pub std: [f64; 3],
+}
+
+/// The offset of one still stretch `w` (rates) with `a` (specific force, or None: no tilt
+/// correction): as `navinterp.attitude.tilt.static_gyro_offset` (module text); `first` the
+/// stretch's first index, for errors. Needs at least 2 samples.
+pub fn static_offset(
+    t: &[f64],
+    w: &[[f64; 3]],
+    a: Option<&[[f64; 3]]>,
+    first: usize,
+) -> Result<StaticOffset, FilterError> {
+    let n = t.len();
+    samples::check_len("gyro", w.len(), n)?;
+    if let Some(a) = a {
+        samples::check_len("accel", a.len(), n)?;
+    }
+    if n < 2 {
+        return Err(SampleError::TooFewSamples { n }.into());
+    }
+    let mean = mean3(w);
+    let mut ss = [0.0; 3];
+    for v in w {
+        for i in 0..3 {
+            ss[i] += (v[i] - mean[i]) * (v[i] - mean[i]);
+        }
+    }
+    let std = ss.map(|c| (c / (n - 1) as f64).sqrt());
+    let mut var = std.map(|c| c * c / n as f64);
+    let mut offset = mean;
+    if let Some(a) = a {
+        let fit = tilt_fit(t, a, first)?;
+        let um = fit.u_mean;
+        // minus the true rate ω⊥ = −u × du/dt: + u × du/dt, with [u]× the cross-product matrix
+        let ux = [[0.0, -um[2], um[1]], [um[2], 0.0, -um[0]], [-um[1], um[0], 0.0]];
+        for i in 0..3 {
+            offset[i] += ux[i][0] * fit.slope[0] + ux[i][1] * fit.slope[1] + ux[i][2] * fit.slope[2];
+            var[i] += (0..3).map(|j| ux[i][j] * ux[i][j] * fit.slope_var[j]).sum::<f64>();
+        }
+    }
+    Ok(StaticOffset { offset, standard_error: var.map(f64::sqrt), std })
+}
+
+/// The least-squares line of u = a/|a| over a stretch: its mean, slope du/dt (1/s) and the
+/// slope's variance per axis.
+struct TiltFit {
+    u_mean: [f64; 3],
+    slope: [f64; 3],
+    slope_var: [f64; 3],
+}
+
+fn tilt_fit(t: &[f64], a: &[[f64; 3]], first: usize) -> Result<TiltFit, FilterError> {
     let mut u = Vec::with_capacity(a.len());
     for (k, v) in a.iter().enumerate() {
         let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
@@ -93,7 +150,6 @@ fn segment_offset(t: &[f64], w: &[[f64; 3]], a: &[[f64; 3]], first: usize) -> Re
         }
         u.push(v.map(|c| c / n));
     }
-    let offset = mean3(w);
     let tm = t.iter().sum::<f64>() / t.len() as f64;
     let um = mean3(&u);
     let (mut sxx, mut sxu) = (0.0, [0.0; 3]);
@@ -104,10 +160,54 @@ fn segment_offset(t: &[f64], w: &[[f64; 3]], a: &[[f64; 3]], first: usize) -> Re
             sxu[i] += tc * (uk[i] - um[i]);
         }
     }
-    let s = sxu.map(|c| c / sxx); // du/dt (1/s)
-                                  // minus the true rate ω⊥ = −u × du/dt: + u × du/dt
+    let slope = sxu.map(|c| c / sxx);
+    let mut rss = [0.0; 3];
+    for (&tk, uk) in t.iter().zip(&u) {
+        let tc = tk - tm;
+        for i in 0..3 {
+            let r = uk[i] - um[i] - tc * slope[i];
+            rss[i] += r * r;
+        }
+    }
+    let dof = (t.len().saturating_sub(2)).max(1) as f64;
+    Ok(TiltFit { u_mean: um, slope, slope_var: rss.map(|c| c / dof / sxx) })
+}
+
+/// The tilt-corrected mean rate of one still stretch (rad/s, body).
+fn segment_offset(t: &[f64], w: &[[f64; 3]], a: &[[f64; 3]], first: usize) -> Result<[f64; 3], FilterError> {
+    let offset = mean3(w);
+    let fit = tilt_fit(t, a, first)?;
+    let (um, s) = (fit.u_mean, fit.slope); // s = du/dt (1/s)
+                                           // minus the true rate ω⊥ = −u × du/dt: + u × du/dt
     let c = [um[1] * s[2] - um[2] * s[1], um[2] * s[0] - um[0] * s[2], um[0] * s[1] - um[1] * s[0]];
     Ok([offset[0] + c[0], offset[1] + c[1], offset[2] + c[2]])
+}
+
+/// The per-sample offset at times `t` between the knots (t_mid, offset): linear in time between
+/// them, constant before the first and after the last (numpy's `interp` per axis). Knot times
+/// must increase; no knots: None.
+pub fn interpolate_offsets(t: &[f64], knots: &[(f64, [f64; 3])]) -> Option<Vec<[f64; 3]>> {
+    let (first, last) = (knots.first()?, knots.last()?);
+    let mut out = Vec::with_capacity(t.len());
+    let mut j = 0usize; // knots[j].0 <= x < knots[j + 1].0 once x is inside
+    for &x in t {
+        if x <= first.0 {
+            out.push(first.1);
+            continue;
+        }
+        if x >= last.0 {
+            out.push(last.1);
+            continue;
+        }
+        while knots[j + 1].0 <= x {
+            j += 1;
+        }
+        let (x0, f0) = knots[j];
+        let (x1, f1) = knots[j + 1];
+        let dx = x - x0;
+        out.push([0, 1, 2].map(|i| (f1[i] - f0[i]) / (x1 - x0) * dx + f0[i]));
+    }
+    Some(out)
 }
 
 /// (t_mid, offset) of every `still` segment of at least 10 samples and `min_still_s` seconds.
