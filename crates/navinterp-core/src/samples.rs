@@ -32,13 +32,33 @@ pub fn check_time(t: &[f64]) -> Result<usize, SampleError> {
     if n < 2 {
         return Err(SampleError::TooFewSamples { n });
     }
-    if let Some(i) = t.iter().position(|v| !v.is_finite()) {
-        return Err(SampleError::NotFinite { what: "time", index: i });
-    }
-    if let Some(i) = t.windows(2).position(|w| w[1] <= w[0]) {
-        return Err(SampleError::TimeNotIncreasing { index: i + 1 });
+    // one branch-free pass for the common case (all finite and increasing), the search for the
+    // first bad sample only when there is one
+    let increasing = t.windows(2).fold(true, |ok, w| ok & (w[1] > w[0]));
+    if !(increasing && all_finite(t)) {
+        if let Some(i) = t.iter().position(|v| !v.is_finite()) {
+            return Err(SampleError::NotFinite { what: "time", index: i });
+        }
+        if let Some(i) = t.windows(2).position(|w| w[1] <= w[0]) {
+            return Err(SampleError::TimeNotIncreasing { index: i + 1 });
+        }
     }
     Ok(n)
+}
+
+/// Whether every value is finite: v − v is 0 for finite v and NaN otherwise, summed in eight
+/// independent lanes (no early exit, so it vectorises).
+fn all_finite(values: &[f64]) -> bool {
+    let mut acc = [0.0f64; 8];
+    let chunks = values.chunks_exact(8);
+    let rest = chunks.remainder();
+    for c in chunks {
+        for i in 0..8 {
+            acc[i] += c[i] - c[i];
+        }
+    }
+    let tail: f64 = rest.iter().map(|v| v - v).sum();
+    (acc.iter().sum::<f64>() + tail) == 0.0
 }
 
 /// `len` values where `n` were expected.
@@ -52,6 +72,9 @@ pub fn check_len(what: &'static str, len: usize, n: usize) -> Result<(), SampleE
 
 /// Every value of a series of `width`-wide samples (row-major) finite.
 pub fn check_finite(what: &'static str, values: &[f64], width: usize) -> Result<(), SampleError> {
+    if all_finite(values) {
+        return Ok(());
+    }
     match values.chunks_exact(width).position(|c| c.iter().any(|v| !v.is_finite())) {
         Some(index) => Err(SampleError::NotFinite { what, index }),
         None => Ok(()),

@@ -64,20 +64,30 @@ pub struct Disturbance {
     pub expected_dip_deg: f64,
 }
 
-/// For each t_i the first index j with t_j ≥ t_i + d (`right` false) or t_j > t_i + d (`right`
-/// true): numpy's searchsorted(t, t + d, side) for sorted t, by a moving pointer.
-fn search_shifted(t: &[f64], d: f64, right: bool) -> Vec<usize> {
-    let mut out = Vec::with_capacity(t.len());
-    let mut j = 0usize;
-    for &ti in t {
-        let v = ti + d;
-        // t + d is non-decreasing in i, so j only moves forward
-        while j < t.len() && (if right { t[j] <= v } else { t[j] < v }) {
-            j += 1;
-        }
-        out.push(j);
+/// The first index j with t_j ≥ t_i + d (`right` false) or t_j > t_i + d (`right` true), for
+/// i = 0, 1, 2, … in turn: numpy's searchsorted(t, t + d, side) for sorted t, by a pointer that
+/// only moves forward (t + d is non-decreasing in i), without an array of the indices.
+struct ShiftedEdge<'a> {
+    t: &'a [f64],
+    d: f64,
+    right: bool,
+    j: usize,
+}
+
+impl<'a> ShiftedEdge<'a> {
+    fn new(t: &'a [f64], d: f64, right: bool) -> Self {
+        ShiftedEdge { t, d, right, j: 0 }
     }
-    out
+
+    /// The edge for sample i (called with non-decreasing i).
+    #[inline(always)]
+    fn at(&mut self, i: usize) -> usize {
+        let v = self.t[i] + self.d;
+        while self.j < self.t.len() && (if self.right { self.t[self.j] <= v } else { self.t[self.j] < v }) {
+            self.j += 1;
+        }
+        self.j
+    }
 }
 
 /// numpy's median: the middle value, or the mean of the two middle ones; NaN if any is NaN.
@@ -175,21 +185,23 @@ pub fn detect(t: &[f64], mag: &[[f64; 3]], q: &[[f64; 4]], o: &DisturbanceOption
     unwrap(&mut phi);
     // the centred window's ends, clipped to the record
     let last = n.saturating_sub(1);
-    let lo: Vec<usize> = search_shifted(t, -o.window_s / 2.0, false).into_iter().map(|j| j.min(last)).collect();
-    let hi: Vec<usize> =
-        search_shifted(t, o.window_s / 2.0, true).into_iter().map(|j| j.saturating_sub(1).min(last)).collect();
+    let (mut lo, mut hi) = (ShiftedEdge::new(t, -o.window_s / 2.0, false), ShiftedEdge::new(t, o.window_s / 2.0, true));
     let b0 = o.expected_norm.unwrap_or_else(|| median(&norm));
     let d0 = o.expected_dip_deg.unwrap_or_else(|| median(&dip));
     let mut rate = Vec::with_capacity(n);
     let mut reason = Vec::with_capacity(n);
     for i in 0..n {
-        let (l, h) = (lo[i], hi[i]);
+        let (l, h) = (lo.at(i).min(last), hi.at(i).saturating_sub(1).min(last));
         let dt = t[h] - t[l];
         let r = if dt > 0.0 { ((phi[h] - phi[l]) / dt).to_degrees() } else { 0.0 };
-        let spin = if h > l { (angle_between(q[l], q[h]) / dt).to_degrees() } else { 0.0 };
         let mut bits = 0u8;
-        if r.abs() > o.rate_tol_deg_s + o.rate_rel_tol * spin {
-            bits |= RATE;
+        // the board's turn over the window only matters once the rate exceeds the fixed tolerance
+        // (the spin term is ≥ 0): its atan2 is skipped on most samples
+        if r.abs() > o.rate_tol_deg_s {
+            let spin = if h > l { (angle_between(q[l], q[h]) / dt).to_degrees() } else { 0.0 };
+            if r.abs() > o.rate_tol_deg_s + o.rate_rel_tol * spin {
+                bits |= RATE;
+            }
         }
         if (norm[i] - b0).abs() > o.norm_tol * b0 {
             bits |= NORM;
@@ -202,17 +214,20 @@ pub fn detect(t: &[f64], mag: &[[f64; 3]], q: &[[f64; 4]], o: &DisturbanceOption
     }
     // persistence: more than half of the centred window tripped
     let tripped = prefix_counts(reason.iter().map(|&r| r > 0));
-    let plo = search_shifted(t, -o.persist_s / 2.0, false);
-    let phi_ = search_shifted(t, o.persist_s / 2.0, true);
-    let steady: Vec<bool> =
-        (0..n).map(|i| (tripped[phi_[i]] - tripped[plo[i]]) as f64 > 0.5 * (phi_[i] - plo[i]) as f64).collect();
+    let (mut plo, mut phi_) =
+        (ShiftedEdge::new(t, -o.persist_s / 2.0, false), ShiftedEdge::new(t, o.persist_s / 2.0, true));
+    let steady: Vec<bool> = (0..n)
+        .map(|i| {
+            let (l, h) = (plo.at(i), phi_.at(i));
+            (tripped[h] - tripped[l]) as f64 > 0.5 * (h - l) as f64
+        })
+        .collect();
     let mask = if o.margin_s <= 0.0 || !steady.iter().any(|&s| s) {
         steady
     } else {
         let c = prefix_counts(steady.iter().copied());
-        let wlo = search_shifted(t, -o.margin_s, false);
-        let whi = search_shifted(t, o.margin_s, true);
-        (0..n).map(|i| c[whi[i]] > c[wlo[i]]).collect()
+        let (mut wlo, mut whi) = (ShiftedEdge::new(t, -o.margin_s, false), ShiftedEdge::new(t, o.margin_s, true));
+        (0..n).map(|i| c[whi.at(i)] > c[wlo.at(i)]).collect()
     };
     Ok(Disturbance { mask, reason, rate_deg_s: rate, norm, dip_deg: dip, expected_norm: b0, expected_dip_deg: d0 })
 }

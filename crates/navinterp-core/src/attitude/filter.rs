@@ -32,7 +32,7 @@
 
 use std::fmt;
 
-use super::quat_ops::{exp_small, matrix_of_unit, renorm, small_atan2};
+use super::quat_ops::{exp_small, matrix_of_unit, renorm_product, small_atan2};
 use crate::nav::quaternion::Quaternion;
 use crate::samples::{self, SampleError};
 
@@ -350,7 +350,7 @@ pub(crate) fn pass(
         }
         // the per-sample step's exp by its series (trig above 0.05 rad), the product renormalised
         // by a Newton step (both to rounding: `quat_ops`)
-        q = renorm(q * exp_small([w[0] * dt, w[1] * dt, w[2] * dt]));
+        q = renorm_product(q, exp_small([w[0] * dt, w[1] * dt, w[2] * dt]));
     }
     Ok(())
 }

@@ -1,7 +1,7 @@
 //! Small quaternion steps shared by the per-sample attitude loops (real-time filter, complementary
 //! filter, smoother): the exponential of a per-sample rotation vector without trig, and the
 //! renormalisation of a product of unit quaternions without a square root, a small angle's atan2
-//! by its series.
+//! by its series — each shaped to keep the per-sample dependency chain short.
 
 use crate::nav::quaternion::Quaternion;
 
@@ -10,8 +10,14 @@ use crate::nav::quaternion::Quaternion;
 pub(crate) fn exp_small(r: [f64; 3]) -> Quaternion {
     let t2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
     if t2 < 2.5e-3 {
-        let c = 1.0 - t2 / 8.0 + t2 * t2 / 384.0;
-        let s = 0.5 - t2 / 48.0 + t2 * t2 / 3840.0;
+        // the coefficients' reciprocals folded at compile time: no division on the dependency chain
+        const C2: f64 = 1.0 / 8.0;
+        const C4: f64 = 1.0 / 384.0;
+        const S2: f64 = 1.0 / 48.0;
+        const S4: f64 = 1.0 / 3840.0;
+        let t4 = t2 * t2;
+        let c = 1.0 - t2 * C2 + t4 * C4;
+        let s = 0.5 - t2 * S2 + t4 * S4;
         Quaternion::new(c, s * r[0], s * r[1], s * r[2])
     } else {
         Quaternion::from_rotation_vector(r)
@@ -27,6 +33,18 @@ pub(crate) fn renorm(q: Quaternion) -> Quaternion {
     Quaternion::new(q.w * r, q.x * r, q.y * r, q.z * r)
 }
 
+/// q ⊗ e renormalised as `renorm` does, with |q ⊗ e|² taken as |q|²·|e|² (equal but for
+/// rounding): the two norms are formed while the product is, so the Newton step adds one multiply
+/// to the per-sample dependency chain instead of a sum of squares after the product.
+#[inline(always)]
+pub(crate) fn renorm_product(q: Quaternion, e: Quaternion) -> Quaternion {
+    let nq = q.w * q.w + q.x * q.x + q.y * q.y + q.z * q.z;
+    let ne = e.w * e.w + e.x * e.x + e.y * e.y + e.z * e.z;
+    let r = 1.5 - 0.5 * (nq * ne);
+    let p = q * e;
+    Quaternion::new(p.w * r, p.x * r, p.y * r, p.z * r)
+}
+
 /// The rotation matrix of a quaternion already unit (no renormalisation, unlike `to_matrix`).
 #[inline(always)]
 pub(crate) fn matrix_of_unit(q: Quaternion) -> [[f64; 3]; 3] {
@@ -39,13 +57,19 @@ pub(crate) fn matrix_of_unit(q: Quaternion) -> [[f64; 3]; 3] {
 }
 
 /// atan2(y, x); for |y| < x/10 (the heading error once settled) its odd series in z = y/x to
-/// z¹¹ (truncation below 8e-15 relative), else the library function.
+/// z¹¹ (truncation below 8e-15 relative), else the library function. The series is evaluated in
+/// Estrin's scheme (pairs of terms, then z⁴ and z⁸): half the dependent steps of Horner's.
 #[inline(always)]
 pub(crate) fn small_atan2(y: f64, x: f64) -> f64 {
     if x > 0.0 && y.abs() < 0.1 * x {
         let z = y / x;
         let z2 = z * z;
-        z * (1.0 + z2 * (-1.0 / 3.0 + z2 * (1.0 / 5.0 + z2 * (-1.0 / 7.0 + z2 * (1.0 / 9.0 + z2 * (-1.0 / 11.0))))))
+        let z4 = z2 * z2;
+        let z8 = z4 * z4;
+        let p01 = 1.0 + z2 * (-1.0 / 3.0);
+        let p23 = 1.0 / 5.0 + z2 * (-1.0 / 7.0);
+        let p45 = 1.0 / 9.0 + z2 * (-1.0 / 11.0);
+        z * (p01 + z4 * p23 + z8 * p45)
     } else {
         y.atan2(x)
     }

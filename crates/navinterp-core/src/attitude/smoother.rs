@@ -18,7 +18,7 @@
 //!   blend cancels them (to first order); inside a still period it takes the converged pass.
 
 use super::filter::{check_aided, pass, Aiding, Direction, FilterError, FilterOptions, Inputs, Output};
-use super::quat_ops::{exp_small, renorm};
+use super::quat_ops::{exp_small, renorm, small_atan2};
 use crate::nav::quaternion::Quaternion;
 
 /// Per-sample still flags (see the module text).
@@ -102,7 +102,8 @@ fn rotation_vector(q: Quaternion) -> [f64; 3] {
     if s < 1e-12 {
         return [2.0 * q.x, 2.0 * q.y, 2.0 * q.z];
     }
-    let k = 2.0 * s.atan2(q.w) / s;
+    // the two passes differ by a small rotation: atan2 by its series (`small_atan2`, to rounding)
+    let k = 2.0 * small_atan2(s, q.w) / s;
     [k * q.x, k * q.y, k * q.z]
 }
 
