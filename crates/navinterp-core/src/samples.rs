@@ -46,7 +46,7 @@ pub fn check_time(t: &[f64]) -> Result<usize, SampleError> {
     Ok(n)
 }
 
-/// Whether every value is finite: v − v is 0 for finite v and NaN otherwise, summed in eight
+/// Whether every value is finite: 0·v is ±0 for finite v and NaN otherwise, summed in eight
 /// independent lanes (no early exit, so it vectorises).
 fn all_finite(values: &[f64]) -> bool {
     let mut acc = [0.0f64; 8];
@@ -54,10 +54,10 @@ fn all_finite(values: &[f64]) -> bool {
     let rest = chunks.remainder();
     for c in chunks {
         for i in 0..8 {
-            acc[i] += c[i] - c[i];
+            acc[i] += c[i] * 0.0;
         }
     }
-    let tail: f64 = rest.iter().map(|v| v - v).sum();
+    let tail: f64 = rest.iter().map(|v| v * 0.0).sum();
     (acc.iter().sum::<f64>() + tail) == 0.0
 }
 
@@ -96,5 +96,27 @@ mod tests {
             Err(SampleError::NotFinite { what: "gyro", index: 1 })
         );
         assert_eq!(check_len("accel", 4, 3).unwrap_err().to_string(), "accel has 4 values, expected 3");
+    }
+
+    /// The one-pass test sees a bad value in the eight-wide body and in the tail, of any kind.
+    #[test]
+    fn the_fast_finite_pass_misses_nothing() {
+        let ok: Vec<f64> = (0..21).map(|i| i as f64 - 10.0).collect();
+        assert!(all_finite(&ok) && all_finite(&[]));
+        for bad in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY] {
+            for i in [0, 7, 8, 15, 16, 20] {
+                let mut v = ok.clone();
+                v[i] = bad;
+                assert!(!all_finite(&v), "{bad} at {i}");
+                assert_eq!(check_finite("x", &v, 3), Err(SampleError::NotFinite { what: "x", index: i / 3 }));
+            }
+        }
+        let t: Vec<f64> = (0..19).map(|i| i as f64 * 0.01).collect();
+        let mut back = t.clone();
+        back[17] = back[16];
+        assert_eq!(check_time(&back), Err(SampleError::TimeNotIncreasing { index: 17 }));
+        let mut inf = t.clone();
+        inf[18] = f64::INFINITY;
+        assert_eq!(check_time(&inf), Err(SampleError::NotFinite { what: "time", index: 18 }));
     }
 }
