@@ -6,7 +6,10 @@
 use crate::nav::quaternion::Quaternion;
 
 /// exp of a rotation vector (rad): a Taylor series of cos(θ/2) and sin(θ/2)/θ for the per-sample
-/// angles (θ < 0.05, truncation below 1e-12), the trig functions above.
+/// angles (θ < 0.05, truncation below 1e-12), the trig functions above. Always inlined: it is on
+/// the per-sample dependency chain of every attitude loop (outlined, the real-time filter ran at
+/// half its speed).
+#[inline(always)]
 pub(crate) fn exp_small(r: [f64; 3]) -> Quaternion {
     let t2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
     if t2 < 2.5e-3 {
