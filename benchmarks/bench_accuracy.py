@@ -60,7 +60,8 @@ def simulate(name: str, seed: int, board: str | None = None, fix_every: float | 
     return res, rec, fixes
 
 
-def score_sim(name, methods, seeds, board=None, fix_every=None, attitude_truth=False, stops=False, gnss=False):
+def score_sim(name, methods, seeds, board=None, fix_every=None, attitude_truth=False, stops=False, gnss=False,
+              smoother_options=None):
     rows = {m: [] for m in methods}
     for seed in range(seeds):
         res, rec, fixes = simulate(name, seed, board, fix_every, stops, gnss)
@@ -69,6 +70,8 @@ def score_sim(name, methods, seeds, board=None, fix_every=None, attitude_truth=F
             opts.update(BASELINE_SPEED.get(m, {}))
             if m in ("free-strapdown", "smoother"):  # the simulated field's declination, as a user would give it
                 opts["declination_deg"] = res.scenario.magnetometer.earth.declination_deg
+            if m == "smoother" and smoother_options:
+                opts.update(smoother_options)
             try:
                 sol = interpolate(rec, fixes, m, **opts)
             except navinterp.NavinterpError as e:
@@ -213,6 +216,9 @@ def main() -> None:
                                                                         target="smoother <= best")
     cases["trolley (thesis board, corridor loop, fixes at the start and the end)"] = dict(
         name="trolley", target="smoother <= best")
+    # what fit-tracks is given (the baselines' 1.2 m/s), and that it is a trolley (wheels: no sideways slip)
+    cases["trolley (corridor loop, start and end fixes; smoother told 1.2 m/s and vehicle=on)"] = dict(
+        name="trolley", smoother_options={"speed_m_s": 1.2, "vehicle": "on"}, target="smoother <= best")
     cases["foot (start and end fixes)"] = dict(name="foot", target="max <= 0.3 % of 72.6 m = 0.22 m")
     cases["free-path (start and end fixes)"] = dict(name="free-path", target="smoother <= best")
     t0 = time.perf_counter()

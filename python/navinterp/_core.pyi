@@ -346,6 +346,8 @@ def navigation_filter(
     temperature_coefficients: bool = False,
     temperature: _F64 | None = None,
     calibration0: _Floats | None = None,
+    speed: _F64 | None = None,
+    speed_sigma: _F64 | None = None,
 ) -> dict[str, Any]:
     """The error-state Kalman filter forward and (with `smooth`) the Rauch–Tung–Striebel smoother
     backward over IMU samples `t` (N, s), `gyro` (N×3, rad/s) and `accel` (N×3, m/s²), body frame.
@@ -368,7 +370,8 @@ def navigation_filter(
     `magnetic_sigma` (rad). Optional error states: `scale_factors` (accelerometer and gyro,
     fractions) and `temperature_coefficients` (of the biases, m/s²/K and rad/s/K; `temperature`
     (N): T − T_ref per sample, K), 3 + 3 each, their σ appended to `sigma0` in that order and
-    their start values in `calibration0` (12; default 0).
+    their start values in `calibration0` (12; default 0). `speed` with `speed_sigma` (N, m/s; NaN:
+    none): a stated speed along the vehicle's forward axis (row 0 of `vehicle_axes`) per sample.
 
     Returns a dict of arrays: position, velocity, position_sigma (N×3), quaternion (N×4),
     forward_position and forward_position_sigma (N×3, with `forward_output`), epoch_t (E),

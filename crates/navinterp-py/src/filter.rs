@@ -40,6 +40,12 @@ fn timed_triples<'a>(
     Ok((times, v, s))
 }
 
+fn contiguous<'a>(a: &'a Option<PyReadonlyArray1<'_, f64>>, what: &str) -> PyResult<Option<&'a [f64]>> {
+    a.as_ref()
+        .map(|a| a.as_slice().map_err(|_| PyValueError::new_err(format!("{what} must be a C-contiguous array"))))
+        .transpose()
+}
+
 fn mask<'a>(a: &'a Option<PyReadonlyArray1<'_, bool>>, what: &str) -> PyResult<Option<&'a [bool]>> {
     a.as_ref()
         .map(|m| m.as_slice().map_err(|_| PyValueError::new_err(format!("{what} must be a C-contiguous array"))))
@@ -83,7 +89,8 @@ fn counts<'py>(py: Python<'py>, c: &Counts) -> PyResult<Bound<'py, PyDict>> {
 /// fractions) and `temperature_coefficients` (of the accelerometer and gyro biases, m/s²/K and
 /// rad/s/K, 3 + 3; `temperature` (N): T − T_ref per sample, K), their σ appended to `sigma0` in
 /// that order, their start values in `calibration0` (12: accelerometer scale, gyro scale,
-/// accelerometer and gyro coefficients; default 0).
+/// accelerometer and gyro coefficients; default 0). `speed` with `speed_sigma` (N, m/s; NaN: none):
+/// a stated speed along the vehicle's forward axis (row 0 of `vehicle_axes`) per sample.
 ///
 /// Returns a dict of arrays: position, velocity, position_sigma (N×3), quaternion (N×4),
 /// forward_position and forward_position_sigma (N×3, with `forward_output`), epoch_t (E),
@@ -98,7 +105,8 @@ fn counts<'py>(py: Python<'py>, c: &Counts) -> PyResult<Bound<'py, PyDict>> {
     epoch_interval=0.05, lever_arm=vec![0.0, 0.0, 0.0], time_offset=0.0, gate=vec![f64::INFINITY; 3], fix_gate=vec![f64::INFINITY; 3], gate_release=0,
     zero_velocity_sigma=0.01, zero_rate_sigma=0.0, nonholonomic_sigma=0.1, vehicle_axes=None, magnetometer=None,
     magnetometer_use=None, magnetic_reference=std::f64::consts::FRAC_PI_2, magnetic_sigma=0.1, smooth=true,
-    forward_output=false, scale_factors=false, temperature_coefficients=false, temperature=None, calibration0=None))]
+    forward_output=false, scale_factors=false, temperature_coefficients=false, temperature=None, calibration0=None,
+    speed=None, speed_sigma=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn navigation_filter<'py>(
     py: Python<'py>,
@@ -143,6 +151,8 @@ pub fn navigation_filter<'py>(
     temperature_coefficients: bool,
     temperature: Option<PyReadonlyArray1<'py, f64>>,
     calibration0: Option<Vec<f64>>,
+    speed: Option<PyReadonlyArray1<'py, f64>>,
+    speed_sigma: Option<PyReadonlyArray1<'py, f64>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let ts = t.as_slice().map_err(|_| PyValueError::new_err("t must be a C-contiguous array"))?;
     let gyro = triples(&gyro, "gyro")?;
@@ -216,6 +226,11 @@ pub fn navigation_filter<'py>(
         (None, None) => None,
         _ => return Err(PyValueError::new_err("give magnetometer and magnetometer_use together")),
     };
+    let speed = match (contiguous(&speed, "speed")?, contiguous(&speed_sigma, "speed_sigma")?) {
+        (Some(v), Some(s)) => Some((v, s)),
+        (None, None) => None,
+        _ => return Err(PyValueError::new_err("give speed and speed_sigma together")),
+    };
     let inputs = Inputs {
         t: ts,
         gyro,
@@ -225,6 +240,7 @@ pub fn navigation_filter<'py>(
         zero_velocity: mask(&zero_velocity, "zero_velocity")?,
         at_rest: mask(&at_rest, "at_rest")?,
         nonholonomic: mask(&nonholonomic, "nonholonomic")?,
+        speed,
         magnetometer: mag,
         temperature: temperature
             .as_ref()
@@ -263,6 +279,7 @@ pub fn navigation_filter<'py>(
     d.set_item("zero_velocity", counts(py, &out.zero_velocity)?)?;
     d.set_item("zero_rate", counts(py, &out.zero_rate)?)?;
     d.set_item("nonholonomic", counts(py, &out.nonholonomic)?)?;
+    d.set_item("speed", counts(py, &out.speed)?)?;
     d.set_item("magnetic_heading", counts(py, &out.magnetic_heading)?)?;
     d.set_item("log_likelihood", out.log_likelihood)?;
     Ok(d)

@@ -51,7 +51,8 @@ def _in_range(value, name, limit):
               callback=lambda c, p, v: _positive(v, "--speed", "m/s", 1e3),
               help="Constant speed (m/s) along the body's travel axis, for the dead-reckoning methods without a "
                    "speed channel (fit-tracks, gundog); the prior mean of parallel-heading's and free-heading's "
-                   "speed (± half of it). Under auto: the candidates that take it.")
+                   "speed (± half of it); the smoother's speed along the forward axis between the start and end rests "
+                   "(± a quarter of it). Under auto: the candidates that take it.")
 @click.option("--declination", "declination_deg", type=PLAIN_FLOAT, default=None, metavar="DEG",
               callback=lambda c, p, v: _in_range(v, "--declination", 180.0),
               help="Magnetic declination (degrees east of true north) added to every heading computed from the "

@@ -104,6 +104,11 @@ IMU_GRADES = {g.name: g for g in [
 ]}
 
 
+# A stated speed is a typical pace, not a measurement: a trolley pushed "at about 1 m/s" or a walker's
+# 1.2 m/s varies by a quarter along the way (and the stated value itself is a guess of that order).
+SPEED_SIGMA_FRACTION = 0.25
+
+
 @dataclass(frozen=True)
 class SmootherOptions:
     """Options of the `smoother` method (SI units; σ are one standard deviation)."""
@@ -138,6 +143,9 @@ class SmootherOptions:
     # a line): its attitude is held, a random walk of attitude_wobble, instead of integrating the gyro;
     # auto: where the gyro shows no turning (see CONSTANT_ATTITUDE_SPAN_RAD)
     attitude_wobble: float = 1e-4  # rad/√s: how much a board that does not turn still tilts and turns
+    speed_m_s: float | None = None  # the user's statement: it moves at about this speed along its forward
+    # axis (the vehicle's, else the body's x) between its start and end rests; a pseudo-measurement
+    speed_sigma_m_s: float | None = None  # its σ; None: SPEED_SIGMA_FRACTION of the speed
 
 
 def _search_end(t: np.ndarray, fixes: Fixes, seconds: float = 120.0) -> int | None:
@@ -226,6 +234,17 @@ class _Prepared:
     scale_factors: bool = False
     dtemp: np.ndarray | None = None  # T − T_ref per sample (K) where the temperature coefficients run
     constant_attitude: bool = False  # the attitude is held (the gyro not integrated)
+    speed: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # stated speed, its σ, where (per sample)
+
+    @property
+    def body_axes(self) -> np.ndarray:
+        """Forward, lateral, vertical in the body frame without a vehicle's: the body's x levelled by
+        the first half second's specific force (the stated speed's forward axis)."""
+        up = self.accel[self.t <= self.t[0] + 0.5].mean(axis=0)
+        up /= np.linalg.norm(up)
+        fwd = np.array([1.0, 0.0, 0.0]) - up * up[0]
+        fwd /= np.linalg.norm(fwd)
+        return np.array([fwd, np.cross(up, fwd), up])
 
 
 def _rotation_zyx(yaw: float, pitch: float, roll: float) -> np.ndarray:
@@ -301,11 +320,9 @@ class NavigationSmoother:
                          self._epoch_interval(t, True), scale_factors, dtemp, held)
 
     @staticmethod
-    def _held_rests(recording: Recording, zero_velocity: np.ndarray | None, notes: list[str]) -> np.ndarray | None:
-        """The parallel board's rests: zero velocity over the first and the last second where they
-        look static (`fix_checks.detect_rest`, what parallel-double assumes), the board's start and
-        end velocity being otherwise free (σ 10 m/s) and, on a line, not told apart from a heading
-        error and a bias by the fixes."""
+    def _end_rests(recording: Recording) -> tuple[np.ndarray, list[str]]:
+        """The first and the last second where they look static (`fix_checks.detect_rest`, what
+        parallel-double assumes): a mask per sample and which ends ("start", "end")."""
         from .fix_checks import detect_rest
 
         t = recording.t
@@ -315,11 +332,41 @@ class NavigationSmoother:
             if detect_rest(recording, at=at):
                 ends |= part
                 found.append(at)
+        return ends, found
+
+    @classmethod
+    def _held_rests(cls, recording: Recording, zero_velocity: np.ndarray | None, notes: list[str]) -> np.ndarray | None:
+        """The parallel board's rests: zero velocity over the first and the last second where they
+        look static, the board's start and end velocity being otherwise free (σ 10 m/s) and, on a
+        line, not told apart from a heading error and a bias by the fixes."""
+        ends, found = cls._end_rests(recording)
         if not found:
             return zero_velocity
         notes.append(f"zero velocity over the first and last second where static ({' and '.join(found)}), as the "
                      "parallel board's model assumes")
         return ends if zero_velocity is None else zero_velocity | ends
+
+    def _stated_speed(self, recording: Recording, prep: _Prepared, notes: list[str]):
+        """The user's speed as per-sample pseudo-measurements (speed, σ; NaN where none): between the
+        start and end rests (the first and last second where static, which get zero velocity), and
+        the mask where it applies. None without a stated speed."""
+        o = self.o
+        if o.speed_m_s is None:
+            return None
+        v = float(o.speed_m_s)
+        sigma = SPEED_SIGMA_FRACTION * v if o.speed_sigma_m_s is None else float(o.speed_sigma_m_s)
+        if not (np.isfinite(v) and v > 0):
+            raise NavinterpError(f"smoother: speed_m_s must be finite and > 0, got {o.speed_m_s}")
+        if not (np.isfinite(sigma) and sigma > 0):
+            raise NavinterpError(f"smoother: speed_sigma_m_s must be finite and > 0, got {o.speed_sigma_m_s}")
+        ends, found = self._end_rests(recording)
+        if found and not prep.constant_attitude:  # held boards got these rests already
+            prep.zero_velocity = ends if prep.zero_velocity is None else prep.zero_velocity | ends
+        moving = ~ends if prep.zero_velocity is None else ~(ends | prep.zero_velocity)
+        speed = np.where(moving, v, np.nan)
+        notes.append(f"stated speed {v:g} ± {sigma:g} m/s along the forward axis on {np.mean(moving):.0%} of the "
+                     f"samples" + (f"; zero velocity at the {' and '.join(found)} rest" if found else ""))
+        return np.ascontiguousarray(speed), np.full(len(speed), sigma), moving
 
     def _constant_attitude(self, recording: Recording, gyro: np.ndarray, notes: list[str]) -> bool:
         """Whether the board's attitude is held: it does not turn, so its attitude is better known
@@ -601,8 +648,10 @@ class NavigationSmoother:
             gate_release=GATE_RELEASE,
             zero_velocity_sigma=o.zero_velocity_sigma_m_s,
             zero_rate_sigma=o.zero_rate_sigma_rad_s, nonholonomic_sigma=o.nonholonomic_sigma_m_s,
-            vehicle_axes=None if vehicle_axes is None else np.ascontiguousarray(vehicle_axes),
+            vehicle_axes=np.ascontiguousarray(vehicle_axes if vehicle_axes is not None else prep.body_axes),
             magnetometer=None if magnetic is None else np.ascontiguousarray(magnetic[0][sl]),
+            speed=None if prep.speed is None else np.ascontiguousarray(prep.speed[0][sl]),
+            speed_sigma=None if prep.speed is None else np.ascontiguousarray(prep.speed[1][sl]),
             magnetometer_use=None if magnetic is None else np.ascontiguousarray(magnetic[1][sl] & np.isfinite(
                 magnetic[0][sl]).all(axis=1)),
             magnetic_reference=float(np.pi / 2) if magnetic is None else float(magnetic[2]),
@@ -743,6 +792,7 @@ class NavigationSmoother:
         o = self.o
         prep = self._prepare(recording, fixes)
         notes = prep.notes
+        prep.speed = self._stated_speed(recording, prep, notes)
         yaw, yaw_sigma, why = self._choose_heading(prep, recording, fixes)
         notes.append(why)
         offset, offset_note = self._time_offset(prep, fixes, yaw, yaw_sigma)
@@ -774,11 +824,14 @@ class NavigationSmoother:
             # no steps and no foot swings
             is_vehicle = vehicle == "on" or (np.mean(moving) > 0.2 and _vehicle_like(recording, fixes)
                                              and not foot_mounted(recording))
+            if is_vehicle and prep.speed is not None:  # moving at the stated speed: between its rests
+                moving = prep.speed[2]
             if is_vehicle and moving.sum() > 10:
-                nonholonomic = speed > 1.0
+                nonholonomic = moving if prep.speed is not None else speed > 1.0
                 vehicle_axes, turn = self._refine_vehicle_axes(
                     prep, fixes, yaw, yaw_sigma, offset, nonholonomic, self._vehicle_axes(first, prep.accel, moving))
-                notes.append("non-holonomic constraint (no sideways or vertical velocity) while faster than 1 m/s, "
+                notes.append("non-holonomic constraint (no sideways or vertical velocity) while "
+                             f"{'moving' if prep.speed is not None else 'faster than 1 m/s'}, "
                              f"vehicle forward axis in the body frame {np.round(vehicle_axes[0], 3).tolist()}: the "
                              f"first pass's direction of travel turned by ({turn[0]:+.1f}°, {turn[1]:+.1f}°) in yaw "
                              "and pitch, the most likely")
@@ -928,6 +981,7 @@ class NavigationSmoother:
             "nis_per_row": float(nis.sum() / dof.sum()) if dof.sum() else float("nan"),
             "zero_velocity_updates": out["zero_velocity"]["applied"], "nonholonomic_updates":
             out["nonholonomic"]["applied"], "log_likelihood": out["log_likelihood"],
+            "speed_updates": out["speed"]["applied"], "speed_rejected": out["speed"]["rejected"],
         }
         if vehicle_axes is not None:
             meta["vehicle_axes"] = vehicle_axes

@@ -160,6 +160,30 @@ pub fn nonholonomic_rows<const S: usize>(
     }
 }
 
+/// A stated speed along the vehicle's forward axis (row 0 of `vehicle_axes`, body frame): the
+/// user's "it moved at about 1 m/s", a pseudo-measurement of `speed` m/s to `sigma` m/s.
+pub fn forward_speed_rows<const S: usize>(
+    s: &NominalState,
+    vehicle_axes: &[[f64; 3]; 3],
+    speed: f64,
+    sigma: f64,
+    out: &mut Vec<Row<S>>,
+) {
+    let r = matrix3(&s.q.to_matrix());
+    let v = nalgebra::Vector3::new(s.v[0], s.v[1], s.v[2]);
+    let att = r.transpose() * skew(s.v);
+    let row = vehicle_axes[0];
+    let a = nalgebra::RowVector3::new(row[0], row[1], row[2]);
+    let hv = a * r.transpose();
+    let ha = a * att;
+    let mut h = Vector::<S>::zeros();
+    for j in 0..3 {
+        h[VEL + j] = hv[j];
+        h[ATT + j] = ha[j];
+    }
+    out.push(Row { h, residual: speed - (hv * v)[0], variance: sigma * sigma });
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -193,6 +217,8 @@ mod tests {
             position_rows(&t, &fix, 0.004, [0.2, -0.1, 0.5], &mut b);
             nonholonomic_rows(&s, &axes, 0.1, &mut a);
             nonholonomic_rows(&t, &axes, 0.1, &mut b);
+            forward_speed_rows(&s, &axes, 1.5, 0.3, &mut a);
+            forward_speed_rows(&t, &axes, 1.5, 0.3, &mut b);
             zero_rate_rows(&s, [0.0; 3], [0.0; 3], 0.1, &[], &mut a);
             zero_rate_rows(&t, [0.0; 3], [0.0; 3], 0.1, &[], &mut b);
             magnetic_heading_rows(&s, [20.0, -5.0, -40.0], 1.0, 0.1, &mut a);

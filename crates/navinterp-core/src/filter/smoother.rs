@@ -86,6 +86,8 @@ pub struct Inputs<'a> {
     pub at_rest: Option<&'a [bool]>,
     /// Per sample: the non-holonomic constraint holds (a wheeled vehicle rolling, not sliding).
     pub nonholonomic: Option<&'a [bool]>,
+    /// Per sample: a stated speed along the vehicle's forward axis and its σ (m/s; NaN: none).
+    pub speed: Option<(&'a [f64], &'a [f64])>,
     /// Magnetometer samples (body, calibrated; any unit) and where they may be used (undisturbed).
     pub magnetometer: Option<(&'a [[f64; 3]], &'a [bool])>,
     /// Per sample: the temperature from the reference, T − T_ref (K), for the temperature
@@ -180,6 +182,7 @@ pub struct Output {
     pub zero_velocity: Counts,
     pub zero_rate: Counts,
     pub nonholonomic: Counts,
+    pub speed: Counts,
     pub magnetic_heading: Counts,
     /// Log-likelihood of the position fixes' forward innovations (rejected ones at the gate).
     pub log_likelihood: f64,
@@ -349,6 +352,13 @@ fn check(inputs: &Inputs, initial: &Initial, settings: &Settings) -> Result<usiz
         }
         if !positive(settings.magnetic_sigma) || !settings.magnetic_reference.is_finite() {
             return Err(FilterError::Setting("magnetic heading sigma must be > 0 rad and its reference finite".into()));
+        }
+    }
+    if let Some((speed, sigma)) = inputs.speed {
+        samples::check_len("speed", speed.len(), n)?;
+        samples::check_len("speed_sigma", sigma.len(), n)?;
+        if speed.iter().zip(sigma).any(|(v, s)| v.is_finite() && !positive(*s)) {
+            return Err(FilterError::Setting("speed sigma must be finite and > 0 m/s where a speed is given".into()));
         }
     }
     if inputs.nonholonomic.is_some() && !positive(settings.nonholonomic_sigma) {
@@ -554,6 +564,13 @@ fn run_states<const S: usize, const E: usize>(
             aiding::nonholonomic_rows(&state, &settings.vehicle_axes, settings.nonholonomic_sigma, &mut rows);
             constraint(&rows, &mut out.nonholonomic, &mut p, &mut dx);
         }
+        if let Some((speed, sigma)) = inputs.speed {
+            if speed[k].is_finite() {
+                rows.clear();
+                aiding::forward_speed_rows(&state, &settings.vehicle_axes, speed[k], sigma[k], &mut rows);
+                constraint(&rows, &mut out.speed, &mut p, &mut dx);
+            }
+        }
         if let Some((m, usable)) = inputs.magnetometer {
             if usable[k] {
                 rows.clear();
@@ -729,6 +746,7 @@ mod tests {
             zero_velocity: None,
             at_rest: None,
             nonholonomic: None,
+            speed: None,
             magnetometer: None,
             temperature: Some(&c.dtemp),
         }
@@ -1057,6 +1075,7 @@ mod tests {
             zero_velocity: Some(&still),
             at_rest: Some(&still),
             nonholonomic: None,
+            speed: None,
             magnetometer: None,
             temperature: None,
         };

@@ -1,0 +1,53 @@
+"""The smoother told the speed (`speed_m_s`): the simulated thesis board on a trolley once round a
+20 × 8 m corridor loop at about 1 m/s, read back from its board log, with fixes at the start and the
+end only (the same place). Its strapdown alone drifts hundreds of metres in the minute; the stated
+speed along the forward axis, with the trolley's wheels (`vehicle="on"`: no sideways or vertical
+velocity), leaves the heading to the gyro and the magnetometer and the distance to the speed."""
+
+from __future__ import annotations
+
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import navinterp
+from navinterp.errors import NavinterpError
+from navinterp.estimate.methods import interpolate
+from navinterp.sim import presets
+
+
+def _trolley(seed: int):
+    res = presets.run(presets.scenario("trolley"), seed=seed)
+    with tempfile.TemporaryDirectory() as d:
+        presets.write(res, d)
+        rec = navinterp.read(Path(d) / "board.log", rate=res.scenario.rate_hz).recording
+        fixes = navinterp.read_fixes(Path(d) / "fixes.csv")
+    return res, rec, fixes
+
+
+def _max_error(sol, res) -> float:
+    return float(np.nanmax(np.linalg.norm((sol.position - res.truth.p)[:, :2], axis=1)))
+
+
+def test_a_stated_speed_and_wheels_bring_the_loop_to_metres():
+    """Seed 0, told 1.2 m/s (what the dead-reckoning baselines are given; the trolley's median is
+    1.0 m/s) and vehicle="on": 3.5 m max horizontal error (fit-tracks 4.95 m); without the speed,
+    1444 m. The speed rows apply between the start and end rests, which get zero velocity."""
+    res, rec, fixes = _trolley(0)
+    told = interpolate(rec, fixes, "smoother", declination_deg=3.0, speed_m_s=1.2, vehicle="on")
+    assert told.metadata["speed_updates"] > 500
+    assert _max_error(told, res) < 4.5
+    alone = interpolate(rec, fixes, "smoother", declination_deg=3.0, vehicle="on")
+    assert alone.metadata["speed_updates"] == 0
+    assert _max_error(alone, res) > 20.0
+
+
+@pytest.mark.parametrize("options, match", [({"speed_m_s": -1.0}, "speed_m_s must be finite and > 0"),
+                                             ({"speed_m_s": 1.0, "speed_sigma_m_s": 0.0},
+                                              "speed_sigma_m_s must be finite and > 0")])
+def test_a_bad_speed_is_refused(options, match):
+    _res, rec, fixes = _trolley(1)
+    with pytest.raises(NavinterpError, match=match):
+        interpolate(rec, fixes, "smoother", **options)
