@@ -44,6 +44,17 @@ def test_a_stated_speed_and_wheels_bring_the_loop_to_metres():
     assert _max_error(alone, res) > 20.0
 
 
+def test_the_forward_axis_keeps_the_stated_direction():
+    """Seed 2 told the trolley's own 1.0 m/s: the first pass (its thesis-board strapdown) drifted
+    backwards, and its direction of travel turned the vehicle's forward axis round (body −x), against
+    which the speed rows then fought: 41 m. The speed is stated along the body's +x half, so the axes
+    are turned back: 3.4 m."""
+    res, rec, fixes = _trolley(2)
+    sol = interpolate(rec, fixes, "smoother", declination_deg=3.0, speed_m_s=1.0, vehicle="on")
+    assert sol.metadata["vehicle_axes"][0][0] > 0.9
+    assert _max_error(sol, res) < 4.5
+
+
 @pytest.mark.parametrize("options, match", [({"speed_m_s": -1.0}, "speed_m_s must be finite and > 0"),
                                              ({"speed_m_s": 1.0, "speed_sigma_m_s": 0.0},
                                               "speed_sigma_m_s must be finite and > 0")])
