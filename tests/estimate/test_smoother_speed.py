@@ -6,6 +6,7 @@ velocity), leaves the heading to the gyro and the magnetometer and the distance 
 
 from __future__ import annotations
 
+import csv
 import tempfile
 from pathlib import Path
 
@@ -62,3 +63,26 @@ def test_a_bad_speed_is_refused(options, match):
     _res, rec, fixes = _trolley(1)
     with pytest.raises(NavinterpError, match=match):
         interpolate(rec, fixes, "smoother", **options)
+
+
+def test_the_cli_speed_reaches_the_smoother(tmp_path, capsys):
+    """`navinterp run … --method smoother --speed 1.2`: the smoother's notes state the speed rows,
+    and the written path is the API's (same options, same path to < 1 mm)."""
+    from navinterp.cli import run
+
+    res = presets.run(presets.scenario("trolley"), seed=0)
+    presets.write(res, tmp_path)
+    out = tmp_path / "out"
+    assert run(["run", str(tmp_path / "board.log"), "--rate", f"{res.scenario.rate_hz:g}", "--fixes",
+                str(tmp_path / "fixes.csv"), "--method", "smoother", "--speed", "1.2", "--declination", "3",
+                "-o", str(out)]) == 0
+    assert "stated speed 1.2 ± 0.3 m/s along the forward axis" in capsys.readouterr().out
+    rec = navinterp.read(tmp_path / "board.log", rate=res.scenario.rate_hz).recording
+    fixes = navinterp.read_fixes(tmp_path / "fixes.csv")
+    api = interpolate(rec, fixes, "smoother", declination_deg=3.0, speed_m_s=1.2)
+    assert api.metadata["speed_updates"] > 500
+    with open(out / "path.csv") as f:
+        rows = [r for r in csv.reader(f) if r and not r[0].startswith("#")]
+    ix = [i for i, h in enumerate(rows[0]) if h.startswith(("x[", "y["))]
+    written = np.array([[float(r[i]) for i in ix] for r in rows[1:]])
+    assert np.allclose(written, api.position[:, :2], atol=1e-3)

@@ -749,6 +749,9 @@ proptest! {
     ) {
         let (t, gyro, accel, zero_velocity, at_rest, nonholonomic, magnetometer) = case;
         let temperature: Vec<f64> = t.iter().map(|x| 0.5 * x).collect();
+        // a stated speed on every other sample (NaN: none)
+        let speed: Vec<f64> = (0..t.len()).map(|i| if i % 2 == 0 { 1.0 } else { f64::NAN }).collect();
+        let speed_sigma = vec![0.3; t.len()];
         let inputs = nav_filter::Inputs {
             t: &t,
             gyro: &gyro,
@@ -758,6 +761,7 @@ proptest! {
             zero_velocity: zero_velocity.as_deref(),
             at_rest: at_rest.as_deref(),
             nonholonomic: nonholonomic.as_deref(),
+            speed: Some((&speed, &speed_sigma)),
             magnetometer: magnetometer.as_ref().map(|(m, u)| (m.as_slice(), u.as_slice())),
             temperature: Some(&temperature),
         };
