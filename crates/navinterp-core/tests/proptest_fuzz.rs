@@ -749,6 +749,9 @@ proptest! {
     ) {
         let (t, gyro, accel, zero_velocity, at_rest, nonholonomic, magnetometer) = case;
         let temperature: Vec<f64> = t.iter().map(|x| 0.5 * x).collect();
+        // a stated speed on every other sample (NaN: none)
+        let speed: Vec<f64> = (0..t.len()).map(|i| if i % 2 == 0 { 1.0 } else { f64::NAN }).collect();
+        let speed_sigma = vec![0.3; t.len()];
         let inputs = nav_filter::Inputs {
             t: &t,
             gyro: &gyro,
@@ -759,7 +762,7 @@ proptest! {
             at_rest: at_rest.as_deref(),
             nonholonomic: nonholonomic.as_deref(),
             magnetometer: magnetometer.as_ref().map(|(m, u)| (m.as_slice(), u.as_slice())),
-            body_speed: None,
+            body_speed: Some((&speed, &speed_sigma)),
             temperature: Some(&temperature),
         };
         match nav_filter::run(&inputs, &init, &settings) {
