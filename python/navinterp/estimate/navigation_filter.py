@@ -122,7 +122,10 @@ class SmootherOptions:
     fix_sigma_m: float = 0.05  # for fixes that state none
     fix_sigma_floor_m: float = 0.01  # no fix is trusted below this (antenna phase centre, sync)
     zero_velocity: str = "auto"  # auto | stance | rest | off
-    zero_velocity_sigma_m_s: float = 0.02
+    zero_velocity_sigma_m_s: float = 0.02  # per epoch's row; with zero_velocity_time_s, that of a rest's
+    zero_velocity_time_s: float | None = None  # velocity (micro-motion, white) averaged over this long:
+    # a row every epoch dt then gets σ·√(this/dt), the same information per second at any epoch rate
+    # (None: one σ per row, so 0.05 s epochs weigh the rests twice as much as 0.1 s ones)
     zero_rate_sigma_rad_s: float = 0.002  # at rests
     vehicle: str = "auto"  # auto | on | off: non-holonomic constraint
     nonholonomic_sigma_m_s: float = 0.1
@@ -136,7 +139,8 @@ class SmootherOptions:
     heading_deg: float | None = None  # initial heading (° counter-clockwise from east, ENU), if known
     declination_deg: float = 0.0  # for a magnetometer heading
     magnetometer: str = "auto"  # auto | on | off: heading updates from a calibrated magnetometer (µT)
-    magnetic_heading_sigma_deg: float = 5.0
+    magnetic_heading_sigma_deg: float = 1.3  # the heading error of an undisturbed field, which lasts
+    magnetic_correlation_s: float = 1.0  # about this long (s): a row every epoch dt gets σ·√(max(1, this/dt))
     lever_arm_m: tuple[float, float, float] = (0.0, 0.0, 0.0)  # fix antenna from the IMU, body frame
     level_sigma_m_s: float = 0.3  # vertical velocity 0 ± this where no fix has a height (0: not applied)
     epoch_interval_s: float | None = None  # covariance epochs at least this often; None: 0.1 s (0.05 s
@@ -155,6 +159,17 @@ class SmootherOptions:
     speed_m_s: float | None = None  # the user's statement: it moves at about this speed along its forward
     # axis (the vehicle's, else the body's x) between its start and end rests; a pseudo-measurement
     speed_sigma_m_s: float | None = None  # its σ; None: SPEED_SIGMA_FRACTION of the speed
+
+
+def epoch_row_scale(time_s: float, epoch_s: float, *, white: bool) -> float:
+    """The factor on the σ of a pseudo-measurement that enters once per covariance epoch (every
+    `epoch_s` s), so that its information per second is that of its σ stated for `time_s` s,
+    whatever the epoch rate. `white`: the error is white (a rest's micro-motion), its σ that of the
+    mean over `time_s`: rows every dt carry σ²·time_s/dt each. Otherwise the error is correlated
+    over `time_s` (a magnetic disturbance): rows closer than that are not independent, the
+    time_s/dt of them together carry one σ; rows further apart each carry their σ."""
+    ratio = time_s / epoch_s
+    return float(np.sqrt(ratio if white else max(1.0, ratio)))
 
 
 def _search_end(t: np.ndarray, fixes: Fixes, seconds: float = 120.0) -> int | None:
@@ -291,6 +306,9 @@ class NavigationSmoother:
         o = self.o
         if not (np.isfinite(o.fix_sigma_m) and o.fix_sigma_m > 0):
             raise NavinterpError(f"smoother: fix_sigma_m must be finite and > 0, got {o.fix_sigma_m}")
+        zt = o.zero_velocity_time_s
+        if zt is not None and not (np.isfinite(zt) and zt > 0):
+            raise NavinterpError(f"smoother: zero_velocity_time_s must be finite and > 0, got {zt}")
         notes: list[str] = []
         t = recording.t
         gyro = np.ascontiguousarray(recording["gyroscope"].data, dtype=np.float64)
@@ -654,6 +672,7 @@ class NavigationSmoother:
     @staticmethod
     def _core_run(_core, prep, gyro, sl, mask, q0, p0, gyro_bias, sigma0, g, o, smooth, forward, nonholonomic,
                   vehicle_axes, time_offset, gate, magnetic, nonholonomic_sigma, body_speed) -> dict:
+        epoch = prep.epoch_interval if nonholonomic is None else prep.constraint_epoch
         return _core.navigation_filter(
             prep.t[sl], gyro[sl], prep.accel[sl], prep.fix_t, prep.fix_position, prep.fix_sigma,
             prep.vel_t, prep.velocity, prep.velocity_sigma, list(q0), [0.0, 0.0, 0.0], list(p0),
@@ -661,19 +680,21 @@ class NavigationSmoother:
             zero_velocity=mask(prep.zero_velocity), at_rest=mask(prep.at_rest), nonholonomic=mask(nonholonomic),
             gravity=list(prep.gravity), earth_rate=list(prep.earth_rate),
             noise=[g.accel_noise, g.gyro_noise, g.accel_bias_walk, g.gyro_bias_walk],
-            epoch_interval=prep.epoch_interval if nonholonomic is None else prep.constraint_epoch,
+            epoch_interval=epoch,
             lever_arm=list(o.lever_arm_m), time_offset=time_offset,
             gate=list(GATE_9999) if gate is not False else [np.inf] * 3,
             fix_gate=list(GATE_9999) if (prep.gate if gate is None else gate) else [np.inf] * 3,
             gate_release=GATE_RELEASE,
-            zero_velocity_sigma=o.zero_velocity_sigma_m_s,
+            zero_velocity_sigma=o.zero_velocity_sigma_m_s * (
+                1.0 if o.zero_velocity_time_s is None else epoch_row_scale(o.zero_velocity_time_s, epoch, white=True)),
             zero_rate_sigma=o.zero_rate_sigma_rad_s, nonholonomic_sigma=nonholonomic_sigma,
             vehicle_axes=None if vehicle_axes is None else np.ascontiguousarray(vehicle_axes),
             magnetometer=None if magnetic is None else np.ascontiguousarray(magnetic[0][sl]),
             magnetometer_use=None if magnetic is None else np.ascontiguousarray(magnetic[1][sl] & np.isfinite(
                 magnetic[0][sl]).all(axis=1)),
             magnetic_reference=float(np.pi / 2) if magnetic is None else float(magnetic[2]),
-            magnetic_sigma=float(np.radians(o.magnetic_heading_sigma_deg)),
+            magnetic_sigma=float(np.radians(o.magnetic_heading_sigma_deg))
+            * epoch_row_scale(o.magnetic_correlation_s, epoch, white=False),
             smooth=smooth, forward_output=forward, scale_factors=prep.scale_factors,
             temperature_coefficients=prep.dtemp is not None,
             temperature=None if prep.dtemp is None else np.ascontiguousarray(prep.dtemp[sl]),
@@ -882,7 +903,8 @@ class NavigationSmoother:
                 how = (f"magnetic north at {np.degrees(reference):.0f}° from the fixes' x axis, the most likely "
                        f"(the fixes' frame, {fixes.frame_name!r}, is not ENU)")
             magnetic = (mag, usable, reference)
-            notes.append(f"magnetometer heading updates (σ {o.magnetic_heading_sigma_deg:g}°, {how}) where "
+            notes.append(f"magnetometer heading updates (σ {o.magnetic_heading_sigma_deg:g}° over "
+                         f"{o.magnetic_correlation_s:g} s, {how}) where "
                          f"undisturbed: {np.mean(usable):.0%} of the samples")
         out = self._run(prep, fixes, yaw, yaw_sigma, offset, smooth=o.smooth, forward=True,
                         nonholonomic=nonholonomic, vehicle_axes=axes, magnetic=magnetic, **aid)
@@ -971,8 +993,10 @@ class NavigationSmoother:
         corrected = ch.unit == "count" and bool(recording.metadata.get("magnetometer_hard_iron_corrected"))
         if o.magnetometer == "auto" and ch.unit != "uT" and not corrected:
             return None
-        if not (np.isfinite(o.magnetic_heading_sigma_deg) and o.magnetic_heading_sigma_deg > 0):
-            raise NavinterpError("smoother: magnetic_heading_sigma_deg must be finite and > 0")
+        for name in ("magnetic_heading_sigma_deg", "magnetic_correlation_s"):
+            value = getattr(o, name)
+            if not (np.isfinite(value) and value > 0):
+                raise NavinterpError(f"smoother: {name} must be finite and > 0, got {value}")
         m = np.ascontiguousarray(ch.data[:, :3], dtype=np.float64)
         return np.where(np.isfinite(m), m, 0.0)
 
