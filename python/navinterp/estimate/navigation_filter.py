@@ -869,12 +869,12 @@ class NavigationSmoother:
                 moving = prep.speed[2]
             if is_vehicle and moving.sum() > 10:
                 nonholonomic = moving if prep.speed is not None else speed > 1.0
-                axes = self._vehicle_axes(first, prep.accel, moving)
-                if prep.speed is not None and axes[0] @ prep.body_axes[0] < 0:
+                guess = self._vehicle_axes(first, prep.accel, moving)
+                if prep.speed is not None and guess[0] @ prep.body_axes[0] < 0:
                     # the speed is stated along the body's forward (x) half: a first pass that drifted
                     # backwards does not turn it round (forward and lateral flip, vertical stays)
-                    axes = axes * np.array([[-1.0], [-1.0], [1.0]])
-                vehicle_axes, turn = self._refine_vehicle_axes(prep, fixes, yaw, yaw_sigma, offset, nonholonomic, axes)
+                    guess = guess * np.array([[-1.0], [-1.0], [1.0]])
+                vehicle_axes, turn = self._refine_vehicle_axes(prep, fixes, yaw, yaw_sigma, offset, nonholonomic, guess)
                 notes.append("non-holonomic constraint (no sideways or vertical velocity) while "
                              f"{'moving' if prep.speed is not None else 'faster than 1 m/s'}, "
                              f"vehicle forward axis in the body frame {np.round(vehicle_axes[0], 3).tolist()}: the "
