@@ -943,10 +943,10 @@ class NavigationSmoother:
         axes, steadiness = found
         # everywhere: standing or turning on the spot, the velocity across is zero as well
         mask = np.ones(len(prep.t), dtype=bool)
-        notes.append(f"pedestrian motion constraint (velocity across the walker's direction of travel 0 ± "
+        said = [f"pedestrian motion constraint (velocity across the walker's direction of travel 0 ± "
                      f"{o.pedestrian_sigma_m_s:g} m/s, normal to the ground 0 ± {o.pedestrian_vertical_sigma_m_s:g} "
                      f"m/s), walker's forward axis in the body frame {np.round(axes[0], 3).tolist()} (steadiness "
-                     f"{steadiness:.2f})")
+                     f"{steadiness:.2f})"]
         # the walker's sway and bob stay alike over about a second: applied at every constraint epoch
         # as if white, their σ would be trusted √(τ/Δt) times too much; one σ-worth per τ instead
         inflate = float(np.sqrt(max(1.0, o.pedestrian_correlation_s / prep.constraint_epoch)))
@@ -956,11 +956,22 @@ class NavigationSmoother:
         aid: dict[str, Any] = {"nonholonomic_sigma": sigma}
         if o.step_speed:
             speed, note = step_speed(recording, fixes, offset)
-            notes.append(note)
+            said.append(note)
             if np.isfinite(speed).any():
                 # a fraction of the speed and a floor, as correlated over the steps as the sway
                 sd = np.maximum(o.step_speed_sigma * speed, STEP_SPEED_FLOOR_M_S) * inflate
                 aid["body_speed"] = (speed, np.where(np.isfinite(speed), sd, np.nan))
+        if o.pedestrian == "auto":
+            # kept only where it predicts the fixes better (forward log-likelihood of their innovations,
+            # e.g. the first fix after an outage): a walker who runs or swings the device breaks it
+            with_aid = self._run(prep, fixes, yaw, yaw_sigma, offset, smooth=False, nonholonomic=mask,
+                                 vehicle_axes=scaled, **aid)["log_likelihood"]
+            without = self._run(prep, fixes, yaw, yaw_sigma, offset, smooth=False)["log_likelihood"]
+            if not with_aid > without:
+                notes.append("pedestrian motion constraint not applied: it predicts the fixes worse (forward "
+                             f"log-likelihood {with_aid:.1f} against {without:.1f} without)")
+                return None, None, {}, first
+        notes.extend(said)
         return mask, scaled, aid, first
 
     def _magnetic_reference(self, prep, fixes, yaw, yaw_sigma, offset, nonholonomic, vehicle_axes, mag, usable,
