@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from simulated import max_horizontal_error, read_back
 
 import navinterp
 from navinterp.errors import NavinterpError
@@ -86,19 +87,16 @@ def test_pedestrian_options_are_checked(hand_walk):
         interpolate(rec, fixes, "smoother", pedestrian_sigma_m_s=0.0)
 
 
-def test_auto_drops_the_constraint_where_it_predicts_the_fixes_worse(tmp_path):
+def test_auto_drops_the_constraint_where_it_predicts_the_fixes_worse():
     """The thesis-board rectangle (a runner, 1 Hz GNSS of 2.5 m, an outage 40-70 s), seed 4: the
     walker's constraint passes the detection but breaks there (max error 29.6 m with it on, 6.1 m
     without); `auto` keeps it only where the fixes' forward log-likelihood improves."""
-    res = presets.run(presets.scenario("rectangle"), seed=4)
-    presets.write(res, tmp_path)
-    rec = navinterp.read(tmp_path / "board.log", rate=res.scenario.rate_hz).recording
-    fixes = navinterp.read_fixes(tmp_path / "gnss.csv")
+    res, rec, fixes = read_back("rectangle", 4, "gnss.csv")
     declination = res.scenario.magnetometer.earth.declination_deg
 
     def max_error(pedestrian):
         sol = interpolate(rec, fixes, "smoother", pedestrian=pedestrian, declination_deg=declination)
-        return float(np.max(np.linalg.norm((sol.position - res.truth.p)[:, :2], axis=1))), sol.notes
+        return max_horizontal_error(sol, res), sol.notes
 
     on, _ = max_error("on")
     auto, notes = max_error("auto")

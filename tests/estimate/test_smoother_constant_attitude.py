@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from simulated import max_horizontal_error, read_back
 
 import navinterp
 from navinterp.errors import NavinterpError
@@ -19,16 +20,7 @@ from navinterp.sim import presets
 
 
 def _trolley_line(seed: int):
-    res = presets.run(presets.scenario("trolley-line"), seed=seed)
-    with tempfile.TemporaryDirectory() as d:
-        presets.write(res, d)
-        rec = navinterp.read(Path(d) / "board.log", rate=res.scenario.rate_hz).recording
-        fixes = navinterp.read_fixes(Path(d) / "fixes.csv")
-    return res, rec, fixes
-
-
-def _max_error(sol, res) -> float:
-    return float(np.nanmax(np.linalg.norm((sol.position - res.truth.p)[:, :2], axis=1)))
+    return read_back("trolley-line", seed)
 
 
 @pytest.mark.parametrize("seed", [0, 3])
@@ -44,7 +36,7 @@ def test_a_board_that_does_not_turn_is_held(seed):
     declination = res.scenario.magnetometer.earth.declination_deg
     held = interpolate(rec, fixes, "smoother", declination_deg=declination)
     free = interpolate(rec, fixes, "smoother", constant_attitude=False, declination_deg=declination)
-    e_held, e_free = _max_error(held, res), _max_error(free, res)
+    e_held, e_free = max_horizontal_error(held, res), max_horizontal_error(free, res)
     print(f"max error held {e_held:.3f} m, gyro integrated {e_free:.3f} m")
     assert any(n.startswith("constant attitude") for n in held.notes)
     assert not any(n.startswith("constant attitude") for n in free.notes)
@@ -58,11 +50,7 @@ def test_a_board_that_does_not_turn_is_held(seed):
 
 def test_a_turning_board_is_not_held_unless_asked():
     """The thesis walk turns round at 10 m: auto integrates its gyro; the option is checked."""
-    res = presets.run(presets.scenario("thesis-walk"), seed=0)
-    with tempfile.TemporaryDirectory() as d:
-        presets.write(res, d)
-        rec = navinterp.read(Path(d) / "board.log", rate=res.scenario.rate_hz).recording
-        fixes = navinterp.read_fixes(Path(d) / "fixes.csv")
+    _, rec, fixes = read_back("thesis-walk", 0)
     sol = interpolate(rec, fixes, "smoother")
     assert not any(n.startswith("constant attitude") for n in sol.notes)
     with pytest.raises(NavinterpError, match="constant_attitude"):
@@ -89,7 +77,7 @@ def test_the_thesis_boards_magnetometer_gives_the_heading():
     on = interpolate(rec, fixes, "smoother", declination_deg=declination)
     off = interpolate(rec, fixes, "smoother", declination_deg=declination, magnetometer="off")
     assert any(n.startswith("magnetometer heading updates") for n in on.notes)
-    e_on, e_off = _max_error(on, res), _max_error(off, res)
+    e_on, e_off = max_horizontal_error(on, res), max_horizontal_error(off, res)
     print(f"max error with the magnetometer {e_on:.2f} m, without {e_off:.2f} m")
     assert e_on < 3.0, e_on
     assert e_off > 5.0, e_off
@@ -113,6 +101,6 @@ def test_a_walker_turning_round_on_the_spot_is_standing():
     note = next(n for n in sol.notes if n.startswith("zero velocity at rests"))
     share = float(re.search(r"(\d+)% of the samples", note).group(1))
     assert share > 30.0, note
-    e = _max_error(sol, res)
+    e = max_horizontal_error(sol, res)
     print(f"stairs: rests {share:.0f} % of the samples, max error {e:.3f} m")
     assert e < 0.2, e

@@ -7,11 +7,10 @@ velocity), leaves the heading to the gyro and the magnetometer and the distance 
 from __future__ import annotations
 
 import csv
-import tempfile
-from pathlib import Path
 
 import numpy as np
 import pytest
+from simulated import max_horizontal_error, read_back
 
 import navinterp
 from navinterp.errors import NavinterpError
@@ -20,16 +19,7 @@ from navinterp.sim import presets
 
 
 def _trolley(seed: int):
-    res = presets.run(presets.scenario("trolley"), seed=seed)
-    with tempfile.TemporaryDirectory() as d:
-        presets.write(res, d)
-        rec = navinterp.read(Path(d) / "board.log", rate=res.scenario.rate_hz).recording
-        fixes = navinterp.read_fixes(Path(d) / "fixes.csv")
-    return res, rec, fixes
-
-
-def _max_error(sol, res) -> float:
-    return float(np.nanmax(np.linalg.norm((sol.position - res.truth.p)[:, :2], axis=1)))
+    return read_back("trolley", seed)
 
 
 def test_a_stated_speed_and_wheels_bring_the_loop_to_metres():
@@ -39,10 +29,10 @@ def test_a_stated_speed_and_wheels_bring_the_loop_to_metres():
     res, rec, fixes = _trolley(0)
     told = interpolate(rec, fixes, "smoother", declination_deg=3.0, speed_m_s=1.2, vehicle="on")
     assert told.metadata["speed_updates"] > 500
-    assert _max_error(told, res) < 4.5
+    assert max_horizontal_error(told, res) < 4.5
     alone = interpolate(rec, fixes, "smoother", declination_deg=3.0, vehicle="on")
     assert alone.metadata["speed_updates"] == 0
-    assert _max_error(alone, res) > 20.0
+    assert max_horizontal_error(alone, res) > 20.0
 
 
 def test_the_forward_axis_keeps_the_stated_direction():
@@ -53,7 +43,7 @@ def test_the_forward_axis_keeps_the_stated_direction():
     res, rec, fixes = _trolley(2)
     sol = interpolate(rec, fixes, "smoother", declination_deg=3.0, speed_m_s=1.0, vehicle="on")
     assert sol.metadata["vehicle_axes"][0][0] > 0.9
-    assert _max_error(sol, res) < 4.5
+    assert max_horizontal_error(sol, res) < 4.5
 
 
 @pytest.mark.parametrize("options, match", [({"speed_m_s": -1.0}, "speed_m_s must be finite and > 0"),
