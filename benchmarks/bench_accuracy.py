@@ -15,7 +15,6 @@ score the path there. A method that refuses the data (too few fixes, say) is lis
 from __future__ import annotations
 
 import argparse
-import tempfile
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -35,14 +34,7 @@ BASELINE_SPEED = {"fit-tracks": {"speed_m_s": 1.2}, "gundog": {"speed_m_s": 1.2}
 def read_back(res, gnss: bool):
     """The simulation `res` written to its files and read back as a user would: the recording
     (board.log at the preset's rate, or imu.csv) and the fixes (gnss.csv when `gnss`, else fixes.csv)."""
-    with tempfile.TemporaryDirectory() as d:
-        presets.write(res, d)
-        if res.counts is not None:
-            rec = navinterp.read(Path(d) / "board.log", rate=res.scenario.rate_hz).recording
-        else:
-            rec = navinterp.read(Path(d) / "imu.csv").recording
-        fixes = navinterp.read_fixes(Path(d) / ("gnss.csv" if gnss else "fixes.csv"))
-    return rec, fixes
+    return presets.read_back(res, "gnss.csv" if gnss else "fixes.csv")
 
 
 def simulate(name: str, seed: int, board: str | None = None, fix_every: float | None = None,

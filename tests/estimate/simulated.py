@@ -4,26 +4,15 @@ the smoother's tests."""
 
 from __future__ import annotations
 
-import tempfile
-from pathlib import Path
-
 import numpy as np
 
-import navinterp
 from navinterp.sim import presets
 
 
 def read_back(name: str, seed: int, fixes_file: str = "fixes.csv"):
     """(simulation result, recording, fixes) of preset `name` at `seed`."""
     res = presets.run(presets.scenario(name), seed=seed)
-    with tempfile.TemporaryDirectory() as d:
-        presets.write(res, d)
-        if res.counts is not None:
-            rec = navinterp.read(Path(d) / "board.log", rate=res.scenario.rate_hz).recording
-        else:
-            rec = navinterp.read(Path(d) / "imu.csv").recording
-        fixes = navinterp.read_fixes(Path(d) / fixes_file)
-    return res, rec, fixes
+    return (res, *presets.read_back(res, fixes_file))
 
 
 def max_horizontal_error(sol, res) -> float:

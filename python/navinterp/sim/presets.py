@@ -184,6 +184,22 @@ def write(res: SimResult, out: str | FsPath, file: Callable[[str], FsPath] | Non
     return written
 
 
+def read_back(res: SimResult, fixes_file: str = "fixes.csv"):
+    """The simulation as a user reads it: written (`write`) to a temporary folder, then the recording
+    (board.log at the preset's rate, or imu.csv) and `fixes_file` (fixes.csv or gnss.csv) read back:
+    (`Recording`, `Fixes`)."""
+    import tempfile
+
+    from .. import read, read_fixes
+
+    with tempfile.TemporaryDirectory() as d:
+        write(res, d)
+        if res.counts is not None:
+            recording = read(FsPath(d) / "board.log", rate=res.scenario.rate_hz).recording
+        else:
+            recording = read(FsPath(d) / "imu.csv").recording
+        return recording, read_fixes(FsPath(d) / fixes_file)
+
 def _plain(x):
     if isinstance(x, dict):
         return {str(k): _plain(v) for k, v in x.items()}
