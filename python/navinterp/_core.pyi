@@ -355,6 +355,7 @@ def navigation_filter(
     calibration0: _Floats | None = None,
     body_speed: _F64 | None = None,
     body_speed_sigma: _F64 | None = None,
+    misalignment: bool = False,
 ) -> dict[str, Any]:
     """The error-state Kalman filter forward and (with `smooth`) the Rauch–Tung–Striebel smoother
     backward over IMU samples `t` (N, s), `gyro` (N×3, rad/s) and `accel` (N×3, m/s²), body frame.
@@ -376,15 +377,17 @@ def navigation_filter(
     `magnetic_reference` (rad, ENU angle of the field's horizontal direction; default π/2), σ
     `magnetic_sigma` (rad). Optional error states: `scale_factors` (accelerometer and gyro,
     fractions) and `temperature_coefficients` (of the biases, m/s²/K and rad/s/K; `temperature`
-    (N): T − T_ref per sample, K), 3 + 3 each, their σ appended to `sigma0` in that order and
-    their start values in `calibration0` (12; default 0). `body_speed` with `body_speed_sigma` (N,
+    (N): T − T_ref per sample, K), 3 + 3 each, and `misalignment` (the gyro's 6 cross-axis terms,
+    rad; in the state's order m_xy, m_yz, m_zx, m_xz, m_yx, m_zy, m_ij the part of the rate about j
+    that axis i reads), their σ appended to `sigma0` in that order and their start values in
+    `calibration0` (12, or 18 with the misalignment m_xy, m_xz, m_yx, m_yz, m_zx, m_zy; default 0). `body_speed` with `body_speed_sigma` (N,
     m/s; NaN = none): the speed along row 0 of `vehicle_axes` (a walker's from the steps).
 
     Returns a dict of arrays: position, velocity, position_sigma (N×3), quaternion (N×4),
     forward_position and forward_position_sigma (N×3, with `forward_output`), epoch_t (E),
-    epoch_sigma (E×S, S = 15, 21 or 27 states), epoch_accel_bias, epoch_gyro_bias (E×3; with the
+    epoch_sigma (E×S, S = 15, 21, 27 or 33 states), epoch_accel_bias, epoch_gyro_bias (E×3; with the
     optional states also epoch_accel_scale, epoch_gyro_scale, epoch_accel_temperature,
-    epoch_gyro_temperature), fixes / velocities (dicts per
+    epoch_gyro_temperature, epoch_gyro_misalignment (E×6, m_xy, m_xz, m_yx, m_yz, m_zx, m_zy)), fixes / velocities (dicts per
     fix: sample (−1 = outside), innovation, nis, rows, accepted), zero_velocity, zero_rate,
     nonholonomic, magnetic_heading, body_speed (dicts of counts: applied, rejected, nis_sum, rows) and the
     fixes' log_likelihood (float)."""

@@ -647,9 +647,14 @@ fn settings() -> impl Strategy<Value = Settings> {
         extras: Extras::default(),
     };
     prop_oneof![
-        3 => (any::<bool>(), any::<bool>(), any::<bool>(), any::<bool>()).prop_map(move |(smooth, forward_output, sf, tc)| {
-            Settings { smooth, forward_output, extras: Extras { scale_factors: sf, temperature: tc }, ..base }
-        }),
+        3 => (any::<bool>(), any::<bool>(), any::<bool>(), any::<bool>(), any::<bool>()).prop_map(
+            move |(smooth, forward_output, sf, tc, mis)| Settings {
+                smooth,
+                forward_output,
+                extras: Extras { scale_factors: sf, temperature: tc, misalignment: mis },
+                ..base
+            }
+        ),
         1 => (
             (num(), num(), num(), num()),
             (num(), vec3(), num(), [num(), num(), num()], 0..4usize),
@@ -679,9 +684,9 @@ fn settings() -> impl Strategy<Value = Settings> {
 
 fn initial() -> impl Strategy<Value = Initial> {
     let base = [1.0, 1.0, 1.0, 0.1, 0.1, 0.1, 0.05, 0.05, 0.2, 0.1, 0.1, 0.1, 0.01, 0.01, 0.01];
-    // 15 states, or with 1 or 2 pairs of optional blocks (a size the settings may not match: a named error)
+    // 15 states, or with 1, 2 or 3 pairs of optional blocks (a size the settings may not match: a named error)
     let sigma = prop_oneof![
-        4 => (0..3usize).prop_map(move |pairs| {
+        4 => (0..4usize).prop_map(move |pairs| {
             let mut v = base.to_vec();
             v.extend(std::iter::repeat_n(0.01, 6 * pairs));
             v

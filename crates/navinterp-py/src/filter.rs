@@ -88,16 +88,19 @@ fn counts<'py>(py: Python<'py>, c: &Counts) -> PyResult<Bound<'py, PyDict>> {
 /// `magnetic_sigma` (rad). `body_speed` with `body_speed_sigma` (N, m/s; NaN = none): the speed along
 /// row 0 of `vehicle_axes` (a walker's from the steps). Optional error states: `scale_factors` (accelerometer and gyro, 3 + 3,
 /// fractions) and `temperature_coefficients` (of the accelerometer and gyro biases, m/s²/K and
-/// rad/s/K, 3 + 3; `temperature` (N): T − T_ref per sample, K), their σ appended to `sigma0` in
-/// that order, their start values in `calibration0` (12: accelerometer scale, gyro scale,
-/// accelerometer and gyro coefficients; default 0).
+/// rad/s/K, 3 + 3; `temperature` (N): T − T_ref per sample, K) and `misalignment` (the gyro's, 6,
+/// rad: in the state's order m_xy, m_yz, m_zx, m_xz, m_yx, m_zy, m_ij the part of the rate about j
+/// axis i reads), their σ appended to `sigma0` in that order, their start values in
+/// `calibration0` (12: accelerometer scale, gyro scale, accelerometer and gyro coefficients, or 18:
+/// and the misalignment m_xy, m_xz, m_yx, m_yz, m_zx, m_zy; default 0).
 ///
 /// Returns a dict of arrays: position, velocity, position_sigma (N×3), quaternion (N×4),
 /// forward_position and forward_position_sigma (N×3, with `forward_output`), epoch_t (E),
 /// epoch_sigma (E×15), epoch_accel_bias, epoch_gyro_bias (E×3), fixes / velocities (per fix:
 /// sample (−1 = outside), innovation, nis, rows, accepted), counts of the constraints and the
 /// fixes' log_likelihood; with optional states also epoch_accel_scale, epoch_gyro_scale,
-/// epoch_accel_temperature, epoch_gyro_temperature (E×3, those that run).
+/// epoch_accel_temperature, epoch_gyro_temperature (E×3, those that run), epoch_gyro_misalignment
+/// (E×6: m_xy, m_xz, m_yx, m_yz, m_zx, m_zy).
 #[pyfunction]
 #[pyo3(signature = (t, gyro, accel, fix_t, fix_position, fix_sigma, velocity_t, velocity, velocity_sigma, q0, v0, p0,
     accel_bias0, gyro_bias0, sigma0, *, zero_velocity=None, at_rest=None, nonholonomic=None,
@@ -106,7 +109,7 @@ fn counts<'py>(py: Python<'py>, c: &Counts) -> PyResult<Bound<'py, PyDict>> {
     zero_velocity_sigma=0.01, zero_rate_sigma=0.0, nonholonomic_sigma=0.1, vehicle_axes=None, magnetometer=None,
     magnetometer_use=None, magnetic_reference=std::f64::consts::FRAC_PI_2, magnetic_sigma=0.1, smooth=true,
     forward_output=false, scale_factors=false, temperature_coefficients=false, temperature=None, calibration0=None,
-    body_speed=None, body_speed_sigma=None))]
+    body_speed=None, body_speed_sigma=None, misalignment=false))]
 #[allow(clippy::too_many_arguments)]
 pub fn navigation_filter<'py>(
     py: Python<'py>,
@@ -153,6 +156,7 @@ pub fn navigation_filter<'py>(
     calibration0: Option<Vec<f64>>,
     body_speed: Option<PyReadonlyArray1<'py, f64>>,
     body_speed_sigma: Option<PyReadonlyArray1<'py, f64>>,
+    misalignment: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let ts = t.as_slice().map_err(|_| PyValueError::new_err("t must be a C-contiguous array"))?;
     let gyro = triples(&gyro, "gyro")?;
@@ -175,18 +179,15 @@ pub fn navigation_filter<'py>(
         None => [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
     };
     let q = fixed::<4>(&q0, "q0")?;
-    let extras = Extras { scale_factors, temperature: temperature_coefficients };
-    let c: [f64; 12] = match &calibration0 {
-        Some(v) => fixed(v, "calibration0")?,
-        None => [0.0; 12],
-    };
-    let three = |i: usize| [c[i], c[i + 1], c[i + 2]];
-    let calibration = Calibration {
-        accel_scale: three(0),
-        gyro_scale: three(3),
-        accel_temperature: three(6),
-        gyro_temperature: three(9),
-    };
+    let extras = Extras { scale_factors, temperature: temperature_coefficients, misalignment };
+    let mut c = [0.0; 18];
+    if let Some(v) = &calibration0 {
+        if v.len() != 12 && v.len() != 18 {
+            return Err(PyValueError::new_err(format!("calibration0 must have 12 or 18 values, got {}", v.len())));
+        }
+        c[..v.len()].copy_from_slice(v);
+    }
+    let calibration = Calibration::from_array(&c);
     let nz = fixed::<4>(&noise, "noise")?;
     let initial = Initial {
         state: NominalState::new(
@@ -269,9 +270,13 @@ pub fn navigation_filter<'py>(
         let names = ["epoch_accel_scale", "epoch_gyro_scale", "epoch_accel_temperature", "epoch_gyro_temperature"];
         for (b, name) in names.iter().enumerate() {
             if (b < 2 && scale_factors) || (b >= 2 && temperature_coefficients) {
-                let col: Vec<f64> = cal.chunks_exact(12).flat_map(|e| e[3 * b..3 * b + 3].to_vec()).collect();
+                let col: Vec<f64> = cal.chunks_exact(18).flat_map(|e| e[3 * b..3 * b + 3].to_vec()).collect();
                 d.set_item(*name, PyArray1::from_vec(py, col).reshape([ne, 3])?)?;
             }
+        }
+        if misalignment {
+            let col: Vec<f64> = cal.chunks_exact(18).flat_map(|e| e[12..18].to_vec()).collect();
+            d.set_item("epoch_gyro_misalignment", PyArray1::from_vec(py, col).reshape([ne, 6])?)?;
         }
     }
     d.set_item("fixes", reports(py, &out.fixes)?)?;

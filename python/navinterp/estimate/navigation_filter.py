@@ -24,9 +24,11 @@ The steps, in the order `fit` makes them:
    where the fixes stop;
 5. the smoothed pass, whose path, velocity, attitude, biases and σ make the Solution.
 
-Optional error states (`scale_factors`, `temperature_coefficients`): the accelerometer and gyro
-scale factors, and the temperature coefficients of their biases fed by the recording's temperature
-channel (the thesis's a_T and g_T, estimated online); random constants with a prior per IMU grade.
+Optional error states (`scale_factors`, `temperature_coefficients`, `misalignment`): the
+accelerometer and gyro scale factors, the temperature coefficients of their biases fed by the
+recording's temperature channel (the thesis's a_T and g_T, estimated online), and the gyro's
+misalignment (its six cross-axis terms: a turn read partly as a tilt rate); random constants with a
+prior per IMU grade.
 """
 
 from __future__ import annotations
@@ -91,19 +93,23 @@ class ImuGrade:
     gyro_scale_sigma: float = 0.01  # fraction
     accel_temperature_sigma: float = 5e-3  # m/s²/K
     gyro_temperature_sigma: float = 5e-4  # rad/s/K
+    gyro_misalignment_sigma: float = 0.01  # rad (cross-axis sensitivity: 0.01 = 1 %)
 
 
 IMU_GRADES = {g.name: g for g in [
     # phones, wearables, hobby boards (BMI160, MPU-6050: 150–400 µg/√Hz, 0.007–0.01 °/s/√Hz;
     # sensitivity tolerances ±1–3 %, offset drifts ~0.5 mg/K and ~0.03 °/s/K)
-    ImuGrade("consumer", 5e-3, 5e-4, 3e-4, 3e-5, 0.15, 0.01, 0.01, 0.01, 5e-3, 5e-4),
+    # (cross-axis sensitivity ±1–2 %: a 1 % prior)
+    ImuGrade("consumer", 5e-3, 5e-4, 3e-4, 3e-5, 0.15, 0.01, 0.01, 0.01, 5e-3, 5e-4, 0.01),
     # industrial MEMS (ADIS, Xsens, the rtklib drive's IMU: 70 µg/√Hz, 0.0038 °/s/√Hz; factory
     # calibrated: scale within 0.1–0.3 %, temperature-compensated offsets)
-    ImuGrade("industrial", 2e-3, 2e-4, 1e-4, 1e-5, 0.05, 0.003, 0.002, 0.002, 1e-3, 5e-5),
+    # (and aligned: 0.05–0.1° of cross-axis misalignment)
+    ImuGrade("industrial", 2e-3, 2e-4, 1e-4, 1e-5, 0.05, 0.003, 0.002, 0.002, 1e-3, 5e-5, 2e-3),
     # the thesis's 2006 board: 10-bit ADC, analogue gyros with drifting offsets; ADXL320 and
     # ceramic rate gyros of percent-level sensitivity error (the simulated board draws 0.5–2 %),
-    # and offset drifts the reader's linear compensation (the thesis's a_T, g_T) leaves a part of
-    ImuGrade("thesis", 0.03, 3e-3, 2e-3, 2e-4, 0.3, 0.03, 0.03, 0.03, 0.02, 3e-3),
+    # and offset drifts the reader's linear compensation (the thesis's a_T, g_T) leaves a part of;
+    # three single-axis gyros mounted by hand: their axes 0.5–1° off the accelerometer's (σ 1°)
+    ImuGrade("thesis", 0.03, 3e-3, 2e-3, 2e-4, 0.3, 0.03, 0.03, 0.03, 0.02, 3e-3, 0.0175),
 ]}
 
 
@@ -152,6 +158,8 @@ class SmootherOptions:
     # the thesis grade (percent-level errors, tens of cm over a walk), off for MEMS grades
     temperature_coefficients: bool | str = "auto"  # temperature coefficients of the biases (6 states),
     # fed by the temperature channel; auto: on when it spans more than TEMPERATURE_SPAN_C
+    misalignment: bool | str = "auto"  # the gyro's misalignment (6 states: the part of the rate about
+    # each axis the other two read); auto: on for the thesis grade (hand-mounted single-axis gyros)
     constant_attitude: bool | str = "auto"  # the board does not turn (a parallel board, a level trolley on
     # a line): its attitude is held, a random walk of attitude_wobble, instead of integrating the gyro;
     # auto: where the gyro shows no turning (see CONSTANT_ATTITUDE_SPAN_RAD)
@@ -259,6 +267,7 @@ class _Prepared:
     dtemp: np.ndarray | None = None  # T − T_ref per sample (K) where the temperature coefficients run
     constant_attitude: bool = False  # the attitude is held (the gyro not integrated)
     speed: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None  # stated speed, its σ, where (per sample)
+    misalignment: bool = False  # the gyro misalignment's 6 states run
 
     @property
     def body_axes(self) -> np.ndarray:
@@ -333,6 +342,7 @@ class NavigationSmoother:
         grade = self._noise(recording, fixes, zv)
         scale_factors, dtemp = self._optional_states(recording, grade, notes)
         held = self._constant_attitude(recording, gyro, notes)
+        misalignment = self._misalignment(grade, held, notes)
         if held:
             # the attitude a random walk of the board's wobble; the gyro (not integrated) has no bias
             # to find, so no zero-rate rows either
@@ -344,7 +354,7 @@ class NavigationSmoother:
                          np.ascontiguousarray(sigma), vel_t, np.ascontiguousarray(vel),
                          np.ascontiguousarray(vel_s), gravity, earth, grade,
                          zero_velocity, at_rest, notes, gate, self._epoch_interval(t, zv == "stance"),
-                         self._epoch_interval(t, True), scale_factors, dtemp, held)
+                         self._epoch_interval(t, True), scale_factors, dtemp, held, misalignment=misalignment)
 
     @staticmethod
     def _end_rests(recording: Recording) -> tuple[np.ndarray, list[str]]:
@@ -420,6 +430,19 @@ class NavigationSmoother:
                      f"{np.degrees(span):.1f}°), so the attitude is held (a random walk of "
                      f"{o.attitude_wobble:g} rad/√s) rather than integrated from the gyro; constant_attitude=False "
                      "integrates it")
+        return True
+
+    def _misalignment(self, grade: ImuGrade, held: bool, notes: list[str]) -> bool:
+        """Whether the gyro misalignment's states run: as asked, auto for the thesis grade; never
+        where the attitude is held (the gyro is not integrated)."""
+        value = self.o.misalignment
+        if not (isinstance(value, bool) or value == "auto"):
+            raise NavinterpError(f"smoother: misalignment must be True, False or 'auto', got {value!r}")
+        on = grade.name == "thesis" if value == "auto" else value
+        if not on or held:
+            return False
+        notes.append(f"gyro misalignment estimated (prior σ {np.degrees(grade.gyro_misalignment_sigma):.2g}° per "
+                     f"cross-axis term; {grade.name} grade)")
         return True
 
     def _optional_states(self, recording: Recording, grade: ImuGrade, notes: list[str]):
@@ -628,6 +651,8 @@ class NavigationSmoother:
             sigma0 = np.concatenate([sigma0, [g.accel_scale_sigma] * 3, [g.gyro_scale_sigma] * 3])
         if prep.dtemp is not None:
             sigma0 = np.concatenate([sigma0, [g.accel_temperature_sigma] * 3, [g.gyro_temperature_sigma] * 3])
+        if prep.misalignment:
+            sigma0 = np.concatenate([sigma0, [g.gyro_misalignment_sigma] * 6])
         return q0, p0, gyro_bias, sigma0
 
     def _run(self, prep: _Prepared, fixes: Fixes, yaw: float, yaw_sigma: float, time_offset: float, *,
@@ -696,7 +721,7 @@ class NavigationSmoother:
             magnetic_sigma=float(np.radians(o.magnetic_heading_sigma_deg))
             * epoch_row_scale(o.magnetic_correlation_s, epoch, white=False),
             smooth=smooth, forward_output=forward, scale_factors=prep.scale_factors,
-            temperature_coefficients=prep.dtemp is not None,
+            temperature_coefficients=prep.dtemp is not None, misalignment=prep.misalignment,
             temperature=None if prep.dtemp is None else np.ascontiguousarray(prep.dtemp[sl]),
             body_speed=None if body_speed is None else body_speed[0],
             body_speed_sigma=None if body_speed is None else body_speed[1])
@@ -1087,6 +1112,17 @@ class NavigationSmoother:
                                                    "fixes+prior", 0.0, prior_sigma, info,
                                                    f"{what}, body {ax} (smoothed; a random constant)")
             column += 3
+        if "epoch_gyro_misalignment" in out:
+            # the states' order (m_xy, m_yz, m_zx, m_xz, m_yx, m_zy); the output's m_xy, m_xz, m_yx, m_yz, m_zx, m_zy
+            prior_sigma = prior.gyro_misalignment_sigma
+            for i, name in enumerate(("xy", "xz", "yx", "yz", "zx", "zy")):
+                s = float(es[0, column + (0, 3, 4, 1, 2, 5).index(i)])
+                info = float(np.clip(1.0 - (s / prior_sigma) ** 2, 0.0, 1.0))
+                params[f"gyro_misalignment_{name}"] = Parameter(
+                    f"gyro_misalignment_{name}", float(out["epoch_gyro_misalignment"][0, i]), s, "rad",
+                    "fixes+prior", 0.0, prior_sigma, info,
+                    f"gyro misalignment: body {name[0]} reads this part of the rate about {name[1]} (smoothed; "
+                    "a random constant)")
         meta = {
             "forward_position": out["forward_position"], "forward_position_sigma": out["forward_position_sigma"],
             "epoch_t": out["epoch_t"], "epoch_sigma": es, "accel_bias": out["epoch_accel_bias"],

@@ -87,8 +87,8 @@ pub fn zero_velocity_rows<const S: usize>(s: &NominalState, sigma: f64, out: &mu
     }
 }
 
-/// Zero angular rate at rest: the gyro sample `w` (rad/s, body; scale and temperature removed
-/// where those states run) is its bias (plus the Earth's rotation `earth_rate_body`), to `sigma`
+/// Zero angular rate at rest: the gyro sample `w` (rad/s, body; scale, temperature and misalignment
+/// removed where those states run) is its bias (plus the Earth's rotation `earth_rate_body`), to `sigma`
 /// rad/s. `calibration`: the optional gyro blocks as (first column, d), d the sensitivity of the
 /// corrected rate to the block at this sample ([`super::calibration`]); the row's h there is −d.
 pub fn zero_rate_rows<const S: usize>(

@@ -8,7 +8,8 @@
 //!   δṗ = δv,   δv̇ = −[f_n×]·φ − R̂·δb_a,   φ̇ = −R̂·δb_g,   δḃ_a = w_a,   δḃ_g = w_g
 //!
 //! Optionally E more blocks of 3 follow, the sensor-error constants of [`super::calibration`]
-//! (scale factors, temperature coefficients), alternately of the accelerometer and of the gyro. A
+//! (scale factors, temperature coefficients, the gyro's misalignment), each of the accelerometer or
+//! of the gyro ([`super::calibration::Extras::gyro_blocks`]). A
 //! block c enters through the body-frame sensitivity d_c (per axis) of the corrected specific force
 //! or rate to it: δv̇ += R̂·diag(d_c)·δc (accelerometer blocks) or φ̇ += R̂·diag(d_c)·δc (gyro
 //! blocks); the constants themselves do not change. The state size S = 15 + 3·E is a const generic,
@@ -101,7 +102,7 @@ struct ExtraColumns {
 }
 
 /// The transition of the error state since the last epoch, block by block. Its structure (the
-/// optional blocks c_j to the right, alternately accelerometer-like and gyro-like):
+/// optional blocks c_j to the right, here c₀ accelerometer-like and c₁ gyro-like):
 ///
 /// ```text
 /// | I  T·I  Φpθ  Φpa  Φpg  Φpc₀ Φpc₁ … |
@@ -122,10 +123,19 @@ pub struct Transition<const S: usize = N, const E: usize = 0> {
     v_gyro: Matrix3<f64>,
     theta_gyro: Matrix3<f64>,
     extra: [ExtraColumns; E],
+    /// Per optional block: a gyro block (enters the attitude row), else an accelerometer block.
+    gyro: [bool; E],
 }
 
-impl<const S: usize, const E: usize> Default for Transition<S, E> {
+impl<const S: usize> Default for Transition<S, 0> {
     fn default() -> Self {
+        Self::new([])
+    }
+}
+
+impl<const S: usize, const E: usize> Transition<S, E> {
+    /// The identity, with the optional blocks' kinds (`gyro[j]`: block j is the gyro's).
+    pub fn new(gyro: [bool; E]) -> Self {
         const { assert!(S == N + 3 * E, "the state size must be 15 + 3 per optional block") };
         let z = Matrix3::zeros();
         Transition {
@@ -138,16 +148,22 @@ impl<const S: usize, const E: usize> Default for Transition<S, E> {
             v_gyro: z,
             theta_gyro: z,
             extra: [ExtraColumns { p: z, v: z, theta: z }; E],
+            gyro,
         }
     }
-}
 
-impl<const S: usize, const E: usize> Transition<S, E> {
+    /// The identity again, the blocks' kinds kept (a new epoch).
+    #[inline(always)]
+    pub fn restart(&mut self) {
+        *self = Self::new(self.gyro);
+    }
+
     /// Compose with one interval's I + F·dt (from the left). `sensitivity[j]`: the body-frame
     /// sensitivity d of the corrected specific force (even j) or rate (odd j) to block j over the
     /// interval.
     #[inline(always)] // once per sample
     pub fn step(&mut self, interval: &Interval, sensitivity: &[[f64; 3]; E]) {
+        let kinds = self.gyro;
         let dt = interval.dt;
         let s = -skew(interval.specific_force_n) * dt; // −[f_n×]·dt
         let r = matrix3(&interval.rotation);
@@ -161,14 +177,14 @@ impl<const S: usize, const E: usize> Transition<S, E> {
         self.v_theta += s;
         self.v_acc += b;
         self.theta_gyro += b;
-        for (j, (x, d)) in self.extra.iter_mut().zip(sensitivity).enumerate() {
+        for ((x, d), gyro) in self.extra.iter_mut().zip(sensitivity).zip(kinds) {
             // R̂·diag(d)·dt
             let mut col = r * dt;
             for (c, dc) in d.iter().enumerate() {
                 col.column_mut(c).scale_mut(*dc);
             }
             x.p += x.v * dt;
-            if j % 2 == 0 {
+            if !gyro {
                 x.v += col;
             } else {
                 x.v += s * x.theta;
@@ -190,7 +206,7 @@ impl<const S: usize, const E: usize> Transition<S, E> {
             let mc = rows(N + 3 * j);
             p += x.p * mc;
             v += x.v * mc;
-            if j % 2 == 1 {
+            if self.gyro[j] {
                 a += x.theta * mc;
             }
         }
@@ -235,7 +251,7 @@ impl<const S: usize, const E: usize> Transition<S, E> {
             let a = &mut out[ATT + r];
             add_product(a, &self.theta_gyro, r, m, GYRO_BIAS);
             for (j, x) in self.extra.iter().enumerate() {
-                if j % 2 == 1 {
+                if self.gyro[j] {
                     add_product(a, &x.theta, r, m, N + 3 * j);
                 }
             }
@@ -292,7 +308,7 @@ impl<const S: usize, const E: usize> Transition<S, E> {
 mod tests {
     use super::*;
 
-    fn dense_f<const S: usize>(interval: &Interval, d: &[[f64; 3]]) -> Matrix<S> {
+    fn dense_f<const S: usize>(interval: &Interval, d: &[[f64; 3]], gyro: &[bool]) -> Matrix<S> {
         let mut f = Matrix::<S>::zeros();
         for i in 0..3 {
             f[(POS + i, VEL + i)] = 1.0;
@@ -303,13 +319,13 @@ mod tests {
         f.fixed_view_mut::<3, 3>(ATT, GYRO_BIAS).copy_from(&-r);
         for (j, dj) in d.iter().enumerate() {
             let col = r * Matrix3::from_diagonal(&nalgebra::Vector3::new(dj[0], dj[1], dj[2]));
-            f.fixed_view_mut::<3, 3>(if j % 2 == 0 { VEL } else { ATT }, N + 3 * j).copy_from(&col);
+            f.fixed_view_mut::<3, 3>(if gyro[j] { ATT } else { VEL }, N + 3 * j).copy_from(&col);
         }
         f
     }
 
-    fn accumulation_equals_dense<const S: usize, const E: usize>() {
-        let mut acc = Transition::<S, E>::default();
+    fn accumulation_equals_dense<const S: usize, const E: usize>(gyro: [bool; E]) {
+        let mut acc = Transition::<S, E>::new(gyro);
         let mut dense = Matrix::<S>::identity();
         for k in 0..50 {
             let a = 0.1 * k as f64;
@@ -321,7 +337,7 @@ mod tests {
             };
             let d: [[f64; 3]; E] = std::array::from_fn(|j| [0.5 + j as f64, -c * (j as f64 + 1.0), 9.0 * s]);
             acc.step(&interval, &d);
-            dense = (Matrix::<S>::identity() + dense_f::<S>(&interval, &d) * interval.dt) * dense;
+            dense = (Matrix::<S>::identity() + dense_f::<S>(&interval, &d, &gyro) * interval.dt) * dense;
         }
         let diff = (acc.matrix() - dense).abs().max();
         assert!(diff < 1e-12, "max difference {diff}");
@@ -340,8 +356,12 @@ mod tests {
 
     #[test]
     fn block_accumulation_equals_the_product_of_dense_transitions() {
-        accumulation_equals_dense::<15, 0>();
-        accumulation_equals_dense::<21, 2>();
-        accumulation_equals_dense::<27, 4>();
+        accumulation_equals_dense::<15, 0>([]);
+        accumulation_equals_dense::<21, 2>([false, true]);
+        accumulation_equals_dense::<27, 4>([false, true, false, true]);
+        // with the misalignment's two gyro blocks after an accelerometer/gyro pair, and alone
+        accumulation_equals_dense::<27, 4>([false, true, true, true]);
+        accumulation_equals_dense::<21, 2>([true, true]);
+        accumulation_equals_dense::<33, 6>([false, true, false, true, true, true]);
     }
 }

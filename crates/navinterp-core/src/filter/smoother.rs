@@ -169,12 +169,12 @@ pub struct Output {
     pub position_sigma: Vec<f64>,
     pub forward_position: Vec<f64>,
     pub forward_position_sigma: Vec<f64>,
-    /// Error states per epoch (15, 21 or 27).
+    /// Error states per epoch (15, 21, 27 or 33).
     pub states: usize,
     /// Per epoch: time, and the (smoothed) state σ (`states`) and bias estimates (accelerometer,
-    /// gyro), and with optional states their estimates (12 per epoch: accelerometer scale, gyro
-    /// scale, accelerometer and gyro temperature coefficients; the fixed initial values of a block
-    /// that does not run).
+    /// gyro), and with optional states their estimates (18 per epoch: accelerometer scale, gyro
+    /// scale, accelerometer and gyro temperature coefficients, gyro misalignment m_xy, m_xz, m_yx,
+    /// m_yz, m_zx, m_zy; the fixed initial values of a block that does not run).
     pub epoch_t: Vec<f64>,
     pub epoch_sigma: Vec<f64>,
     pub epoch_accel_bias: Vec<f64>,
@@ -410,7 +410,8 @@ pub fn run(inputs: &Inputs, initial: &Initial, settings: &Settings) -> Result<Ou
     match settings.extras.blocks() {
         0 => run_states::<15, 0>(n, inputs, initial, settings),
         2 => run_states::<21, 2>(n, inputs, initial, settings),
-        _ => run_states::<27, 4>(n, inputs, initial, settings),
+        4 => run_states::<27, 4>(n, inputs, initial, settings),
+        _ => run_states::<33, 6>(n, inputs, initial, settings),
     }
 }
 
@@ -432,11 +433,12 @@ fn advance<const E: usize>(
     }
     let dtemp = |i: usize| inputs.temperature.map_or(0.0, |d| d[i]);
     let (d0, d1) = (dtemp(k - 1), dtemp(k));
-    let (w0, w1) = (calibration.gyro(gyro[k - 1], d0), calibration.gyro(gyro[k], d1));
+    let (c0, c1) = (calibration.gyro_scaled(gyro[k - 1], d0), calibration.gyro_scaled(gyro[k], d1));
+    let (w0, w1) = (calibration.aligned(c0), calibration.aligned(c1));
     let (f0, f1) = (calibration.accel(accel[k - 1], d0), calibration.accel(accel[k], d1));
     let interval = mech.step(state, w0, w1, f0, f1, dt);
-    let s0 = calibration.sensitivities::<E>(extras, f0, w0, d0);
-    let s1 = calibration.sensitivities::<E>(extras, f1, w1, d1);
+    let s0 = calibration.sensitivities::<E>(extras, f0, c0, d0);
+    let s1 = calibration.sensitivities::<E>(extras, f1, c1, d1);
     (interval, std::array::from_fn(|j| std::array::from_fn(|a| 0.5 * (s0[j][a] + s1[j][a]))))
 }
 
@@ -493,7 +495,7 @@ fn run_states_body<const S: usize, const E: usize>(
     let mut state = initial.state;
     let mut calibration = initial.calibration;
     let mut p = Matrix::<S>::from_diagonal(&Vector::<S>::from_iterator(initial.sigma.iter().map(|s| s * s)));
-    let mut trans = Transition::<S, E>::default();
+    let mut trans = Transition::<S, E>::new(extras.gyro_blocks::<E>());
     // epochs: one per interval, fix and velocity fix (reserved, so that growing never copies them)
     let expected = ((t[n - 1] - t[0]) / settings.epoch_interval) as usize + fix_at.len() + vel_at.len() + 2;
     let mut epochs: Vec<Epoch<S>> = buffers::with_capacity(expected);
@@ -540,7 +542,7 @@ fn run_states_body<const S: usize, const E: usize>(
                 }
             }
             p = pm;
-            trans = Transition::default();
+            trans.restart();
         }
         let p_minus = diag(&p);
         let mut dx = Vector::<S>::zeros();
@@ -607,8 +609,9 @@ fn run_states_body<const S: usize, const E: usize>(
                 aiding::zero_rate_rows(&state, gyro[k], earth_b, settings.zero_rate_sigma, &[], &mut rows);
             } else {
                 let dtemp = inputs.temperature.map_or(0.0, |d| d[k]);
-                let w = calibration.gyro(gyro[k], dtemp);
-                let columns = calibration.gyro_columns(&extras, w, dtemp);
+                let c = calibration.gyro_scaled(gyro[k], dtemp);
+                let w = calibration.aligned(c);
+                let columns = calibration.gyro_columns(&extras, c, dtemp);
                 aiding::zero_rate_rows(&state, w, earth_b, settings.zero_rate_sigma, &columns, &mut rows);
             }
             constraint(&rows, &mut out.zero_rate, &mut p, &mut dx);
@@ -792,11 +795,11 @@ mod tests {
             .collect();
         let dtemp: Vec<f64> = t.iter().map(|&s| 0.3 * s).collect();
         let mut c = Case { t, gyro, accel, dtemp, truth: vec![true_state] };
-        let all = Extras { scale_factors: true, temperature: true };
+        let all = Extras { scale_factors: true, temperature: true, misalignment: true };
         let mech = Mechanization::default();
         let mut s = true_state;
         for k in 1..n {
-            advance::<4>(&mech, &mut s, &true_calibration, &all, &case_inputs(&c, &[]), k);
+            advance::<6>(&mech, &mut s, &true_calibration, &all, &case_inputs(&c, &[]), k);
             c.truth.push(s);
         }
         c
@@ -892,14 +895,14 @@ mod tests {
 
         // batch: positions at the fixes as a function of the initial error x
         let mech = Mechanization::default();
-        let all = Extras { scale_factors: true, temperature: true };
+        let all = Extras { scale_factors: true, temperature: true, misalignment: true };
         let path = |x: &[f64]| -> Vec<[f64; 3]> {
             let mut s = perturb(&guess, x);
             let mut cal = Calibration::default();
             cal.add(&extras, x);
             let mut ps = vec![s.p];
             for k in 1..c.t.len() {
-                advance::<4>(&mech, &mut s, &cal, &all, &inputs, k);
+                advance::<6>(&mech, &mut s, &cal, &all, &inputs, k);
                 ps.push(s.p);
             }
             ps
@@ -949,7 +952,12 @@ mod tests {
         // biases: smoothed at the start equal the batch's, to a small part of their own σ
         for ax in 0..3 {
             let (sa, sg) = (out.epoch_sigma[ACC_BIAS + ax], out.epoch_sigma[GYRO_BIAS + ax]);
-            assert!((out.epoch_accel_bias[ax] - x[ACC_BIAS + ax]).abs() < 0.02 * sa);
+            assert!(
+                (out.epoch_accel_bias[ax] - x[ACC_BIAS + ax]).abs() < 0.02 * sa,
+                "{:?} vs {:?} (σ {sa})",
+                &out.epoch_accel_bias[..3],
+                &x[ACC_BIAS..ACC_BIAS + 3]
+            );
             assert!(
                 (out.epoch_gyro_bias[ax] - x[GYRO_BIAS + ax]).abs() < 0.02 * sg,
                 "{:?} vs {:?} (σ {sg})",
@@ -1092,13 +1100,14 @@ mod tests {
             gyro_scale: [0.01, -0.008, 0.01],
             accel_temperature: [0.004, -0.003, 0.002],
             gyro_temperature: [2e-5, -1e-5, 3e-5],
+            ..Calibration::default()
         };
         let mut sigma = SIGMA15.to_vec();
         sigma.extend([0.01; 3]); // accelerometer scale
         sigma.extend([0.02; 3]); // gyro scale
         sigma.extend([0.01; 3]); // accelerometer m/s²/K
         sigma.extend([1e-4; 3]); // gyro rad/s/K
-        let extras = Extras { scale_factors: true, temperature: true };
+        let extras = Extras { scale_factors: true, temperature: true, misalignment: false };
         let (x, out) = smoother_and_batch(extras, truth, &sigma);
         assert_eq!(out.states, 27);
         let est = &out.epoch_calibration[..12];
@@ -1118,8 +1127,8 @@ mod tests {
         assert!(out.epoch_sigma[N + 8] < 0.5 * sigma[N + 8] && out.epoch_sigma[N + 2] < 0.8 * sigma[N + 2]);
         // and the smaller problems: scale factors alone, temperature coefficients alone
         for (extras, from) in [
-            (Extras { scale_factors: true, temperature: false }, 0),
-            (Extras { scale_factors: false, temperature: true }, 6),
+            (Extras { scale_factors: true, temperature: false, misalignment: false }, 0),
+            (Extras { scale_factors: false, temperature: true, misalignment: false }, 6),
         ] {
             let mut sig = SIGMA15.to_vec();
             sig.extend_from_slice(&sigma[N + from..N + from + 6]);
@@ -1128,6 +1137,55 @@ mod tests {
             for j in 0..6 {
                 let s = out.epoch_sigma[N + j];
                 assert!((out.epoch_calibration[from + j] - x[N + j]).abs() < 0.02 * s);
+            }
+        }
+    }
+
+    /// The gyro's misalignment alone (21 states) and with the other blocks (33): the smoothed
+    /// constants at the start equal the batch's and lie within 3σ of the truth, and the two the
+    /// 0.3 rad/s turn about z shows most (m_xz, m_yz: x and y read a part of it, a tilt rate of
+    /// 10⁻³ rad/s) come out within half their true value of it (the prior's mean, 0, is a whole
+    /// value off; their σ, below the prior's, is wider: it also covers the biases they trade with).
+    #[test]
+    fn smoother_equals_batch_with_gyro_misalignment() {
+        // small (0.03–0.17°), so that the filter's linearisation is the batch's
+        let truth =
+            Calibration { gyro_misalignment: [0.001, 0.003, -0.001, -0.002, 0.0005, 0.0015], ..Calibration::default() };
+        let prior = 0.01;
+        for extras in [
+            Extras { misalignment: true, ..Extras::default() },
+            Extras { scale_factors: true, temperature: true, misalignment: true },
+        ] {
+            let mut sigma = SIGMA15.to_vec();
+            if extras.scale_factors {
+                sigma.extend([0.01; 3]);
+                sigma.extend([0.02; 3]);
+                sigma.extend([0.01; 3]);
+                sigma.extend([1e-4; 3]);
+            }
+            sigma.extend([prior; 6]);
+            let (x, out) = smoother_and_batch(extras, truth, &sigma);
+            let col = extras.misalignment_column().unwrap();
+            assert_eq!(out.states, col + 6);
+            // the states' order: (m_xy, m_yz, m_zx), (m_xz, m_yx, m_zy); epoch_calibration's the struct's
+            let mut batch = Calibration::default();
+            batch.add(&extras, &x);
+            let est = &out.epoch_calibration[12..18];
+            let t = truth.gyro_misalignment;
+            for (m, &j) in [0usize, 3, 4, 1, 2, 5].iter().enumerate() {
+                let s = out.epoch_sigma[col + m];
+                let b = batch.gyro_misalignment[j];
+                assert!((est[j] - b).abs() < 0.02 * s, "misalignment {j}: {} vs batch {b} (σ {s})", est[j]);
+                assert!((est[j] - t[j]).abs() < 3.0 * s, "misalignment {j}: {} vs truth {} (σ {s})", est[j], t[j]);
+            }
+            for (j, m) in [(1usize, 3usize), (3, 1)] {
+                let s = out.epoch_sigma[col + m];
+                assert!(
+                    s < prior && (est[j] - t[j]).abs() < 0.5 * t[j].abs(),
+                    "misalignment {j}: {} vs truth {} (σ {s})",
+                    est[j],
+                    t[j]
+                );
             }
         }
     }
@@ -1151,20 +1209,38 @@ mod tests {
         );
         let c = case(start);
         let inputs = case_inputs(&c, &[]);
-        let extras = Extras { scale_factors: true, temperature: true };
-        let cal = Calibration {
+        // every block at a calibration without misalignment (the scale factors' and temperature
+        // coefficients' columns leave out what passes through it), and the misalignment alone at one
+        let all = Extras { scale_factors: true, temperature: true, misalignment: true };
+        let scaled = Calibration {
             accel_scale: [0.01, -0.02, 0.005],
             gyro_scale: [0.02, 0.01, -0.01],
             accel_temperature: [0.003, 0.001, -0.002],
             gyro_temperature: [1e-4, -2e-4, 5e-5],
+            ..Calibration::default()
         };
+        let misaligned =
+            Calibration { gyro_misalignment: [0.01, -0.008, 0.005, 0.012, -0.006, 0.009], ..Calibration::default() };
+        transition_matches_finite_differences::<33, 6>(&start, &inputs, all, scaled);
+        let alone = Extras { misalignment: true, ..Extras::default() };
+        transition_matches_finite_differences::<21, 2>(&start, &inputs, alone, misaligned);
+    }
+
+    fn transition_matches_finite_differences<const S: usize, const E: usize>(
+        start: &NominalState,
+        inputs: &Inputs,
+        extras: Extras,
+        cal: Calibration,
+    ) {
+        let start = *start;
+        let gyro_block = extras.gyro_blocks::<E>();
         let mech = Mechanization::default();
         let steps = 20;
         let integrate = |s0: NominalState, cal: &Calibration| {
             let mut s = s0;
-            let mut tr = Transition::<27, 4>::default();
+            let mut tr = Transition::<S, E>::new(gyro_block);
             for k in 301..=300 + steps {
-                let (iv, sens) = advance::<4>(&mech, &mut s, cal, &extras, &inputs, k);
+                let (iv, sens) = advance::<E>(&mech, &mut s, cal, &extras, inputs, k);
                 tr.step(&iv, &sens);
             }
             (s, tr)
@@ -1172,8 +1248,8 @@ mod tests {
         let (base, tr) = integrate(start, &cal);
         let phi = tr.matrix();
         let eps = 1e-7;
-        for j in ACC_BIAS..27 {
-            let mut dx = [0.0; 27];
+        for j in ACC_BIAS..S {
+            let mut dx = [0.0; S];
             dx[j] = eps;
             let mut cal2 = cal;
             cal2.add(&extras, &dx);
@@ -1191,7 +1267,7 @@ mod tests {
             let scale = column.iter().chain(&numeric).fold(0.0f64, |m, x| m.max(x.abs())).max(1e-12);
             for i in 0..9 {
                 // a gyro-like column reaches the velocity through the attitude: integrated twice
-                let gyro_like = (j - ACC_BIAS) % 6 >= 3;
+                let gyro_like = if j < N { j >= GYRO_BIAS } else { gyro_block[(j - N) / 3] };
                 let tol = if i < 3 || (i < 6 && gyro_like) { 0.1 } else { 5e-3 };
                 assert!(
                     (numeric[i] - column[i]).abs() < tol * scale,
@@ -1204,35 +1280,43 @@ mod tests {
     }
 
     /// The zero-rate row's columns of the gyro's optional states against finite differences of
-    /// the corrected sample.
+    /// the corrected sample: every block at a calibration without misalignment (the scale
+    /// factors' columns leave out what passes through it), and the misalignment alone at one.
     #[test]
     fn zero_rate_jacobian_of_optional_states_matches_finite_differences() {
-        let extras = Extras { scale_factors: true, temperature: true };
-        let cal = Calibration {
+        let all = Extras { scale_factors: true, temperature: true, misalignment: true };
+        let scaled = Calibration {
             gyro_scale: [0.02, 0.01, -0.01],
             gyro_temperature: [1e-4, -2e-4, 5e-5],
             ..Calibration::default()
         };
+        let misaligned =
+            Calibration { gyro_misalignment: [0.01, -0.008, 0.005, 0.012, -0.006, 0.009], ..Calibration::default() };
+        let alone = Extras { misalignment: true, ..Extras::default() };
         let s = NominalState::new(Quaternion::IDENTITY, [0.0; 3], [0.0; 3], [0.0; 3], [0.01, -0.02, 0.005]);
         let raw = [0.3, -0.2, 0.5];
         let dtemp = 2.5;
-        let rows_of = |s: &NominalState, cal: &Calibration| {
-            let w = cal.gyro(raw, dtemp);
-            let mut rows: Vec<Row<27>> = Vec::new();
-            aiding::zero_rate_rows(s, w, [0.0; 3], 0.1, &cal.gyro_columns(&extras, w, dtemp), &mut rows);
-            rows
-        };
-        let a = rows_of(&s, &cal);
-        let eps = 1e-7;
-        for j in GYRO_BIAS..27 {
-            let mut dx = [0.0; 27];
-            dx[j] = eps;
-            let mut cal2 = cal;
-            cal2.add(&extras, &dx);
-            let b = rows_of(&perturb(&s, &dx), &cal2);
-            for (ra, rb) in a.iter().zip(&b) {
-                let numeric = -(rb.residual - ra.residual) / eps;
-                assert!((numeric - ra.h[j]).abs() < 1e-6, "state {j}: numeric {numeric} vs h {}", ra.h[j]);
+        for (extras, cal) in [(all, scaled), (alone, misaligned)] {
+            let ns = extras.states();
+            let rows_of = |s: &NominalState, cal: &Calibration| {
+                let c = cal.gyro_scaled(raw, dtemp);
+                let mut rows: Vec<Row<33>> = Vec::new();
+                let columns = cal.gyro_columns(&extras, c, dtemp);
+                aiding::zero_rate_rows(s, cal.aligned(c), [0.0; 3], 0.1, &columns, &mut rows);
+                rows
+            };
+            let a = rows_of(&s, &cal);
+            let eps = 1e-7;
+            for j in GYRO_BIAS..ns {
+                let mut dx = [0.0; 33];
+                dx[j] = eps;
+                let mut cal2 = cal;
+                cal2.add(&extras, &dx);
+                let b = rows_of(&perturb(&s, &dx), &cal2);
+                for (ra, rb) in a.iter().zip(&b) {
+                    let numeric = -(rb.residual - ra.residual) / eps;
+                    assert!((numeric - ra.h[j]).abs() < 1e-6, "state {j}: numeric {numeric} vs h {}", ra.h[j]);
+                }
             }
         }
     }
