@@ -380,14 +380,15 @@ def navigation_filter(
     (N): T − T_ref per sample, K), 3 + 3 each, and `misalignment` (the gyro's 6 cross-axis terms,
     rad; in the state's order m_xy, m_yz, m_zx, m_xz, m_yx, m_zy, m_ij the part of the rate about j
     that axis i reads), their σ appended to `sigma0` in that order and their start values in
-    `calibration0` (12, or 18 with the misalignment m_xy, m_xz, m_yx, m_yz, m_zx, m_zy; default 0). `body_speed` with `body_speed_sigma` (N,
-    m/s; NaN = none): the speed along row 0 of `vehicle_axes` (a walker's from the steps).
+    `calibration0` (12, or 18 with the misalignment m_xy, m_xz, m_yx, m_yz, m_zx, m_zy; default 0).
+    `body_speed` with `body_speed_sigma` (N, m/s; NaN = none): the speed along row 0 of
+    `vehicle_axes` (a walker's from the steps).
 
     Returns a dict of arrays: position, velocity, position_sigma (N×3), quaternion (N×4),
     forward_position and forward_position_sigma (N×3, with `forward_output`), epoch_t (E),
     epoch_sigma (E×S, S = 15, 21, 27 or 33 states), epoch_accel_bias, epoch_gyro_bias (E×3; with the
     optional states also epoch_accel_scale, epoch_gyro_scale, epoch_accel_temperature,
-    epoch_gyro_temperature, epoch_gyro_misalignment (E×6, m_xy, m_xz, m_yx, m_yz, m_zx, m_zy)), fixes / velocities (dicts per
-    fix: sample (−1 = outside), innovation, nis, rows, accepted), zero_velocity, zero_rate,
-    nonholonomic, magnetic_heading, body_speed (dicts of counts: applied, rejected, nis_sum, rows) and the
-    fixes' log_likelihood (float)."""
+    epoch_gyro_temperature, epoch_gyro_misalignment (E×6, m_xy, m_xz, m_yx, m_yz, m_zx, m_zy)),
+    fixes / velocities (dicts per fix: sample (−1 = outside), innovation, nis, rows, accepted),
+    zero_velocity, zero_rate, nonholonomic, magnetic_heading, body_speed (dicts of counts: applied,
+    rejected, nis_sum, rows) and the fixes' log_likelihood (float)."""

@@ -65,6 +65,11 @@ GATE_RELEASE = 4
 # temperature_coefficients="auto": on when the temperature channel spans more than this (°C, 1st to
 # 99th percentile): over less, a coefficient's effect is below what the fixes tell from the bias
 TEMPERATURE_SPAN_C = 2.0
+# misalignment="auto": its six constants show only in how the path bends between fixes as the board
+# turns; with fixes at fewer times than this (a loop's start and end) they are unobservable freedom,
+# which the first pass spends (the thesis-board trolley loop told its speed: its vehicle axes turned
+# 83°, 28 m) — not run there
+MISALIGNMENT_MIN_FIXES = 3
 # constant_attitude="auto": the board is held (its gyro not integrated) when `stillness.turning` says
 # it does not turn (auto's rule for the parallel board) and the gyro's rate about its mean, integrated
 # over the recording, stays within this angle (rad) on every axis: no turn and back
@@ -342,7 +347,7 @@ class NavigationSmoother:
         grade = self._noise(recording, fixes, zv)
         scale_factors, dtemp = self._optional_states(recording, grade, notes)
         held = self._constant_attitude(recording, gyro, notes)
-        misalignment = self._misalignment(grade, held, notes)
+        misalignment = self._misalignment(grade, held, fixes, t, notes)
         if held:
             # the attitude a random walk of the board's wobble; the gyro (not integrated) has no bias
             # to find, so no zero-rate rows either
@@ -432,15 +437,22 @@ class NavigationSmoother:
                      "integrates it")
         return True
 
-    def _misalignment(self, grade: ImuGrade, held: bool, notes: list[str]) -> bool:
-        """Whether the gyro misalignment's states run: as asked, auto for the thesis grade; never
-        where the attitude is held (the gyro is not integrated)."""
+    def _misalignment(self, grade: ImuGrade, held: bool, fixes: Fixes, t: np.ndarray, notes: list[str]) -> bool:
+        """Whether the gyro misalignment's states run: as asked; auto for the thesis grade where
+        fixes at MISALIGNMENT_MIN_FIXES or more times inside the recording can show it; never where
+        the attitude is held (the gyro is not integrated)."""
         value = self.o.misalignment
         if not (isinstance(value, bool) or value == "auto"):
             raise NavinterpError(f"smoother: misalignment must be True, False or 'auto', got {value!r}")
         on = grade.name == "thesis" if value == "auto" else value
         if not on or held:
             return False
+        if value == "auto":
+            known = np.isfinite(fixes.position).any(axis=1) & (fixes.t >= t[0]) & (fixes.t <= t[-1])
+            if np.unique(fixes.t[known]).size < MISALIGNMENT_MIN_FIXES:
+                notes.append(f"gyro misalignment not estimated: fixes at {np.unique(fixes.t[known]).size} times "
+                             "cannot show it (misalignment=True runs it anyway)")
+                return False
         notes.append(f"gyro misalignment estimated (prior σ {np.degrees(grade.gyro_misalignment_sigma):.2g}° per "
                      f"cross-axis term; {grade.name} grade)")
         return True
