@@ -71,7 +71,10 @@ def test_drive_outlier_fix_rejected_and_named(drive):
 
 def test_thesis_walk_mems_three_fixes():
     """The thesis walk with a MEMS IMU (biases 0.1–0.2 m/s², 0.3–0.5 °/s, scale and misalignment
-    errors, quantisation): three fixes and the rests give the path to a few centimetres."""
+    errors, quantisation): three fixes and the rests give the path to a few centimetres. The
+    biases are found; with the gyro misalignment estimated (auto for the consumer grade) the
+    accelerometer's y bias trades with it over this short walk (σ 0.056 m/s² against 0.0056 without
+    the states; its error 0.057 m/s² on this seed, 0.003 without), and the σ says so."""
     res, rec, fixes = simulate("thesis-walk-mems", seed=3)
     sol = interpolate(rec, fixes, "smoother")
     err = np.linalg.norm((sol.position - res.truth.p)[:, :2], axis=1)
@@ -82,9 +85,13 @@ def test_thesis_walk_mems_three_fixes():
     acc = np.array(model.bias) + np.array([0.0, 0.0, model.scale_error[2] * 9.80665])
     gyr = np.array(res.scenario.gyroscope.bias)
     est_a = np.array([sol.parameters[f"accel_bias_{a}"].value for a in "xyz"])
+    sig_a = np.array([sol.parameters[f"accel_bias_{a}"].sigma for a in "xyz"])
     est_g = np.array([sol.parameters[f"gyro_bias_{a}"].value for a in "xyz"])
-    assert np.all(np.abs(est_a - acc) < 0.015), (est_a, acc)  # measured within 0.009 m/s²
+    assert np.all(np.abs(est_a - acc) < 3 * sig_a), (est_a, acc, sig_a)
     assert np.all(np.abs(est_g - gyr) < 5e-4), (est_g, gyr)
+    fixed = interpolate(rec, fixes, "smoother", misalignment=False)
+    est_a = np.array([fixed.parameters[f"accel_bias_{a}"].value for a in "xyz"])
+    assert np.all(np.abs(est_a - acc) < 0.015), (est_a, acc)  # measured within 0.009 m/s²
     # σ covers the truth (simulated errors within the model's reach), the forward filter's too; the
     # normalised squared error per axis stays below 1 (the consumer grade's noise exceeds this IMU's)
     z = np.abs(sol.position - res.truth.p)[:, :2] / sol.position_sigma[:, :2]

@@ -1,7 +1,7 @@
 """The smoother's gyro misalignment states (six cross-axis terms, `misalignment`; auto for the thesis
-grade) against simulated truth: a known misalignment is recovered within 3σ and the path is better
-with the states than without, and the thesis-board rectangle (a runner, 1 Hz GNSS, an outage) is
-better with auto's default."""
+and consumer grades, not for vehicles nor with fixes at fewer than 3 times) against simulated truth:
+a known misalignment is recovered within 3σ and the path is better with the states than without;
+the MEMS and thesis-board rectangles (bench_accuracy's rows) are better with auto's default."""
 
 from __future__ import annotations
 
@@ -71,6 +71,35 @@ def test_thesis_rectangle_better_with_the_misalignment():
     print("per seed", np.round(errors, 2), "seed 3 without", np.round(without, 2))
     assert np.median(errors) < 5.9, errors
     assert without[0] > errors[3] + 0.5, (without, errors[3])
+
+
+def test_mems_rectangle_better_with_the_misalignment():
+    """The MEMS rectangle (bench_accuracy's row: a runner, exact fixes every 30 s), seeds 0–4: the
+    MEMS triad's 0.1° cross-axis terms, estimated by default, bring the median of the per-seed max
+    horizontal error below 0.45 m (0.345 m with them, 0.562 m without, free-strapdown 0.559 m)."""
+    base = presets.scenario("rectangle", board="mems").gyroscope
+    errors = []
+    for seed in range(5):
+        res, rec, fixes = _mems("rectangle", seed, 30.0, base)
+        sol = interpolate(rec, fixes, "smoother", declination_deg=3.0)
+        assert any("gyro misalignment estimated" in n for n in sol.notes)
+        errors.append(max_horizontal_error(sol, res))
+    print("per seed", np.round(errors, 3))
+    assert np.median(errors) < 0.45, errors
+
+
+def test_auto_leaves_out_vehicles_and_two_fixes():
+    """auto does not run the states for a vehicle (the car preset: 1 Hz GNSS at 10–20 m/s) nor for
+    the thesis-board trolley loop's two fixes (start and end at one place); True runs them."""
+    _, rec, fixes = read_back("car", 0, "gnss.csv")
+    sol = interpolate(rec, fixes, "smoother")
+    assert any("gyro misalignment not estimated: a vehicle" in n for n in sol.notes)
+    assert not any(k.startswith("gyro_misalignment") for k in sol.parameters)
+    _, rec, fixes = read_back("trolley", 0)
+    sol = interpolate(rec, fixes, "smoother", declination_deg=3.0)
+    assert any("fixes at 2 times cannot show it" in n for n in sol.notes)
+    sol = interpolate(rec, fixes, "smoother", declination_deg=3.0, misalignment=True)
+    assert "gyro_misalignment_xz" in sol.parameters
 
 
 def test_misalignment_option_checked():

@@ -83,11 +83,15 @@ def test_temperature_coefficients_recovered_under_a_ramp():
 
 
 def test_auto_rules_and_bad_options():
-    """auto: scale factors and the gyro misalignment for the thesis board, not for a MEMS IMU; the
-    temperature coefficients not for a constant temperature. Bad values and a missing channel are named."""
+    """auto: scale factors for the thesis board, not for a MEMS IMU; the gyro misalignment for both
+    but the industrial grade; the temperature coefficients not for a constant temperature. Bad values
+    and a missing channel are named."""
     _, rec, fixes = _simulate("thesis-walk-mems", 0, 16.0)
     sol = interpolate(rec, fixes, "smoother")
     assert not any(k.startswith(("gyro_scale", "accel_temperature")) for k in sol.parameters)
+    assert sol.metadata["epoch_sigma"].shape[1] == 21  # the consumer grade's gyro misalignment
+    assert "gyro_misalignment_xy" in sol.parameters
+    sol = interpolate(rec, fixes, "smoother", imu_grade="industrial")
     assert sol.metadata["epoch_sigma"].shape[1] == 15
     sol = interpolate(rec, fixes, "smoother", imu_grade="thesis", temperature_coefficients=True)
     assert sol.metadata["epoch_sigma"].shape[1] == 33  # and the thesis grade's gyro misalignment

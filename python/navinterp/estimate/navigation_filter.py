@@ -70,6 +70,9 @@ TEMPERATURE_SPAN_C = 2.0
 # which the first pass spends (the thesis-board trolley loop told its speed: its vehicle axes turned
 # 83°, 28 m) — not run there
 MISALIGNMENT_MIN_FIXES = 3
+# misalignment="auto" for these grades: hand-mounted single-axis gyros (thesis), consumer MEMS triads
+# (cross-axis sensitivity of 1–2 % in their data sheets); not the factory-aligned industrial grade
+MISALIGNMENT_GRADES = ("thesis", "consumer")
 # constant_attitude="auto": the board is held (its gyro not integrated) when `stillness.turning` says
 # it does not turn (auto's rule for the parallel board) and the gyro's rate about its mean, integrated
 # over the recording, stays within this angle (rad) on every axis: no turn and back
@@ -164,7 +167,8 @@ class SmootherOptions:
     temperature_coefficients: bool | str = "auto"  # temperature coefficients of the biases (6 states),
     # fed by the temperature channel; auto: on when it spans more than TEMPERATURE_SPAN_C
     misalignment: bool | str = "auto"  # the gyro's misalignment (6 states: the part of the rate about
-    # each axis the other two read); auto: on for the thesis grade (hand-mounted single-axis gyros)
+    # each axis the other two read); auto: for the thesis and consumer grades, not for a vehicle nor
+    # with fixes at fewer than MISALIGNMENT_MIN_FIXES times
     constant_attitude: bool | str = "auto"  # the board does not turn (a parallel board, a level trolley on
     # a line): its attitude is held, a random walk of attitude_wobble, instead of integrating the gyro;
     # auto: where the gyro shows no turning (see CONSTANT_ATTITUDE_SPAN_RAD)
@@ -347,7 +351,8 @@ class NavigationSmoother:
         grade = self._noise(recording, fixes, zv)
         scale_factors, dtemp = self._optional_states(recording, grade, notes)
         held = self._constant_attitude(recording, gyro, notes)
-        misalignment = self._misalignment(grade, held, fixes, t, notes)
+        vehicle = zv != "stance" and (o.vehicle == "on" or (o.vehicle == "auto" and _vehicle_like(recording, fixes)))
+        misalignment = self._misalignment(grade, held, vehicle, fixes, t, notes)
         if held:
             # the attitude a random walk of the board's wobble; the gyro (not integrated) has no bias
             # to find, so no zero-rate rows either
@@ -437,15 +442,23 @@ class NavigationSmoother:
                      "integrates it")
         return True
 
-    def _misalignment(self, grade: ImuGrade, held: bool, fixes: Fixes, t: np.ndarray, notes: list[str]) -> bool:
-        """Whether the gyro misalignment's states run: as asked; auto for the thesis grade where
-        fixes at MISALIGNMENT_MIN_FIXES or more times inside the recording can show it; never where
-        the attitude is held (the gyro is not integrated)."""
+    def _misalignment(self, grade: ImuGrade, held: bool, vehicle: bool, fixes: Fixes, t: np.ndarray,
+                      notes: list[str]) -> bool:
+        """Whether the gyro misalignment's states run: as asked; auto for the thesis and consumer
+        grades (not the factory-aligned industrial one) where fixes at MISALIGNMENT_MIN_FIXES or more
+        times inside the recording can show it and the recording is not a vehicle's; never where the
+        attitude is held (the gyro is not integrated)."""
         value = self.o.misalignment
         if not (isinstance(value, bool) or value == "auto"):
             raise NavinterpError(f"smoother: misalignment must be True, False or 'auto', got {value!r}")
-        on = grade.name == "thesis" if value == "auto" else value
+        on = grade.name in MISALIGNMENT_GRADES if value == "auto" else value
         if not on or held:
+            return False
+        if value == "auto" and vehicle:
+            # the non-holonomic rows hold a vehicle's tilt and heading to its direction of travel at
+            # every epoch; the six constants then add freedom to the clock-offset and axes searches
+            # (drive_0708 with them: 30 s windows 0.57 -> 0.69 m median, 60 s p90 2.66 -> 3.64 m)
+            notes.append("gyro misalignment not estimated: a vehicle (misalignment=True runs it anyway)")
             return False
         if value == "auto":
             known = np.isfinite(fixes.position).any(axis=1) & (fixes.t >= t[0]) & (fixes.t <= t[-1])
