@@ -542,8 +542,9 @@ class NavigationSmoother:
             # left the smoothed σ at a third of the outage errors (NEES 6–11, 70–83 % within 3σ);
             # these floors bring 86–98 % within 3σ (NEES 1.2–3.9) and the errors down a little
             floors = {"accel_noise": VEHICLE_ACCEL_NOISE, "gyro_noise": VEHICLE_GYRO_NOISE}
-            grade = replace(grade, **{k: max(getattr(grade, k), v) for k, v in floors.items()
-                                      if getattr(o, k) is None})
+            raised: dict[str, Any] = {k: max(getattr(grade, k), v) for k, v in floors.items()
+                                      if getattr(o, k) is None}
+            grade = replace(grade, **raised)
         for name in ("accel_noise", "gyro_noise"):
             value = getattr(o, name)
             if value is not None:
