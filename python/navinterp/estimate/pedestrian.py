@@ -10,7 +10,13 @@ K·(a_max − a_min)^¼ over the step (Weinberg, "Using the ADXL202 in pedometer
 navigation applications", Analog Devices AN-602, 2002), or K (step_length="constant"). The speed
 is a step's length over its duration, 0 while standing. The coefficient K is one per walker,
 calibrated from the fixes: the median scale of the segments whose geometry determines it, which is
-also the scale prior of every segment (`segment_similarity`).
+also the scale prior of every segment (`segment_similarity`). Weinberg's exponent ¼ was fitted
+to a waist-worn pedometer; how a walker's step length grows with the bounce depends on the walker
+and on where the phone is carried. So the exponent p of (a_max − a_min)^p is calibrated per walker
+too (`weinberg_exponent=None`, the default; `calibrate_exponent`): from the grid `EXPONENTS`, the
+one under which the segments' scales agree best (the chord-weighted standard deviation of their
+log scale), ¼ unless another is clearly better (`EXPONENT_MARGIN`), and ¼ with fewer than
+`MIN_EXPONENT_SEGMENTS` segments that determine a scale.
 
 Heading (ENU yaw of the travel axis, `forward_axis`): "fused" — the gyro's heading (the attitude
 filter without the magnetometer, `navinterp.attitude.orient`) corrected for its slow drift by the
@@ -37,6 +43,12 @@ from .baselines import BaselineOptions, RotateScale, heading_from_attitude, movi
 from .segment_similarity import SimilarityOptions
 
 STEP_LENGTHS = ("weinberg", "constant")
+WEINBERG_EXPONENT = 0.25  # Weinberg's (AN-602), kept where the fixes cannot tell another
+EXPONENTS = np.arange(0.0, 1.0 + 1e-9, 0.125)  # the exponents tried in the calibration
+# another exponent replaces ¼ only where it lowers the spread of the segments' log scales by this
+# fraction: with 4–8 segments a few per cent is the noise of the labels, not the gait
+EXPONENT_MARGIN = 0.1
+MIN_EXPONENT_SEGMENTS = 4  # segments that determine a scale (closure ≥ min_closure), at least
 TILT_WINDOW_S = 2.0  # "fused": the gyro frame's tilt corrected by the specific force averaged over this
 PDR_HEADINGS = ("fused", "gyro")
 
@@ -45,7 +57,8 @@ PDR_HEADINGS = ("fused", "gyro")
 class StepOptions:
     """The step detector and step length model (units in the names)."""
 
-    step_length: str = "weinberg"  # "weinberg": K·(a_max − a_min)^¼ per step; "constant": K
+    step_length: str = "weinberg"  # "weinberg": K·(a_max − a_min)^p per step; "constant": K
+    weinberg_exponent: float | None = None  # p; None: calibrated per walker from the fixes (¼ by default)
     min_peak_m_s2: float = 0.8  # a step's peak of the accelerometer norm above its 2 s mean
     min_step_s: float = 0.3  # steps at most 3.3 per second
     max_step_s: float = 1.5  # a longer gap between peaks is standing, not a step
@@ -57,13 +70,32 @@ class StepOptions:
 @dataclass
 class Steps:
     """Detected steps: peak times (s), and per step (between consecutive peaks) its start and end
-    sample, its length in units of K (m / K) and the speed proxy per sample."""
+    sample, its length in units of K (m / K) and the speed proxy per sample; `amplitude` the step's
+    a_max − a_min (m/s²) and `exponent` the p of its length amplitude^p (NaN: constant)."""
 
     t_peak: np.ndarray
     start: np.ndarray
     end: np.ndarray
     length: np.ndarray
     speed: np.ndarray
+    amplitude: np.ndarray | None = None
+    exponent: float = WEINBERG_EXPONENT
+
+    def with_exponent(self, t: np.ndarray, exponent: float) -> Steps:
+        """The same steps with lengths amplitude^exponent (and their speed)."""
+        if self.amplitude is None:
+            raise NavinterpError("these steps have no amplitudes (step_length='constant')")
+        length = self.amplitude**exponent
+        return Steps(self.t_peak, self.start, self.end, length, _step_speed(t, self.start, self.end, length),
+                     self.amplitude, exponent)
+
+
+def _step_speed(t: np.ndarray, start: np.ndarray, end: np.ndarray, length: np.ndarray) -> np.ndarray:
+    """A step's length over its duration on its samples, 0 elsewhere (units of K per second)."""
+    speed = np.zeros(len(t))
+    for i, j, s in zip(start, end, length, strict=True):
+        speed[i:j] = s / (t[j] - t[i])
+    return speed
 
 
 def detect_steps(recording: Recording, options: StepOptions | None = None, attitude: np.ndarray | None = None) -> Steps:
@@ -95,13 +127,49 @@ def detect_steps(recording: Recording, options: StepOptions | None = None, attit
     keep = gap <= o.max_step_s
     start, end = peaks[:-1][keep], peaks[1:][keep]
     if o.step_length == "weinberg":
-        length = np.array([(a[i:j + 1].max() - a[i:j + 1].min()) ** 0.25 for i, j in zip(start, end, strict=True)])
+        amplitude = np.array([a[i:j + 1].max() - a[i:j + 1].min() for i, j in zip(start, end, strict=True)])
+        p = WEINBERG_EXPONENT if o.weinberg_exponent is None else float(o.weinberg_exponent)
+        length = amplitude**p
     else:
+        amplitude, p = None, float("nan")
         length = np.ones(len(start))
-    speed = np.zeros(len(t))
-    for i, j, s in zip(start, end, length, strict=True):
-        speed[i:j] = s / (t[j] - t[i])
-    return Steps(t[peaks], start, end, length, speed)
+    return Steps(t[peaks], start, end, length, _step_speed(t, start, end, length), amplitude, p)
+
+
+def calibrate_exponent(t: np.ndarray, steps: Steps, heading: np.ndarray, ft: np.ndarray, F: np.ndarray,
+                       min_closure: float = 0.5) -> tuple[float, str]:
+    """The exponent p of the step length amplitude^p under which the segments between the fixes
+    (times `ft`, horizontal positions `F`) need the most similar scales: each exponent of
+    `EXPONENTS` dead-reckons the steps along `heading`, every segment with |zD| ≥ `min_closure` ×
+    its path gets its scale |zF| / |zD|, and the spread is the standard deviation of the log scales
+    weighted by the chord |zF| (a long segment's scale is the least disturbed by a fix's error).
+    ¼ unless another exponent lowers that spread by `EXPONENT_MARGIN`; ¼ with fewer than
+    `MIN_EXPONENT_SEGMENTS` such segments. Returns p and a note."""
+    from .baselines import dead_reckon
+
+    j = np.searchsorted(t, ft)
+    zF = (F[1:, 0] - F[:-1, 0]) + 1j * (F[1:, 1] - F[:-1, 1])
+    spread = []
+    for p in EXPONENTS:
+        d = dead_reckon(t, steps.with_exponent(t, float(p)).speed, heading)
+        walked = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(d, axis=0).T))])
+        zD = (d[j[1:], 0] - d[j[:-1], 0]) + 1j * (d[j[1:], 1] - d[j[:-1], 1])
+        length = walked[j[1:]] - walked[j[:-1]]
+        ok = (np.abs(zD) >= min_closure * np.maximum(length, 1e-12)) & (np.abs(zD) > 0) & (np.abs(zF) > 0)
+        if ok.sum() < MIN_EXPONENT_SEGMENTS:
+            return WEINBERG_EXPONENT, (f"step length exponent ¼ (Weinberg's): {int(ok.sum())} segments determine a "
+                                       f"scale, fewer than {MIN_EXPONENT_SEGMENTS} to calibrate it")
+        ls = np.log(np.abs(zF[ok] / zD[ok]))
+        w = np.abs(zF[ok])
+        spread.append(float(np.sqrt(np.average((ls - np.average(ls, weights=w)) ** 2, weights=w))))
+    s = np.array(spread)
+    k0 = int(np.argmin(np.abs(EXPONENTS - WEINBERG_EXPONENT)))
+    k = int(np.argmin(s))
+    if s[k] > (1.0 - EXPONENT_MARGIN) * s[k0]:
+        k = k0
+    p = float(EXPONENTS[k])
+    return p, (f"step length exponent {p:g} calibrated from the fixes (spread of the segments' log scale "
+               f"{s[k]:.3f}, {s[k0]:.3f} with Weinberg's ¼)")
 
 
 def fused_heading(recording: Recording, gyro_q: np.ndarray, forward_axis: int, declination_deg: float,
@@ -183,6 +251,7 @@ class PedestrianDeadReckoning(RotateScale):
                 notes.append("heading: the gyro alone (relative to the start; each segment's rotation absorbs it)")
         if heading is None and attitude is not None:
             heading = heading_from_attitude(attitude, self.options.forward_axis)
+        given = not notes  # the caller's heading or attitude
         steps = None
         if speed is None:
             steps = detect_steps(recording, self.steps, gyro_q if attitude is None else attitude)
@@ -190,8 +259,15 @@ class PedestrianDeadReckoning(RotateScale):
                 raise NavinterpError("pdr found no steps in the accelerometer (peaks of its vertical specific force "
                                      f"≥ {self.steps.min_peak_m_s2:g} m/s² above the mean, {self.steps.min_step_s:g}–"
                                      f"{self.steps.max_step_s:g} s apart): not a walk, or lower min_peak_m_s2")
+            if self.steps.step_length == "weinberg" and self.steps.weinberg_exponent is None and heading is not None:
+                from .baselines import horizontal_fixes
+
+                idx = horizontal_fixes(fixes, recording, 2, self.name, "a segment between two fixes")
+                p, pnote = calibrate_exponent(recording.t, steps, heading, fixes.t[idx], fixes.position[idx, :2],
+                                              (self.similarity or SimilarityOptions()).min_closure)
+                steps = steps.with_exponent(recording.t, p)
+                notes.append(pnote)
             speed = steps.speed
-        given = not notes  # the caller's heading or attitude
         sol = super().fit(recording, fixes, heading=heading, speed=speed)
         if not given:  # the heading note is ours (above), not the caller's
             sol.notes = [n for n in sol.notes if n != "heading given by the caller"]
@@ -202,12 +278,14 @@ class PedestrianDeadReckoning(RotateScale):
         if steps is not None:
             scale = float(np.median([s["scale"] for s in sol.metadata["segments"] if s["choice"] ==
                                      "rotated and scaled"] or [np.nan]))
-            model = ("K·(a_max − a_min)^¼ (Weinberg)" if self.steps.step_length == "weinberg" else "K")
+            model = (f"K·(a_max − a_min)^{steps.exponent:g} (Weinberg's model)" if self.steps.step_length == "weinberg"
+                     else "K")
             lengths = scale * steps.length
             sol.notes.append(f"{len(steps.length)} steps detected, length {model} with K = {scale:.3g} calibrated "
                              f"from the fixes: median step {np.median(lengths):.2f} m, cadence "
                              f"{1 / np.median(np.diff(steps.t_peak)):.2f} steps/s")
-            sol.metadata["steps"] = {"t_peak_s": steps.t_peak.tolist(), "k": scale, "length_m": lengths.tolist()}
+            sol.metadata["steps"] = {"t_peak_s": steps.t_peak.tolist(), "k": scale, "length_m": lengths.tolist(),
+                                     "exponent": steps.exponent}
         if mask is not None:
             sol.metadata["magnetic_disturbance"] = mask
         return sol
