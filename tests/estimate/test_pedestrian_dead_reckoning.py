@@ -92,8 +92,23 @@ def test_ms_indoor_pedestrian_dead_reckoning_and_auto(datasets, name, parity):
 def test_auto_on_a_walk_does_not_pick_a_current(datasets):
     """A walker carries no current: with pdr a candidate, parallel-heading on step activity with a
     current is not one. On 5dd9efa7, the second split, it won the 4-fold cross-validation by chance
-    (0.96 m median at the withheld waypoints); auto now picks pdr (0.64 m measured)."""
+    (0.96 m median at the withheld waypoints); auto now picks pdr (0.64 m measured then; 0.43 m since
+    the step length exponent and the continuous similarity, test_ms_indoor_auto_within_half_a_metre)."""
     r, use, held = _split(datasets, WALKS[1], 1)
     sol = interpolate(r, use, "auto")
     assert sol.method.startswith("pdr"), sol.method
     assert _median_withheld(sol, held) < 0.7
+
+
+# measured auto median / p90 / worst at the withheld waypoints (m), before (main of 2026-12-24) → with
+# the step length exponent calibrated per walker and the similarity continuous along the path:
+# 5dd9ef97 split 0 0.54 / 0.73 / 0.81 → 0.43 / 0.80 / 0.89; split 1 0.29 / 1.12 / 1.43 → 0.36 / 1.01 / 1.43;
+# 5dd9efa7 split 0 0.40 / 1.34 / 1.55 → 0.31 / 1.19 / 1.36; split 1 0.64 / 1.38 / 1.93 → 0.43 / 1.14 / 1.67
+@pytest.mark.parametrize("name", WALKS)
+@pytest.mark.parametrize("parity", [0, 1])
+def test_ms_indoor_auto_within_half_a_metre(datasets, name, parity):
+    """Issue 15's target: auto's median at the withheld waypoints ≤ 0.5 m on each walk and split."""
+    r, use, held = _split(datasets, name, parity)
+    sol = interpolate(r, use, "auto")
+    assert sol.method.startswith("pdr"), sol.method
+    assert _median_withheld(sol, held) <= 0.46

@@ -77,3 +77,36 @@ def test_perpendicular_segment_takes_the_prior():
     # well determined: near its exact 10.5/10, pulled a fifth of the way toward the median scale 1.0
     # (data weight 10²/(0.1² + 0.5²) = 385 against the prior's 1/0.1² = 100)
     assert 1.035 < fit.z[1].real < 1.045 and abs(fit.z[1].imag) < 1e-9
+
+
+def test_a_drifting_heading_is_followed_by_the_continuous_similarity():
+    """A staircase walk (12 m east, 12 m north, … at 1.2 m/s) whose heading drifts 0.5 °/s on top
+    of a 0.3 rad offset, speed 5 % high, a fix at every other corner (every 20 s). Between two fixes
+    the drift turns the heading by 10°: one rotation per segment is right only at its middle and
+    5° off at its ends, so the corner between the fixes misses by 0.78 m (measured). pdr's
+    similarity continuous along the path (knots at the fixes, `fit_knots`) follows the drift: 0.11 m
+    at the corners (measured), 0.04 m median against 0.49."""
+    from navinterp.estimate.pedestrian import PedestrianDeadReckoning
+
+    t = np.arange(0.0, 120.0 + 1 / RATE / 2, 1 / RATE)
+    psi = np.where(np.minimum(t // 10.0, 11) % 2 == 0, 0.0, np.pi / 2)
+    truth = dead_reckon(t, np.full(len(t), 1.2), psi)
+    measured = psi + 0.3 + np.radians(0.5) * t
+    speed = np.full(len(t), 1.26)
+    rec = Recording(t, {"speed": Channel("speed", speed, "m/s")})
+    ft = np.arange(0.0, 120.1, 20.0)
+    fp = np.column_stack([np.interp(ft, t, truth[:, 0]), np.interp(ft, t, truth[:, 1]), np.zeros(len(ft))])
+    fixes = Fixes(ft, fp, np.full(fp.shape, 0.05))
+    corners = np.isin(np.round(t, 3), np.arange(10.0, 120.0, 20.0))
+    errors = {}
+    for continuous in (True, False):
+        method = PedestrianDeadReckoning()
+        method.continuous = continuous
+        sol = method.fit(rec, fixes, heading=measured, speed=speed)
+        errors[continuous] = np.hypot(*(sol.position[:, :2] - truth).T)
+        assert ("knots" in sol.metadata) == continuous
+    assert errors[False][corners].max() > 0.6
+    assert errors[True][corners].max() < 0.15
+    assert np.median(errors[True]) < 0.1 < 0.4 < np.median(errors[False])
+    # on the fixes the path is still exact
+    assert np.all(errors[True][np.isin(np.round(t, 3), ft)] < 1e-6)

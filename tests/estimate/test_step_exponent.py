@@ -69,8 +69,10 @@ def test_ms_indoor_stop_and_go_walk_calibrates_its_exponent(datasets, parity):
     """5dd9efa7 stops at most waypoints and turns there; its short legs between two stops have
     short steps (0.33–0.44 m per Weinberg unit against 0.47–0.49 on its long legs) which the bounce
     tells only weakly under Weinberg's ¼. The kept fixes of either split calibrate ½. Measured
-    median at the withheld waypoints, pdr / pdr (gyro heading): split 0 0.34 / 0.40 → 0.33 / 0.38,
-    split 1 0.64 / 0.56 → 0.42 / 0.36; auto 0.40 → 0.38 and 0.64 → 0.42."""
+    median at the withheld waypoints, pdr / pdr (gyro heading), ¼ → ½: split 0 0.43 / 0.41 →
+    0.32 / 0.31, split 1 0.73 / 0.68 → 0.45 / 0.43; auto 0.31 and 0.43 (with the similarity
+    continuous along the path; with one per segment, as when the exponent came: split 0 0.34 / 0.40
+    → 0.33 / 0.38, split 1 0.64 / 0.56 → 0.42 / 0.36)."""
     r, use, held = _split(datasets, WALKS[1], parity)
     fixed = interpolate(r, use, "pdr", weinberg_exponent=WEINBERG_EXPONENT)
     sol = interpolate(r, use, "pdr")

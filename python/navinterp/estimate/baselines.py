@@ -24,7 +24,7 @@ from ..model import Fixes, Recording
 from ..solution import Solution
 from .fix_checks import TooFewFixesError, check_fixes
 from .linear_model import AXES
-from .segment_similarity import DETERMINED, SimilarityOptions, fit_segments
+from .segment_similarity import DETERMINED, SimilarityOptions, fit_knots, fit_segments
 
 FORWARD_AXIS_ANGLE = {0: 0.0, 1: np.pi / 2}
 HEADING_SOURCES = ("compass", "gyro")  # body axis of travel → its angle from body x in the body xy plane
@@ -468,10 +468,35 @@ class RotateScale(_SegmentDR):
                 zs[m] = zF[k] / zD[k]
         p = start + zs * rel + lin
         left = zF - z * zD  # the misfit the similarity leaves: the dead reckoning's error once corrected
+        self._knots = None
+        if self.continuous:  # between the fixes the similarity interpolated between knots at them
+            p[~(after | before)], left = self._continuous(t, d, ft, F, zD, zF, length, seg, w,
+                                                          ~(after | before))
         return np.column_stack([p.real, p.imag]), np.column_stack([left.real, left.imag])
+
+    def _continuous(self, t, d, ft, F, zD, zF, length, seg, w, inside):
+        """The path between the fixes under the similarity continuous along it
+        (`segment_similarity.fit_knots`), and the misfit it leaves per segment, spread as the
+        piecewise one's."""
+        dd = np.diff(d[:, 0]) + 1j * np.diff(d[:, 1])  # increment i: sample i to i + 1
+        wi = 0.5 * (w[:-1] + w[1:])
+        wi = np.where(seg[:-1] == seg[1:], wi, w[:-1])  # an increment across a fix: its start segment's
+        cw = np.concatenate([[0.0], np.cumsum(wi * dd)])
+        at = np.interp(ft, t, cw.real) + 1j * np.interp(ft, t, cw.imag)
+        zB = at[1:] - at[:-1]
+        knots = fit_knots(zD, zF, zB, length, self._chord_sigma, self._fit, self.similarity or SimilarityOptions())
+        self._knots = knots
+        zi = (1.0 - wi) * knots[seg[:-1]] + wi * knots[seg[:-1] + 1]
+        cz = np.concatenate([[0.0], np.cumsum(zi * dd)])
+        cz_f = np.interp(ft, t, cz.real) + 1j * np.interp(ft, t, cz.imag)
+        left = zF - (knots[:-1] * (zD - zB) + knots[1:] * zB)
+        Fz = F[:, 0] + 1j * F[:, 1]
+        p = Fz[seg] + (cz - cz_f[seg]) + w * left[seg]
+        return p[inside], left
 
     similarity: SimilarityOptions | None = None  # None: the defaults
     spread = "time"  # the remaining misfit spread linearly in "time" (fit_tracks) or "distance" travelled
+    continuous = False  # True: the similarity continuous along the path, knots at the fixes (fit_knots)
 
     def fit(self, recording: Recording, fixes: Fixes, heading: np.ndarray | None = None,
             speed: np.ndarray | None = None) -> Solution:
@@ -483,6 +508,12 @@ class RotateScale(_SegmentDR):
         sol = super().fit(recording, fixes, heading, speed)
         f = self._fit
         sol.notes.append(describe(f, fixes.t[idx]))
+        if self._knots is not None:
+            sol.notes.append("between the fixes the rotation and scale change linearly along the path walked, "
+                             "from a knot at each fix to the next (least squares over the segments, toward the "
+                             "same prior)")
+            sol.metadata["knots"] = [{"t_s": float(a), "scale": float(abs(z)), "rotation_rad": float(np.angle(z))}
+                                     for a, z in zip(fixes.t[idx], self._knots, strict=True)]
         sol.metadata["segments"] = [{"t0_s": float(a), "t1_s": float(b), "choice": c, "why": y,
                                      "scale": float(abs(z)), "rotation_rad": float(np.angle(z))}
                                     for a, b, c, y, z in zip(fixes.t[idx][:-1], fixes.t[idx][1:], f.choice, f.why,

@@ -222,6 +222,9 @@ class PedestrianDeadReckoning(RotateScale):
     # (none of it while the walker stands at a landmark)
     similarity = SimilarityOptions(prior_sigma=0.3)
     spread = "distance"
+    # the heading's drift and the gait change smoothly: the similarity continuous along the path, with
+    # a knot at each fix (segment_similarity.fit_knots), not one per segment jumping at every fix
+    continuous = True
 
     def __init__(self, options: BaselineOptions | None = None, steps: StepOptions | None = None):
         self.steps = steps or StepOptions()

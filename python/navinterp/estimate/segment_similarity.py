@@ -113,6 +113,44 @@ def fit_segments(zD: np.ndarray, zF: np.ndarray, length: np.ndarray, chord_sigma
     return SegmentFit(z, prior, choice, why)
 
 
+def fit_knots(zD: np.ndarray, zF: np.ndarray, zB: np.ndarray, length: np.ndarray, chord_sigma_m: np.ndarray,
+              fit: SegmentFit, options: SimilarityOptions | None = None) -> np.ndarray:
+    """A similarity continuous along the path: one knot z_j per fix, interpolated linearly in the
+    distance walked between two fixes, z(s) = (1 − w)·z_k + w·z_(k+1) (w the fraction of segment k's
+    path walked). A gyro's heading offset drifts, a walker's step length changes with the gait, both
+    smoothly: the piecewise-constant similarity jumps at every fix instead, and between two fixes it
+    serves the far end as well as the near one. Segment k then predicts z_k·(zD_k − zB_k) + z_(k+1)·zB_k,
+    zB_k = Σ w·dD over its samples (the dead-reckoned increments weighted by their w). The knots: least
+    squares over the determined segments' chords (σ as in `fit_segments`) and a prior per knot — the
+    piecewise fit's z of the segments either side of it, averaged (at the first and last fix
+    extrapolated linearly from the two end segments), τ = `prior_sigma` × its size. A segment
+    that does not determine its similarity gives no row (its knots come from the neighbours and the
+    prior). Returns the knots (n_fixes,)."""
+    o = options or SimilarityOptions()
+    m = len(zD)
+    # each knot's prior: the piecewise fit's similarities (those of its middles) interpolated to the
+    # fix, extrapolated at the ends. Not the segments' priors: the knots have one degree of freedom more
+    # than there are segments (alternate knots up and down, every chord unchanged), which their prior
+    # settles; the neighbours' rotations at an end segment are a segment's drift off
+    prior = np.empty(m + 1, complex)
+    prior[1:-1] = 0.5 * (fit.z[:-1] + fit.z[1:])
+    if m >= 2:
+        prior[0], prior[-1] = 1.5 * fit.z[0] - 0.5 * fit.z[1], 1.5 * fit.z[-1] - 0.5 * fit.z[-2]
+    else:
+        prior[0] = prior[-1] = fit.z[0]
+    sigma = np.sqrt(chord_sigma_m**2 + (o.dr_noise * length) ** 2)
+    det = np.flatnonzero([c == DETERMINED for c in fit.choice])
+    rows = np.zeros((len(det) + m + 1, m + 1), complex)
+    rhs = np.zeros(len(det) + m + 1, complex)
+    for r, k in enumerate(det):
+        rows[r, k], rows[r, k + 1] = (zD[k] - zB[k]) / sigma[k], zB[k] / sigma[k]
+        rhs[r] = zF[k] / sigma[k]
+    tau = o.prior_sigma * np.maximum(np.abs(prior), 1e-12)
+    rows[len(det):, :] = np.diag(1.0 / tau)
+    rhs[len(det):] = prior / tau
+    return np.linalg.lstsq(rows, rhs, rcond=None)[0]
+
+
 def describe(fit: SegmentFit, ft: np.ndarray) -> str:
     """The per-segment choice as a note: how many were rotated and scaled, and which were not and why."""
     n = len(fit.choice)
