@@ -254,3 +254,57 @@ def test_free_heading_one_speed_per_segment_with_an_attitude(dive):
     one = FreeHeadingIntegration(HeadingOptions()).fit(rec, dive.fixes, attitude=q)
     assert any("per-segment speeds, prior" in n for n in seg.notes)
     assert np.median(np.hypot(*seg.residuals[:, :2].T)) < 0.5 * np.median(np.hypot(*one.residuals[:, :2].T))
+
+
+def test_surface_runs_fitted_with_the_fixes_sigma(dive):
+    """The depth-rate speed is undefined at the surface: on runs of segments with none measured its
+    bridge is scaled per run by least squares with the fixes' σ (5 m here) and a shared current, not
+    per segment to each noisy chord; the path averages the fixes there instead of passing through
+    each, and the surface speed carries into the dive's first and last minutes."""
+    rec, d = dive.recording, dive.declination_deg
+    fit = _withheld(dive, rec, "fit-tracks", speed_channel="depth-rate", declination_deg=d)
+    chord = _withheld(dive, rec, "fit-tracks", speed_channel="depth-rate", declination_deg=d, bridged_runs="chord")
+    assert np.median(fit) < 0.75 * np.median(chord)
+    assert np.percentile(fit, 90) < 0.6 * np.percentile(chord, 90)
+    sol = interpolate(rec, dive.fixes, "fit-tracks", speed_channel="depth-rate", declination_deg=d)
+    assert any("by least squares with the fixes' σ" in n for n in sol.notes)
+    # σ honoured: the residuals at the fixes are of the fixes' noise (chord: 0 at every fix)
+    r = np.hypot(*sol.residuals[:, :2].T)
+    assert 2.0 < np.sqrt(np.mean(r**2)) / np.sqrt(2) < 7.0
+    truth = dive.truth_p[np.searchsorted(rec.t, dive.fixes.t), :2]
+    err_path = np.hypot(*(sol.position_at(dive.fixes.t)[:, :2] - truth).T)
+    err_fix = np.hypot(*(dive.fixes.position[:, :2] - truth).T)
+    assert np.median(err_path) < 0.8 * np.median(err_fix)
+    with pytest.raises(navinterp.NavinterpError, match="bridged_runs must be one of"):
+        interpolate(rec, dive.fixes, "fit-tracks", speed_channel="depth-rate", bridged_runs="exact")
+
+
+def test_fit_bridged_runs_drops_a_run_its_dead_reckoning_does_not_explain():
+    """A run whose fixes the dead reckoning (one speed scale, the compass, the current) cannot meet
+    within their σ keeps the per-segment chord: the fixes stay where they are."""
+    from navinterp.estimate.animal_speed import fit_bridged_runs
+
+    t = np.arange(0.0, 400.0, 1.0)
+    u = np.ones(len(t))
+    bridged = np.ones(len(t), bool)
+    psi = np.zeros(len(t))  # due east
+    ft = np.array([0.0, 100.0, 200.0, 300.0])
+    F = np.column_stack([ft * 0.5, np.zeros(4)])  # 0.5 m/s east: explained, scale 0.5
+    ok = fit_bridged_runs(t, u, bridged, psi, ft, F, np.full((4, 2), 1.0))
+    assert ok.note is not None and np.allclose(ok.F, F, atol=1e-6)
+    assert np.allclose(ok.u, 0.5, atol=1e-6) and not ok.bridged.any()
+    zigzag = F.copy()
+    zigzag[:, 1] = [0.0, 40.0, -40.0, 40.0]  # 40 m off a heading due east, fixes of σ 1 m
+    bad = fit_bridged_runs(t, u, bridged, psi, ft, zigzag, np.full((4, 2), 1.0))
+    assert bad.note is not None and "none consistent" in bad.note
+    assert np.array_equal(bad.F, zigzag) and bad.bridged.all()
+
+
+def test_auto_tries_the_depth_rate_speed_only_where_it_is_measured_enough(dive):
+    from navinterp.estimate.methods import MIN_DEPTH_RATE_COVERAGE, candidates
+
+    assert "fit-tracks (depth-rate speed)" in candidates(dive.recording)
+    shallow = ANIMAL_PRESETS["whale-dive"](0, duration_s=1800.0, pitch_deg=12.0)  # |pitch| < 20°: no ocdr speed
+    assert np.isfinite(depth_rate_speed(shallow.recording)).mean() < MIN_DEPTH_RATE_COVERAGE
+    c = candidates(shallow.recording)
+    assert "fit-tracks (depth-rate speed)" not in c and "parallel-heading (speed per segment)" in c

@@ -24,6 +24,8 @@ Units: m, m/s, s, rad; the recording's body frame.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from ..errors import NavinterpError
@@ -239,3 +241,114 @@ def speed_channel(recording: Recording, channel: str, method: str,
     u, notes, bridged = fill_gaps(recording.t, np.asarray(ch.data, dtype=float).reshape(-1),
                                   f"speed channel {channel!r}", bridge)
     return u, bridged, [f"speed from channel {channel!r}", *notes]
+
+
+# a run's fit is kept while its χ² stays below this quantile of its degrees of freedom: beyond, the
+# dead reckoning inside the run (one speed scale, the compass, the current) does not explain its fixes
+RUN_CHI2_QUANTILE = 0.999
+RUN_CURRENT_SIGMA_M_S = 0.5  # prior std of each component of the current the runs share (m/s)
+
+
+@dataclass
+class BridgedRuns:
+    """The runs of bridged segments fitted by `fit_bridged_runs`: the speed with each run's samples
+    scaled, the mask of the samples still bridged (the other segments'), the fixes' positions as the
+    fit puts them (F where no run was fitted), and a note (None when no run was fitted)."""
+
+    u: np.ndarray
+    bridged: np.ndarray
+    F: np.ndarray
+    note: str | None
+
+
+def fit_bridged_runs(t: np.ndarray, u: np.ndarray, bridged: np.ndarray, psi: np.ndarray, ft: np.ndarray,
+                     F: np.ndarray, sigma: np.ndarray) -> BridgedRuns:
+    """The speed on runs of consecutive segments between fixes whose samples are all bridged (the
+    surface intervals of a diver: no depth-rate speed there), solved with the fixes' σ instead of
+    exactly per segment (`bridge_segments`). On run j the path is p0_j + s_j·B(t) + c·(t − t0) at
+    its fixes, B the dead-reckoned displacement of the bridged speed (horizontal, along the
+    heading ψ), s_j its scale and c a current all runs share (prior N(0, 0.5 m/s) per component):
+    weighted least squares of every run's fixes (horizontal positions `F` (n, 2) at `ft`, σ
+    `sigma` (n, 2)). A run whose χ² exceeds the 99.9 % quantile of its degrees of freedom, or whose
+    scale is not > 0, is dropped (its dead reckoning does not explain its fixes) and the others
+    refitted. The fixes of the runs kept move to the fit's positions: the path between them no
+    longer passes through each noisy fix but averages them."""
+    from scipy.stats import chi2
+
+    n = len(ft)
+    none = BridgedRuns(u, bridged, F, None)
+    if n < 2 or not bridged.any():
+        return none
+    edge = np.clip(np.searchsorted(t, ft), 0, len(t) - 1)
+    full = np.array([bool(bridged[edge[k]:max(edge[k + 1], edge[k] + 1)].all()) for k in range(n - 1)])
+    runs: list[tuple[int, int]] = []  # (first fix, last fix) of each run of fully bridged segments
+    for a, b in _spans(full):
+        runs.append((a, b))
+    if not runs:
+        return none
+    dt = np.diff(t)
+    B = np.zeros((len(t), 2))
+    step = np.where(bridged[:-1], u[:-1], 0.0) * dt
+    B[1:, 0] = np.cumsum(step * np.cos(psi[:-1]))
+    B[1:, 1] = np.cumsum(step * np.sin(psi[:-1]))
+    Bf = np.column_stack([np.interp(ft, t, B[:, 0]), np.interp(ft, t, B[:, 1])])
+    tau = ft - t[0]
+    w = 1.0 / sigma
+    kept = list(runs)
+    while kept:
+        m = len(kept)
+        rows, rhs = [], []
+        for j, (a, b) in enumerate(kept):
+            for i in range(a, b + 1):
+                for ax in (0, 1):
+                    r = np.zeros(3 * m + 2)
+                    r[3 * j + ax] = 1.0
+                    r[3 * j + 2] = Bf[i, ax] - Bf[a, ax]
+                    r[3 * m + ax] = tau[i]
+                    rows.append(r * w[i, ax])
+                    rhs.append(F[i, ax] * w[i, ax])
+        for ax in (0, 1):  # the current's prior
+            r = np.zeros(3 * m + 2)
+            r[3 * m + ax] = 1.0 / RUN_CURRENT_SIGMA_M_S
+            rows.append(r)
+            rhs.append(0.0)
+        A, y = np.array(rows), np.array(rhs)
+        x = np.linalg.lstsq(A, y, rcond=None)[0]
+        res = A @ x - y
+        bad = []
+        pos = 0
+        for j, (a, b) in enumerate(kept):
+            k = 2 * (b - a + 1)
+            c2 = float(res[pos:pos + k] @ res[pos:pos + k])
+            pos += k
+            dof = max(k - 3, 1)
+            if x[3 * j + 2] <= 0 or c2 > chi2.ppf(RUN_CHI2_QUANTILE, dof):
+                bad.append(j)
+        if not bad:
+            break
+        kept = [r for j, r in enumerate(kept) if j not in bad]
+    if not kept:
+        return BridgedRuns(u, bridged, F, f"no run of bridged segments kept: {len(runs)} tried, none consistent "
+                                          "with its fixes' σ (per-segment chord instead)")
+    m = len(kept)
+    spans = _spans(bridged)
+    starts = np.array([a for a, _ in spans])
+    u, bridged, F = u.copy(), bridged.copy(), F.copy()
+    c = x[3 * m:3 * m + 2]
+    for j, (a, b) in enumerate(kept):
+        p0, s = x[3 * j:3 * j + 2], x[3 * j + 2]
+        for i in range(a, b + 1):
+            F[i] = p0 + s * (Bf[i] - Bf[a]) + c * tau[i]
+        # the whole bridged span the run lies in takes its scale: its tails before the run's first fix
+        # and after its last (a diver's surface interval before the descent's measured speed begins)
+        sl = slice(*spans[int(np.searchsorted(starts, edge[a], side="right")) - 1])
+        u[sl] *= s
+        bridged[sl] = False
+    fixes_in = sum(b - a + 1 for a, b in kept)
+    note = (f"the bridged speed on {m} run{'s' if m != 1 else ''} of segments without a measured speed ({fixes_in} "
+            f"fixes) by least squares with the fixes' σ: a scale per run and a current of ({c[0]:.3g}, {c[1]:.3g}) "
+            "m/s; the path there averages the fixes instead of passing through each")
+    if len(kept) < len(runs):
+        note += f" ({len(runs) - len(kept)} run{'s' if len(runs) - len(kept) != 1 else ''} inconsistent with the " \
+                "fixes' σ left to the per-segment chord)"
+    return BridgedRuns(u, bridged, F, note)

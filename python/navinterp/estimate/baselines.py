@@ -27,6 +27,7 @@ from .linear_model import AXES
 from .segment_similarity import DETERMINED, SimilarityOptions, fit_segments
 
 FORWARD_AXIS_ANGLE = {0: 0.0, 1: np.pi / 2}
+BRIDGED_RUNS = ("fit", "chord")  # how a bridged speed's scale on runs of unmeasured segments is solved
 HEADING_SOURCES = ("compass", "gyro")  # body axis of travel → its angle from body x in the body xy plane
 
 
@@ -44,6 +45,8 @@ class BaselineOptions:
     declination_deg: float = 0.0  # ° east of true north, added to a magnetic heading computed from the recording
     tilt_window_s: float = 1.0  # moving-average window of the accelerometer for the compass tilt
     heading_source: str = "compass"  # without a given heading: "compass", or "gyro" (rotate-scale only)
+    bridged_runs: str = "fit"  # a bridged speed on runs of segments with none measured: "fit" (one scale per run by
+    # least squares with the fixes' σ, animal_speed.fit_bridged_runs) or "chord" (exact per segment)
 
 
 # ---------------------------------------------------------------------------------------------- helpers
@@ -338,6 +341,8 @@ class _SegmentDR:
         if self.options.heading_source not in HEADING_SOURCES:
             raise NavinterpError(f"heading_source must be one of {HEADING_SOURCES}, got "
                                  f"{self.options.heading_source!r}")
+        if self.options.bridged_runs not in BRIDGED_RUNS:
+            raise NavinterpError(f"bridged_runs must be one of {BRIDGED_RUNS}, got {self.options.bridged_runs!r}")
 
     def _track(self, recording, fixes, heading, speed):
         o = self.options
@@ -357,13 +362,19 @@ class _SegmentDR:
                                          o.tilt_window_s, self.name)
         u, snote, bridged = resolve_speed_bridged(recording, o.speed_m_s, o.speed_channel, self.name, speed,
                                                   o.forward_axis, o.horizontal_speed)
-        if bridged.any():  # a speed channel's long gaps: their speed solved per segment from the fixes
-            from .animal_speed import bridge_segments
+        F = fixes.position[idx, :2]
+        if bridged.any():  # a speed channel's long gaps: their speed solved from the fixes
+            from .animal_speed import bridge_segments, fit_bridged_runs
 
-            u, bnote = bridge_segments(recording.t, u, bridged, psi, fixes.t[idx], fixes.position[idx, :2])
+            if o.bridged_runs == "fit":  # runs of segments with no measured speed: with the fixes' σ
+                runs = fit_bridged_runs(recording.t, u, bridged, psi, fixes.t[idx], F,
+                                        fix_sigma(fixes, o.fix_sigma_m)[idx, :2])
+                u, bridged, F = runs.u, runs.bridged, runs.F
+                snote += f"; {runs.note}" if runs.note else ""
+            u, bnote = bridge_segments(recording.t, u, bridged, psi, fixes.t[idx], F)
             snote += f"; {bnote}" if bnote else ""
         d = dead_reckon(recording.t, u, psi)
-        return idx, d, [hnote, snote]
+        return idx, d, F, [hnote, snote]
 
     def fit(self, recording: Recording, fixes: Fixes, heading: np.ndarray | None = None,
             speed: np.ndarray | None = None) -> Solution:
@@ -371,10 +382,9 @@ class _SegmentDR:
         speed."""
         from .depth import height
 
-        idx, d, notes = self._track(recording, fixes, heading, speed)
+        idx, d, F, notes = self._track(recording, fixes, heading, speed)
         t = recording.t
         ft = fixes.t[idx]
-        F = fixes.position[idx, :2]
         D = np.column_stack([np.interp(ft, t, d[:, 0]), np.interp(ft, t, d[:, 1])])
         seg = np.clip(np.searchsorted(ft, t, side="right") - 1, 0, len(ft) - 2)
         pos_h, misfit = self._segments(t, d, ft, F, D, seg)

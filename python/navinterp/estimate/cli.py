@@ -61,7 +61,9 @@ def _in_range(value, name, limit):
               help="Channel (m/s) of a measured speed for fit-tracks and gundog (default: 'speed' when the recording "
                    "has it; its NaN spans interpolated up to 5 s, longer ones bridged, with a note), or 'depth-rate': "
                    "the speed from the depth rate over sin(pitch) where the animal dives steeply (|pitch| >= 20 deg, "
-                   ">= 1 m deep), level spans scaled per segment between fixes. parallel-heading and free-heading "
+                   ">= 1 m deep), level spans scaled from the fixes: one scale per run of segments with no measured "
+                   "speed (a diver's surface interval) by least squares with the fixes' sigma, else per segment to its "
+                   "chord. parallel-heading and free-heading "
                    "use it with --heading-speed channel.")
 @click.option("--heading-speed", "heading_speed", type=click.Choice(["constant", "channel", "segments",
                                                                      "accelerometer"]), default=None,

@@ -278,6 +278,24 @@ def _turning(recording: Recording) -> bool:
     return turning(recording)
 
 
+# the fraction of the samples on which the depth-rate speed must be measured (steep, below 1 m) for
+# auto to try it: below, what fit-tracks integrates is mostly the bridge between those samples, each
+# segment's scaled to its chord — a speed per segment from the fixes, which parallel-heading (speed per
+# segment) fits with their σ. Set after seeing the fur seal's scores (15 %: in one of its folds the
+# candidate won the 3 inner folds by chance and missed by 558 m); the simulated whale's is 40–44 %.
+MIN_DEPTH_RATE_COVERAGE = 0.25
+
+
+def _depth_rate_coverage(recording: Recording) -> float:
+    """The fraction of the samples with a depth-rate speed (`animal_speed.depth_rate_speed`)."""
+    from .animal_speed import depth_rate_speed
+
+    try:
+        return float(np.isfinite(depth_rate_speed(recording)).mean())
+    except NavinterpError:  # a depth channel it cannot read (unit, too few samples): none
+        return 0.0
+
+
 def candidates(recording: Recording) -> dict[str, dict]:
     """Method variants worth trying on this recording: name -> options."""
     out: dict[str, dict] = {"parallel-double": {}}
@@ -304,7 +322,8 @@ def candidates(recording: Recording) -> dict[str, dict]:
         if "depth" in recording and "accelerometer" in recording and "magnetometer" in recording:
             # a diving animal: a speed per segment between the surface fixes, and the depth-rate speed
             out["parallel-heading (speed per segment)"] = {"options": {"speed": "segments"}}
-            out["fit-tracks (depth-rate speed)"] = {"options": {"speed_channel": "depth-rate"}}
+            if _depth_rate_coverage(recording) >= MIN_DEPTH_RATE_COVERAGE:
+                out["fit-tracks (depth-rate speed)"] = {"options": {"speed_channel": "depth-rate"}}
         # per-segment rotate-and-scale: its scale absorbs the speed, so any constant will do
         out["gundog (1 m/s)"] = {"options": {"speed_m_s": 1.0}}
         if "gyroscope" in recording:
