@@ -2,7 +2,7 @@
 (m, horizontal), against fit-tracks with a constant speed (the biologists' yardstick; target: the
 best method ≤ 0.7 × its error at the interior fixes).
 
-    python benchmarks/bench_animals.py                 # fur seal and 3 seeds of the whale dive
+    python benchmarks/bench_animals.py                 # fur seal and 5 seeds of the whale dive
     python benchmarks/bench_animals.py --seeds 1 --cases whale-dive [--auto]
 
 - fur seal (shared/datasets/furseal-trackreconstruction, 6 GPS fixes inside 2.3 h): the sensors on
@@ -119,7 +119,7 @@ def whale(seeds: int, auto: bool) -> None:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--seeds", type=int, default=3)
+    ap.add_argument("--seeds", type=int, default=5)
     ap.add_argument("--cases", nargs="*", default=["furseal", "whale-dive"])
     ap.add_argument("--auto", action="store_true", help="also auto on the whale dive (slow: its cross-validation)")
     args = ap.parse_args()
