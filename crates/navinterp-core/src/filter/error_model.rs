@@ -243,6 +243,90 @@ impl<const S: usize, const E: usize> Transition<S, E> {
         out
     }
 
+    /// Φᵀ·M on rows (`m[i]` row i of M): row c of the result is row c of M plus Σ_i Φ(i, c)·row i
+    /// of M over the off-diagonal entries of Φ's column c (its rows POS, VEL, ATT), in a fixed
+    /// order; the rows of M that Φ reads are those of the input (the same numbers on every CPU).
+    #[inline(always)] // once per epoch of the backward pass; inlined into the AVX2 instance
+    pub fn apply_left_transpose_rows(&self, m: &Rows<S>) -> Rows<S> {
+        // out[c] += Σ_a blk(a, col)·m[from + a]: the transposed block's row `col`
+        fn add_product_t<const S: usize>(out: &mut [f64; S], blk: &Matrix3<f64>, col: usize, m: &Rows<S>, from: usize) {
+            let (b0, b1, b2) = (blk[(0, col)], blk[(1, col)], blk[(2, col)]);
+            let (m0, m1, m2) = (&m[from], &m[from + 1], &m[from + 2]);
+            for c in 0..S {
+                out[c] += b2 * m2[c] + (b1 * m1[c] + b0 * m0[c]);
+            }
+        }
+        let mut out = *m;
+        for r in 0..3 {
+            let v = &mut out[VEL + r];
+            for c in 0..S {
+                v[c] += m[POS + r][c] * self.elapsed;
+            }
+            let a = &mut out[ATT + r];
+            add_product_t(a, &self.p_theta, r, m, POS);
+            add_product_t(a, &self.v_theta, r, m, VEL);
+            let b = &mut out[ACC_BIAS + r];
+            add_product_t(b, &self.p_acc, r, m, POS);
+            add_product_t(b, &self.v_acc, r, m, VEL);
+            let g = &mut out[GYRO_BIAS + r];
+            add_product_t(g, &self.p_gyro, r, m, POS);
+            add_product_t(g, &self.v_gyro, r, m, VEL);
+            add_product_t(g, &self.theta_gyro, r, m, ATT);
+            for (j, x) in self.extra.iter().enumerate() {
+                let e = &mut out[N + 3 * j + r];
+                add_product_t(e, &x.p, r, m, POS);
+                add_product_t(e, &x.v, r, m, VEL);
+                if j % 2 == 1 {
+                    add_product_t(e, &x.theta, r, m, ATT);
+                }
+            }
+        }
+        out
+    }
+
+    /// Φᵀ·v.
+    #[inline(always)]
+    pub fn transpose_vec(&self, v: &[f64; S]) -> [f64; S] {
+        let col = |blk: &Matrix3<f64>, c: usize, from: usize| {
+            blk[(2, c)] * v[from + 2] + (blk[(1, c)] * v[from + 1] + blk[(0, c)] * v[from])
+        };
+        let mut out = *v;
+        for r in 0..3 {
+            out[VEL + r] += v[POS + r] * self.elapsed;
+            out[ATT + r] += col(&self.p_theta, r, POS) + col(&self.v_theta, r, VEL);
+            out[ACC_BIAS + r] += col(&self.p_acc, r, POS) + col(&self.v_acc, r, VEL);
+            out[GYRO_BIAS + r] += col(&self.p_gyro, r, POS) + col(&self.v_gyro, r, VEL) + col(&self.theta_gyro, r, ATT);
+            for (j, x) in self.extra.iter().enumerate() {
+                let theta = if j % 2 == 1 { col(&x.theta, r, ATT) } else { 0.0 };
+                out[N + 3 * j + r] += col(&x.p, r, POS) + col(&x.v, r, VEL) + theta;
+            }
+        }
+        out
+    }
+
+    /// Φᵀ·Λ·Φ for a symmetric Λ (rows), exactly symmetric: Φᵀ·(Φᵀ·Λ)ᵀ = (Φᵀ·Λ·Φ)ᵀ, averaged with
+    /// its transpose.
+    #[inline(always)]
+    #[allow(clippy::needless_range_loop)] // the two triangles' elements by index
+    pub fn congruence_transpose_rows(&self, lam: &Rows<S>) -> Rows<S> {
+        let y = self.apply_left_transpose_rows(lam);
+        let mut t = y;
+        for (i, row) in t.iter_mut().enumerate() {
+            for (j, v) in row.iter_mut().enumerate() {
+                *v = y[j][i];
+            }
+        }
+        let mut z = self.apply_left_transpose_rows(&t);
+        for i in 0..S {
+            for j in 0..i {
+                let m = 0.5 * (z[i][j] + z[j][i]);
+                z[i][j] = m;
+                z[j][i] = m;
+            }
+        }
+        z
+    }
+
     /// Φ·P·Φᵀ (before symmetrizing: its transpose, as a matrix) and Φ·P (rows) for a symmetric P,
     /// on rows: Φ·P, then Φ·(Φ·P)ᵀ, the same sums as [`Self::propagate`].
     #[inline(always)]
@@ -336,6 +420,18 @@ mod tests {
         let (pm_t, phi_p_rows) = acc.propagate_rows(&p);
         assert_eq!(pm_t, pm.transpose());
         assert_eq!(Matrix::<S>::from_fn(|i, j| phi_p_rows[i][j]), phi_p);
+        // the backward products: Φᵀ·M, Φᵀ·v, Φᵀ·P·Φ
+        let rows = |m: &Matrix<S>| -> Rows<S> { std::array::from_fn(|i| std::array::from_fn(|j| m[(i, j)])) };
+        let back = |r: &Rows<S>| Matrix::<S>::from_fn(|i, j| r[i][j]);
+        let scale = m.abs().max();
+        assert!((back(&acc.apply_left_transpose_rows(&rows(&m))) - dense.transpose() * m).abs().max() < 1e-9 * scale);
+        let v: [f64; S] = std::array::from_fn(|i| (i as f64 * 0.37).sin());
+        let tv = acc.transpose_vec(&v);
+        let dv = dense.transpose() * nalgebra::SVector::<f64, S>::from(v);
+        assert!((0..S).all(|i| (tv[i] - dv[i]).abs() < 1e-10), "Φᵀ·v");
+        let z = back(&acc.congruence_transpose_rows(&rows(&p)));
+        assert!((z - dense.transpose() * p * dense).abs().max() < 1e-8 * p.abs().max());
+        assert_eq!(z, z.transpose());
     }
 
     #[test]

@@ -1,5 +1,6 @@
 //! The navigation filter: an error-state Kalman filter run forward over the IMU samples with
-//! sensor-error states, and a Rauch–Tung–Striebel smoother run backward, so that every aiding
+//! sensor-error states, and a fixed-interval smoother run backward (the Rauch–Tung–Striebel
+//! estimate, in the modified Bryson–Frazier form), so that every aiding
 //! measurement (position and velocity fixes, zero velocity at rest or in a stance, the
 //! non-holonomic constraint of a wheeled vehicle) informs the whole path and the calibration.
 //!
@@ -16,7 +17,7 @@
 //!   bias) and the optional blocks, their transition over an epoch and the process noise;
 //! - [`aiding`]: the measurements and their Jacobians;
 //! - [`smoother`]: the forward filter, the backward smoother and the per-sample output
-//!   ([`linalg`]: the dense algebra of its epoch links; [`buffers`]: its large buffers).
+//!   ([`linalg`]: the dense algebra of its backward pass; [`buffers`]: its large buffers).
 
 pub mod aiding;
 pub mod buffers;

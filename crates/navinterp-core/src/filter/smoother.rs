@@ -1,5 +1,5 @@
-//! The forward error-state Kalman filter, the backward Rauch–Tung–Striebel smoother and the
-//! per-sample output.
+//! The forward error-state Kalman filter, the backward smoother (modified Bryson–Frazier: the
+//! Rauch–Tung–Striebel estimate without the inverse) and the per-sample output.
 //!
 //! Forward: the nominal state is advanced at every IMU sample ([`Mechanization::step`]) and the
 //! error transition accumulated ([`Transition`]); at an *epoch* — a sample with a fix, or
@@ -8,11 +8,17 @@
 //! estimated errors are fed back into the nominal state (closed loop). Between epochs nothing but
 //! the nominal state is stored: the memory grows with the epochs, not the samples.
 //!
-//! Backward: per epoch link the forward pass keeps the smoother gain C = P⁺·Φᵀ·(P⁻)⁻¹ and
-//! D = P⁺ − C·Φ·P⁺ (single precision: they only scale corrections and variances; D symmetric, as
-//! its upper triangle); the smoothed error δs_j = C_j·(δs_{j+1} + δx_{j+1}) (δx_{j+1} the update
-//! the filter applied there) and P^s_j = D_j + C_j·P^s_{j+1}·C_jᵀ. Both come from one Cholesky
-//! factor P⁻ = L·Lᵀ: with W = L⁻¹·Φ·P⁺, Cᵀ = L⁻ᵀ·W and C·Φ·P⁺ = Wᵀ·W ([`linalg::smoother_link`]).
+//! Backward: the modified Bryson–Frazier form of the smoother (Bierman), the same estimate and
+//! covariance as Rauch–Tung–Striebel's without inverting P⁻. The forward pass keeps per epoch P⁺
+//! (its upper triangle, double precision), per link the transition's blocks, and per applied
+//! scalar row its Jacobian h, gain k, innovation variance s and innovation ν. Backward from zero
+//! after the last epoch, the adjoint λ and its information Λ go back through each row
+//! (λ ← −h·ν/s + (I − k·hᵀ)ᵀ·λ, Λ ← h·hᵀ/s + (I − k·hᵀ)ᵀ·Λ·(I − k·hᵀ)) and each link (λ ← Φᵀ·λ,
+//! Λ ← Φᵀ·Λ·Φ, from Φ's blocks); at epoch j the smoothed correction is δs_j = −P⁺_j·λ and the
+//! smoothed variances diag(P⁺_j − P⁺_j·Λ·P⁺_j). An epoch costs two structured products forward
+//! and two backward (only Φ's position, velocity and attitude rows differ from I) and one P·Λ·P
+//! diagonal, where the RTS form needed a Cholesky factor and two substitutions forward and a
+//! 15³ congruence backward.
 //!
 //! On x86-64 CPUs with AVX2 the pass runs as an AVX2 instance of the same code (four lanes instead
 //! of two; no fused multiply-add, so every operation rounds as in the baseline instance: the same
@@ -199,6 +205,18 @@ struct Epoch<const S: usize> {
     dx: Vector<S>,
     p_plus: [f64; S],
     p_minus: [f64; S],
+    /// The end of this epoch's applied rows in the pass's gains.
+    gains_end: usize,
+}
+
+/// One applied scalar row, for the backward pass: its Jacobian, the gain the filter used, the
+/// innovation's variance and the innovation (of the filter's state before the row).
+#[derive(Debug, Clone, Copy)]
+struct Gain<const S: usize> {
+    h: [f64; S],
+    k: [f64; S],
+    s: f64,
+    nu: f64,
 }
 
 fn diag<const S: usize>(p: &Matrix<S>) -> [f64; S] {
@@ -221,7 +239,13 @@ fn symmetrize<const S: usize>(p: &mut Matrix<S>) {
 /// then sequential scalar updates (exact for the diagonal noise here). Returns (nis, ln det S,
 /// accepted).
 #[inline(always)] // in the pass's AVX2 instance too
-fn update<const S: usize>(p: &mut Matrix<S>, dx: &mut Vector<S>, rows: &[Row<S>], gate: &[f64; 3]) -> (f64, f64, bool) {
+fn update<const S: usize>(
+    p: &mut Matrix<S>,
+    dx: &mut Vector<S>,
+    rows: &[Row<S>],
+    gate: &[f64; 3],
+    gains: Option<&mut Vec<Gain<S>>>,
+) -> (f64, f64, bool) {
     let m = rows.len();
     debug_assert!((1..=3).contains(&m));
     let mut s = nalgebra::Matrix3::<f64>::identity();
@@ -242,6 +266,7 @@ fn update<const S: usize>(p: &mut Matrix<S>, dx: &mut Vector<S>, rows: &[Row<S>]
     if nis.is_nan() || nis > gate[m - 1] {
         return (nis, logdet, false);
     }
+    let mut gains = gains;
     for r in rows {
         let ph = *p * r.h;
         let s = r.h.dot(&ph) + r.variance;
@@ -249,6 +274,9 @@ fn update<const S: usize>(p: &mut Matrix<S>, dx: &mut Vector<S>, rows: &[Row<S>]
         let nu = r.residual - r.h.dot(dx);
         *dx += k * nu;
         *p -= k * ph.transpose();
+        if let Some(g) = gains.as_deref_mut() {
+            g.push(Gain { h: r.h.into(), k: k.into(), s, nu });
+        }
     }
     symmetrize(p);
     (nis, logdet, true)
@@ -470,9 +498,9 @@ unsafe fn run_states_avx2<const S: usize, const E: usize>(
     run_states_body::<S, E>(n, inputs, initial, settings)
 }
 
-/// Per epoch link, the f32s the backward pass reads: Cᵀ (S × S, row-major) and D's upper triangle.
-const fn link_len(s: usize) -> usize {
-    s * s + s * (s + 1) / 2
+/// P⁺'s upper triangle, the f64s an epoch keeps for the backward pass.
+const fn packed_len(s: usize) -> usize {
+    s * (s + 1) / 2
 }
 
 #[inline(always)]
@@ -497,7 +525,18 @@ fn run_states_body<const S: usize, const E: usize>(
     // epochs: one per interval, fix and velocity fix (reserved, so that growing never copies them)
     let expected = ((t[n - 1] - t[0]) / settings.epoch_interval) as usize + fix_at.len() + vel_at.len() + 2;
     let mut epochs: Vec<Epoch<S>> = buffers::with_capacity(expected);
-    let mut links: Vec<f32> = buffers::with_capacity(if settings.smooth { expected * link_len(S) } else { 0 });
+    // the backward pass's inputs: per epoch P⁺ (upper triangle), per link the transition, per
+    // applied row its gain
+    let smooth = settings.smooth;
+    let mut covariances: Vec<f64> = buffers::with_capacity(if smooth { expected * packed_len(S) } else { 0 });
+    let mut transitions: Vec<Transition<S, E>> = buffers::with_capacity(if smooth { expected } else { 0 });
+    let constraints = inputs.zero_velocity.is_some()
+        || inputs.nonholonomic.is_some()
+        || inputs.at_rest.is_some()
+        || inputs.magnetometer.is_some()
+        || inputs.body_speed.is_some();
+    let row_guess = 3 * (fix_at.len() + vel_at.len() + if constraints { expected } else { 0 });
+    let mut gains: Vec<Gain<S>> = buffers::with_capacity(if smooth { row_guess } else { 0 });
     let (mut fi, mut vi) = (0usize, 0usize);
     let mut rows: Vec<Row<S>> = Vec::with_capacity(3);
     let mut last_epoch_t = t[0];
@@ -516,28 +555,14 @@ fn run_states_body<const S: usize, const E: usize>(
         }
         // propagate the covariance over the epoch, keep the smoother's link from the last one
         if k > 0 {
-            // p is still the last epoch's P⁺: Φ·P⁺ serves the prediction and the smoother's gain
-            let (mut pm, phi_p) = trans.propagate_rows(&p);
+            let (mut pm, _) = trans.propagate_rows(&p);
             settings.noise.add_discrete(&mut pm, trans.elapsed);
             symmetrize(&mut pm);
-            if settings.smooth {
-                // Cᵀ = (P⁻)⁻¹·Φ·P⁺ and C·Φ·P⁺; D = P⁺ − C·Φ·P⁺
-                let (ct, reduction) =
-                    linalg::smoother_link(&pm, &phi_p).ok_or(FilterError::NotPositiveDefinite { t: t[k] })?;
-                let at = links.len();
-                links.resize(at + link_len(S), 0.0);
-                let (c_out, d_out) = links[at..].split_at_mut(S * S);
-                for (o, &v) in c_out.iter_mut().zip(ct.as_flattened()) {
-                    *o = v as f32;
-                }
-                // P⁺ is symmetric: its columns are its rows
-                let mut d_out = d_out.iter_mut();
-                for (i, (r, pr)) in reduction.iter().zip(&p.data.0).enumerate() {
-                    // the bounded iterators first: zip pulls its left side before it sees the end
-                    for ((&x, &y), o) in pr[i..].iter().zip(&r[i..]).zip(&mut d_out) {
-                        *o = (x - y) as f32;
-                    }
-                }
+            if !(0..S).all(|i| pm[(i, i)] > 0.0 && pm[(i, i)].is_finite()) {
+                return Err(FilterError::NotPositiveDefinite { t: t[k] });
+            }
+            if smooth {
+                transitions.push(trans);
             }
             p = pm;
             trans = Transition::default();
@@ -560,7 +585,8 @@ fn run_states_body<const S: usize, const E: usize>(
                 }
                 let release = settings.gate_release > 0 && rejected_in_a_row >= settings.gate_release;
                 let gate = if release { [f64::INFINITY; 3] } else { settings.fix_gate };
-                let (nis, logdet, accepted) = update(&mut p, &mut dx, &rows, &gate);
+                let (nis, logdet, accepted) =
+                    update(&mut p, &mut dx, &rows, &gate, settings.smooth.then_some(&mut gains));
                 rejected_in_a_row = if accepted { 0 } else { rejected_in_a_row + 1 };
                 let m = rows.len();
                 out.log_likelihood -= 0.5 * (nis.min(gate[m - 1]) + logdet + m as f64 * LN_2PI);
@@ -580,25 +606,27 @@ fn run_states_body<const S: usize, const E: usize>(
                         f64::NAN
                     }
                 });
-                let (nis, _, accepted) = update(&mut p, &mut dx, &rows, &settings.fix_gate);
+                let (nis, _, accepted) =
+                    update(&mut p, &mut dx, &rows, &settings.fix_gate, settings.smooth.then_some(&mut gains));
                 vel_reports[i] = FixReport { sample: Some(k), innovation, nis, rows: rows.len(), accepted };
             }
             vi += 1;
         }
-        let constraint = |rows: &[Row<S>], counts: &mut Counts, p: &mut Matrix<S>, dx: &mut Vector<S>| {
-            let (nis, _, accepted) = update(p, dx, rows, &settings.gate);
-            if accepted {
-                counts.applied += 1;
-                counts.nis_sum += nis;
-                counts.rows += rows.len();
-            } else {
-                counts.rejected += 1;
-            }
-        };
+        let constraint =
+            |rows: &[Row<S>], counts: &mut Counts, p: &mut Matrix<S>, dx: &mut Vector<S>, gains: &mut Vec<Gain<S>>| {
+                let (nis, _, accepted) = update(p, dx, rows, &settings.gate, settings.smooth.then_some(gains));
+                if accepted {
+                    counts.applied += 1;
+                    counts.nis_sum += nis;
+                    counts.rows += rows.len();
+                } else {
+                    counts.rejected += 1;
+                }
+            };
         if flag(inputs.zero_velocity, k) {
             rows.clear();
             aiding::zero_velocity_rows(&state, settings.zero_velocity_sigma, &mut rows);
-            constraint(&rows, &mut out.zero_velocity, &mut p, &mut dx);
+            constraint(&rows, &mut out.zero_velocity, &mut p, &mut dx, &mut gains);
         }
         if settings.zero_rate_sigma > 0.0 && flag(inputs.at_rest, k) {
             rows.clear();
@@ -611,18 +639,18 @@ fn run_states_body<const S: usize, const E: usize>(
                 let columns = calibration.gyro_columns(&extras, w, dtemp);
                 aiding::zero_rate_rows(&state, w, earth_b, settings.zero_rate_sigma, &columns, &mut rows);
             }
-            constraint(&rows, &mut out.zero_rate, &mut p, &mut dx);
+            constraint(&rows, &mut out.zero_rate, &mut p, &mut dx, &mut gains);
         }
         if flag(inputs.nonholonomic, k) {
             rows.clear();
             aiding::nonholonomic_rows(&state, &settings.vehicle_axes, settings.nonholonomic_sigma, &mut rows);
-            constraint(&rows, &mut out.nonholonomic, &mut p, &mut dx);
+            constraint(&rows, &mut out.nonholonomic, &mut p, &mut dx, &mut gains);
         }
         if let Some((speed, sigma)) = inputs.body_speed {
             if speed[k].is_finite() {
                 rows.clear();
                 aiding::body_speed_rows(&state, settings.vehicle_axes[0], speed[k], sigma[k], &mut rows);
-                constraint(&rows, &mut out.body_speed, &mut p, &mut dx);
+                constraint(&rows, &mut out.body_speed, &mut p, &mut dx, &mut gains);
             }
         }
         if let Some((m, usable)) = inputs.magnetometer {
@@ -636,7 +664,7 @@ fn run_states_body<const S: usize, const E: usize>(
                     &mut rows,
                 );
                 if !rows.is_empty() {
-                    constraint(&rows, &mut out.magnetic_heading, &mut p, &mut dx);
+                    constraint(&rows, &mut out.magnetic_heading, &mut p, &mut dx, &mut gains);
                 }
             }
         }
@@ -644,41 +672,59 @@ fn run_states_body<const S: usize, const E: usize>(
         if E > 0 {
             calibration.add(&extras, dx.as_slice());
         }
-        epochs.push(Epoch { k, state, calibration, dx, p_plus: diag(&p), p_minus });
+        if smooth {
+            // P is symmetric: its columns are its rows
+            for (i, col) in p.data.0.iter().enumerate() {
+                covariances.extend_from_slice(&col[i..]);
+            }
+        }
+        epochs.push(Epoch { k, state, calibration, dx, p_plus: diag(&p), p_minus, gains_end: gains.len() });
         last_epoch_t = t[k];
     }
 
-    // backward: smoothed corrections and variances per epoch
+    // backward (the modified Bryson–Frazier form of the smoother): the adjoint λ and its
+    // information Λ after epoch j's update give the smoothed correction δs_j = −P⁺_j·λ and
+    // covariance P⁺_j − P⁺_j·Λ·P⁺_j; back through epoch j's rows, then through its link,
+    // λ ← Φᵀ·λ, Λ ← Φᵀ·Λ·Φ. Zero after the last epoch (no later information).
     let ne = epochs.len();
     let mut ds = vec![Vector::<S>::zeros(); ne];
     let mut ps: Vec<[f64; S]> = epochs.iter().map(|e| e.p_plus).collect();
-    if settings.smooth {
-        let mut ps_full: Rows<S> = std::array::from_fn(|i| std::array::from_fn(|j| p[(i, j)]));
-        for j in (0..ne - 1).rev() {
-            let link = &links[j * link_len(S)..(j + 1) * link_len(S)];
-            let ct: Rows<S> = std::array::from_fn(|i| std::array::from_fn(|c| f64::from(link[i * S + c])));
-            let mut d = [[0.0f64; S]; S];
-            let mut packed = link[S * S..].iter();
-            for (i, row) in d.iter_mut().enumerate() {
-                for (v, &x) in row[i..].iter_mut().zip(&mut packed) {
-                    *v = f64::from(x);
+    if smooth {
+        let mut lam = [0.0f64; S];
+        let mut info: Rows<S> = [[0.0f64; S]; S];
+        let mut informed = false; // λ, Λ still zero: nothing to subtract
+        for j in (0..ne).rev() {
+            if informed {
+                let mut pp: Rows<S> = [[0.0f64; S]; S];
+                let mut packed = covariances[j * packed_len(S)..(j + 1) * packed_len(S)].iter();
+                for (i, row) in pp.iter_mut().enumerate() {
+                    for (v, &x) in row[i..].iter_mut().zip(&mut packed) {
+                        *v = x;
+                    }
                 }
+                linalg::mirror_upper(&mut pp);
+                let c = linalg::sym_mat_vec(&pp, &lam);
+                ds[j] = Vector::<S>::from(c.map(|x| -x));
+                let q = linalg::quadratic_diagonal(&pp, &info);
+                ps[j] = std::array::from_fn(|i| pp[i][i] - q[i]);
             }
-            linalg::mirror_upper(&mut d);
-            // δs_j = C·(δs_{j+1} + δx_{j+1}): the rows of Cᵀ are the columns of C
-            let next = ds[j + 1] + epochs[j + 1].dx;
-            let mut s = [0.0f64; S];
-            for (row, &x) in ct.iter().zip(next.iter()) {
-                for (v, c) in s.iter_mut().zip(row) {
-                    *v += c * x;
-                }
+            if j == 0 {
+                break;
             }
-            ds[j] = Vector::<S>::from(s);
-            ps_full = linalg::add_congruence(&d, &ct, &ps_full);
-            ps[j] = std::array::from_fn(|i| ps_full[i][i]);
+            for g in gains[epochs[j - 1].gains_end..epochs[j].gains_end].iter().rev() {
+                linalg::row_backward(&mut lam, &mut info, &g.h, &g.k, g.s, g.nu);
+                informed = true;
+            }
+            if informed {
+                let tr = &transitions[j - 1];
+                lam = tr.transpose_vec(&lam);
+                info = tr.congruence_transpose_rows(&info);
+            }
         }
     }
-    drop(links);
+    drop(covariances);
+    drop(transitions);
+    drop(gains);
     write_output::<S, E>(inputs, &mech, &extras, settings.forward_output, &epochs, &ds, &ps, &mut out);
     out.fixes = fix_reports;
     out.velocities = vel_reports;
@@ -960,12 +1006,12 @@ mod tests {
         (x, out)
     }
 
-    /// The pass against the textbook computation in double precision with dense matrices (Φ
-    /// formed, P⁻ = Φ·P⁺·Φᵀ + Q, the gain C = P⁺·Φᵀ·(P⁻)⁻¹ by an inverse, and the smoothed
-    /// covariance in the other form of the recursion, P^s = P⁺ + C·(P^s_{j+1} − P⁻)·Cᵀ), on the
-    /// accelerating, turning board with process noise and fixes every 0.5 s: the smoothed
-    /// positions at the epochs agree to 1e-6 of the corrections' size and the σ to 1e-6 relative
-    /// (what the single-precision gains allow), the forward filter to rounding (1e-9).
+    /// The pass (the modified Bryson–Frazier smoother) against the Rauch–Tung–Striebel textbook
+    /// computation in double precision with dense matrices (Φ formed, P⁻ = Φ·P⁺·Φᵀ + Q, the gain
+    /// C = P⁺·Φᵀ·(P⁻)⁻¹ by an inverse, P^s = P⁺ + C·(P^s_{j+1} − P⁻)·Cᵀ), on the accelerating,
+    /// turning board with process noise and fixes every 0.5 s: the smoothed positions at the
+    /// epochs agree to 1e-12 of the corrections' size, the σ to 1e-9 relative, the forward filter
+    /// to rounding (1e-9).
     #[test]
     fn smoother_equals_the_dense_textbook_recursion() {
         let truth0 = NominalState::new(
@@ -1030,7 +1076,7 @@ mod tests {
             if let Some(f) = fix {
                 rows.clear();
                 aiding::position_rows(&state, f, 0.0, [0.0; 3], &mut rows);
-                assert!(update(&mut p, &mut dx, &rows, &[f64::INFINITY; 3]).2);
+                assert!(update(&mut p, &mut dx, &rows, &[f64::INFINITY; 3], None).2);
             }
             reset(&mut state, &dx);
             epochs.push((k, state, dx, p));
@@ -1061,10 +1107,10 @@ mod tests {
                 worst_s = worst_s.max((out.epoch_sigma[N * j + i] - sig).abs() / sig);
             }
         }
-        // the stored gains are single precision (relative 6e-8, compounded over the recursion):
-        // 2e-7 of the corrections, 2e-7 of the σ here
-        assert!(worst_p < 1e-6 * size, "smoothed positions differ by {worst_p} m (corrections {size} m)");
-        assert!(worst_s < 1e-6, "smoothed σ differ by {worst_s} (relative)");
+        // all in double precision (3.6e-15 m and 2.3e-12 here): the two forms of the smoother
+        // are the same algebra, rounded differently
+        assert!(worst_p < 1e-12 * size, "smoothed positions differ by {worst_p} m (corrections {size} m)");
+        assert!(worst_s < 1e-9, "smoothed σ differ by {worst_s} (relative)");
         assert!(worst_f < 1e-9, "forward filter differs by {worst_f}");
     }
 
