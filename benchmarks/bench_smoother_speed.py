@@ -99,8 +99,9 @@ def load_core(path: str):
 
 def compare(path: str, rounds: int = 3, rows: int = 5) -> None:
     """The 15-state pass of this build and of the one at `path`, interleaved (`rounds` times
-    each, the order swapped every round, best of 3 passes per round): ratios measured side by side,
-    of the wall time and of the thread's CPU time."""
+    each, the order swapped every round, best of 3 passes per round): samples/s and their ratios
+    measured side by side, of the wall time and of the thread's CPU time (user + system: on a
+    quiet machine the wall time; on a loaded one the wall time also counts the waits for a core)."""
     from navinterp import _core
 
     other = load_core(path)
@@ -108,8 +109,9 @@ def compare(path: str, rounds: int = 3, rows: int = 5) -> None:
         one_pass(100_000, 1.0, core=core)
     print(f"15 error states, this build ({_core.__file__}) against {path}; best of {rounds} rounds × 3 passes, "
           "interleaved:\n")
-    print("| IMU | samples | fixes | epochs | this build | other build | speed ratio, wall | speed ratio, CPU |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("| IMU | samples | fixes | epochs | this build, wall | other build, wall | this build, CPU "
+          "| other build, CPU | speed ratio, wall | speed ratio, CPU |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
     for imu_rate, n, rate, epoch in ((200.0, 1_000_000, 1.0, None), (200.0, 1_000_000, 5.0, None),
                                      (200.0, 1_000_000, 1.0, 1.0), (100.0, 1_000_000, 1.0, None),
                                      (100.0, 1_000_000, 5.0, None))[:rows]:
@@ -121,7 +123,8 @@ def compare(path: str, rounds: int = 3, rows: int = 5) -> None:
                     best[name, cpu] = min(best[name, cpu], one_pass(n, rate, epoch, imu_rate, core=core, cpu=cpu)[0])
         what = "every 0.1 s" if epoch is None else "at the fixes"
         print(f"| {imu_rate:g} Hz | {n:.0e} | {rate:g} Hz | {what} | {n / best['mine', False] / 1e6:.2f} M | "
-              f"{n / best['other', False] / 1e6:.2f} M | {best['other', False] / best['mine', False]:.3f} | "
+              f"{n / best['other', False] / 1e6:.2f} M | {n / best['mine', True] / 1e6:.2f} M | "
+              f"{n / best['other', True] / 1e6:.2f} M | {best['other', False] / best['mine', False]:.3f} | "
               f"{best['other', True] / best['mine', True]:.3f} |")
 
 
