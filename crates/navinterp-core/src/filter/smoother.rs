@@ -558,10 +558,12 @@ fn run_states_body<const S: usize, const E: usize>(
             let (mut pm, _) = trans.propagate_rows(&p);
             settings.noise.add_discrete(&mut pm, trans.elapsed);
             symmetrize(&mut pm);
-            if !(0..S).all(|i| pm[(i, i)] > 0.0 && pm[(i, i)].is_finite()) {
-                return Err(FilterError::NotPositiveDefinite { t: t[k] });
-            }
             if smooth {
+                // a covariance gone astray (a huge gap, noise settings far too small) would give
+                // the smoother garbage: named, as when the RTS form's Cholesky factor refused it
+                if !(0..S).all(|i| pm[(i, i)] > 0.0 && pm[(i, i)].is_finite()) {
+                    return Err(FilterError::NotPositiveDefinite { t: t[k] });
+                }
                 transitions.push(trans);
             }
             p = pm;
