@@ -146,8 +146,17 @@ class Calibration:
             for j, q in enumerate((u.Unmodelled(1.0, 0, 0), u.Unmodelled(0, 1.0, 0), u.Unmodelled(0, 0, 1.0))):
                 unit[j, :, a] = u.unmodelled_variance(sol.t[every], sol.fixes.t[known], s[known, a], q)
         scale = u.misfit_scale(sol) if sol.method in u.SCALED_BY_MISFIT else 1.0
+        base = sol.position_sigma
+        if sol.method == "smoother":  # its σ with what its innovations add (the factor, the fitted walk)
+            zero = {g: dict(m, smoother=u.Unmodelled()) for g, m in u.UNMODELLED.items()}
+            saved, u.UNMODELLED = u.UNMODELLED, zero
+            try:
+                base, _ = u.model_sigma(sol.method, u.grade(rec), sol.t, sol.position_sigma, sol.fixes, sol.metadata,
+                                        default_fix_sigma)
+            finally:
+                u.UNMODELLED = saved
         self.runs.append((u.grade(rec), sol.method, f"{case} | {sol.method}", err[every],
-                          scale * sol.position_sigma[every] ** 2, scale * unit))
+                          scale * base[every] ** 2, scale * unit))
 
     def scan(self) -> list[str]:
         from navinterp.estimate.uncertainty import TERMS
@@ -341,7 +350,14 @@ def main() -> None:
     ap.add_argument("--calibrate-smoother", action="store_true",
                     help="the smoother's coverage with its grades' bias random walks scaled ×1, ×3, ×10 (seeds 1000+, "
                          "randomised; --seeds, --presets)")
+    ap.add_argument("--no-innovation-fit", action="store_true",
+                    help="the smoother's σ scaled by its pooled NIS alone, without the fit to its forward innovations "
+                         "(the σ before it; navinterp.estimate.uncertainty.INNOVATION_FIT)")
     a = ap.parse_args()
+    if a.no_innovation_fit:
+        from navinterp.estimate import uncertainty
+
+        uncertainty.INNOVATION_FIT = False
     if a.calibrate_smoother:
         n = a.seeds or 3
         print("\n".join(calibrate_smoother(a.presets or list(presets.PRESETS), range(1000, 1000 + n))))

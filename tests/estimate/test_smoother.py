@@ -177,3 +177,29 @@ def test_auto_by_rule_falls_back_when_dead_reckoning_failed():
     # where the dead reckoning holds (the foot preset's stances) the smoother stays
     res, rec, fixes = simulate("foot", seed=0)
     assert interpolate(rec, fixes).method == "smoother"
+
+
+def test_drive_outage_sigma_grows_to_cover_the_removed_epochs(drive, monkeypatch):
+    """The same 30 s removed: the forward innovation after the outage shows an error the filter's
+    process noise leaves out, and σ grows inside the outage to hold the removed RTK epochs within
+    3σ (the pooled NIS factor alone held 70 % of them: the filter was consistent at the 4 Hz fixes),
+    while σ along the fixes elsewhere stays the filter's own."""
+    from navinterp.estimate import uncertainty
+
+    rec, fixes = drive
+    gone = (fixes.t > 180.0) & (fixes.t < 210.0)
+    sol = interpolate(rec, fixes.select(~gone), "smoother")
+    monkeypatch.setattr(uncertainty, "INNOVATION_FIT", False)
+    plain = interpolate(rec, fixes.select(~gone), "smoother")
+    at = fixes.t[gone] - sol.metadata["time_offset_s"]
+    err = np.column_stack([np.interp(at, sol.t, sol.position[:, a]) for a in range(3)]) - fixes.position[gone]
+    sig = np.column_stack([np.interp(at, sol.t, sol.position_sigma[:, a]) for a in range(3)])
+    within = float(np.mean(np.abs(err) <= 3 * sig))
+    assert within >= 0.95, within  # measured 100 %
+    fit = sol.metadata["uncertainty"]["innovation_fit"]
+    assert fit["x"]["c"] > 0 and fit["z"]["c"] > 0
+    assert any("forward filter's innovations" in n for n in sol.notes)
+    away = sol.t < 170.0  # dense fixes: the grown term vanishes there
+    ratio = sol.position_sigma[away, :2] / plain.position_sigma[away, :2]
+    assert np.median(ratio) < 1.2, np.median(ratio)
+    np.testing.assert_array_equal(sol.position, plain.position)  # σ only: the path is the filter's

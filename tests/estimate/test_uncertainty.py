@@ -144,3 +144,52 @@ def _recording(t):
 
     accel = Channel("accelerometer", np.zeros((len(t), 3)), "m/s^2", axes=("x", "y", "z"))
     return Recording(t=t, channels={"accelerometer": accel}, metadata={"format": "imu-csv"})
+
+
+def _velocity_walk_innovations(rng, fix_t, q):
+    """Innovations at `fix_t` of a predictor that knows the path exactly at each fix and carries its
+    velocity from the fixes before (the best linear prediction, position and velocity states) when
+    the truth's position error is driven by a velocity random walk of q m/s/√s, drawn at 0.1 s."""
+    fine = np.arange(fix_t[0], fix_t[-1] + 0.05, 0.1)
+    v = np.cumsum(rng.normal(0.0, q * np.sqrt(0.1), len(fine)))
+    p = np.concatenate([[0.0], np.cumsum(v[:-1] * 0.1)])
+    truth = np.interp(fix_t, fine, p)
+    x, P = np.zeros(2), np.zeros((2, 2))
+    out = [0.0]
+    x[0] = truth[0]
+    for k in range(1, len(fix_t)):
+        dt = fix_t[k] - fix_t[k - 1]
+        F = np.array([[1.0, dt], [0.0, 1.0]])
+        x, P = F @ x, F @ P @ F.T + q**2 * np.array([[dt**3 / 3, dt**2 / 2], [dt**2 / 2, dt]])
+        out.append(truth[k] - x[0])
+        gain = P[:, 0] / P[0, 0]
+        x = x + gain * (truth[k] - x[0])
+        P = P - np.outer(gain, P[0, :])
+    return np.array(out)
+
+
+def test_smoother_innovation_fit_finds_the_unmodelled_velocity_walk_and_the_overconfidence():
+    # forward innovations at fixes 1 s apart and 5–40 s apart in turn, made of a velocity random walk the filter did not
+    # model (0.02 m/s/√s) and the filter's own predicted error with its variance ×2.5: the fit names
+    # the walk and finds both sizes
+    from navinterp.estimate.uncertainty import innovation_fit
+
+    rng = np.random.default_rng(7)
+    gaps = np.where(np.arange(300) % 2, 1.0, rng.uniform(5.0, 40.0, 300))
+    fix_t = np.concatenate([[0.0], np.cumsum(gaps)])
+    t = np.arange(0.0, fix_t[-1] + 0.05, 0.1)
+    fwd, fix_sigma, q, k_true = 0.3, 0.05, 0.02, 2.5
+    inn = np.full((len(fix_t), 3), np.nan)
+    for a in (0, 1):
+        inn[:, a] = _velocity_walk_innovations(rng, fix_t, q) + rng.normal(
+            0.0, np.sqrt(k_true * (fwd**2 + fix_sigma**2)), len(fix_t))
+    position = np.zeros((len(fix_t), 3))
+    position[:, 2] = np.nan
+    fixes = Fixes(t=fix_t, position=position, sigma=np.full((len(fix_t), 3), fix_sigma))
+    meta = {"forward_position_sigma": np.full((len(t), 3), fwd), "fix_innovation": inn,
+            "fix_accepted": np.ones(len(fix_t), bool), "epoch_t": t}
+    fit = innovation_fit(t, fixes, meta, 0.05)
+    assert fit is not None and set(fit) == {0, 1}
+    assert fit[0]["term"] == 1  # the velocity random walk, not the position's or the acceleration's
+    assert fit[0]["c"] == pytest.approx(q**2, rel=0.3)
+    assert fit[0]["k"] == pytest.approx(k_true, rel=0.35)

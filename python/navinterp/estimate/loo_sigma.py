@@ -61,7 +61,13 @@ def fold(sol: Solution, fixes: Fixes, gone: np.ndarray, default_fix_sigma_m: flo
     at = t - float(sol.metadata.get("time_offset_s", 0.0))
     sig = np.column_stack([np.interp(at, sol.t, sol.position_sigma[:, a]) for a in range(3)])
     err = sol.position_at(t)[:, list(AXES)] - fixes.position[gone][:, list(AXES)]
-    keep = {k: sol.metadata[k] for k in ("chi2", "dof", "nis_per_row") if k in sol.metadata}
+    keep: dict[str, object] = {k: sol.metadata[k] for k in ("chi2", "dof", "nis_per_row") if k in sol.metadata}
+    if sol.method == "smoother":  # its forward innovations, read before the per-sample arrays are let go
+        from .uncertainty import innovation_fit
+
+        fit = innovation_fit(sol.t, sol.fixes, sol.metadata, default_fix_sigma_m)
+        if fit:
+            keep["innovation_fit"] = fit
     return Fold(t, err, sig, fix_sigmas(fixes, default_fix_sigma_m)[gone][:, list(AXES)], sol.method,
                 sol.fixes, keep)
 

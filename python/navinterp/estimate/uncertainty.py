@@ -52,7 +52,7 @@ class Unmodelled:
 # walks; dead reckoning's (speed × heading, misfits spread over segments) the heading's and speed's
 # wander — position and velocity random walks. The straight line's σ is already a bound on a mover's
 # excursion, the smoother's filter has process noise of its own: neither gets any.
-TERMS = {"parallel-double": (1, 2), "free-double": (1, 2), "free-strapdown": (1, 2),
+TERMS = {"smoother": (1, 2), "parallel-double": (1, 2), "free-double": (1, 2), "free-strapdown": (1, 2),
          "parallel-heading": (0, 1), "free-heading": (0, 1), "fit-tracks": (0, 1), "gundog": (0, 1)}
 
 # Defaults per IMU grade (`grade`: the thesis board or consumer MEMS) and method, in the order
@@ -67,12 +67,12 @@ UNMODELLED: dict[str, dict[str, Unmodelled]] = {
     "thesis": {"parallel-double": Unmodelled(0.0, 0.0123, 0.0028), "free-double": Unmodelled(0.0, 0.0028, 0.00193),
                "free-strapdown": Unmodelled(0.0, 0.00588, 0.0), "parallel-heading": Unmodelled(0.114, 0.238, 0.0),
                "free-heading": Unmodelled(0.114, 0.238, 0.0), "fit-tracks": Unmodelled(0.345, 0.0178, 0.0),
-               "gundog": Unmodelled(0.0, 0.238, 0.0)},
+               "gundog": Unmodelled(0.0, 0.238, 0.0), "smoother": Unmodelled()},
     "consumer": {"parallel-double": Unmodelled(0.0, 0.00588, 0.00193),
                  "free-double": Unmodelled(0.0, 0.00588, 0.000922),
                  "free-strapdown": Unmodelled(0.0, 0.00588, 0.00193), "parallel-heading": Unmodelled(0.0, 0.345, 0.0),
                  "free-heading": Unmodelled(0.0, 0.5, 0.0), "fit-tracks": Unmodelled(0.0, 0.0, 0.0),
-                 "gundog": Unmodelled(0.0, 0.345, 0.0)},
+                 "gundog": Unmodelled(0.0, 0.345, 0.0), "smoother": Unmodelled()},
 }
 
 # the process is taken as measured at the fixes to this fraction of their σ: the fit's own σ holds
@@ -179,14 +179,15 @@ def model_sigma(method: str, imu_grade: str, t: np.ndarray, sigma: np.ndarray, f
     (`navinterp.estimate.loo_sigma`) to a refit at the fixes it withheld."""
     method = method.split(" (")[0]
     sig = np.array(sigma, dtype=float)
-    if method == "smoother":
-        nis = float(metadata.get("nis_per_row", np.nan))
-        if not np.isfinite(nis) or nis <= 1.0:
-            return sig, {}
-        return sig * np.sqrt(nis), {"nis_scale": nis}
     if method not in UNMODELLED[imu_grade]:
         return sig, {}
     q = UNMODELLED[imu_grade][method]
+    # the smoother: its filter's σ² ×NIS per row (> 1: the forward filter was overconfident at the
+    # fixes), then the unmodelled process added, unscaled; the fits: both ×χ²/dof (SCALED_BY_MISFIT)
+    nis = nis_scale(metadata) if method == "smoother" else 1.0
+    fit = None
+    if method == "smoother" and INNOVATION_FIT:
+        fit = metadata.get("innovation_fit") or innovation_fit(t, fixes, metadata, default_fix_sigma_m)
     scale = _misfit_scale(metadata) if method in SCALED_BY_MISFIT else 1.0
     s = fix_sigmas(fixes, default_fix_sigma_m)
     for a in range(3):
@@ -194,9 +195,147 @@ def model_sigma(method: str, imu_grade: str, t: np.ndarray, sigma: np.ndarray, f
             continue
         known = np.isfinite(fixes.position[:, a])
         var = unmodelled_variance(t, fixes.t[known], s[known, a], q)
-        sig[:, a] = np.sqrt(scale * (sig[:, a] ** 2 + var))
-    return sig, {"imu_grade": imu_grade, "chi2_per_dof_scale": scale, "position_m_sqrt_s": q.position_m_sqrt_s,
-                 "velocity_m_s_sqrt_s": q.velocity_m_s_sqrt_s, "acceleration_m_s2_sqrt_s": q.acceleration_m_s2_sqrt_s}
+        k = nis
+        if fit is not None and a in fit:
+            f = fit[a]
+            k = f["k"]
+            if f["c"] > 0:
+                grown = Unmodelled(*[np.sqrt(f["c"]) if j == f["term"] else 0.0 for j in range(3)])
+                var = var + unmodelled_variance(t, fixes.t[known], s[known, a], grown)
+        sig[:, a] = np.sqrt(scale * (k * sig[:, a] ** 2 + var))
+    info = {"imu_grade": imu_grade, "chi2_per_dof_scale": scale, "position_m_sqrt_s": q.position_m_sqrt_s,
+            "velocity_m_s_sqrt_s": q.velocity_m_s_sqrt_s, "acceleration_m_s2_sqrt_s": q.acceleration_m_s2_sqrt_s}
+    if method == "smoother":
+        info["nis_scale"] = nis
+        if fit is not None:
+            info["innovation_fit"] = {"xyz"[a]: v for a, v in fit.items()}
+    return sig, info
+
+
+# The smoother's innovation fit: the process terms tried (position, velocity, acceleration random
+# walk), the axis groups fitted apart (horizontal pooled, vertical), and the fewest innovations that
+# also fit the variance factor k (fewer: k = 1, the growth c alone)
+INNOVATION_TERMS = (0, 1, 2)
+INNOVATION_GROUPS = ((0, 1), (2,))
+MIN_INNOVATIONS = 3  # per axis: fewer, and the group keeps the pooled NIS factor
+# the growth is taken only where it explains the innovations better than the factor alone by this
+# much in −2 ln L (the χ² test at 5 % with one degree of freedom): with fixes evenly spaced the two
+# cannot be told apart, and the factor alone is the forward filter's own shape of σ, scaled
+GROWTH_LR = 3.84
+# off: the pooled NIS factor alone, as before the fit (benchmarks/README.md compares the two)
+INNOVATION_FIT = True
+
+
+def _unit_predicted(fix_t: np.ndarray, term: int) -> np.ndarray:
+    """The forward predicted variance at each of the sorted `fix_t` (s) of a unit-density random
+    walk of `term` (0 position, 1 velocity, 2 acceleration) measured exactly at the earlier fixes
+    (the first fix's: 0, the process starts there)."""
+    q = Unmodelled(*[1.0 if j == term else 0.0 for j in range(3)])
+    out = np.zeros(len(fix_t))
+    P = np.zeros((3, 3))
+    for k in range(1, len(fix_t)):
+        F, Q = _transition(float(fix_t[k] - fix_t[k - 1]), q)
+        P = F @ P @ F.T + Q
+        out[k] = P[0, 0]
+        if P[0, 0] > 0:
+            h = P[:, 0]
+            P = P - np.outer(h, h) / P[0, 0]
+    return out
+
+
+def _fit_k_c(e2: np.ndarray, S: np.ndarray, u: np.ndarray, floor: float) -> tuple[float, float, float]:
+    """Maximum likelihood of e² ~ N(0, k·S + c·u) over k ≥ `floor` and c ≥ 0: (k, c, −2 ln L). A
+    grid in log k and log c, then refined from its best point."""
+    from scipy.optimize import minimize
+
+    def nll(k: float, c: float) -> float:
+        v = k * S + c * u
+        return float(np.sum(np.log(v) + e2 / v))
+
+    k_alone = max(floor, float(np.mean(e2 / S)))
+    best = (k_alone, 0.0, nll(k_alone, 0.0))
+    if not (u > 0).any():
+        return best
+    # c around the size that would explain the innovations alone, k from the floor up
+    scale = float(np.median(e2[u > 0] / u[u > 0])) or float(np.median(S[u > 0] / u[u > 0]))
+    ks = floor * np.geomspace(1.0, max(2.0, 10.0 * k_alone / floor), 13)
+    cs = scale * np.geomspace(1e-4, 1e2, 25)
+    vals = np.array([[nll(k, c) for c in cs] for k in ks])
+    i, j = np.unravel_index(int(np.argmin(vals)), vals.shape)
+    if vals[i, j] < best[2]:
+        best = (float(ks[i]), float(cs[j]), float(vals[i, j]))
+        r = minimize(lambda x: nll(float(np.exp(x[0])), float(np.exp(x[1]))), [np.log(ks[i]), np.log(cs[j])],
+                     method="L-BFGS-B", bounds=[(np.log(floor), np.log(floor) + 30.0), (np.log(cs[0]) - 5, 60.0)])
+        k, c = float(np.exp(r.x[0])), float(np.exp(r.x[1]))
+        if nll(k, c) < best[2]:
+            best = (k, c, nll(k, c))
+    return best
+
+
+def innovation_fit(t: np.ndarray, fixes: Fixes, metadata: dict, default_fix_sigma_m: float) -> dict | None:
+    """What the smoother's forward innovations at the fixes say its σ lacks: per axis group
+    (`INNOVATION_GROUPS`) the variance factor k ≥ 1 on its filter's σ² and the density² c of one
+    unmodelled random walk (the `INNOVATION_TERMS` one of the highest likelihood), from
+    e² ~ N(0, k·S + c·u): e the innovation at a fix, S its predicted variance (the forward σ² the
+    epoch before, plus the fix's σ²) and u the predicted variance of the unit random walk since the
+    fixes before. None without the forward filter's output."""
+    fs = metadata.get("forward_position_sigma")
+    inn = metadata.get("fix_innovation")
+    acc = metadata.get("fix_accepted")
+    et = metadata.get("epoch_t")
+    if fs is None or inn is None or acc is None or et is None or len(et) < 2:
+        return None
+    fs, inn, et = np.asarray(fs, float), np.asarray(inn, float), np.asarray(et, float)
+    at = fixes.t - float(metadata.get("time_offset_s", 0.0))
+    inside = np.asarray(acc, bool) & (at >= t[0]) & (at <= t[-1])
+    # the forward σ the epoch before the fix's (its posterior there: the prior at the fix less one epoch)
+    j = np.clip(np.searchsorted(et, at, side="right") - 2, 0, len(et) - 1)
+    prior = np.column_stack([np.interp(et[j], t, fs[:, a]) for a in range(3)])
+    fsig = fix_sigmas(fixes, default_fix_sigma_m)
+    nis_pooled = nis_scale(metadata)
+    out = {}
+    for group in INNOVATION_GROUPS:
+        e2s: list[np.ndarray] = []
+        preds: list[np.ndarray] = []
+        units: dict[int, list[np.ndarray]] = {tm: [] for tm in INNOVATION_TERMS}
+        for a in group:
+            ok = inside & np.isfinite(inn[:, a]) & np.isfinite(fixes.position[:, a]) & np.isfinite(prior[:, a])
+            idx = np.flatnonzero(ok)
+            idx = idx[np.argsort(at[idx])]
+            if len(idx) < 2:
+                continue
+            for tm in INNOVATION_TERMS:
+                units[tm].append(_unit_predicted(at[idx], tm)[1:])
+            e2s.append(inn[idx[1:], a] ** 2)
+            preds.append(prior[idx[1:], a] ** 2 + fsig[idx[1:], a] ** 2)
+        if not e2s:
+            continue
+        e2, S = np.concatenate(e2s), np.concatenate(preds)
+        good = S > 0
+        if int(good.sum()) < MIN_INNOVATIONS * len(e2s):
+            continue  # too few to tell: the pooled NIS factor stays
+        e2, S = e2[good], S[good]
+        # the factor: the axes' own (maximum likelihood), never below the pooled NIS (which weighs the
+        # innovations by the whole covariance, the axes' correlation included)
+        k_alone = max(nis_pooled, float(np.mean(e2 / S)))
+        base = float(np.sum(np.log(k_alone * S) + e2 / (k_alone * S)))
+        tm, k, c, m2ll = 0, k_alone, 0.0, base
+        for term in INNOVATION_TERMS:
+            kt, ct, m = _fit_k_c(e2, S, np.concatenate(units[term])[good], nis_pooled)
+            if m < m2ll:
+                tm, k, c, m2ll = term, kt, ct, m
+        if base - m2ll < GROWTH_LR:  # the growth does not explain the innovations better than the factor
+            tm, k, c = 0, k_alone, 0.0
+        for a in group:
+            out[a] = {"term": tm, "k": k, "c": c, "innovations": len(e2)}
+    return out
+
+
+def nis_scale(metadata: dict) -> float:
+    """The smoother's forward NIS per row when above 1 (the variance factor its filter's σ is too
+    small by at the fixes), else 1."""
+    nis = float(metadata.get("nis_per_row", np.nan))
+    return nis if np.isfinite(nis) and nis > 1.0 else 1.0
 
 
 def account(sol: Solution, recording: Recording, default_fix_sigma_m: float, imu_grade: str | None = None) -> None:
@@ -209,16 +348,40 @@ def account(sol: Solution, recording: Recording, default_fix_sigma_m: float, imu
         return
     sol.position_sigma[:] = sig
     sol.metadata["uncertainty"] = info
-    if "nis_scale" in info:
+    fit = info.get("innovation_fit")
+    if fit:
+        sol.notes.append(_innovation_note(fit))
+    elif info.get("nis_scale", 1.0) > 1.0:
         sol.notes.append(f"σ scaled by √(NIS per row) = {np.sqrt(info['nis_scale']):.3g}: the forward filter's "
                          "innovations at the fixes were larger than their predicted σ")
+    dens = (info["position_m_sqrt_s"], info["velocity_m_s_sqrt_s"], info["acceleration_m_s2_sqrt_s"])
+    if not any(dens):
         return
     what = f"σ includes what the model leaves out ({g} IMU: random walks of " \
-           f"{info['position_m_sqrt_s']:g} m/√s, {info['velocity_m_s_sqrt_s']:g} m/s/√s, " \
-           f"{info['acceleration_m_s2_sqrt_s']:g} m/s²/√s conditioned on the fixes)"
+           f"{dens[0]:g} m/√s, {dens[1]:g} m/s/√s, {dens[2]:g} m/s²/√s conditioned on the fixes)"
     if info["chi2_per_dof_scale"] > 1.0:
         what += f", scaled by √(χ²/dof) = {np.sqrt(info['chi2_per_dof_scale']):.3g}"
     sol.notes.append(what)
+
+
+TERM_NAMES = (("position", "m/√s"), ("velocity", "m/s/√s"), ("acceleration", "m/s²/√s"))
+
+
+def _innovation_note(fit: dict) -> str:
+    """The smoother's note of what its forward innovations added to σ, per axis group."""
+    parts = []
+    for group in INNOVATION_GROUPS:
+        axes = [a for a in "xyz" if "xyz".index(a) in group and a in fit]
+        if not axes:
+            continue
+        f = fit[axes[0]]
+        part = f"{', '.join(axes)}: ×√k = {np.sqrt(f['k']):.3g}"
+        if f["c"] > 0:
+            name, unit = TERM_NAMES[f["term"]]
+            part += f" and a {name} random walk of {np.sqrt(f['c']):.3g} {unit} between the fixes"
+        parts.append(part)
+    return ("σ fitted to the forward filter's innovations at the fixes (maximum likelihood, the growth where it "
+            "explains them better at 5 %): " + "; ".join(parts))
 
 
 @dataclass(frozen=True)
