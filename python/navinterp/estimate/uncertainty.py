@@ -15,9 +15,11 @@ least-squares method's σ
    misfit already): σ² is scaled by χ²/dof when that exceeds 1 (the Birge ratio: the fixes
    scatter more about the model than their σ allows, so every standard error is too small by √).
 
-The smoother's filter carries process noise of its own; its σ² is scaled by the forward filter's
-NIS per row when that exceeds 1 (innovations at the fixes larger than predicted). The straight
-line's σ is a bound on a mover's excursion already and stays as it is.
+The smoother's filter carries process noise of its own; what it leaves out is fitted to the forward
+filter's innovations at the fixes (`innovation_fit`): per axis group a factor on its σ² (at least
+the NIS per row when that exceeds 1: innovations larger than predicted) and, where the innovations
+grow with the gap faster than the filter predicts, an unmodelled random walk conditioned on the
+fixes as in 1. The straight line's σ is a bound on a mover's excursion already and stays as it is.
 
 `fix_consistency` is the χ² test of the residuals at the fixes against their σ, naming the worst
 fix; `coverage` is the fraction of samples with the truth within 1σ, 2σ, 3σ and the NEES per axis.
@@ -104,6 +106,25 @@ def _transition(dt: float, q: Unmodelled) -> tuple[np.ndarray, np.ndarray]:
     return F, Q
 
 
+def _transitions(dt: np.ndarray, q: Unmodelled) -> tuple[np.ndarray, np.ndarray]:
+    """`_transition` for every step of `dt` at once: F and Q (len(dt), 3, 3)."""
+    dt = np.asarray(dt, dtype=float)
+    n = len(dt)
+    F = np.zeros((n, 3, 3))
+    F[:, 0, 0] = F[:, 1, 1] = F[:, 2, 2] = 1.0
+    F[:, 0, 1] = F[:, 1, 2] = dt
+    F[:, 0, 2] = dt * dt / 2
+    a2, v2, p2 = q.acceleration_m_s2_sqrt_s ** 2, q.velocity_m_s_sqrt_s ** 2, q.position_m_sqrt_s ** 2
+    Q = np.zeros((n, 3, 3))
+    Q[:, 0, 0] = a2 * dt**5 / 20 + v2 * dt**3 / 3 + p2 * dt
+    Q[:, 0, 1] = Q[:, 1, 0] = a2 * dt**4 / 8 + v2 * dt**2 / 2
+    Q[:, 0, 2] = Q[:, 2, 0] = a2 * dt**3 / 6
+    Q[:, 1, 1] = a2 * dt**3 / 3 + v2 * dt
+    Q[:, 1, 2] = Q[:, 2, 1] = a2 * dt**2 / 2
+    Q[:, 2, 2] = a2 * dt
+    return F, Q
+
+
 def _open_variance(d: np.ndarray, q: Unmodelled) -> np.ndarray:
     """Variance of the process d s from a point where it is known (no fix in between)."""
     return (q.position_m_sqrt_s**2 * d + q.velocity_m_s_sqrt_s**2 * d**3 / 3
@@ -128,19 +149,22 @@ def unmodelled_variance(t: np.ndarray, fix_t: np.ndarray, fix_sigma: np.ndarray,
     P_pred, P_filt = np.zeros((n, 3, 3)), np.zeros((n, 3, 3))
     Fs = np.zeros((n, 3, 3))
     P = np.zeros((3, 3))  # the fit holds the error's start values: none left at the first fix
+    Fs[1:], Qs = _transitions(np.diff(grid), q)
     for k in range(n):
         if k:
-            F, Q = _transition(grid[k] - grid[k - 1], q)
-            Fs[k] = F
-            P = F @ P @ F.T + Q
+            F = Fs[k]
+            P = F @ P @ F.T + Qs[k - 1]
         P_pred[k] = P
         if np.isfinite(measured[k]):
             h = P[:, 0]
             P = P - np.outer(h, h) / (P[0, 0] + measured[k])
         P_filt[k] = P
     Ps = P_filt.copy()
+    # the gains at once (a stacked pseudo-inverse: one call, not one per grid point)
+    if n > 1:
+        gains = P_filt[:-1] @ np.transpose(Fs[1:], (0, 2, 1)) @ np.linalg.pinv(P_pred[1:], hermitian=True)
     for k in range(n - 2, -1, -1):
-        C = P_filt[k] @ Fs[k + 1].T @ np.linalg.pinv(P_pred[k + 1], hermitian=True)
+        C = gains[k]
         Ps[k] = P_filt[k] + C @ (Ps[k + 1] - P_pred[k + 1]) @ C.T
     var = np.maximum(Ps[:, 0, 0], 0.0)
     out = np.interp(t, grid, var)
@@ -190,6 +214,7 @@ def model_sigma(method: str, imu_grade: str, t: np.ndarray, sigma: np.ndarray, f
         fit = metadata.get("innovation_fit") or innovation_fit(t, fixes, metadata, default_fix_sigma_m)
     scale = _misfit_scale(metadata) if method in SCALED_BY_MISFIT else 1.0
     s = fix_sigmas(fixes, default_fix_sigma_m)
+    grown_cache: dict[tuple, np.ndarray] = {}
     for a in range(3):
         if not np.isfinite(sig[:, a]).any():
             continue
@@ -200,8 +225,11 @@ def model_sigma(method: str, imu_grade: str, t: np.ndarray, sigma: np.ndarray, f
             f = fit[a]
             k = f["k"]
             if f["c"] > 0:
-                grown = Unmodelled(*[np.sqrt(f["c"]) if j == f["term"] else 0.0 for j in range(3)])
-                var = var + unmodelled_variance(t, fixes.t[known], s[known, a], grown)
+                key = (f["term"], f["c"], known.tobytes(), s[known, a].tobytes())  # x and y share theirs
+                if key not in grown_cache:
+                    grown = Unmodelled(*[np.sqrt(f["c"]) if j == f["term"] else 0.0 for j in range(3)])
+                    grown_cache[key] = unmodelled_variance(t, fixes.t[known], s[known, a], grown)
+                var = var + grown_cache[key]
         sig[:, a] = np.sqrt(scale * (k * sig[:, a] ** 2 + var))
     info = {"imu_grade": imu_grade, "chi2_per_dof_scale": scale, "position_m_sqrt_s": q.position_m_sqrt_s,
             "velocity_m_s_sqrt_s": q.velocity_m_s_sqrt_s, "acceleration_m_s2_sqrt_s": q.acceleration_m_s2_sqrt_s}
@@ -217,6 +245,9 @@ def model_sigma(method: str, imu_grade: str, t: np.ndarray, sigma: np.ndarray, f
 # also fit the variance factor k (fewer: k = 1, the growth c alone)
 INNOVATION_TERMS = (0, 1, 2)
 INNOVATION_GROUPS = ((0, 1), (2,))
+# more fixes than this (hours of 10 Hz GNSS): the pooled NIS factor alone; the fit and the conditioned
+# walk loop over the fixes in Python (the rtklib drive's 2183: about a second)
+MAX_FIT_FIXES = 20000
 MIN_INNOVATIONS = 3  # per axis: fewer, and the group keeps the pooled NIS factor
 # the growth is taken only where it explains the innovations better than the factor alone by this
 # much in −2 ln L (the χ² test at 5 % with one degree of freedom): with fixes evenly spaced the two
@@ -233,9 +264,10 @@ def _unit_predicted(fix_t: np.ndarray, term: int) -> np.ndarray:
     q = Unmodelled(*[1.0 if j == term else 0.0 for j in range(3)])
     out = np.zeros(len(fix_t))
     P = np.zeros((3, 3))
+    Fs, Qs = _transitions(np.diff(fix_t), q)
     for k in range(1, len(fix_t)):
-        F, Q = _transition(float(fix_t[k] - fix_t[k - 1]), q)
-        P = F @ P @ F.T + Q
+        F = Fs[k - 1]
+        P = F @ P @ F.T + Qs[k - 1]
         out[k] = P[0, 0]
         if P[0, 0] > 0:
             h = P[:, 0]
@@ -283,7 +315,7 @@ def innovation_fit(t: np.ndarray, fixes: Fixes, metadata: dict, default_fix_sigm
     inn = metadata.get("fix_innovation")
     acc = metadata.get("fix_accepted")
     et = metadata.get("epoch_t")
-    if fs is None or inn is None or acc is None or et is None or len(et) < 2:
+    if fs is None or inn is None or acc is None or et is None or len(et) < 2 or len(fixes) > MAX_FIT_FIXES:
         return None
     fs, inn, et = np.asarray(fs, float), np.asarray(inn, float), np.asarray(et, float)
     at = fixes.t - float(metadata.get("time_offset_s", 0.0))
@@ -293,6 +325,7 @@ def innovation_fit(t: np.ndarray, fixes: Fixes, metadata: dict, default_fix_sigm
     prior = np.column_stack([np.interp(et[j], t, fs[:, a]) for a in range(3)])
     fsig = fix_sigmas(fixes, default_fix_sigma_m)
     nis_pooled = nis_scale(metadata)
+    unit_cache: dict[tuple, np.ndarray] = {}
     out = {}
     for group in INNOVATION_GROUPS:
         e2s: list[np.ndarray] = []
@@ -304,8 +337,11 @@ def innovation_fit(t: np.ndarray, fixes: Fixes, metadata: dict, default_fix_sigm
             idx = idx[np.argsort(at[idx])]
             if len(idx) < 2:
                 continue
-            for tm in INNOVATION_TERMS:
-                units[tm].append(_unit_predicted(at[idx], tm)[1:])
+            for tm in INNOVATION_TERMS:  # x and y: usually the same fixes, computed once
+                key = (tm, idx.tobytes())
+                if key not in unit_cache:
+                    unit_cache[key] = _unit_predicted(at[idx], tm)[1:]
+                units[tm].append(unit_cache[key])
             e2s.append(inn[idx[1:], a] ** 2)
             preds.append(prior[idx[1:], a] ** 2 + fsig[idx[1:], a] ** 2)
         if not e2s:
