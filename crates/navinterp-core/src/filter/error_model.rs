@@ -292,7 +292,7 @@ impl<const S: usize, const E: usize> Transition<S, E> {
                 let e = &mut out[N + 3 * j + r];
                 add_product_t(e, &x.p, r, m, POS);
                 add_product_t(e, &x.v, r, m, VEL);
-                if j % 2 == 1 {
+                if self.gyro[j] {
                     add_product_t(e, &x.theta, r, m, ATT);
                 }
             }
@@ -313,7 +313,7 @@ impl<const S: usize, const E: usize> Transition<S, E> {
             out[ACC_BIAS + r] += col(&self.p_acc, r, POS) + col(&self.v_acc, r, VEL);
             out[GYRO_BIAS + r] += col(&self.p_gyro, r, POS) + col(&self.v_gyro, r, VEL) + col(&self.theta_gyro, r, ATT);
             for (j, x) in self.extra.iter().enumerate() {
-                let theta = if j % 2 == 1 { col(&x.theta, r, ATT) } else { 0.0 };
+                let theta = if self.gyro[j] { col(&x.theta, r, ATT) } else { 0.0 };
                 out[N + 3 * j + r] += col(&x.p, r, POS) + col(&x.v, r, VEL) + theta;
             }
         }
