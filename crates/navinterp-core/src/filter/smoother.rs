@@ -27,7 +27,7 @@
 //! Output: the nominal state is integrated once more from each epoch's stored state (bit for bit
 //! the forward pass), and the smoothed correction, linear in time between two epochs, is added.
 //!
-//! The optional states ([`super::calibration`]) make the state size S = 15, 21 or 27, a const
+//! The optional states ([`super::calibration`]) make the state size S = 15, 21, 27 or 33, a const
 //! generic of the pass: [`run`] picks the instance, and the 15-state one is the code it was before.
 
 use std::fmt;
