@@ -195,7 +195,7 @@ def test_an_option_a_method_does_not_take_is_named(example):
         navinterp.interpolate(rec, fixes, "straight-line", imu_grade="consumer")
     msg = str(e.value)
     assert msg.startswith("straight-line takes no option 'imu_grade'; its options are: ")
-    assert "assumed_speed_m_s=1.4" in msg and "fix_sigma_m=0.5" in msg
+    assert "assumed_speed_m_s=None" in msg and "fix_sigma_m=0.5" in msg
     with pytest.raises(navinterp.NavinterpError, match="parallel-double takes no option 'speed_m_s'"):
         navinterp.interpolate(rec, fixes, "parallel-double", speed_m_s=1.0)
     with pytest.raises(navinterp.NavinterpError, match="no method takes option 'colour'"):

@@ -14,6 +14,7 @@ from navinterp.estimate.baselines import (
     StraightLine,
     bridge_variance,
     dead_reckon,
+    speed_scale,
     heading_from_attitude,
     unwrap,
 )
@@ -52,6 +53,61 @@ def test_straight_line_through_fixes_and_sigma(circle):
     # the chord cuts the circle: 5 s at 1.2 m/s on a 5 m radius leaves a sagitta ~ 0.9 m
     err = np.hypot(*(sol.position[:, :2] - r.truth.p[:, :2]).T)
     assert 0.5 < err.max() < 1.5
+
+
+def _car(outage=(100.0, 130.0)):
+    """A car at 10 m/s round a 100 m radius (1 m/s² lateral) for 200 s, IMU-free recording at 50 Hz,
+    RTK-like fixes every 0.25 s (1 cm) with an outage."""
+    t = np.arange(0.0, 200.0, 0.02)
+    th = t / 10.0
+    p = np.column_stack([100 * np.sin(th), 100 * (1 - np.cos(th)), np.zeros(len(t))])
+    ft = np.arange(0.0, 200.0, 0.25)
+    ft = ft[(ft <= outage[0]) | (ft >= outage[1])]
+    fth = ft / 10.0
+    fp = np.column_stack([100 * np.sin(fth), 100 * (1 - np.cos(fth)), np.zeros(len(ft))])
+    return Recording(t, {}), Fixes(ft, fp, np.full(fp.shape, 0.01)), p
+
+
+def test_straight_line_takes_a_cars_top_speed_from_its_fixes():
+    """The chord across a 30 s outage of a car at 10 m/s cuts the arc by up to 93 m: a walker's
+    assumed 1.4 m/s bounds it at 21 m (2σ) and leaves the truth beyond 3σ on most of the outage;
+    the speed the fixes' chords show (|v_x|, |v_y| up to 10 m/s, their 90th percentile 9.9) covers it."""
+    rec, fixes, truth = _car()
+    gap = (rec.t > 100.0) & (rec.t < 130.0)
+    sol = StraightLine().fit(rec, fixes)
+    v = sol.metadata["top_speed_m_s"]
+    assert v["x"] == pytest.approx(10 * np.sin(0.9 * np.pi / 2), rel=0.02)
+    assert v["y"] == pytest.approx(10 * np.sin(0.9 * np.pi / 2), rel=0.02)
+    assert v["z"] == 1.4  # nothing moves vertically: the floor
+    z = np.abs(sol.position - truth)[gap, :2] / sol.position_sigma[gap, :2]
+    assert np.mean(z <= 3) == 1.0 and np.max(z) < 2.0  # the bound is 2σ
+    walker = StraightLine(BaselineOptions(assumed_speed_m_s=1.4)).fit(rec, fixes)
+    zw = np.abs(walker.position - truth)[gap, :2] / walker.position_sigma[gap, :2]
+    assert np.mean(zw <= 3) < 0.6
+    # between the dense fixes (0.25 s) the 1 g bound is the tighter: e = (t−a)(b−t)/(b−a)·A(b−a)/2
+    i = np.searchsorted(rec.t, 50.125)
+    w = (rec.t[i] - 50.0) / 0.25
+    exc = w * (1 - w) * 0.25 * 9.81 * 0.25 / 2
+    fix = 0.01 * np.hypot(w, 1 - w)
+    assert sol.position_sigma[i, 0] == pytest.approx(np.hypot(fix, exc / 2), rel=1e-6)
+
+
+def test_speed_scale_never_below_a_walkers_and_blind_to_the_fixes_noise():
+    """Sparse fixes of a walk (a chord per 30 s at 1 m/s) and a loop's start and end fix show less
+    than a walker's top speed: the floor stays. Fixes of a stationary receiver with 2.5 m noise at
+    1 Hz: the chords span 25 s (√2·2.5 / 0.14 m/s), so the noise does not read as speed."""
+    ft = np.arange(0.0, 301.0, 30.0)
+    assert speed_scale(ft, 1.0 * ft, np.full(len(ft), 0.05)) == 1.4
+    assert speed_scale(np.array([0.0, 60.0]), np.zeros(2), np.full(2, 0.05)) == 1.4
+    rng = np.random.default_rng(3)
+    ft = np.arange(0.0, 600.0, 1.0)
+    assert speed_scale(ft, 2.5 * rng.standard_normal(len(ft)), np.full(len(ft), 2.5)) == 1.4
+    # without the span the same noise reads as ~7 m/s (|Δ| of two 2.5 m errors per second, 90th percentile)
+    d = np.abs(np.diff(2.5 * rng.standard_normal(len(ft))))
+    assert np.quantile(d, 0.9) > 5.0
+    # a car's 1 Hz GNSS of 2.5 m at 14 m/s along x: its speed, the noise a few per cent
+    x = 14.0 * ft + 2.5 * rng.standard_normal(len(ft))
+    assert speed_scale(ft, x, np.full(len(ft), 2.5)) == pytest.approx(14.0, rel=0.03)
 
 
 def test_rotate_scale_undoes_a_constant_rotation_and_scale(circle):

@@ -34,7 +34,8 @@ HEADING_SOURCES = ("compass", "gyro")  # body axis of travel → its angle from 
 class BaselineOptions:
     """Settings of the baselines (units in the names)."""
 
-    assumed_speed_m_s: float = 1.4  # StraightLine: the fastest plausible speed, bounds the excursion off the chord
+    assumed_speed_m_s: float | None = None  # StraightLine: the fastest plausible speed (m/s), bounds the excursion
+    # off the chord; None: from the fixes' own chord speeds, at least a walker's (`speed_scale`)
     fix_sigma_m: float = 0.5  # std of a fix that gives none (m)
     speed_m_s: float | None = None  # dead reckoning: constant speed when no speed channel is given
     speed_channel: str = "speed"  # dead reckoning: channel of a measured speed (m/s), used if present; "depth-rate":
@@ -282,6 +283,49 @@ def _solution(name, recording, fixes, pos, sig, notes, metadata=None) -> Solutio
                     metadata=metadata or {})
 
 
+# StraightLine's excursion bound. The top speed assumed where the fixes cannot show a faster one: a
+# brisk walker's (m/s)
+WALKER_TOP_SPEED_M_S = 1.4
+# the quantile of the fixes' chord speeds taken as the top speed: a chord is never longer than the path
+# it spans, so its speed is at most the mover's; a high quantile rather than the largest, so that one
+# bad fix does not set it
+SPEED_QUANTILE = 0.9
+# chords span at least this long over the fixes' noise: √2·σ_fix / (NOISE_SHARE · walker's speed),
+# so that the noise adds at most a tenth of a walker's speed to a chord's (1 Hz GNSS of 2.5 m: 25 s)
+NOISE_SHARE = 0.1
+# the acceleration no mover navinterp tracks sustains (m/s², 1 g): between fixes a, b the path strays
+# at most A·(t−a)(b−t)/2 off the chord, tighter than the speed's bound over gaps shorter than 4V/A
+TOP_ACCELERATION_M_S2 = 9.81
+
+
+def speed_scale(ft: np.ndarray, fp: np.ndarray, fs: np.ndarray, floor_m_s: float = WALKER_TOP_SPEED_M_S) -> float:
+    """The top speed (m/s) along one axis that the fixes (times `ft` s sorted, positions `fp` m,
+    σ `fs` m) show: the SPEED_QUANTILE of their chord speeds |p_j − p_k| / (t_j − t_k), each chord
+    from a fix to the first one at least the noise span later (NOISE_SHARE), and never below
+    `floor_m_s`: chords are lower bounds of the speed, so they can raise the assumption (a car's
+    GNSS) but not lower it (a walk with turns, a loop's start and end fix show little)."""
+    if len(ft) < 2:
+        return float(floor_m_s)
+    span = np.sqrt(2.0) * float(np.median(fs)) / (NOISE_SHARE * floor_m_s)
+    j = np.searchsorted(ft, ft + span, side="left")
+    k = np.flatnonzero(j < len(ft))
+    j = j[k]
+    dt = ft[j] - ft[k]
+    ok = dt > 0
+    if not ok.any():
+        return float(floor_m_s)
+    v = np.abs(fp[j[ok]] - fp[k[ok]]) / dt[ok]
+    return max(float(floor_m_s), float(np.quantile(v, SPEED_QUANTILE)))
+
+
+def _gap_length(t: np.ndarray, ft: np.ndarray) -> np.ndarray:
+    """The length (s) of the gap between fixes that each time lies in (0 outside the fixes)."""
+    if len(ft) < 2:
+        return np.zeros(len(t))
+    j = np.clip(np.searchsorted(ft, t, side="right") - 1, 0, len(ft) - 2)
+    return np.where((t >= ft[0]) & (t <= ft[-1]), ft[j + 1] - ft[j], 0.0)
+
+
 # ---------------------------------------------------------------------------------------------- methods
 class StraightLine:
     """Straight-line interpolation between fixes, per axis, linear in time; constant before the
@@ -290,8 +334,10 @@ class StraightLine:
     Unknowns: none. Minimum: one fix on every axis to be estimated (axes no fix gives are NaN);
     two distinct times for anything but a constant.
     σ per axis: the fixes' σ interpolated, plus the largest excursion off the chord that a mover
-    at `assumed_speed_m_s` V could make, e(t) = 2V·(t−a)(b−t)/(b−a) between fixes a, b (it vanishes at
-    the fixes and is V·(b−a)/2 midway) and V·|t − nearest fix| outside them, taken as 2σ.
+    at top speed V and acceleration A could make, e(t) = (t−a)(b−t)/(b−a) · min(2V, A·(b−a)/2)
+    between fixes a, b (it vanishes at the fixes and is V·(b−a)/2 midway on long gaps) and
+    V·|t − nearest fix| outside them, taken as 2σ. V per axis: `assumed_speed_m_s` if given, else
+    what the fixes' chord speeds show and at least a walker's (`speed_scale`); A: 1 g.
     """
 
     name = "straight-line"
@@ -307,19 +353,27 @@ class StraightLine:
         s = fix_sigma(fixes, o.fix_sigma_m)
         pos = np.full((len(t), 3), np.nan)
         sig = np.full((len(t), 3), np.nan)
-        V = o.assumed_speed_m_s
+        A = TOP_ACCELERATION_M_S2
+        speeds = {}
         for a in axes:
             known = np.isfinite(fixes.position[:, a])
             ft = fixes.t[known]
+            V = o.assumed_speed_m_s if o.assumed_speed_m_s is not None else speed_scale(
+                ft, fixes.position[known, a], s[known, a])
+            speeds[AXES[a]] = float(V)
             pos[:, a], sf = _interp_with_sigma(t, ft, fixes.position[known, a], s[known, a])
             inside = (t >= ft[0]) & (t <= ft[-1])
-            e = np.where(inside, 2.0 * V, V) * bridge_variance(t, ft, 1.0)  # 2V(t−a)(b−t)/(b−a); V·|Δt| outside
+            # (t−a)(b−t)/(b−a)·min(2V, A(b−a)/2) between fixes; V·|Δt| outside
+            e = np.where(inside, np.minimum(2.0 * V, 0.5 * A * _gap_length(t, ft)), V) * bridge_variance(t, ft, 1.0)
             sig[:, a] = np.sqrt(sf**2 + (e / 2.0) ** 2)
-        notes = [f"excursion bound from an assumed top speed of {V:g} m/s (taken as 2σ)"]
+        told = "assumed" if o.assumed_speed_m_s is not None else "from the fixes' chord speeds, at least a walker's"
+        notes = [f"excursion bound (taken as 2σ) from a top speed of "
+                 f"{', '.join(f'{k} {v:.3g}' for k, v in speeds.items())} m/s ({told}) and {A:g} m/s²"]
         missing = [AXES[a] for a in range(3) if a not in axes]
         if missing:
             notes.append(f"axes without any fix coordinate are not estimated (NaN): {', '.join(missing)}")
-        return _solution(self.name, recording, fixes, pos, sig, notes)
+        return _solution(self.name, recording, fixes, pos, sig, notes,
+                         {"top_speed_m_s": speeds, "top_acceleration_m_s2": A})
 
 
 class _SegmentDR:
