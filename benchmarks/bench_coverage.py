@@ -145,20 +145,30 @@ class Calibration:
             known = np.isfinite(sol.fixes.position[:, a])
             for j, q in enumerate((u.Unmodelled(1.0, 0, 0), u.Unmodelled(0, 1.0, 0), u.Unmodelled(0, 0, 1.0))):
                 unit[j, :, a] = u.unmodelled_variance(sol.t[every], sol.fixes.t[known], s[known, a], q)
-        scale = u.misfit_scale(sol) if sol.method in u.SCALED_BY_MISFIT else 1.0
+        scale = np.full(3, u.misfit_scale(sol) if sol.method in u.SCALED_BY_MISFIT else 1.0)
+        if sol.method in u.MISFIT_PER_AXIS:  # each axis by its own misfit, as `model_sigma` does
+            per_axis = u._axis_misfit_scales(sol.metadata, sol.residuals, s)
+            scale = scale if per_axis is None else per_axis
         self.runs.append((u.grade(rec), sol.method, f"{case} | {sol.method}", err[every],
-                          scale * sol.position_sigma[every] ** 2, scale * unit))
+                          scale * sol.position_sigma[every] ** 2, scale[None, None, :] * unit))
 
-    def scan(self) -> list[str]:
+    def scan(self, axes: tuple[int, ...] = (0, 1), label: str = "horizontal (x, y)") -> list[str]:
+        """The densities per grade and method that cover best on `axes` alone (x and y, or z: the
+        unmodelled error differs between them — a drifting tilt leaks g·δθ of gravity into the
+        horizontal acceleration and only g·δθ²/2 into the vertical)."""
         from navinterp.estimate.uncertainty import TERMS
 
         # up to what a model that plainly fails would need: 0.5 m/√s, 0.5 m/s/√s, 0.05 m/s²/√s (g·0.3°/√s)
         grid = np.concatenate([[0.0], np.geomspace(1e-4, 0.5, 24)])
         top = np.array([0.5, 0.5, 0.05])
+        ax = list(axes)
         lines = []
         for g, fam in sorted({(r[0], r[1]) for r in self.runs}):
             runs = [r for r in self.runs if r[0] == g and r[1] == fam]
             keys = sorted({r[2] for r in runs})
+            pooled = {k: (np.vstack([r[3][:, ax] for r in runs if r[2] == k]),
+                          np.vstack([r[4][:, ax] for r in runs if r[2] == k]),
+                          np.concatenate([r[5][:, :, ax] for r in runs if r[2] == k], axis=1)) for k in keys}
             best = None
             terms = TERMS[fam]  # the terms the method's model leaves out
             for q1 in grid[grid <= top[terms[0]]]:
@@ -167,24 +177,22 @@ class Calibration:
                     dens[list(terms)] = (q1, q2)
                     met = covered = 0
                     logs = []
-                    for k in keys:
-                        err = np.vstack([r[3] for r in runs if r[2] == k])
-                        var = np.vstack([r[4] + np.tensordot(dens**2, r[5], 1) for r in runs if r[2] == k])
-                        c = coverage(err, np.sqrt(var))
+                    for err, fit_var, unit in pooled.values():
+                        c = coverage(err, np.sqrt(fit_var + np.tensordot(dens**2, unit, 1)))
                         nees = [v for v in c["nees"] if np.isfinite(v)]  # type: ignore[union-attr]
                         covered += c["within_3"] >= NEAR_TARGET
                         met += c["within_3"] >= 0.95 and all(0.5 <= v <= 2 for v in nees)
                         logs += [abs(np.log(v)) for v in nees if v > 0]
                     # the most rows covered, then the NEES nearest 1: one row at 94.6 % is not worth
                     # a σ ten times too large on the others
-                    score = (covered, -float(np.median(logs)), met)
+                    score = (covered, -float(np.median(logs)) if logs else 0.0, met)
                     if best is None or score > best[0]:
                         best = (score, dens.copy())
             assert best is not None
             (covered, neg, met), dens = best
-            lines.append(f"{g} {fam}: Unmodelled({', '.join(f'{v:.3g}' for v in dens)}) (position m/√s, velocity "
-                         f"m/s/√s, acceleration m/s²/√s): {covered}/{len(keys)} rows ≥ {NEAR_TARGET:.0%} within 3σ, "
-                         f"{met} also NEES 0.5–2; median |ln NEES| {-neg:.2f}")
+            lines.append(f"{g} {fam} {label}: Unmodelled({', '.join(f'{v:.3g}' for v in dens)}) (position m/√s, "
+                         f"velocity m/s/√s, acceleration m/s²/√s): {covered}/{len(keys)} rows ≥ {NEAR_TARGET:.0%} "
+                         f"within 3σ, {met} also NEES 0.5–2; median |ln NEES| {-neg:.2f}")
         return lines
 
 
@@ -325,11 +333,14 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--seeds", type=int, default=None, help="seeds per simulated case (20; --quick 3)")
     ap.add_argument("--quick", action="store_true", help="3 seeds, randomised error models only, no drive")
+    ap.add_argument("--scan", metavar="RUNS.pickle", default=None,
+                    help="scan the runs a --calibrate kept again, without refitting")
     ap.add_argument("--calibrate", metavar="RUNS.pickle", default=None,
                     help="the draws the defaults were set on (seeds 1000+), fitted with the fit σ alone; prints "
                          "the densities per grade and method that cover best, and keeps the runs in the file")
     ap.add_argument("--presets", nargs="*", default=None, help=f"of {', '.join(presets.PRESETS)}")
-    ap.add_argument("--methods", nargs="*", default=None, help=f"of {', '.join(METHODS)}")
+    ap.add_argument("--methods", nargs="*", default=None,
+                    help=f"of auto, {', '.join(METHODS)} (default: all but auto, and auto on ms-indoor)")
     ap.add_argument("--no-real", action="store_true", help="simulations only")
     ap.add_argument("--partial", metavar="FILE", default=None, help="rewrite the table so far here after each seed")
     ap.add_argument("--real-only", action="store_true", help="the real recordings only")
@@ -342,6 +353,14 @@ def main() -> None:
                     help="the smoother's coverage with its grades' bias random walks scaled ×1, ×3, ×10 (seeds 1000+, "
                          "randomised; --seeds, --presets)")
     a = ap.parse_args()
+    if a.scan:
+        import pickle
+
+        kept = Calibration()
+        with open(a.scan, "rb") as f:
+            kept.runs = pickle.load(f)
+        print("\n".join(kept.scan((0, 1), "horizontal (x, y)") + kept.scan((2,), "vertical (z)")))
+        return
     if a.calibrate_smoother:
         n = a.seeds or 3
         print("\n".join(calibrate_smoother(a.presets or list(presets.PRESETS), range(1000, 1000 + n))))
@@ -362,9 +381,11 @@ def main() -> None:
     if not a.real_only:
         run_sims(rows, a.presets or list(presets.PRESETS), methods, seeds, variants, calibration, a.partial)
     if not (a.no_real or a.calibrate):
-        ms_indoor(rows, methods)
+        # auto as a user gets it: its choice's σ with the leave-one-out test of its cross-validation
+        # (on ms-indoor seconds; on the drive its smoother refits would take an hour)
+        ms_indoor(rows, methods + (["auto"] if a.methods is None else []))
         if not a.quick:  # free-strapdown's fits on 2000 RTK epochs take a minute or more each
-            drive(rows, [m for m in methods if m != "free-strapdown"])
+            drive(rows, [m for m in methods if m not in ("free-strapdown", "auto")])
     print(f"coverage of σ, {n} seeds{' (calibration draws)' if a.calibrate else ''}; target: ≥ 95 % within 3σ "
           f"and NEES per axis 0.5–2 ({time.perf_counter() - started:.0f} s)")
     print("\n".join(rows.table()))
@@ -373,8 +394,8 @@ def main() -> None:
 
         with open(a.calibrate, "wb") as f:  # the runs, to scan again without refitting
             pickle.dump(calibration.runs, f)
-        print("\nthe densities that cover best (fit σ alone above):")
-        print("\n".join(calibration.scan()))
+        print("\nthe densities that cover best (fit σ alone above), horizontal and vertical apart:")
+        print("\n".join(calibration.scan((0, 1), "horizontal (x, y)") + calibration.scan((2,), "vertical (z)")))
 
 
 if __name__ == "__main__":

@@ -14,8 +14,8 @@ from navinterp.estimate.baselines import (
     StraightLine,
     bridge_variance,
     dead_reckon,
-    speed_scale,
     heading_from_attitude,
+    speed_scale,
     unwrap,
 )
 from navinterp.estimate.fix_checks import TooFewFixesError
