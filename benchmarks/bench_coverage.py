@@ -145,12 +145,9 @@ class Calibration:
             known = np.isfinite(sol.fixes.position[:, a])
             for j, q in enumerate((u.Unmodelled(1.0, 0, 0), u.Unmodelled(0, 1.0, 0), u.Unmodelled(0, 0, 1.0))):
                 unit[j, :, a] = u.unmodelled_variance(sol.t[every], sol.fixes.t[known], s[known, a], q)
-        scale = np.full(3, u.misfit_scale(sol) if sol.method in u.SCALED_BY_MISFIT else 1.0)
-        if sol.method in u.MISFIT_PER_AXIS:  # each axis by its own misfit, as `model_sigma` does
-            per_axis = u._axis_misfit_scales(sol.metadata, sol.residuals, s)
-            scale = scale if per_axis is None else per_axis
+        scale = u.misfit_scale(sol) if sol.method in u.SCALED_BY_MISFIT else 1.0
         self.runs.append((u.grade(rec), sol.method, f"{case} | {sol.method}", err[every],
-                          scale * sol.position_sigma[every] ** 2, scale[None, None, :] * unit))
+                          scale * sol.position_sigma[every] ** 2, scale * unit))
 
     def scan(self, axes: tuple[int, ...] = (0, 1), label: str = "horizontal (x, y)") -> list[str]:
         """The densities per grade and method that cover best on `axes` alone (x and y, or z: the

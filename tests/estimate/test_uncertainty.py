@@ -146,38 +146,25 @@ def _recording(t):
     return Recording(t=t, channels={"accelerometer": accel}, metadata={"format": "imu-csv"})
 
 
-def test_parallel_double_scales_each_axis_by_its_own_misfit():
-    """A walker (fixes every 30 s, level floor) with the phone's tilt drifting 2° unseen by the gyro:
-    x and y miss their fixes by hundreds of σ (χ²/dof ~10⁴), z meets them. One factor for all three
-    axes made σ_z 80× its error (NEES z ~10⁻⁴); scaled by its own misfit σ_z stays at the fit's,
-    and the unmodelled vertical densities (tilt leaks gravity horizontally) add none of the
-    horizontal ones."""
-    from navinterp.estimate.uncertainty import UNMODELLED, UNMODELLED_VERTICAL
 
-    sc = replace(presets.scenario("walker-b-hand"), tilt_drift_deg=2.0, tilt_drift_azimuth_deg=30.0)
-    res = presets.run(sc, seed=4)
-    rec, fixes = presets.read_back(res, "fixes.csv")
-    sol = interpolate(rec, fixes, "parallel-double", history=False)
-    scales = sol.metadata["uncertainty"]["chi2_per_dof_scale_axis"]
-    assert min(scales[:2]) > 100 and scales[2] < 10, scales
-    c = coverage(sol.position - res.truth.p, sol.position_sigma)
-    assert c["within_3"] >= 0.95, c
-    nees = c["nees"]
-    assert 0.2 < nees[2] < 5, nees  # one factor: 1e-4
-    assert all(0.3 < v < 3 for v in nees[:2]), nees
-    assert UNMODELLED_VERTICAL["consumer"]["parallel-double"] != UNMODELLED["consumer"]["parallel-double"]
+def test_z_takes_the_vertical_densities_and_x_y_the_horizontal():
+    """free-strapdown on a consumer IMU: x and y get the horizontal walks (a drifting tilt leaks
+    gravity there), z its own (none: the calibration's z covered every preset without any); a method
+    with no vertical entry (fit-tracks, whose z is a line between the fixes' heights) keeps its
+    horizontal densities on z."""
+    from navinterp.estimate.uncertainty import UNMODELLED, model_sigma
 
-
-def test_axis_misfit_scales_apportion_the_degrees_of_freedom():
-    from navinterp.estimate.uncertainty import _axis_misfit_scales
-
-    r = np.array([[3.0, 0.1, np.nan], [-3.0, 0.1, 0.2], [3.0, -0.1, 0.2], [-3.0, 0.1, np.nan]])
-    s = np.full(r.shape, 0.1)
-    # fix χ² per axis 3600, 4, 8 (of 3612); the fit's χ² 4000 shared alike; 10 coordinates, dof 5:
-    # x's share 2, y's 2, z's 1; x and y pooled
-    h, v = 4000.0 * 3604.0 / 3612.0 / 4.0, 4000.0 * 8.0 / 3612.0 / 1.0
-    np.testing.assert_allclose(_axis_misfit_scales({"chi2": 4000.0, "dof": 5}, r, s), [h, h, v])
-    np.testing.assert_allclose(_axis_misfit_scales({"chi2": 4000.0, "dof": 5000}, r, s), [1.0, 1.0, 1.0])  # ≥ 1
-    # the fix residuals hold under half the χ² (rests and priors): one factor for all
-    assert _axis_misfit_scales({"chi2": 8000.0, "dof": 5}, r, s) is None
-    assert _axis_misfit_scales({}, r, s) is None
+    t = np.linspace(0.0, 60.0, 601)
+    ft = np.array([0.0, 30.0, 60.0])
+    fixes = Fixes(ft, np.zeros((3, 3)), np.full((3, 3), 0.05))
+    fit = np.full((len(t), 3), 0.01)
+    sig, info = model_sigma("free-strapdown", "consumer", t, fit, fixes, {}, 0.05)
+    q = UNMODELLED["consumer"]["free-strapdown"]
+    expect = np.sqrt(fit[:, 0] ** 2 + unmodelled_variance(t, ft, np.full(3, 0.05), q))
+    np.testing.assert_allclose(sig[:, 0], expect)
+    np.testing.assert_allclose(sig[:, 1], expect)
+    np.testing.assert_allclose(sig[:, 2], 0.01)  # the fit's σ alone
+    assert sig[150, 0] > 0.5  # midway between fixes 30 s apart: 0.054 m/s/√s over 15 s
+    assert info["vertical"] == [0.0, 0.0, 0.0]
+    line, _ = model_sigma("fit-tracks", "thesis", t, fit, fixes, {}, 0.05)
+    np.testing.assert_allclose(line[:, 2], line[:, 0])

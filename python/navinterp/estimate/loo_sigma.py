@@ -62,7 +62,6 @@ def fold(sol: Solution, fixes: Fixes, gone: np.ndarray, default_fix_sigma_m: flo
     sig = np.column_stack([np.interp(at, sol.t, sol.position_sigma[:, a]) for a in range(3)])
     err = sol.position_at(t)[:, list(AXES)] - fixes.position[gone][:, list(AXES)]
     keep = {k: sol.metadata[k] for k in ("chi2", "dof", "nis_per_row") if k in sol.metadata}
-    keep["residuals"] = sol.residuals  # for the misfit per axis (`uncertainty.MISFIT_PER_AXIS`)
     return Fold(t, err, sig, fix_sigmas(fixes, default_fix_sigma_m)[gone][:, list(AXES)], sol.method,
                 sol.fixes, keep)
 
@@ -107,8 +106,7 @@ def check(folds: list[Fold], imu_grade: str, default_fix_sigma_m: float) -> LooC
 
     e2, s2, q2, where = [], [], [], []  # per fold and axis over its fixes: squared errors, model σ², fix σ²
     for f in folds:
-        sig, _ = model_sigma(f.method, imu_grade, f.t, f.sigma, f.kept, f.metadata, default_fix_sigma_m,
-                             f.metadata.get("residuals"))
+        sig, _ = model_sigma(f.method, imu_grade, f.t, f.sigma, f.kept, f.metadata, default_fix_sigma_m)
         for j, a in enumerate(AXES):
             ok = np.isfinite(f.error[:, j]) & np.isfinite(sig[:, a]) & np.isfinite(f.fix_sigma[:, j])
             ok &= (sig[:, a] ** 2 + f.fix_sigma[:, j] ** 2) > 0
