@@ -193,3 +193,26 @@ def test_smoother_innovation_fit_finds_the_unmodelled_velocity_walk_and_the_over
     assert fit[0]["term"] == 1  # the velocity random walk, not the position's or the acceleration's
     assert fit[0]["c"] == pytest.approx(q**2, rel=0.3)
     assert fit[0]["k"] == pytest.approx(k_true, rel=0.35)
+
+
+def test_z_takes_the_vertical_densities_and_x_y_the_horizontal():
+    """free-strapdown on a consumer IMU: x and y get the horizontal walks (a drifting tilt leaks
+    gravity there), z its own (none: the calibration's z covered every preset without any); a method
+    with no vertical entry (fit-tracks, whose z is a line between the fixes' heights) keeps its
+    horizontal densities on z."""
+    from navinterp.estimate.uncertainty import UNMODELLED, model_sigma
+
+    t = np.linspace(0.0, 60.0, 601)
+    ft = np.array([0.0, 30.0, 60.0])
+    fixes = Fixes(ft, np.zeros((3, 3)), np.full((3, 3), 0.05))
+    fit = np.full((len(t), 3), 0.01)
+    sig, info = model_sigma("free-strapdown", "consumer", t, fit, fixes, {}, 0.05)
+    q = UNMODELLED["consumer"]["free-strapdown"]
+    expect = np.sqrt(fit[:, 0] ** 2 + unmodelled_variance(t, ft, np.full(3, 0.05), q))
+    np.testing.assert_allclose(sig[:, 0], expect)
+    np.testing.assert_allclose(sig[:, 1], expect)
+    np.testing.assert_allclose(sig[:, 2], 0.01)  # the fit's σ alone
+    assert sig[150, 0] > 0.5  # midway between fixes 30 s apart: 0.054 m/s/√s over 15 s
+    assert info["vertical"] == [0.0, 0.0, 0.0]
+    line, _ = model_sigma("fit-tracks", "thesis", t, fit, fixes, {}, 0.05)
+    np.testing.assert_allclose(line[:, 2], line[:, 0])

@@ -60,22 +60,46 @@ TERMS = {"smoother": (1, 2), "parallel-double": (1, 2), "free-double": (1, 2), "
 # Defaults per IMU grade (`grade`: the thesis board or consumer MEMS) and method, in the order
 # (position m/√s, velocity m/s/√s, acceleration m/s²/√s). Calibrated with
 # `benchmarks/bench_coverage.py --calibrate` (the simulator with randomised error models, seeds 1000
-# and up, never the benchmark's): per grade and method the densities that bring the most rows of
-# presets to ≥ 94 % of samples within 3σ, then the NEES nearest 1 (benchmarks/README.md), capped at
+# and up, never the benchmark's; x and y scanned apart from z): per grade and method the densities
+# that bring the most rows of presets to ≥ 94 % of samples within 3σ, then the NEES nearest 1
+# (benchmarks/README.md), capped at
 # 0.5 m/√s, 0.5 m/s/√s, 0.05 m/s²/√s. Large where the model plainly fails on some presets (the
 # heading methods' 0.24–0.5 m/s/√s: a turning walk with a start and an end fix), so conservative
-# where it holds.
+# where it holds. The consumer heading methods and baselines keep the densities of the first
+# calibration: the second (with the walker presets) gained no row on the simulations and lost
+# ms-indoor's parallel-heading (NEES y 0.68 → 0.42) and, for gundog, the rtklib drive (86 % → 71 %
+# within 3σ).
 UNMODELLED: dict[str, dict[str, Unmodelled]] = {
-    "thesis": {"parallel-double": Unmodelled(0.0, 0.0123, 0.0028), "free-double": Unmodelled(0.0, 0.0028, 0.00193),
-               "free-strapdown": Unmodelled(0.0, 0.00588, 0.0), "parallel-heading": Unmodelled(0.114, 0.238, 0.0),
-               "free-heading": Unmodelled(0.114, 0.238, 0.0), "fit-tracks": Unmodelled(0.345, 0.0178, 0.0),
-               "gundog": Unmodelled(0.0, 0.238, 0.0), "smoother": Unmodelled()},
+    "thesis": {"parallel-double": Unmodelled(0.0, 0.0123, 0.00134), "free-double": Unmodelled(0.0, 0.0, 0.00193),
+               "free-strapdown": Unmodelled(0.0, 0.00406, 0.0001), "parallel-heading": Unmodelled(0.5, 0.238, 0.0),
+               "free-heading": Unmodelled(0.345, 0.238, 0.0), "fit-tracks": Unmodelled(0.5, 0.0, 0.0),
+               "gundog": Unmodelled(0.5, 0.0, 0.0), "smoother": Unmodelled()},
     "consumer": {"parallel-double": Unmodelled(0.0, 0.00588, 0.00193),
-                 "free-double": Unmodelled(0.0, 0.00588, 0.000922),
-                 "free-strapdown": Unmodelled(0.0, 0.00588, 0.00193), "parallel-heading": Unmodelled(0.0, 0.345, 0.0),
+                 "free-double": Unmodelled(0.0, 0.00588, 0.00134),
+                 "free-strapdown": Unmodelled(0.0, 0.0542, 0.00406), "parallel-heading": Unmodelled(0.0, 0.345, 0.0),
                  "free-heading": Unmodelled(0.0, 0.5, 0.0), "fit-tracks": Unmodelled(0.0, 0.0, 0.0),
                  "gundog": Unmodelled(0.0, 0.345, 0.0), "smoother": Unmodelled()},
 }
+
+# The double integrations' vertical (z) densities apart (`UNMODELLED_VERTICAL`, the same calibration
+# on z alone): a drifting tilt leaks g·δθ of gravity into the horizontal acceleration but only
+# g·δθ²/2 into the vertical. A method missing here takes its horizontal densities on z too: consumer
+# parallel-double (kept as it was: its σ_z rides on the misfit factor of x and y) and the
+# dead-reckoning methods, whose z is a line between the fixes' heights (with the calibration's
+# 0–0.11 m/√s the rtklib drive's hills in its 30 s outages fell outside σ: 100 % → 87 % within 3σ).
+UNMODELLED_VERTICAL: dict[str, dict[str, Unmodelled]] = {
+    "thesis": {"parallel-double": Unmodelled(0.0, 0.0258, 0.0), "free-double": Unmodelled(0.0, 0.00851, 0.00193),
+               "free-strapdown": Unmodelled(0.0, 0.0123, 0.00588)},
+    "consumer": {"free-double": Unmodelled(0.0, 0.00588, 0.0), "free-strapdown": Unmodelled(0.0, 0.0, 0.0)},
+}
+
+
+def densities(imu_grade: str, method: str, axis: int) -> Unmodelled:
+    """The unmodelled densities of `method` on `axis` (0 x, 1 y, 2 z) for the IMU grade."""
+    if axis == 2 and method in UNMODELLED_VERTICAL.get(imu_grade, {}):
+        return UNMODELLED_VERTICAL[imu_grade][method]
+    return UNMODELLED[imu_grade][method]
+
 
 # the process is taken as measured at the fixes to this fraction of their σ: the fit's own σ holds
 # the fixes' (the path meets a fix to its σ); the unmodelled part vanishes there, as the fit absorbs it
@@ -212,6 +236,7 @@ def model_sigma(method: str, imu_grade: str, t: np.ndarray, sigma: np.ndarray, f
     fit = None
     if method == "smoother" and INNOVATION_FIT:
         fit = metadata.get("innovation_fit") or innovation_fit(t, fixes, metadata, default_fix_sigma_m)
+    qz = densities(imu_grade, method, 2)
     scale = _misfit_scale(metadata) if method in SCALED_BY_MISFIT else 1.0
     s = fix_sigmas(fixes, default_fix_sigma_m)
     grown_cache: dict[tuple, np.ndarray] = {}
@@ -219,7 +244,7 @@ def model_sigma(method: str, imu_grade: str, t: np.ndarray, sigma: np.ndarray, f
         if not np.isfinite(sig[:, a]).any():
             continue
         known = np.isfinite(fixes.position[:, a])
-        var = unmodelled_variance(t, fixes.t[known], s[known, a], q)
+        var = unmodelled_variance(t, fixes.t[known], s[known, a], qz if a == 2 else q)
         k = nis
         if fit is not None and a in fit:
             f = fit[a]
@@ -232,7 +257,8 @@ def model_sigma(method: str, imu_grade: str, t: np.ndarray, sigma: np.ndarray, f
                 var = var + grown_cache[key]
         sig[:, a] = np.sqrt(scale * (k * sig[:, a] ** 2 + var))
     info = {"imu_grade": imu_grade, "chi2_per_dof_scale": scale, "position_m_sqrt_s": q.position_m_sqrt_s,
-            "velocity_m_s_sqrt_s": q.velocity_m_s_sqrt_s, "acceleration_m_s2_sqrt_s": q.acceleration_m_s2_sqrt_s}
+            "velocity_m_s_sqrt_s": q.velocity_m_s_sqrt_s, "acceleration_m_s2_sqrt_s": q.acceleration_m_s2_sqrt_s,
+            "vertical": [qz.position_m_sqrt_s, qz.velocity_m_s_sqrt_s, qz.acceleration_m_s2_sqrt_s]}
     if method == "smoother":
         info["nis_scale"] = nis
         if fit is not None:
@@ -391,10 +417,12 @@ def account(sol: Solution, recording: Recording, default_fix_sigma_m: float, imu
         sol.notes.append(f"σ scaled by √(NIS per row) = {np.sqrt(info['nis_scale']):.3g}: the forward filter's "
                          "innovations at the fixes were larger than their predicted σ")
     dens = (info["position_m_sqrt_s"], info["velocity_m_s_sqrt_s"], info["acceleration_m_s2_sqrt_s"])
-    if not any(dens):
+    if not any(dens) and not any(info["vertical"]):
         return
     what = f"σ includes what the model leaves out ({g} IMU: random walks of " \
-           f"{dens[0]:g} m/√s, {dens[1]:g} m/s/√s, {dens[2]:g} m/s²/√s conditioned on the fixes)"
+           f"{info['position_m_sqrt_s']:g} m/√s, {info['velocity_m_s_sqrt_s']:g} m/s/√s, " \
+           f"{info['acceleration_m_s2_sqrt_s']:g} m/s²/√s in x and y, " \
+           f"{', '.join(f'{v:g}' for v in info['vertical'])} in z, conditioned on the fixes)"
     if info["chi2_per_dof_scale"] > 1.0:
         what += f", scaled by √(χ²/dof) = {np.sqrt(info['chi2_per_dof_scale']):.3g}"
     sol.notes.append(what)
