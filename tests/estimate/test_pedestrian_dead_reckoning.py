@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from ms_indoor import median_withheld, split
 
 import navinterp
 from navinterp.estimate.baselines import BaselineOptions, DeadReckoningLinear, RotateScale
@@ -62,16 +63,6 @@ def test_relative_heading_and_speed_proxy_are_checked(free_path):
         RotateScale().fit(rec, fixes, speed=np.ones(3))
 
 
-def _split(datasets, name, parity):
-    ds = navinterp.read(datasets / "ms-indoor-2.0" / name)
-    r = ds.recording
-    fx = ds.fixes.select(ds.fixes.t >= r.t[0])
-    return r, fx.select(slice(parity, None, 2)), fx.select(slice(1 - parity, None, 2))
-
-
-def _median_withheld(sol, held) -> float:
-    return float(np.median(np.hypot(*(sol.position_at(held.t)[:, :2] - held.position[:, :2]).T)))
-
 
 # measured median errors at the withheld waypoints (m), PDR / gundog at 1 m/s with the compass /
 # auto (its choice) — 5dd9ef97: 0.62 / 1.19 / 0.63 (PDR), 0.56 / 1.45 / 0.57 (PDR);
@@ -80,13 +71,13 @@ def _median_withheld(sol, held) -> float:
 @pytest.mark.parametrize("name", WALKS)
 @pytest.mark.parametrize("parity", [0, 1])
 def test_ms_indoor_pedestrian_dead_reckoning_and_auto(datasets, name, parity):
-    r, use, held = _split(datasets, name, parity)
+    r, use, held = split(datasets, name, parity)
     pdr = RotateScale(BaselineOptions(heading_source="gyro")).fit(r, use, speed=step_activity(r))
     compass_constant = RotateScale(BaselineOptions(speed_m_s=1.0)).fit(r, use)
-    assert _median_withheld(pdr, held) < 0.8
-    assert _median_withheld(pdr, held) < _median_withheld(compass_constant, held)
+    assert median_withheld(pdr, held) < 0.8
+    assert median_withheld(pdr, held) < median_withheld(compass_constant, held)
     sol = interpolate(r, use, "auto")
-    assert _median_withheld(sol, held) <= 1.2, sol.notes[0]
+    assert median_withheld(sol, held) <= 1.2, sol.notes[0]
 
 
 def test_auto_on_a_walk_does_not_pick_a_current(datasets):
@@ -94,10 +85,10 @@ def test_auto_on_a_walk_does_not_pick_a_current(datasets):
     current is not one. On 5dd9efa7, the second split, it won the 4-fold cross-validation by chance
     (0.96 m median at the withheld waypoints); auto now picks pdr (0.64 m measured then; 0.43 m since
     the step length exponent and the continuous similarity, test_ms_indoor_auto_within_half_a_metre)."""
-    r, use, held = _split(datasets, WALKS[1], 1)
+    r, use, held = split(datasets, WALKS[1], 1)
     sol = interpolate(r, use, "auto")
     assert sol.method.startswith("pdr"), sol.method
-    assert _median_withheld(sol, held) < 0.7
+    assert median_withheld(sol, held) < 0.7
 
 
 # measured auto median / p90 / worst at the withheld waypoints (m), before (main of 2026-12-24) → with
@@ -108,7 +99,7 @@ def test_auto_on_a_walk_does_not_pick_a_current(datasets):
 @pytest.mark.parametrize("parity", [0, 1])
 def test_ms_indoor_auto_within_half_a_metre(datasets, name, parity):
     """Issue 15's target: auto's median at the withheld waypoints ≤ 0.5 m on each walk and split."""
-    r, use, held = _split(datasets, name, parity)
+    r, use, held = split(datasets, name, parity)
     sol = interpolate(r, use, "auto")
     assert sol.method.startswith("pdr"), sol.method
-    assert _median_withheld(sol, held) <= 0.46
+    assert median_withheld(sol, held) <= 0.46

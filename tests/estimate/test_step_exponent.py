@@ -6,8 +6,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from ms_indoor import median_withheld, split
 
-import navinterp
 from navinterp.estimate.baselines import dead_reckon
 from navinterp.estimate.methods import interpolate
 from navinterp.estimate.pedestrian import WEINBERG_EXPONENT, Steps, _step_speed, calibrate_exponent
@@ -53,16 +53,6 @@ def test_weinberg_where_the_fixes_cannot_tell():
     assert p == WEINBERG_EXPONENT and "fewer than 4" in note
 
 
-def _split(datasets, name, parity):
-    ds = navinterp.read(datasets / "ms-indoor-2.0" / name)
-    r = ds.recording
-    fx = ds.fixes.select(ds.fixes.t >= r.t[0])
-    return r, fx.select(slice(parity, None, 2)), fx.select(slice(1 - parity, None, 2))
-
-
-def _median_withheld(sol, held) -> float:
-    return float(np.median(np.hypot(*(sol.position_at(held.t)[:, :2] - held.position[:, :2]).T)))
-
 
 @pytest.mark.parametrize("parity", [0, 1])
 def test_ms_indoor_stop_and_go_walk_calibrates_its_exponent(datasets, parity):
@@ -73,24 +63,24 @@ def test_ms_indoor_stop_and_go_walk_calibrates_its_exponent(datasets, parity):
     0.32 / 0.31, split 1 0.73 / 0.68 → 0.45 / 0.43; auto 0.31 and 0.43 (with the similarity
     continuous along the path; with one per segment, as when the exponent came: split 0 0.34 / 0.40
     → 0.33 / 0.38, split 1 0.64 / 0.56 → 0.42 / 0.36)."""
-    r, use, held = _split(datasets, WALKS[1], parity)
+    r, use, held = split(datasets, WALKS[1], parity)
     fixed = interpolate(r, use, "pdr", weinberg_exponent=WEINBERG_EXPONENT)
     sol = interpolate(r, use, "pdr")
     assert sol.metadata["steps"]["exponent"] == 0.5
     assert fixed.metadata["steps"]["exponent"] == WEINBERG_EXPONENT
-    assert _median_withheld(sol, held) < 0.46
+    assert median_withheld(sol, held) < 0.46
     if parity == 1:
-        assert _median_withheld(fixed, held) > 0.6  # 0.64 with ¼
+        assert median_withheld(fixed, held) > 0.6  # 0.64 with ¼
     auto = interpolate(r, use, "auto")
     assert auto.method.startswith("pdr"), auto.method
-    assert _median_withheld(auto, held) <= 0.45
+    assert median_withheld(auto, held) <= 0.45
 
 
 @pytest.mark.parametrize("parity", [0, 1])
 def test_ms_indoor_steady_walk_keeps_weinberg(datasets, parity):
     """5dd9ef97 walks on through most waypoints at an even pace: its segments agree as well under ¼
     as under any other exponent (spread of the log scale 0.031–0.053), so ¼ stays."""
-    r, use, _ = _split(datasets, WALKS[0], parity)
+    r, use, _ = split(datasets, WALKS[0], parity)
     sol = interpolate(r, use, "pdr")
     assert sol.metadata["steps"]["exponent"] == WEINBERG_EXPONENT
     assert any("step length exponent 0.25 calibrated" in n for n in sol.notes)
