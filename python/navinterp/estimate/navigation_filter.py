@@ -62,6 +62,9 @@ FOOT_ACCEL_NOISE = 0.15
 # position fixes rejected in a row after which the next is applied anyway: a filter that has gone
 # astray (a wrong heading hypothesis, a long outage) comes back to the fixes
 GATE_RELEASE = 4
+# the magnetometer's heading rows only where its field lies within this of the first pass's heading
+# (gyro and fixes, no magnetometer): the gyro-agreement test of the disturbance gate
+MAGNETIC_AGREEMENT_DEG = 15.0
 # temperature_coefficients="auto": on when the temperature channel spans more than this (°C, 1st to
 # 99th percentile): over less, a coefficient's effect is below what the fixes tell from the bias
 TEMPERATURE_SPAN_C = 2.0
@@ -301,6 +304,19 @@ def _level(accel: np.ndarray) -> tuple[float, float]:
     roll = float(np.arctan2(f[1], f[2]))
     pitch = float(np.arctan2(-f[0], np.hypot(f[1], f[2])))
     return roll, pitch
+
+
+def _magnetic_agreement(quaternion: np.ndarray, field_body: np.ndarray, reference: float,
+                        tolerance: np.ndarray) -> np.ndarray:
+    """Where the field's horizontal direction in the navigation frame, through the attitude
+    `quaternion` (w, x, y, z, body → navigation), lies within MAGNETIC_AGREEMENT_DEG, or the
+    per-sample `tolerance` (rad) where larger, of `reference` (rad, magnetic north's direction from
+    the x axis)."""
+    from scipy.spatial.transform import Rotation
+
+    nav = Rotation.from_quat(quaternion, scalar_first=True).apply(field_body)
+    off = np.angle(np.exp(1j * (np.arctan2(nav[:, 1], nav[:, 0]) - reference)))
+    return np.abs(off) <= np.maximum(np.radians(MAGNETIC_AGREEMENT_DEG), tolerance)
 
 
 class NavigationSmoother:
@@ -777,18 +793,28 @@ class NavigationSmoother:
         ll = np.array([likelihood(y, np.radians(15.0)) for y in yaws])
         best = int(np.argmax(ll))
         # the heading is told when the best beats every hypothesis beyond its neighbours (the true
-        # heading may lie between two, and both then fit)
+        # heading may lie between two, and both then fit) ...
         beyond = [(best + k) % len(yaws) for k in range(2, len(yaws) - 1)]
         second = np.max(ll[beyond])
-        if ll[best] - second > 3.0:
-            # refine: 5° steps within ±25° of the best hypothesis
-            fine = yaws[best] + np.radians(np.arange(-25.0, 26.0, 5.0))
+        # ... or when those that fit as well lie on one side within two steps: the true heading
+        # near the best's neighbour, and the hypotheses either side of it fit alike (the car preset,
+        # seed 16: 30° and 330° within 2.5, the truth 0°; taking the magnetometer's 46° instead, the
+        # fixes were gated off and the path ran 119 m away)
+        close = {int(k) for k in np.flatnonzero(ll >= ll[best] - 3.0)}
+        n = len(yaws)
+        centre = next((c for c in ((best + 1) % n, (best - 1) % n)
+                       if close <= {(c - 1) % n, c, (c + 1) % n}), None)
+        if ll[best] - second > 3.0 or centre is not None:
+            # refine: 5° steps within ±25° of the best hypothesis (±35° of the middle of the three)
+            fine = (yaws[best] + np.radians(np.arange(-25.0, 26.0, 5.0)) if ll[best] - second > 3.0
+                    else yaws[centre] + np.radians(np.arange(-35.0, 36.0, 5.0)))
             fl = np.array([likelihood(y, np.radians(5.0)) for y in fine])
             yaw = float(np.mod(fine[int(np.argmax(fl))], 2 * np.pi))
             return yaw, np.radians(5.0), (
                 f"initial heading {np.degrees(yaw):.0f}° (ENU, from east): the most likely of 12 hypotheses 30° apart "
                 f"over the first {stop - t[0]:.0f} s (log-likelihood {ll[best] - second:.1f} above the next but its "
-                "neighbours), refined in 5° steps")
+                "neighbours" + ("" if ll[best] - second > 3.0 else ", those within 3 of it on one side within 60°")
+                + "), refined in 5° steps")
         if "magnetometer" in recording:
             from ..attitude.tilt import triad
 
@@ -953,6 +979,22 @@ class NavigationSmoother:
                                                      mag, usable, aid)
                 how = (f"magnetic north at {np.degrees(reference):.0f}° from the fixes' x axis, the most likely "
                        f"(the fixes' frame, {fixes.frame_name!r}, is not ENU)")
+            # and where the field's heading disagrees with the first pass's (gyro and fixes) by more
+            # than MAGNETIC_AGREEMENT_DEG: a steady offset (a car's own iron) keeps the norm and the
+            # dip, and, rows of σ 1.3° taken for the truth, pulls the heading off the fixes (the car
+            # preset, seed 16: the field 46° off at the start, 44 fixes gated off, 119 m)
+            # (or 3σ of that heading), with GNSS-dense fixes only: their track tells the heading better
+            # than the field; between sparse fixes the first pass's heading is the gyro's, and the
+            # field is what corrects it (with the test: free-path 0.81 → 1.18 m, the trolley told its
+            # speed 4.48 → 6.18 m, 20 seeds)
+            agree = np.ones(len(usable), bool)
+            if _dense(fixes, recording.t):
+                yaw_sigma_first = np.interp(recording.t, first["epoch_t"], first["epoch_sigma"][:, 8])
+                agree = _magnetic_agreement(first["quaternion"], mag, reference, 3.0 * yaw_sigma_first)
+            if (usable & ~agree).any():
+                notes.append(f"magnetometer heading: {np.mean(usable & ~agree):.0%} of the samples not used, their "
+                             f"field more than {MAGNETIC_AGREEMENT_DEG:g}° (or 3σ) from the first pass's heading")
+            usable &= agree
             magnetic = (mag, usable, reference)
             notes.append(f"magnetometer heading updates (σ {o.magnetic_heading_sigma_deg:g}° over "
                          f"{o.magnetic_correlation_s:g} s, {how}) where "
