@@ -62,9 +62,9 @@ FOOT_ACCEL_NOISE = 0.15
 # position fixes rejected in a row after which the next is applied anyway: a filter that has gone
 # astray (a wrong heading hypothesis, a long outage) comes back to the fixes
 GATE_RELEASE = 4
-# the magnetometer's heading rows only where its field lies within this of the first pass's heading
-# (gyro and fixes, no magnetometer): the gyro-agreement test of the disturbance gate
-MAGNETIC_AGREEMENT_DEG = 15.0
+# magnetometer="auto": its heading rows are dropped where with them more than this fraction of the
+# fixes is gated off and without them fewer (they fought the fixes)
+MAGNETIC_FIGHT = 0.2
 # temperature_coefficients="auto": on when the temperature channel spans more than this (°C, 1st to
 # 99th percentile): over less, a coefficient's effect is below what the fixes tell from the bias
 TEMPERATURE_SPAN_C = 2.0
@@ -306,17 +306,11 @@ def _level(accel: np.ndarray) -> tuple[float, float]:
     return roll, pitch
 
 
-def _magnetic_agreement(quaternion: np.ndarray, field_body: np.ndarray, reference: float,
-                        tolerance: np.ndarray) -> np.ndarray:
-    """Where the field's horizontal direction in the navigation frame, through the attitude
-    `quaternion` (w, x, y, z, body → navigation), lies within MAGNETIC_AGREEMENT_DEG, or the
-    per-sample `tolerance` (rad) where larger, of `reference` (rad, magnetic north's direction from
-    the x axis)."""
-    from scipy.spatial.transform import Rotation
-
-    nav = Rotation.from_quat(quaternion, scalar_first=True).apply(field_body)
-    off = np.angle(np.exp(1j * (np.arctan2(nav[:, 1], nav[:, 0]) - reference)))
-    return np.abs(off) <= np.maximum(np.radians(MAGNETIC_AGREEMENT_DEG), tolerance)
+def _gated_fraction(out: dict) -> float:
+    """The fraction of the fixes inside the recording that the gate rejected in the pass `out`."""
+    rep = out["fixes"]
+    used = (rep["sample"] >= 0) & (rep["rows"] > 0)
+    return float(np.mean(~rep["accepted"][used])) if used.any() else 0.0
 
 
 class NavigationSmoother:
@@ -979,28 +973,25 @@ class NavigationSmoother:
                                                      mag, usable, aid)
                 how = (f"magnetic north at {np.degrees(reference):.0f}° from the fixes' x axis, the most likely "
                        f"(the fixes' frame, {fixes.frame_name!r}, is not ENU)")
-            # and where the field's heading disagrees with the first pass's (gyro and fixes) by more
-            # than MAGNETIC_AGREEMENT_DEG: a steady offset (a car's own iron) keeps the norm and the
-            # dip, and, rows of σ 1.3° taken for the truth, pulls the heading off the fixes (the car
-            # preset, seed 16: the field 46° off at the start, 44 fixes gated off, 119 m)
-            # (or 3σ of that heading), with GNSS-dense fixes only: their track tells the heading better
-            # than the field; between sparse fixes the first pass's heading is the gyro's, and the
-            # field is what corrects it (with the test: free-path 0.81 → 1.18 m, the trolley told its
-            # speed 4.48 → 6.18 m, 20 seeds)
-            agree = np.ones(len(usable), bool)
-            if _dense(fixes, recording.t):
-                yaw_sigma_first = np.interp(recording.t, first["epoch_t"], first["epoch_sigma"][:, 8])
-                agree = _magnetic_agreement(first["quaternion"], mag, reference, 3.0 * yaw_sigma_first)
-            if (usable & ~agree).any():
-                notes.append(f"magnetometer heading: {np.mean(usable & ~agree):.0%} of the samples not used, their "
-                             f"field more than {MAGNETIC_AGREEMENT_DEG:g}° (or 3σ) from the first pass's heading")
-            usable &= agree
             magnetic = (mag, usable, reference)
             notes.append(f"magnetometer heading updates (σ {o.magnetic_heading_sigma_deg:g}° over "
                          f"{o.magnetic_correlation_s:g} s, {how}) where "
                          f"undisturbed: {np.mean(usable):.0%} of the samples")
         out = self._run(prep, fixes, yaw, yaw_sigma, offset, smooth=o.smooth, forward=True,
                         nonholonomic=nonholonomic, vehicle_axes=axes, magnetic=magnetic, **aid)
+        if magnetic is not None and o.magnetometer == "auto":
+            # the field's rows fought the fixes: more than MAGNETIC_FIGHT of the fixes gated off, where
+            # without them fewer are (a steady offset that the disturbance tests cannot see, a car's
+            # own iron: the car preset, seed 16, the field 46° off, 44 of 61 fixes gated off, 119 m)
+            gated = _gated_fraction(out)
+            if gated > MAGNETIC_FIGHT:
+                plain = self._run(prep, fixes, yaw, yaw_sigma, offset, smooth=o.smooth, forward=True,
+                                  nonholonomic=nonholonomic, vehicle_axes=axes, magnetic=None, **aid)
+                if _gated_fraction(plain) < gated:
+                    notes.append(f"magnetometer heading updates not applied: with them {gated:.0%} of the fixes "
+                                 f"were rejected by the gate, without them {_gated_fraction(plain):.0%} "
+                                 "(magnetometer='on' applies them)")
+                    out, magnetic = plain, None
         if magnetic is not None and out["magnetic_heading"]["rejected"]:
             c = out["magnetic_heading"]
             notes.append(f"magnetometer heading: {c['rejected']} of {c['applied'] + c['rejected']} updates rejected "
