@@ -90,12 +90,16 @@ def test_pedestrian_options_are_checked(hand_walk):
 def test_auto_drops_the_constraint_where_it_predicts_the_fixes_worse():
     """The thesis-board rectangle (a runner, 1 Hz GNSS of 2.5 m, an outage 40-70 s), seed 4: the
     walker's constraint passes the detection but breaks there (max error 29.6 m with it on, 6.1 m
-    without); `auto` keeps it only where the fixes' forward log-likelihood improves."""
+    without); `auto` keeps it only where the fixes' forward log-likelihood improves. The
+    magnetometer's rows are kept (`magnetometer="on"`): with "auto" the run with the constraint gates
+    off so many fixes that the field's rows are dropped as fighting them (`MAGNETIC_FIGHT`), and that
+    alone brings it to 8.1 m."""
     res, rec, fixes = read_back("rectangle", 4, "gnss.csv")
     declination = res.scenario.magnetometer.earth.declination_deg
 
     def max_error(pedestrian):
-        sol = interpolate(rec, fixes, "smoother", pedestrian=pedestrian, declination_deg=declination)
+        sol = interpolate(rec, fixes, "smoother", pedestrian=pedestrian, declination_deg=declination,
+                          magnetometer="on")
         return max_horizontal_error(sol, res), sol.notes
 
     on, _ = max_error("on")
