@@ -366,8 +366,9 @@ def navigation_filter(
     (m), biases `accel_bias0` (m/s²) and `gyro_bias0` (rad/s), `sigma0` (15: position m, velocity
     m/s, attitude rad, accelerometer bias m/s², gyro bias rad/s). `gravity` (m/s², ENU; default
     (0, 0, −9.80665)), `earth_rate` (rad/s, ENU; default 0). `noise` = (accelerometer m/s²/√Hz,
-    gyro rad/s/√Hz, accelerometer bias walk m/s²/√s, gyro bias walk rad/s/√s; default (1e-3,
-    1e-4, 1e-4, 1e-5)). `epoch_interval` (s), `lever_arm` (m, body, IMU to fix antenna),
+    gyro rad/s/√Hz, accelerometer bias walk m/s²/√s, gyro bias walk rad/s/√s, and optionally the
+    accelerometer and gyro bias correlation times s for Gauss–Markov biases (omitted or ∞: random
+    walks); default (1e-3, 1e-4, 1e-4, 1e-5)). `epoch_interval` (s), `lever_arm` (m, body, IMU to fix antenna),
     `time_offset` (s, added to the fix times). `gate`, `fix_gate`: χ² bounds for 1, 2, 3 rows of
     the constraints and velocity fixes, and of the position fixes (default ∞: no gate);
     `gate_release`: after so many position fixes rejected in a row the next is applied.

@@ -629,7 +629,14 @@ proptest! {
 fn settings() -> impl Strategy<Value = Settings> {
     let base = Settings {
         mechanization: Mechanization::default(),
-        noise: NoiseModel { accel_noise: 0.02, gyro_noise: 1e-3, accel_bias_walk: 1e-4, gyro_bias_walk: 1e-5 },
+        noise: NoiseModel {
+            accel_noise: 0.02,
+            gyro_noise: 1e-3,
+            accel_bias_walk: 1e-4,
+            gyro_bias_walk: 1e-5,
+            accel_bias_time: f64::INFINITY,
+            gyro_bias_time: f64::INFINITY,
+        },
         epoch_interval: 0.1,
         lever_arm: [0.0; 3],
         time_offset: 0.0,
@@ -662,7 +669,7 @@ fn settings() -> impl Strategy<Value = Settings> {
             (vec3(), vec3(), any::<bool>()),
         ).prop_map(move |(nz, (epoch, lever, offset, gate, release), (zv, zr, nh, axes, mref, msig), (g, er, smooth))| Settings {
             mechanization: Mechanization { gravity_n: g, earth_rate_n: er },
-            noise: NoiseModel { accel_noise: nz.0, gyro_noise: nz.1, accel_bias_walk: nz.2, gyro_bias_walk: nz.3 },
+            noise: NoiseModel { accel_noise: nz.0, gyro_noise: nz.1, accel_bias_walk: nz.2, gyro_bias_walk: nz.3, accel_bias_time: f64::INFINITY, gyro_bias_time: f64::INFINITY },
             epoch_interval: epoch,
             lever_arm: lever,
             time_offset: offset,

@@ -81,7 +81,8 @@ fn counts<'py>(py: Python<'py>, c: &Counts) -> PyResult<Bound<'py, PyDict>> {
 /// angular rate), `nonholonomic`. Initial state: `q0` (w, x, y, z body → ENU), `v0` (m/s), `p0`
 /// (m), biases `accel_bias0` (m/s²) and `gyro_bias0` (rad/s), `sigma0` (15: position m, velocity
 /// m/s, attitude rad, accelerometer bias m/s², gyro bias rad/s). `noise` = (accelerometer m/s²/√Hz,
-/// gyro rad/s/√Hz, accelerometer bias walk m/s²/√s, gyro bias walk rad/s/√s). `gate`, `fix_gate`: χ² bounds
+/// gyro rad/s/√Hz, accelerometer bias walk m/s²/√s, gyro bias walk rad/s/√s[, accelerometer and gyro
+/// bias correlation times s: Gauss–Markov biases; omitted or ∞: random walks]). `gate`, `fix_gate`: χ² bounds
 /// for 1, 2, 3 rows of the constraints and velocity fixes, and of the position fixes; `gate_release`: after so many position fixes rejected in a row the next is applied. `vehicle_axes` (3×3): rows forward, lateral, vertical in the body frame.
 /// `magnetometer` (N×3, body, calibrated) with `magnetometer_use` (N, bool: undisturbed): heading
 /// updates toward `magnetic_reference` (rad, ENU angle of the field's horizontal direction), σ
@@ -188,7 +189,10 @@ pub fn navigation_filter<'py>(
         c[..v.len()].copy_from_slice(v);
     }
     let calibration = Calibration::from_array(&c);
-    let nz = fixed::<4>(&noise, "noise")?;
+    if noise.len() != 4 && noise.len() != 6 {
+        return Err(PyValueError::new_err(format!("noise must have 4 or 6 values, got {}", noise.len())));
+    }
+    let nz: Vec<f64> = noise.iter().copied().chain([f64::INFINITY; 2]).take(6).collect();
     let initial = Initial {
         state: NominalState::new(
             Quaternion::new(q[0], q[1], q[2], q[3]),
@@ -205,7 +209,14 @@ pub fn navigation_filter<'py>(
             gravity_n: fixed(&gravity, "gravity")?,
             earth_rate_n: fixed(&earth_rate, "earth_rate")?,
         },
-        noise: NoiseModel { accel_noise: nz[0], gyro_noise: nz[1], accel_bias_walk: nz[2], gyro_bias_walk: nz[3] },
+        noise: NoiseModel {
+            accel_noise: nz[0],
+            gyro_noise: nz[1],
+            accel_bias_walk: nz[2],
+            gyro_bias_walk: nz[3],
+            accel_bias_time: nz[4],
+            gyro_bias_time: nz[5],
+        },
         epoch_interval,
         lever_arm: fixed(&lever_arm, "lever_arm")?,
         time_offset,

@@ -179,6 +179,11 @@ class SmootherOptions:
     speed_m_s: float | None = None  # the user's statement: it moves at about this speed along its forward
     # axis (the vehicle's, else the body's x) between its start and end rests; a pseudo-measurement
     speed_sigma_m_s: float | None = None  # its σ; None: SPEED_SIGMA_FRACTION of the speed
+    bias_model: str = "random-walk"  # random-walk | gauss-markov: the accelerometer and gyro biases'
+    # process. gauss-markov: first-order, correlation times below, the grade's bias σ their steady
+    # state (driving density σ·√(2/τ) instead of the grade's walk); a held attitude's gyro stays a walk
+    accel_bias_time_s: float = 300.0  # s, the accelerometer bias's correlation time (gauss-markov)
+    gyro_bias_time_s: float = 300.0  # s, the gyro bias's correlation time (gauss-markov)
 
 
 def epoch_row_scale(time_s: float, epoch_s: float, *, white: bool) -> float:
@@ -616,6 +621,16 @@ class NavigationSmoother:
                     raise NavinterpError(f"smoother: {name} must be finite and > 0, got {value}")
                 override: dict[str, Any] = {name: float(value)}
                 grade = replace(grade, **override)
+        if o.bias_model not in ("random-walk", "gauss-markov"):
+            raise NavinterpError(f"smoother: bias_model must be random-walk or gauss-markov, got {o.bias_model!r}")
+        if o.bias_model == "gauss-markov":
+            for name in ("accel_bias_time_s", "gyro_bias_time_s"):
+                value = getattr(o, name)
+                if not (np.isfinite(value) and value > 0):
+                    raise NavinterpError(f"smoother: {name} must be finite and > 0, got {value}")
+            # the steady state of a first-order Gauss–Markov process driven by q: σ² = q²·τ/2
+            grade = replace(grade, accel_bias_walk=grade.accel_bias_sigma * np.sqrt(2.0 / o.accel_bias_time_s),
+                            gyro_bias_walk=grade.gyro_bias_sigma * np.sqrt(2.0 / o.gyro_bias_time_s))
         return grade
 
     def _epoch_interval(self, t: np.ndarray, stances: bool) -> float:
@@ -746,7 +761,9 @@ class NavigationSmoother:
             [0.0, 0.0, 0.0], list(gyro_bias), list(sigma0),
             zero_velocity=mask(prep.zero_velocity), at_rest=mask(prep.at_rest), nonholonomic=mask(nonholonomic),
             gravity=list(prep.gravity), earth_rate=list(prep.earth_rate),
-            noise=[g.accel_noise, g.gyro_noise, g.accel_bias_walk, g.gyro_bias_walk],
+            noise=[g.accel_noise, g.gyro_noise, g.accel_bias_walk, g.gyro_bias_walk] + (
+                [] if o.bias_model == "random-walk" else
+                [o.accel_bias_time_s, np.inf if prep.constant_attitude else o.gyro_bias_time_s]),
             epoch_interval=epoch,
             lever_arm=list(o.lever_arm_m), time_offset=time_offset,
             gate=list(GATE_9999) if gate is not False else [np.inf] * 3,

@@ -5,7 +5,10 @@
 //! (rad/s) bias errors in the body frame (true minus estimated). Their dynamics, from the
 //! mechanization's kinematics linearised about the nominal state:
 //!
-//!   δṗ = δv,   δv̇ = −[f_n×]·φ − R̂·δb_a,   φ̇ = −R̂·δb_g,   δḃ_a = w_a,   δḃ_g = w_g
+//!   δṗ = δv,   δv̇ = −[f_n×]·φ − R̂·δb_a,   φ̇ = −R̂·δb_g,   δḃ_a = −δb_a/τ_a + w_a,   δḃ_g = −δb_g/τ_g + w_g
+//!
+//! (τ = ∞, the default: the biases are random walks; a finite τ makes them first-order
+//! Gauss–Markov processes, whose bias blocks of Φ over Δt are exp(−Δt/τ)·I).
 //!
 //! Optionally E more blocks of 3 follow, the sensor-error constants of [`super::calibration`]
 //! (scale factors, temperature coefficients, the gyro's misalignment), each of the accelerometer or
@@ -50,6 +53,11 @@ pub struct NoiseModel {
     pub accel_bias_walk: f64,
     /// Gyro bias random walk (rad/s/√s).
     pub gyro_bias_walk: f64,
+    /// Correlation times (s) of the accelerometer and gyro biases: ∞ for random walks, else
+    /// first-order Gauss–Markov processes driven by the walk densities above (steady-state
+    /// σ = walk·√(τ/2)).
+    pub accel_bias_time: f64,
+    pub gyro_bias_time: f64,
 }
 
 impl NoiseModel {
@@ -68,11 +76,15 @@ impl NoiseModel {
     /// walks, and the velocity noise integrated into position (q_v·dt³/3, cross terms q_v·dt²/2).
     /// The couplings through the attitude (−[f×]·φ) are of order dt² and left out: epochs are
     /// 0.05–0.4 s, and a full Φ·Q·Φᵀ would double the cost of an epoch.
+    /// A Gauss–Markov bias of correlation time τ gets its exact discrete noise q·τ/2·(1 − e^(−2Δt/τ))
+    /// instead of q·Δt.
     pub fn add_discrete<const S: usize>(&self, p: &mut Matrix<S>, dt: f64) {
         let d = self.densities();
-        for (block, &density) in d.iter().enumerate().skip(1) {
+        let times = [f64::INFINITY, f64::INFINITY, f64::INFINITY, self.accel_bias_time, self.gyro_bias_time];
+        for (block, (&density, &tau)) in d.iter().zip(&times).enumerate().skip(1) {
+            let q = if tau.is_finite() { density * 0.5 * tau * -(-2.0 * dt / tau).exp_m1() } else { density * dt };
             for i in 0..3 {
-                p[(3 * block + i, 3 * block + i)] += density * dt;
+                p[(3 * block + i, 3 * block + i)] += q;
             }
         }
         let qv = d[1];
@@ -80,6 +92,16 @@ impl NoiseModel {
             p[(POS + i, POS + i)] += qv * dt * dt * dt / 3.0;
             p[(POS + i, VEL + i)] += qv * dt * dt / 2.0;
             p[(VEL + i, POS + i)] += qv * dt * dt / 2.0;
+        }
+    }
+}
+
+/// A row times a bias block's decay (nothing to do for a random walk's 1).
+#[inline(always)]
+fn scale_row<const S: usize>(row: &mut [f64; S], decay: f64) {
+    if decay != 1.0 {
+        for x in row.iter_mut() {
+            *x *= decay;
         }
     }
 }
@@ -108,10 +130,13 @@ struct ExtraColumns {
 /// | I  T·I  Φpθ  Φpa  Φpg  Φpc₀ Φpc₁ … |
 /// | 0   I   Φvθ  Φva  Φvg  Φvc₀ Φvc₁ … |
 /// | 0   0    I    0   Φθg   0   Φθc₁ … |
-/// | 0   0    0    I    0    0    0     |
-/// | 0   0    0    0    I    0    0     |
+/// | 0   0    0   Da    0    0    0     |
+/// | 0   0    0    0   Dg    0    0     |
 /// | 0   0    0    0    0    I    0     |   (the constants)
 /// ```
+///
+/// Da = exp(−Δt/τ_a)·I and Dg = exp(−Δt/τ_g)·I for Gauss–Markov biases, I for random walks (then
+/// every product below is the one without decays, bit for bit).
 #[derive(Debug, Clone, Copy)]
 pub struct Transition<const S: usize = N, const E: usize = 0> {
     pub elapsed: f64,
@@ -125,6 +150,12 @@ pub struct Transition<const S: usize = N, const E: usize = 0> {
     extra: [ExtraColumns; E],
     /// Per optional block: a gyro block (enters the attitude row), else an accelerometer block.
     gyro: [bool; E],
+    /// The bias blocks' diagonals over the epoch so far (1: random walks).
+    pub acc_decay: f64,
+    pub gyro_decay: f64,
+    /// 1/τ of the accelerometer and gyro biases (0: random walks).
+    acc_rate: f64,
+    gyro_rate: f64,
 }
 
 impl<const S: usize> Default for Transition<S, 0> {
@@ -149,13 +180,24 @@ impl<const S: usize, const E: usize> Transition<S, E> {
             theta_gyro: z,
             extra: [ExtraColumns { p: z, v: z, theta: z }; E],
             gyro,
+            acc_decay: 1.0,
+            gyro_decay: 1.0,
+            acc_rate: 0.0,
+            gyro_rate: 0.0,
         }
     }
 
-    /// The identity again, the blocks' kinds kept (a new epoch).
+    /// With Gauss–Markov biases of these correlation times (s; ∞: a random walk).
+    pub fn with_bias_times(mut self, accel: f64, gyro: f64) -> Self {
+        self.acc_rate = 1.0 / accel;
+        self.gyro_rate = 1.0 / gyro;
+        self
+    }
+
+    /// The identity again, the blocks' kinds and the biases' rates kept (a new epoch).
     #[inline(always)]
     pub fn restart(&mut self) {
-        *self = Self::new(self.gyro);
+        *self = Self::new(self.gyro).with_bias_times(1.0 / self.acc_rate, 1.0 / self.gyro_rate);
     }
 
     /// Compose with one interval's I + F·dt (from the left). `sensitivity[j]`: the body-frame
@@ -175,8 +217,19 @@ impl<const S: usize, const E: usize> Transition<S, E> {
         self.elapsed += dt;
         self.v_gyro += s * self.theta_gyro;
         self.v_theta += s;
-        self.v_acc += b;
-        self.theta_gyro += b;
+        // the bias columns pick up the interval's −R̂·dt times the biases' decay so far
+        if self.acc_rate > 0.0 {
+            self.v_acc += b * self.acc_decay;
+            self.acc_decay *= (-dt * self.acc_rate).exp();
+        } else {
+            self.v_acc += b;
+        }
+        if self.gyro_rate > 0.0 {
+            self.theta_gyro += b * self.gyro_decay;
+            self.gyro_decay *= (-dt * self.gyro_rate).exp();
+        } else {
+            self.theta_gyro += b;
+        }
         for ((x, d), gyro) in self.extra.iter_mut().zip(sensitivity).zip(kinds) {
             // R̂·diag(d)·dt
             let mut col = r * dt;
@@ -214,6 +267,12 @@ impl<const S: usize, const E: usize> Transition<S, E> {
         out.fixed_rows_mut::<3>(POS).copy_from(&p);
         out.fixed_rows_mut::<3>(VEL).copy_from(&v);
         out.fixed_rows_mut::<3>(ATT).copy_from(&a);
+        if self.acc_decay != 1.0 {
+            out.fixed_rows_mut::<3>(ACC_BIAS).scale_mut(self.acc_decay);
+        }
+        if self.gyro_decay != 1.0 {
+            out.fixed_rows_mut::<3>(GYRO_BIAS).scale_mut(self.gyro_decay);
+        }
         out
     }
 
@@ -255,6 +314,8 @@ impl<const S: usize, const E: usize> Transition<S, E> {
                     add_product(a, &x.theta, r, m, N + 3 * j);
                 }
             }
+            scale_row(&mut out[ACC_BIAS + r], self.acc_decay);
+            scale_row(&mut out[GYRO_BIAS + r], self.gyro_decay);
         }
         out
     }
@@ -282,9 +343,11 @@ impl<const S: usize, const E: usize> Transition<S, E> {
             add_product_t(a, &self.p_theta, r, m, POS);
             add_product_t(a, &self.v_theta, r, m, VEL);
             let b = &mut out[ACC_BIAS + r];
+            scale_row(b, self.acc_decay);
             add_product_t(b, &self.p_acc, r, m, POS);
             add_product_t(b, &self.v_acc, r, m, VEL);
             let g = &mut out[GYRO_BIAS + r];
+            scale_row(g, self.gyro_decay);
             add_product_t(g, &self.p_gyro, r, m, POS);
             add_product_t(g, &self.v_gyro, r, m, VEL);
             add_product_t(g, &self.theta_gyro, r, m, ATT);
@@ -308,6 +371,12 @@ impl<const S: usize, const E: usize> Transition<S, E> {
         };
         let mut out = *v;
         for r in 0..3 {
+            if self.acc_decay != 1.0 {
+                out[ACC_BIAS + r] *= self.acc_decay;
+            }
+            if self.gyro_decay != 1.0 {
+                out[GYRO_BIAS + r] *= self.gyro_decay;
+            }
             out[VEL + r] += v[POS + r] * self.elapsed;
             out[ATT + r] += col(&self.p_theta, r, POS) + col(&self.v_theta, r, VEL);
             out[ACC_BIAS + r] += col(&self.p_acc, r, POS) + col(&self.v_acc, r, VEL);
@@ -379,6 +448,10 @@ impl<const S: usize, const E: usize> Transition<S, E> {
         phi.fixed_view_mut::<3, 3>(VEL, ACC_BIAS).copy_from(&self.v_acc);
         phi.fixed_view_mut::<3, 3>(VEL, GYRO_BIAS).copy_from(&self.v_gyro);
         phi.fixed_view_mut::<3, 3>(ATT, GYRO_BIAS).copy_from(&self.theta_gyro);
+        for i in 0..3 {
+            phi[(ACC_BIAS + i, ACC_BIAS + i)] = self.acc_decay;
+            phi[(GYRO_BIAS + i, GYRO_BIAS + i)] = self.gyro_decay;
+        }
         for (j, x) in self.extra.iter().enumerate() {
             phi.fixed_view_mut::<3, 3>(POS, N + 3 * j).copy_from(&x.p);
             phi.fixed_view_mut::<3, 3>(VEL, N + 3 * j).copy_from(&x.v);
@@ -409,7 +482,13 @@ mod tests {
     }
 
     fn accumulation_equals_dense<const S: usize, const E: usize>(gyro: [bool; E]) {
-        let mut acc = Transition::<S, E>::new(gyro);
+        accumulation_equals_dense_with::<S, E>(gyro, f64::INFINITY, f64::INFINITY);
+        // Gauss–Markov biases: short correlation times, so that the decays are far from 1
+        accumulation_equals_dense_with::<S, E>(gyro, 0.3, 0.7);
+    }
+
+    fn accumulation_equals_dense_with<const S: usize, const E: usize>(gyro: [bool; E], tau_a: f64, tau_g: f64) {
+        let mut acc = Transition::<S, E>::new(gyro).with_bias_times(tau_a, tau_g);
         let mut dense = Matrix::<S>::identity();
         for k in 0..50 {
             let a = 0.1 * k as f64;
@@ -421,7 +500,17 @@ mod tests {
             };
             let d: [[f64; 3]; E] = std::array::from_fn(|j| [0.5 + j as f64, -c * (j as f64 + 1.0), 9.0 * s]);
             acc.step(&interval, &d);
-            dense = (Matrix::<S>::identity() + dense_f::<S>(&interval, &d, &gyro) * interval.dt) * dense;
+            // the interval's I + F·dt, its bias blocks the exact exp(−dt/τ)·I
+            let mut step = Matrix::<S>::identity() + dense_f::<S>(&interval, &d, &gyro) * interval.dt;
+            for i in 0..3 {
+                step[(ACC_BIAS + i, ACC_BIAS + i)] = (-interval.dt / tau_a).exp();
+                step[(GYRO_BIAS + i, GYRO_BIAS + i)] = (-interval.dt / tau_g).exp();
+            }
+            dense = step * dense;
+        }
+        if tau_a.is_finite() {
+            // 50 intervals of 10–12 ms: e^(−0.55/0.3) ≈ 0.16
+            assert!(dense[(ACC_BIAS, ACC_BIAS)] < 0.2 && (acc.acc_decay - dense[(ACC_BIAS, ACC_BIAS)]).abs() < 1e-14);
         }
         let diff = (acc.matrix() - dense).abs().max();
         assert!(diff < 1e-12, "max difference {diff}");
@@ -448,6 +537,34 @@ mod tests {
         let z = back(&acc.congruence_transpose_rows(&rows(&p)));
         assert!((z - dense.transpose() * p * dense).abs().max() < 1e-8 * p.abs().max());
         assert_eq!(z, z.transpose());
+    }
+
+    /// A Gauss–Markov bias's discrete noise: from a variance of zero, epochs of 0.1 s (the bias
+    /// block's decay e^(−Δt/τ) applied as Φ·P·Φᵀ does) reach walk²·τ/2 after many τ, and after one
+    /// epoch the exact σ²·(1 − e^(−2Δt/τ)); a random walk keeps walk²·Δt.
+    #[test]
+    fn gauss_markov_bias_noise_reaches_its_steady_state() {
+        let (walk, tau, dt) = (0.01, 20.0, 0.1);
+        let noise = NoiseModel {
+            accel_noise: 0.0,
+            gyro_noise: 0.0,
+            accel_bias_walk: walk,
+            gyro_bias_walk: walk,
+            accel_bias_time: tau,
+            gyro_bias_time: f64::INFINITY,
+        };
+        let steady = walk * walk * tau / 2.0;
+        let mut p = Matrix::<N>::zeros();
+        noise.add_discrete(&mut p, dt);
+        let first = steady * (1.0 - (-2.0 * dt / tau).exp());
+        assert!((p[(ACC_BIAS, ACC_BIAS)] - first).abs() < 1e-15 * steady);
+        assert_eq!(p[(GYRO_BIAS, GYRO_BIAS)], walk * walk * dt);
+        let d2 = (-2.0 * dt / tau).exp();
+        for _ in 0..20_000 {
+            p[(ACC_BIAS, ACC_BIAS)] *= d2;
+            noise.add_discrete(&mut p, dt);
+        }
+        assert!((p[(ACC_BIAS, ACC_BIAS)] - steady).abs() < 1e-9 * steady, "{} vs {steady}", p[(ACC_BIAS, ACC_BIAS)]);
     }
 
     #[test]

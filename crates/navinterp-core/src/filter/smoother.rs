@@ -16,7 +16,8 @@
 //! (λ ← −h·ν/s + (I − k·hᵀ)ᵀ·λ, Λ ← h·hᵀ/s + (I − k·hᵀ)ᵀ·Λ·(I − k·hᵀ)) and each link (λ ← Φᵀ·λ,
 //! Λ ← Φᵀ·Λ·Φ, from Φ's blocks); at epoch j the smoothed correction is δs_j = −P⁺_j·λ and the
 //! smoothed variances diag(P⁺_j − P⁺_j·Λ·P⁺_j). An epoch costs two structured products forward
-//! and two backward (only Φ's position, velocity and attitude rows differ from I) and one P·Λ·P
+//! and two backward (only Φ's position, velocity and attitude rows differ from I, and the bias rows
+//! by a decay for Gauss–Markov biases) and one P·Λ·P
 //! diagonal, where the RTS form needed a Cholesky factor and two substitutions forward and a
 //! 15³ congruence backward.
 //!
@@ -282,6 +283,18 @@ fn update<const S: usize>(
     (nis, logdet, true)
 }
 
+/// Gauss–Markov biases: the nominal (estimated) biases decay over the epoch as the true ones'
+/// mean does, so that the error states' decay (Φ's bias blocks) is that of the biases.
+#[inline(always)]
+fn decay_biases<const S: usize, const E: usize>(s: &mut NominalState, trans: &Transition<S, E>) {
+    if trans.acc_decay != 1.0 {
+        s.accel_bias.iter_mut().for_each(|b| *b *= trans.acc_decay);
+    }
+    if trans.gyro_decay != 1.0 {
+        s.gyro_bias.iter_mut().for_each(|b| *b *= trans.gyro_decay);
+    }
+}
+
 #[inline(always)]
 fn reset<const S: usize>(s: &mut NominalState, dx: &Vector<S>) {
     for i in 0..3 {
@@ -383,6 +396,9 @@ fn check(inputs: &Inputs, initial: &Initial, settings: &Settings) -> Result<usiz
         .all(|x| x.is_finite() && *x >= 0.0)
     {
         return Err(FilterError::Setting("noise densities must be finite and >= 0".into()));
+    }
+    if ![nm.accel_bias_time, nm.gyro_bias_time].iter().all(|&x| x > 0.0) {
+        return Err(FilterError::Setting("bias correlation times must be > 0 s (infinite: random walks)".into()));
     }
     if inputs.zero_velocity.is_some() && !positive(settings.zero_velocity_sigma) {
         return Err(FilterError::Setting("zero-velocity sigma must be > 0 m/s".into()));
@@ -523,7 +539,8 @@ fn run_states_body<const S: usize, const E: usize>(
     let mut state = initial.state;
     let mut calibration = initial.calibration;
     let mut p = Matrix::<S>::from_diagonal(&Vector::<S>::from_iterator(initial.sigma.iter().map(|s| s * s)));
-    let mut trans = Transition::<S, E>::new(extras.gyro_blocks::<E>());
+    let mut trans = Transition::<S, E>::new(extras.gyro_blocks::<E>())
+        .with_bias_times(settings.noise.accel_bias_time, settings.noise.gyro_bias_time);
     // epochs: one per interval, fix and velocity fix (reserved, so that growing never copies them)
     let expected = ((t[n - 1] - t[0]) / settings.epoch_interval) as usize + fix_at.len() + vel_at.len() + 2;
     let mut epochs: Vec<Epoch<S>> = buffers::with_capacity(expected);
@@ -569,6 +586,7 @@ fn run_states_body<const S: usize, const E: usize>(
                 transitions.push(trans);
             }
             p = pm;
+            decay_biases(&mut state, &trans);
             trans.restart();
         }
         let p_minus = diag(&p);
@@ -877,7 +895,14 @@ mod tests {
     fn settings(smooth: bool) -> Settings {
         Settings {
             mechanization: Mechanization::default(),
-            noise: NoiseModel { accel_noise: 0.0, gyro_noise: 0.0, accel_bias_walk: 0.0, gyro_bias_walk: 0.0 },
+            noise: NoiseModel {
+                accel_noise: 0.0,
+                gyro_noise: 0.0,
+                accel_bias_walk: 0.0,
+                gyro_bias_walk: 0.0,
+                accel_bias_time: f64::INFINITY,
+                gyro_bias_time: f64::INFINITY,
+            },
             epoch_interval: 0.05,
             lever_arm: [0.0; 3],
             time_offset: 0.0,
@@ -1024,6 +1049,17 @@ mod tests {
     /// to rounding (1e-9).
     #[test]
     fn smoother_equals_the_dense_textbook_recursion() {
+        dense_textbook_recursion(f64::INFINITY, f64::INFINITY);
+    }
+
+    /// The same with Gauss–Markov biases (correlation times 2 s and 3 s over the 10 s: the bias
+    /// blocks of Φ decay to e^(−5) and e^(−3.3) and every structured product must carry them).
+    #[test]
+    fn smoother_equals_the_dense_textbook_recursion_with_gauss_markov_biases() {
+        dense_textbook_recursion(2.0, 3.0);
+    }
+
+    fn dense_textbook_recursion(tau_a: f64, tau_g: f64) {
         let truth0 = NominalState::new(
             Quaternion::from_rotation_vector([0.01, -0.02, 0.5]),
             [1.0, 0.5, 0.0],
@@ -1041,7 +1077,14 @@ mod tests {
             .collect();
         let inputs = case_inputs(&c, &positions);
         let mut set = settings(true);
-        set.noise = NoiseModel { accel_noise: 0.02, gyro_noise: 0.002, accel_bias_walk: 1e-3, gyro_bias_walk: 1e-4 };
+        set.noise = NoiseModel {
+            accel_noise: 0.02,
+            gyro_noise: 0.002,
+            accel_bias_walk: 1e-3,
+            gyro_bias_walk: 1e-4,
+            accel_bias_time: tau_a,
+            gyro_bias_time: tau_g,
+        };
         set.epoch_interval = 0.1;
         let guess = NominalState::new(
             Quaternion::from_rotation_vector([0.0, 0.0, 0.45]),
@@ -1058,7 +1101,7 @@ mod tests {
         let mech = Mechanization::default();
         let mut state = guess;
         let mut p = Matrix::<N>::from_diagonal(&Vector::<N>::from_iterator(SIGMA15.iter().map(|s| s * s)));
-        let mut trans = Transition::<N, 0>::default();
+        let mut trans = Transition::<N, 0>::default().with_bias_times(tau_a, tau_g);
         let mut epochs: Vec<(usize, NominalState, Vector<N>, Matrix<N>)> = Vec::new();
         let mut links: Vec<(Matrix<N>, Matrix<N>, Matrix<N>)> = Vec::new(); // Φ, P⁺ before, P⁻ after
         let mut last = t[0];
@@ -1080,7 +1123,12 @@ mod tests {
                 pm = (pm + pm.transpose()) * 0.5;
                 links.push((phi, p, pm));
                 p = pm;
-                trans = Transition::default();
+                // the nominal biases decay as Φ's bias blocks (the epoch's e^(−Δt/τ))
+                for i in 0..3 {
+                    state.accel_bias[i] *= (-trans.elapsed / tau_a).exp();
+                    state.gyro_bias[i] *= (-trans.elapsed / tau_g).exp();
+                }
+                trans = Transition::default().with_bias_times(tau_a, tau_g);
             }
             let mut dx = Vector::<N>::zeros();
             if let Some(f) = fix {
@@ -1391,7 +1439,14 @@ mod tests {
             temperature: None,
         };
         let mut s = settings(true);
-        s.noise = NoiseModel { accel_noise: 0.01, gyro_noise: 0.001, accel_bias_walk: 1e-4, gyro_bias_walk: 1e-5 };
+        s.noise = NoiseModel {
+            accel_noise: 0.01,
+            gyro_noise: 0.001,
+            accel_bias_walk: 1e-4,
+            gyro_bias_walk: 1e-5,
+            accel_bias_time: f64::INFINITY,
+            gyro_bias_time: f64::INFINITY,
+        };
         s.zero_rate_sigma = 0.001;
         let init = Initial {
             state: NominalState::new(Quaternion::IDENTITY, [0.0; 3], [0.0; 3], [0.0; 3], [0.0; 3]),
