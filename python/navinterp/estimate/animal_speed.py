@@ -281,9 +281,7 @@ def fit_bridged_runs(t: np.ndarray, u: np.ndarray, bridged: np.ndarray, psi: np.
         return none
     edge = np.clip(np.searchsorted(t, ft), 0, len(t) - 1)
     full = np.array([bool(bridged[edge[k]:max(edge[k + 1], edge[k] + 1)].all()) for k in range(n - 1)])
-    runs: list[tuple[int, int]] = []  # (first fix, last fix) of each run of fully bridged segments
-    for a, b in _spans(full):
-        runs.append((a, b))
+    runs = _spans(full)  # (first fix, last fix) of each run of fully bridged segments
     if not runs:
         return none
     dt = np.diff(t)

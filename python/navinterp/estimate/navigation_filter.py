@@ -477,8 +477,9 @@ class NavigationSmoother:
             return False
         if value == "auto":
             known = np.isfinite(fixes.position).any(axis=1) & (fixes.t >= t[0]) & (fixes.t <= t[-1])
-            if np.unique(fixes.t[known]).size < MISALIGNMENT_MIN_FIXES:
-                notes.append(f"gyro misalignment not estimated: fixes at {np.unique(fixes.t[known]).size} times "
+            times = np.unique(fixes.t[known]).size
+            if times < MISALIGNMENT_MIN_FIXES:
+                notes.append(f"gyro misalignment not estimated: fixes at {times} times "
                              "cannot show it (misalignment=True runs it anyway)")
                 return False
         notes.append(f"gyro misalignment estimated (prior σ {np.degrees(grade.gyro_misalignment_sigma):.2g}° per "
@@ -815,16 +816,17 @@ class NavigationSmoother:
         n = len(yaws)
         centre = next((c for c in ((best + 1) % n, (best - 1) % n)
                        if close <= {(c - 1) % n, c, (c + 1) % n}), None)
-        if ll[best] - second > 3.0 or centre is not None:
+        beats_beyond = ll[best] - second > 3.0
+        if beats_beyond or centre is not None:
             # refine: 5° steps within ±25° of the best hypothesis (±35° of the middle of the three)
-            fine = (yaws[best] + np.radians(np.arange(-25.0, 26.0, 5.0)) if ll[best] - second > 3.0
+            fine = (yaws[best] + np.radians(np.arange(-25.0, 26.0, 5.0)) if beats_beyond
                     else yaws[centre] + np.radians(np.arange(-35.0, 36.0, 5.0)))
             fl = np.array([likelihood(y, np.radians(5.0)) for y in fine])
             yaw = float(np.mod(fine[int(np.argmax(fl))], 2 * np.pi))
             return yaw, np.radians(5.0), (
                 f"initial heading {np.degrees(yaw):.0f}° (ENU, from east): the most likely of 12 hypotheses 30° apart "
                 f"over the first {stop - t[0]:.0f} s (log-likelihood {ll[best] - second:.1f} above the next but its "
-                "neighbours" + ("" if ll[best] - second > 3.0 else ", those within 3 of it on one side within 60°")
+                "neighbours" + ("" if beats_beyond else ", those within 3 of it on one side within 60°")
                 + "), refined in 5° steps")
         if "magnetometer" in recording:
             from ..attitude.tilt import triad
@@ -1004,9 +1006,10 @@ class NavigationSmoother:
             if gated > MAGNETIC_FIGHT:
                 plain = self._run(prep, fixes, yaw, yaw_sigma, offset, smooth=o.smooth, forward=True,
                                   nonholonomic=nonholonomic, vehicle_axes=axes, magnetic=None, **aid)
-                if _gated_fraction(plain) < gated:
+                gated_plain = _gated_fraction(plain)
+                if gated_plain < gated:
                     notes.append(f"magnetometer heading updates not applied: with them {gated:.0%} of the fixes "
-                                 f"were rejected by the gate, without them {_gated_fraction(plain):.0%} "
+                                 f"were rejected by the gate, without them {gated_plain:.0%} "
                                  "(magnetometer='on' applies them)")
                     out, magnetic = plain, None
         if magnetic is not None and out["magnetic_heading"]["rejected"]:
