@@ -356,6 +356,8 @@ def navigation_filter(
     body_speed: _F64 | None = None,
     body_speed_sigma: _F64 | None = None,
     misalignment: bool = False,
+    time_offset_state: bool = False,
+    time_offset_walk: float = 0.0,
 ) -> dict[str, Any]:
     """The error-state Kalman filter forward and (with `smooth`) the Rauch–Tung–Striebel smoother
     backward over IMU samples `t` (N, s), `gyro` (N×3, rad/s) and `accel` (N×3, m/s²), body frame.
@@ -382,14 +384,18 @@ def navigation_filter(
     rad; in the state's order m_xy, m_yz, m_zx, m_xz, m_yx, m_zy, m_ij the part of the rate about j
     that axis i reads), their σ appended to `sigma0` in that order and their start values in
     `calibration0` (12, or 18 with the misalignment m_xy, m_xz, m_yx, m_yz, m_zx, m_zy; default 0).
+    `time_offset_state`: the clock offset's error state (1, last; its σ last in `sigma0`, s),
+    started at `time_offset`, a random constant or a random walk of `time_offset_walk` (s/√s).
     `body_speed` with `body_speed_sigma` (N, m/s; NaN = none): the speed along row 0 of
     `vehicle_axes` (a walker's from the steps).
 
     Returns a dict of arrays: position, velocity, position_sigma (N×3), quaternion (N×4),
     forward_position and forward_position_sigma (N×3, with `forward_output`), epoch_t (E),
-    epoch_sigma (E×S, S = 15, 21, 27 or 33 states), epoch_accel_bias, epoch_gyro_bias (E×3; with the
-    optional states also epoch_accel_scale, epoch_gyro_scale, epoch_accel_temperature,
-    epoch_gyro_temperature, epoch_gyro_misalignment (E×6, m_xy, m_xz, m_yx, m_yz, m_zx, m_zy)),
+    epoch_sigma (E×S, S = 15, 21, 27 or 33 states, one more with the clock offset), epoch_accel_bias,
+    epoch_gyro_bias (E×3; with the optional states also epoch_accel_scale, epoch_gyro_scale,
+    epoch_accel_temperature, epoch_gyro_temperature, epoch_gyro_misalignment (E×6, m_xy, m_xz,
+    m_yx, m_yz, m_zx, m_zy); with `time_offset_state` epoch_time_offset (E, s, smoothed),
+    forward_time_offset and forward_time_offset_sigma (E, s, the forward filter's)),
     fixes / velocities (dicts per fix: sample (−1 = outside), innovation, nis, rows, accepted),
     zero_velocity, zero_rate, nonholonomic, magnetic_heading, body_speed (dicts of counts: applied,
     rejected, nis_sum, rows) and the fixes' log_likelihood (float)."""

@@ -640,6 +640,7 @@ fn settings() -> impl Strategy<Value = Settings> {
         epoch_interval: 0.1,
         lever_arm: [0.0; 3],
         time_offset: 0.0,
+        time_offset_walk: 0.0,
         gate: [f64::INFINITY; 3],
         fix_gate: [9.0, 12.0, 16.0],
         gate_release: 3,
@@ -658,7 +659,7 @@ fn settings() -> impl Strategy<Value = Settings> {
             move |(smooth, forward_output, sf, tc, mis)| Settings {
                 smooth,
                 forward_output,
-                extras: Extras { scale_factors: sf, temperature: tc, misalignment: mis },
+                extras: Extras { scale_factors: sf, temperature: tc, misalignment: mis, time_offset: false },
                 ..base
             }
         ),
@@ -673,6 +674,7 @@ fn settings() -> impl Strategy<Value = Settings> {
             epoch_interval: epoch,
             lever_arm: lever,
             time_offset: offset,
+            time_offset_walk: 0.0,
             gate,
             fix_gate: gate,
             gate_release: release,

@@ -93,7 +93,10 @@ fn counts<'py>(py: Python<'py>, c: &Counts) -> PyResult<Bound<'py, PyDict>> {
 /// rad: in the state's order m_xy, m_yz, m_zx, m_xz, m_yx, m_zy, m_ij the part of the rate about j
 /// axis i reads), their σ appended to `sigma0` in that order, their start values in
 /// `calibration0` (12: accelerometer scale, gyro scale, accelerometer and gyro coefficients, or 18:
-/// and the misalignment m_xy, m_xz, m_yx, m_yz, m_zx, m_zy; default 0).
+/// and the misalignment m_xy, m_xz, m_yx, m_yz, m_zx, m_zy; default 0). `time_offset_state`: the
+/// clock offset's error state (1, last; its σ last in `sigma0`, s), started at `time_offset`, a
+/// random constant or a random walk of `time_offset_walk` (s/√s): the fixes' rows get the antenna's
+/// velocity (position fixes) or the acceleration (velocity fixes) as its column.
 ///
 /// Returns a dict of arrays: position, velocity, position_sigma (N×3), quaternion (N×4),
 /// forward_position and forward_position_sigma (N×3, with `forward_output`), epoch_t (E),
@@ -101,7 +104,9 @@ fn counts<'py>(py: Python<'py>, c: &Counts) -> PyResult<Bound<'py, PyDict>> {
 /// sample (−1 = outside), innovation, nis, rows, accepted), counts of the constraints and the
 /// fixes' log_likelihood; with optional states also epoch_accel_scale, epoch_gyro_scale,
 /// epoch_accel_temperature, epoch_gyro_temperature (E×3, those that run), epoch_gyro_misalignment
-/// (E×6: m_xy, m_xz, m_yx, m_yz, m_zx, m_zy).
+/// (E×6: m_xy, m_xz, m_yx, m_yz, m_zx, m_zy); with `time_offset_state` epoch_time_offset (E, s,
+/// smoothed; its σ epoch_sigma's last column), forward_time_offset and forward_time_offset_sigma
+/// (E, s, the forward filter's after each epoch).
 #[pyfunction]
 #[pyo3(signature = (t, gyro, accel, fix_t, fix_position, fix_sigma, velocity_t, velocity, velocity_sigma, q0, v0, p0,
     accel_bias0, gyro_bias0, sigma0, *, zero_velocity=None, at_rest=None, nonholonomic=None,
@@ -110,7 +115,7 @@ fn counts<'py>(py: Python<'py>, c: &Counts) -> PyResult<Bound<'py, PyDict>> {
     zero_velocity_sigma=0.01, zero_rate_sigma=0.0, nonholonomic_sigma=0.1, vehicle_axes=None, magnetometer=None,
     magnetometer_use=None, magnetic_reference=std::f64::consts::FRAC_PI_2, magnetic_sigma=0.1, smooth=true,
     forward_output=false, scale_factors=false, temperature_coefficients=false, temperature=None, calibration0=None,
-    body_speed=None, body_speed_sigma=None, misalignment=false))]
+    body_speed=None, body_speed_sigma=None, misalignment=false, time_offset_state=false, time_offset_walk=0.0))]
 #[allow(clippy::too_many_arguments)]
 pub fn navigation_filter<'py>(
     py: Python<'py>,
@@ -158,6 +163,8 @@ pub fn navigation_filter<'py>(
     body_speed: Option<PyReadonlyArray1<'py, f64>>,
     body_speed_sigma: Option<PyReadonlyArray1<'py, f64>>,
     misalignment: bool,
+    time_offset_state: bool,
+    time_offset_walk: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let ts = t.as_slice().map_err(|_| PyValueError::new_err("t must be a C-contiguous array"))?;
     let gyro = triples(&gyro, "gyro")?;
@@ -180,7 +187,8 @@ pub fn navigation_filter<'py>(
         None => [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
     };
     let q = fixed::<4>(&q0, "q0")?;
-    let extras = Extras { scale_factors, temperature: temperature_coefficients, misalignment };
+    let extras =
+        Extras { scale_factors, temperature: temperature_coefficients, misalignment, time_offset: time_offset_state };
     let mut c = [0.0; 18];
     if let Some(v) = &calibration0 {
         if v.len() != 12 && v.len() != 18 {
@@ -220,6 +228,7 @@ pub fn navigation_filter<'py>(
         epoch_interval,
         lever_arm: fixed(&lever_arm, "lever_arm")?,
         time_offset,
+        time_offset_walk,
         gate: fixed(&gate, "gate")?,
         fix_gate: fixed(&fix_gate, "fix_gate")?,
         gate_release,
@@ -289,6 +298,11 @@ pub fn navigation_filter<'py>(
             let col: Vec<f64> = cal.chunks_exact(18).flat_map(|e| e[12..18].to_vec()).collect();
             d.set_item("epoch_gyro_misalignment", PyArray1::from_vec(py, col).reshape([ne, 6])?)?;
         }
+    }
+    if time_offset_state {
+        d.set_item("epoch_time_offset", PyArray1::from_vec(py, out.epoch_time_offset))?;
+        d.set_item("forward_time_offset", PyArray1::from_vec(py, out.forward_time_offset))?;
+        d.set_item("forward_time_offset_sigma", PyArray1::from_vec(py, out.forward_time_offset_sigma))?;
     }
     d.set_item("fixes", reports(py, &out.fixes)?)?;
     d.set_item("velocities", reports(py, &out.velocities)?)?;

@@ -70,17 +70,24 @@ def _in_range(value, name, limit):
               help="Speed model of parallel-heading and free-heading: one constant (default), a channel x a scale, "
                    "one speed per segment between fixes (prior: the constant fit's, or --speed, +- 50 %), or the "
                    "integrated accelerometer.")
+@click.option("--time-offset-state", "time_offset_state", type=click.Choice(["auto", "on", "off"]), default=None,
+              help="smoother: carry the IMU-to-fix clock offset as an error state of the final pass (s; prior "
+                   "0.1 s about the searched or given offset), refining it and giving its sigma: the estimate and "
+                   "sigma in the solution's notes and metadata (time_offset_s, time_offset_sigma_s). auto: where "
+                   "the fixes are dense (>= 20 at >= 1 Hz). Default: off.")
 @click.option("--cross-validate", "cross_validate", is_flag=True,
               help="Test the named method's σ at withheld fixes, as auto does for its choice: a refit per interior "
                    "fix (up to 10), and σ scaled with a warning where the withheld errors exceed it (χ² test).")
 @reader_options
 def run_command(recording, fixes_path, method, fix_sigma, output, make_report, overwrite, origin, speed_m_s,
-                declination_deg, speed_channel, heading_speed, fmt, cross_validate=False, **reader_opts):
+                declination_deg, speed_channel, heading_speed, fmt, cross_validate=False, time_offset_state=None,
+                **reader_opts):
     """Reconstruct the path between the fixes with the sensor calibration solved from them, and
     carry it past the last fix. Positions in m in the fixes' frame (ENU unless they say otherwise)."""
     sol, written = solve_and_write(recording, fixes_path, method, fix_sigma, output, make_report, overwrite, origin,
                                    speed_m_s, declination_deg, speed_channel, heading_speed, fmt,
-                                   cross_validate=cross_validate, **reader_opts)
+                                   cross_validate=cross_validate, time_offset_state=time_offset_state,
+                                   **reader_opts)
     click.echo(sol.summary())
     for p in written:
         click.echo(f"wrote {p}")
@@ -88,7 +95,8 @@ def run_command(recording, fixes_path, method, fix_sigma, output, make_report, o
 
 
 def solve_and_write(recording, fixes_path, method, fix_sigma, output, make_report, overwrite, origin, speed_m_s,
-                    declination_deg, speed_channel, heading_speed, fmt, cross_validate=False, **reader_opts):
+                    declination_deg, speed_channel, heading_speed, fmt, cross_validate=False, time_offset_state=None,
+                    **reader_opts):
     """What `navinterp run` does with its (parsed) options, without printing: read, fit, write the
     output set (atomically, manifest last). Returns the Solution and the paths written. One place
     for it: `navinterp batch` calls it per recording, so its outputs are `run`'s."""
@@ -112,6 +120,8 @@ def solve_and_write(recording, fixes_path, method, fix_sigma, output, make_repor
     given = {"fix_sigma_m": fix_sigma, "speed_m_s": speed_m_s, "declination_deg": declination_deg,
              "speed_channel": speed_channel, "speed": heading_speed}
     options = {k: v for k, v in given.items() if v is not None}
+    if time_offset_state is not None:
+        options["time_offset_state"] = {"on": True, "off": False}.get(time_offset_state, time_offset_state)
     # everything between reading and writing is the API's: what `run` does, a Python caller gets
     sol = interpolate(ds.recording, fixes, method, cross_validate=cross_validate, **options)
     with out:

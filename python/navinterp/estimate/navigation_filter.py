@@ -153,6 +153,11 @@ class SmootherOptions:
     step_speed: bool = True  # with the pedestrian constraint: the speed from the steps where the fixes stop
     step_speed_sigma: float = 0.2  # its σ, a fraction of the speed (floor STEP_SPEED_FLOOR_M_S)
     time_offset_s: float | str = "auto"  # auto: estimated when the fixes are dense (≥ 1 Hz), else 0
+    time_offset_state: bool | str = False  # the clock offset as an error state of the final pass (1 state:
+    # refines time_offset_s, given or searched, and gives its σ); auto: where the fixes are dense (see
+    # _time_offset_state)
+    time_offset_sigma_s: float = 0.1  # the state's prior σ (s) about time_offset_s
+    time_offset_walk_s: float = 0.0  # its random walk (s/√s; 0: a random constant)
     heading_deg: float | None = None  # initial heading (° counter-clockwise from east, ENU), if known
     declination_deg: float = 0.0  # for a magnetometer heading
     magnetometer: str = "auto"  # auto | on | off: heading updates from a calibrated magnetometer (µT)
@@ -712,12 +717,14 @@ class NavigationSmoother:
              vehicle_axes: np.ndarray | None = None, end: int | None = None, gate: bool | None = None,
              magnetic: tuple[np.ndarray, np.ndarray, float] | None = None,
              nonholonomic_sigma: float | None = None,
-             body_speed: tuple[np.ndarray, np.ndarray] | None = None) -> dict:
+             body_speed: tuple[np.ndarray, np.ndarray] | None = None, time_state: bool = False) -> dict:
         from .. import _core
 
         o = self.o
         q0, p0, gyro_bias, sigma0 = self._initial(prep, yaw, fixes)
         sigma0[8] = yaw_sigma
+        if time_state:  # the clock offset's state, last
+            sigma0 = np.concatenate([sigma0, [o.time_offset_sigma_s]])
         sl = slice(0, end)
         g = prep.grade
 
@@ -742,13 +749,13 @@ class NavigationSmoother:
                                   nonholonomic, vehicle_axes, time_offset, gate, magnetic,
                                   o.nonholonomic_sigma_m_s if nonholonomic_sigma is None else nonholonomic_sigma,
                                   None if body_speed is None else
-                                  tuple(np.ascontiguousarray(b[sl]) for b in body_speed))
+                                  tuple(np.ascontiguousarray(b[sl]) for b in body_speed), time_state)
         except ValueError as e:  # the core's named errors (a covariance that is not positive definite, ...)
             raise NavinterpError(f"smoother: {e}") from None
 
     @staticmethod
     def _core_run(_core, prep, gyro, sl, mask, q0, p0, gyro_bias, sigma0, g, o, smooth, forward, nonholonomic,
-                  vehicle_axes, time_offset, gate, magnetic, nonholonomic_sigma, body_speed) -> dict:
+                  vehicle_axes, time_offset, gate, magnetic, nonholonomic_sigma, body_speed, time_state) -> dict:
         epoch = prep.epoch_interval if nonholonomic is None else prep.constraint_epoch
         return _core.navigation_filter(
             prep.t[sl], gyro[sl], prep.accel[sl], prep.fix_t, prep.fix_position, prep.fix_sigma,
@@ -778,7 +785,8 @@ class NavigationSmoother:
             temperature_coefficients=prep.dtemp is not None, misalignment=prep.misalignment,
             temperature=None if prep.dtemp is None else np.ascontiguousarray(prep.dtemp[sl]),
             body_speed=None if body_speed is None else body_speed[0],
-            body_speed_sigma=None if body_speed is None else body_speed[1])
+            body_speed_sigma=None if body_speed is None else body_speed[1],
+            time_offset_state=time_state, time_offset_walk=float(o.time_offset_walk_s) if time_state else 0.0)
 
     # -- heading, clock offset, vehicle axes ---------------------------------------------------
     def _choose_heading(self, prep: _Prepared, recording: Recording, fixes: Fixes) -> tuple[float, float, str]:
@@ -869,6 +877,29 @@ class NavigationSmoother:
             return 0.0, "IMU-to-fix clock offset: none found more likely than 0 s"
         return float(res.x), (f"IMU-to-fix clock offset estimated {res.x * 1000:+.0f} ms (fixes applied at IMU time "
                               f"t − offset; log-likelihood {base - res.fun:.0f} above 0 s)")
+
+    def _time_offset_state(self, prep: _Prepared, fixes: Fixes, notes: list[str]) -> bool:
+        """Whether the final pass carries the clock offset as an error state: as asked; auto where
+        the fixes are dense (≥ 20 at ≥ 1 Hz, those the search runs on: sparse fixes tell an offset
+        of tenths of a second no better than its prior). The search (a grid over ±0.5 s and a
+        bounded search on the forward log-likelihood) finds a large offset, where the state's
+        linearisation (the fix moved by v·δτ) would not reach; the state then refines it and
+        gives its σ."""
+        o = self.o
+        value = o.time_offset_state
+        if value not in (True, False, "auto"):
+            raise NavinterpError(f"smoother: time_offset_state must be True, False or 'auto', got {value!r}")
+        for name in ("time_offset_sigma_s", "time_offset_walk_s"):
+            x = getattr(o, name)
+            if not (np.isfinite(x) and (x > 0 if name == "time_offset_sigma_s" else x >= 0)):
+                raise NavinterpError(f"smoother: {name} must be finite and {'> 0' if 'sigma' in name else '>= 0'}, "
+                                     f"got {x}")
+        if value == "auto":
+            value = _dense(fixes, prep.t)
+            if not value:
+                notes.append("clock offset not estimated as a state: the fixes are not dense "
+                             "(time_offset_state=True runs it anyway)")
+        return bool(value)
 
     @staticmethod
     def _vehicle_axes(out: dict, accel: np.ndarray, moving: np.ndarray) -> np.ndarray:
@@ -996,8 +1027,10 @@ class NavigationSmoother:
             notes.append(f"magnetometer heading updates (σ {o.magnetic_heading_sigma_deg:g}° over "
                          f"{o.magnetic_correlation_s:g} s, {how}) where "
                          f"undisturbed: {np.mean(usable):.0%} of the samples")
+        time_state = self._time_offset_state(prep, fixes, notes)
         out = self._run(prep, fixes, yaw, yaw_sigma, offset, smooth=o.smooth, forward=True,
-                        nonholonomic=nonholonomic, vehicle_axes=axes, magnetic=magnetic, **aid)
+                        nonholonomic=nonholonomic, vehicle_axes=axes, magnetic=magnetic, time_state=time_state,
+                        **aid)
         if magnetic is not None and o.magnetometer == "auto":
             # the field's rows fought the fixes: more than MAGNETIC_FIGHT of the fixes gated off, where
             # without them fewer are (a steady offset that the disturbance tests cannot see, a car's
@@ -1005,7 +1038,8 @@ class NavigationSmoother:
             gated = _gated_fraction(out)
             if gated > MAGNETIC_FIGHT:
                 plain = self._run(prep, fixes, yaw, yaw_sigma, offset, smooth=o.smooth, forward=True,
-                                  nonholonomic=nonholonomic, vehicle_axes=axes, magnetic=None, **aid)
+                                  nonholonomic=nonholonomic, vehicle_axes=axes, magnetic=None,
+                                  time_state=time_state, **aid)
                 gated_plain = _gated_fraction(plain)
                 if gated_plain < gated:
                     notes.append(f"magnetometer heading updates not applied: with them {gated:.0%} of the fixes "
@@ -1016,7 +1050,23 @@ class NavigationSmoother:
             c = out["magnetic_heading"]
             notes.append(f"magnetometer heading: {c['rejected']} of {c['applied'] + c['rejected']} updates rejected "
                          "by the gate")
-        return self._solution(recording, fixes, prep, out, offset, vehicle_axes, notes)
+        offset_meta: dict[str, Any] = {}
+        if time_state:
+            # the state's estimate replaces the given or searched offset (a random walk's: its mean)
+            start = offset
+            offset = float(np.mean(out["epoch_time_offset"]))
+            sigma = float(out["epoch_sigma"][0, -1])
+            offset_meta = {"time_offset_sigma_s": sigma, "time_offset_start_s": start,
+                           "time_offset_forward_s": float(out["forward_time_offset"][-1]),
+                           "time_offset_forward_sigma_s": float(out["forward_time_offset_sigma"][-1]),
+                           "time_offset_epochs_s": out["epoch_time_offset"]}
+            notes.append(f"IMU-to-fix clock offset as an error state: {offset * 1000:+.1f} ± {sigma * 1000:.1f} ms "
+                         f"smoothed (forward, at the end: {offset_meta['time_offset_forward_s'] * 1000:+.1f} ± "
+                         f"{offset_meta['time_offset_forward_sigma_s'] * 1000:.1f} ms), from {start * 1000:+.0f} ± "
+                         f"{o.time_offset_sigma_s * 1000:.0f} ms")
+        sol = self._solution(recording, fixes, prep, out, offset, vehicle_axes, notes)
+        sol.metadata.update(offset_meta)
+        return sol
 
     def _pedestrian(self, prep, recording, fixes, yaw, yaw_sigma, offset, first, notes):
         """The pedestrian motion constraint (`pedestrian_constraint`): (mask, walker axes in the

@@ -66,6 +66,18 @@ pub fn position_rows<const S: usize>(
     }
 }
 
+/// The antenna's velocity (m/s, ENU): v + R̂·(ω × l), `omega` the body rate (rad/s, bias removed),
+/// `lever_arm` the antenna from the IMU (m, body). A fix taken δτ s later than the filter believes
+/// (the clock offset's error) sees the antenna −δτ·this further back: its rows' column of the clock
+/// offset's state is −this.
+pub fn antenna_velocity(s: &NominalState, omega: [f64; 3], lever_arm: [f64; 3]) -> [f64; 3] {
+    let w = omega;
+    let l = lever_arm;
+    let cross = [w[1] * l[2] - w[2] * l[1], w[2] * l[0] - w[0] * l[2], w[0] * l[1] - w[1] * l[0]];
+    let r = mat_vec(&s.q.to_matrix(), cross);
+    std::array::from_fn(|i| s.v[i] + r[i])
+}
+
 /// Rows of a velocity fix.
 pub fn velocity_rows<const S: usize>(s: &NominalState, fix: &VelocityFix, out: &mut Vec<Row<S>>) {
     for axis in 0..3 {
@@ -230,5 +242,31 @@ mod tests {
                 assert!((numeric - ra.h[k]).abs() < 1e-5, "state {k}: numeric {numeric} vs h {}", ra.h[k]);
             }
         }
+    }
+
+    /// The antenna's velocity is the derivative of its position p + R̂·l along the motion: the state
+    /// moved ε s on (p + v·ε, the attitude turned by R̂·ω·ε) moves the antenna by ε times it.
+    #[test]
+    fn antenna_velocity_is_the_derivative_of_the_antenna_position() {
+        let q = Quaternion::from_rotation_vector([0.3, -0.2, 1.1]);
+        let s = NominalState::new(q, [3.0, -1.0, 0.5], [10.0, 20.0, 1.0], [0.0; 3], [0.0; 3]);
+        let (omega, arm) = ([0.2, -0.1, 0.6], [1.2, -0.4, 0.8]);
+        let eps = 1e-6;
+        let mut later = s;
+        let wn = mat_vec(&q.to_matrix(), omega);
+        later.q = Quaternion::from_rotation_vector(wn.map(|x| x * eps)) * q;
+        later.p = std::array::from_fn(|i| s.p[i] + s.v[i] * eps);
+        let antenna = |x: &NominalState| {
+            let a = mat_vec(&x.q.to_matrix(), arm);
+            [x.p[0] + a[0], x.p[1] + a[1], x.p[2] + a[2]]
+        };
+        let (a0, a1) = (antenna(&s), antenna(&later));
+        let v = antenna_velocity(&s, omega, arm);
+        for i in 0..3 {
+            let numeric = (a1[i] - a0[i]) / eps;
+            assert!((numeric - v[i]).abs() < 1e-5, "axis {i}: numeric {numeric} vs {}", v[i]);
+        }
+        // the rotation's part is |ω × l| ≈ 0.8 m/s here: not negligible against v
+        assert!((v[0] - s.v[0]).abs() + (v[1] - s.v[1]).abs() > 0.3);
     }
 }

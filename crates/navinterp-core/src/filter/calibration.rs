@@ -29,7 +29,10 @@
 //! Layout: the blocks follow the 15 states in the order accelerometer scale, gyro scale (when
 //! `scale_factors`), accelerometer temperature coefficient, gyro temperature coefficient (when
 //! `temperature`), the two gyro misalignment blocks (when `misalignment`); [`Extras::gyro_blocks`]
-//! tells [`super::error_model::Transition`] which blocks are the gyro's.
+//! tells [`super::error_model::Transition`] which blocks are the gyro's. Last, when
+//! `time_offset`, one more state: the error δτ (s) of the IMU-to-fix clock offset, a random
+//! constant (or a slow random walk) that enters no dynamics, only the fixes' rows (through the
+//! velocity at the fix, [`super::smoother`]).
 
 use super::error_model::N;
 
@@ -39,6 +42,8 @@ pub struct Extras {
     pub scale_factors: bool,
     pub temperature: bool,
     pub misalignment: bool,
+    /// The IMU-to-fix clock offset's error state (1 state, after the blocks of 3).
+    pub time_offset: bool,
 }
 
 impl Extras {
@@ -58,7 +63,12 @@ impl Extras {
 
     /// Error states in all.
     pub fn states(&self) -> usize {
-        N + 3 * self.blocks()
+        N + 3 * self.blocks() + self.time_offset as usize
+    }
+
+    /// The clock offset's column (the last state), if it runs.
+    pub fn time_offset_column(&self) -> Option<usize> {
+        self.time_offset.then_some(N + 3 * self.blocks())
     }
 
     /// First column of the accelerometer scale factors (the gyro's follow), if they run.

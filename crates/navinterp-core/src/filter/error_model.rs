@@ -16,7 +16,9 @@
 //! block c enters through the body-frame sensitivity d_c (per axis) of the corrected specific force
 //! or rate to it: δv̇ += R̂·diag(d_c)·δc (accelerometer blocks) or φ̇ += R̂·diag(d_c)·δc (gyro
 //! blocks); the constants themselves do not change. The state size S = 15 + 3·E is a const generic,
-//! so that the 15-state pass is compiled exactly as before (no extra columns, no branches).
+//! so that the 15-state pass is compiled exactly as before (no extra columns, no branches). One more
+//! state may follow (S = 15 + 3·E + 1): the clock offset's error, which no dynamics touch (its
+//! row and column of Φ are the identity's; only the fixes' rows see it).
 //!
 //! (the Earth-rate and Coriolis terms of the error dynamics, ~10⁻⁴ of these, are left out). The
 //! transition over an epoch is the product of the per-sample transitions I + F·dt; its sparse
@@ -167,7 +169,14 @@ impl<const S: usize> Default for Transition<S, 0> {
 impl<const S: usize, const E: usize> Transition<S, E> {
     /// The identity, with the optional blocks' kinds (`gyro[j]`: block j is the gyro's).
     pub fn new(gyro: [bool; E]) -> Self {
-        const { assert!(S == N + 3 * E, "the state size must be 15 + 3 per optional block") };
+        // one more state may follow the blocks, the clock offset: it enters no dynamics (its row and
+        // column of Φ are those of I), so that every product below leaves it as it is
+        const {
+            assert!(
+                S == N + 3 * E || S == N + 3 * E + 1,
+                "the state size must be 15 + 3 per optional block (+ 1: the clock offset)"
+            )
+        };
         let z = Matrix3::zeros();
         Transition {
             elapsed: 0.0,
@@ -576,5 +585,9 @@ mod tests {
         accumulation_equals_dense::<27, 4>([false, true, true, true]);
         accumulation_equals_dense::<21, 2>([true, true]);
         accumulation_equals_dense::<33, 6>([false, true, false, true, true, true]);
+        // with the clock offset's state last: Φ's row and column of it stay the identity's
+        accumulation_equals_dense::<16, 0>([]);
+        accumulation_equals_dense::<22, 2>([true, true]);
+        accumulation_equals_dense::<34, 6>([false, true, false, true, true, true]);
     }
 }

@@ -28,15 +28,22 @@
 //! Output: the nominal state is integrated once more from each epoch's stored state (bit for bit
 //! the forward pass), and the smoothed correction, linear in time between two epochs, is added.
 //!
-//! The optional states ([`super::calibration`]) make the state size S = 15, 21, 27 or 33, a const
-//! generic of the pass: [`run`] picks the instance, and the 15-state one is the code it was before.
+//! The optional states ([`super::calibration`]) make the state size S = 15, 21, 27 or 33 (one more
+//! with the clock offset's state), a const generic of the pass: [`run`] picks the instance, and the
+//! 15-state one is the code it was before.
+//!
+//! The clock offset's state δτ (s, the error of `Settings::time_offset`: a fix at time t_f of the
+//! fixes' clock was taken at IMU time t_f − τ): a fix's rows predict the antenna at t_f − τ̂, and
+//! with the true τ = τ̂ + δτ it is −δτ·v_antenna from there, their column of δτ (a velocity
+//! fix's: −δτ·a, the nominal acceleration). Corrections accumulate in τ̂ (the error-state reset),
+//! and each fix is applied at the sample nearest to t_f − τ̂ as estimated when it comes due.
 
 use std::fmt;
 
 use super::aiding::{self, PositionFix, Row, VelocityFix};
 use super::buffers;
 use super::calibration::{Calibration, Extras};
-use super::error_model::{Matrix, NoiseModel, Transition, Vector, ACC_BIAS, ATT, GYRO_BIAS, POS, VEL};
+use super::error_model::{Matrix, NoiseModel, Transition, Vector, ACC_BIAS, ATT, GYRO_BIAS, N, POS, VEL};
 use super::linalg::{self, Rows};
 use super::mechanization::{mat_vec, Interval, Mechanization, NominalState};
 use crate::nav::quaternion::Quaternion;
@@ -53,7 +60,10 @@ pub struct Settings {
     /// The fixes' antenna from the IMU (m, body frame).
     pub lever_arm: [f64; 3],
     /// Clock offset (s): a fix at time t of the fixes' clock is applied at IMU time t − offset.
+    /// With the clock offset's state (`extras.time_offset`) this is its start (the prior's mean).
     pub time_offset: f64,
+    /// The clock offset state's random walk (s/√s; 0: a random constant).
+    pub time_offset_walk: f64,
     /// χ² thresholds of the normalised innovation squared for 1, 2 and 3 rows (∞: no gating), for
     /// the constraints and velocity fixes, and for the position fixes.
     pub gate: [f64; 3],
@@ -77,7 +87,8 @@ pub struct Settings {
     pub smooth: bool,
     /// Also output the forward filter's position and its σ per sample.
     pub forward_output: bool,
-    /// The optional error states (scale factors, temperature coefficients).
+    /// The optional error states (scale factors, temperature coefficients, misalignment, the
+    /// clock offset).
     pub extras: Extras,
 }
 
@@ -196,12 +207,20 @@ pub struct Output {
     pub body_speed: Counts,
     /// Log-likelihood of the position fixes' forward innovations (rejected ones at the gate).
     pub log_likelihood: f64,
+    /// With the clock offset's state, per epoch: its smoothed estimate (s; the forward one without
+    /// the smoother) and the forward filter's estimate and σ (s) after the epoch's update (the
+    /// smoothed σ is `epoch_sigma`'s last column).
+    pub epoch_time_offset: Vec<f64>,
+    pub forward_time_offset: Vec<f64>,
+    pub forward_time_offset_sigma: Vec<f64>,
 }
 
 struct Epoch<const S: usize> {
     k: usize,
     state: NominalState,
     calibration: Calibration,
+    /// The clock offset (s) after this epoch's correction (`settings.time_offset` without its state).
+    offset: f64,
     /// The correction the filter applied here.
     dx: Vector<S>,
     p_plus: [f64; S],
@@ -370,7 +389,7 @@ fn check(inputs: &Inputs, initial: &Initial, settings: &Settings) -> Result<usiz
     let states = settings.extras.states();
     if initial.sigma.len() != states {
         return Err(FilterError::Setting(format!(
-            "{states} initial standard deviations needed (15, and 3 per optional block), got {}",
+            "{states} initial standard deviations needed (15, 3 per optional block, 1 for the clock offset), got {}",
             initial.sigma.len()
         )));
     }
@@ -396,6 +415,9 @@ fn check(inputs: &Inputs, initial: &Initial, settings: &Settings) -> Result<usiz
         .all(|x| x.is_finite() && *x >= 0.0)
     {
         return Err(FilterError::Setting("noise densities must be finite and >= 0".into()));
+    }
+    if !(settings.time_offset_walk.is_finite() && settings.time_offset_walk >= 0.0) {
+        return Err(FilterError::Setting("the time offset's random walk must be finite and >= 0 s/√s".into()));
     }
     if ![nm.accel_bias_time, nm.gyro_bias_time].iter().all(|&x| x > 0.0) {
         return Err(FilterError::Setting("bias correlation times must be > 0 s (infinite: random walks)".into()));
@@ -451,11 +473,16 @@ const LN_2PI: f64 = 1.837_877_066_409_345_5;
 /// Run the filter (and the smoother, if `settings.smooth`) over the recording.
 pub fn run(inputs: &Inputs, initial: &Initial, settings: &Settings) -> Result<Output, FilterError> {
     let n = check(inputs, initial, settings)?;
-    match settings.extras.blocks() {
-        0 => run_states::<15, 0>(n, inputs, initial, settings),
-        2 => run_states::<21, 2>(n, inputs, initial, settings),
-        4 => run_states::<27, 4>(n, inputs, initial, settings),
-        _ => run_states::<33, 6>(n, inputs, initial, settings),
+    // the clock offset's state, where it runs, is one more (the last): S = 15 + 3·E + 1
+    match (settings.extras.blocks(), settings.extras.time_offset) {
+        (0, false) => run_states::<15, 0>(n, inputs, initial, settings),
+        (2, false) => run_states::<21, 2>(n, inputs, initial, settings),
+        (4, false) => run_states::<27, 4>(n, inputs, initial, settings),
+        (_, false) => run_states::<33, 6>(n, inputs, initial, settings),
+        (0, true) => run_states::<16, 0>(n, inputs, initial, settings),
+        (2, true) => run_states::<22, 2>(n, inputs, initial, settings),
+        (4, true) => run_states::<28, 4>(n, inputs, initial, settings),
+        (_, true) => run_states::<34, 6>(n, inputs, initial, settings),
     }
 }
 
@@ -560,14 +587,36 @@ fn run_states_body<const S: usize, const E: usize>(
     let mut rows: Vec<Row<S>> = Vec::with_capacity(3);
     let mut last_epoch_t = t[0];
     let mut rejected_in_a_row = 0usize;
+    // the clock offset's state (the last), where it runs (a constant of the instance: the pass
+    // without it is compiled as before). The offset's estimate moves the fixes: each is applied at
+    // the sample nearest to t − offset with the offset as estimated when it comes due (not only
+    // the offset it started from), so that the fixes' rows extrapolate p + v·dt over half a sample
+    // at most, as without the state.
+    let timed = S > N + 3 * E;
+    let tc = S - 1;
+    let mut offset = settings.time_offset;
+    // the nominal acceleration (ENU, m/s²) over the last interval: the velocity fixes' column
+    let mut accel_n = [0.0f64; 3];
+    let comes_due = |tf: f64, offset: f64, k: usize| k + 1 >= n || tf - offset <= 0.5 * (t[k] + t[k + 1]);
 
     for k in 0..n {
         if k > 0 {
             let (interval, sensitivity) = advance::<E>(&mech, &mut state, &calibration, &extras, inputs, k);
             trans.step(&interval, &sensitivity);
+            if timed {
+                accel_n = std::array::from_fn(|i| interval.specific_force_n[i] + mech.gravity_n[i]);
+            }
         }
-        let has_fix = fi < fix_at.len() && fix_at[fi].0 == k;
-        let has_vel = vi < vel_at.len() && vel_at[vi].0 == k;
+        let fix_due = |fi: usize, offset: f64| {
+            fi < fix_at.len()
+                && if timed { comes_due(inputs.positions[fix_at[fi].1].t, offset, k) } else { fix_at[fi].0 == k }
+        };
+        let vel_due = |vi: usize, offset: f64| {
+            vi < vel_at.len()
+                && if timed { comes_due(inputs.velocities[vel_at[vi].1].t, offset, k) } else { vel_at[vi].0 == k }
+        };
+        let has_fix = fix_due(fi, offset);
+        let has_vel = vel_due(vi, offset);
         let due = t[k] - last_epoch_t >= settings.epoch_interval * (1.0 - 1e-9);
         if !(k == 0 || k == n - 1 || has_fix || has_vel || due) {
             continue;
@@ -576,6 +625,9 @@ fn run_states_body<const S: usize, const E: usize>(
         if k > 0 {
             let (mut pm, _) = trans.propagate_rows(&p);
             settings.noise.add_discrete(&mut pm, trans.elapsed);
+            if timed {
+                pm[(tc, tc)] += settings.time_offset_walk.powi(2) * trans.elapsed;
+            }
             symmetrize(&mut pm);
             if smooth {
                 // a covariance gone astray (a huge gap, noise settings far too small) would give
@@ -591,11 +643,22 @@ fn run_states_body<const S: usize, const E: usize>(
         }
         let p_minus = diag(&p);
         let mut dx = Vector::<S>::zeros();
-        while fi < fix_at.len() && fix_at[fi].0 == k {
+        while fix_due(fi, offset) {
             let i = fix_at[fi].1;
             let fix = &inputs.positions[i];
             rows.clear();
-            aiding::position_rows(&state, fix, fix.t - settings.time_offset - t[k], settings.lever_arm, &mut rows);
+            aiding::position_rows(&state, fix, fix.t - offset - t[k], settings.lever_arm, &mut rows);
+            if timed {
+                // the fix was taken δτ later than believed: the antenna −δτ·v further back (the
+                // body rate from the gyro less its bias; scale factors and the Earth rate, parts in
+                // 10³ of it, left out)
+                let omega = std::array::from_fn(|a| gyro[k][a] - state.gyro_bias[a]);
+                let v = aiding::antenna_velocity(&state, omega, settings.lever_arm);
+                let axes = (0..3).filter(|&a| fix.position[a].is_finite());
+                for (row, axis) in rows.iter_mut().zip(axes) {
+                    row.h[tc] = -v[axis];
+                }
+            }
             if !rows.is_empty() {
                 let mut innovation = [f64::NAN; 3];
                 let mut r = 0;
@@ -616,10 +679,16 @@ fn run_states_body<const S: usize, const E: usize>(
             }
             fi += 1;
         }
-        while vi < vel_at.len() && vel_at[vi].0 == k {
+        while vel_due(vi, offset) {
             let i = vel_at[vi].1;
             rows.clear();
             aiding::velocity_rows(&state, &inputs.velocities[i], &mut rows);
+            if timed {
+                let axes = (0..3).filter(|&a| inputs.velocities[i].velocity[a].is_finite());
+                for (row, axis) in rows.iter_mut().zip(axes) {
+                    row.h[tc] = -accel_n[axis];
+                }
+            }
             if !rows.is_empty() {
                 let innovation = std::array::from_fn(|a| {
                     if inputs.velocities[i].velocity[a].is_finite() {
@@ -695,13 +764,16 @@ fn run_states_body<const S: usize, const E: usize>(
         if E > 0 {
             calibration.add(&extras, dx.as_slice());
         }
+        if timed {
+            offset += dx[tc];
+        }
         if smooth {
             // P is symmetric: its columns are its rows
             for (i, col) in p.data.0.iter().enumerate() {
                 covariances.extend_from_slice(&col[i..]);
             }
         }
-        epochs.push(Epoch { k, state, calibration, dx, p_plus: diag(&p), p_minus, gains_end: gains.len() });
+        epochs.push(Epoch { k, state, calibration, offset, dx, p_plus: diag(&p), p_minus, gains_end: gains.len() });
         last_epoch_t = t[k];
     }
 
@@ -821,6 +893,11 @@ fn write_output<const S: usize, const E: usize>(
             c.add(extras, ds[j].as_slice());
             out.epoch_calibration.extend_from_slice(&c.to_array());
         }
+        if S > N + 3 * E {
+            out.epoch_time_offset.push(e.offset + ds[j][S - 1]);
+            out.forward_time_offset.push(e.offset);
+            out.forward_time_offset_sigma.push(e.p_plus[S - 1].max(0.0).sqrt());
+        }
     }
 }
 
@@ -828,7 +905,6 @@ fn write_output<const S: usize, const E: usize>(
 #[allow(clippy::needless_range_loop)] // index arithmetic over axes and samples reads best as such
 mod tests {
     use super::*;
-    use crate::filter::error_model::N;
 
     /// A deterministic sequence in [−1, 1) (no dependency for tests).
     struct Lcg(u64);
@@ -851,17 +927,28 @@ mod tests {
     /// A board accelerating and turning (100 Hz, 10 s); the truth is the mechanization of the
     /// samples with the true biases (and scale factors and temperature coefficients) removed.
     fn case_with(true_state: NominalState, true_calibration: Calibration) -> Case {
+        case_moving(true_state, true_calibration, false)
+    }
+
+    /// `brisk`: the board speeds up, brakes and swerves (1.5–2 m/s² at 0.2–0.4 Hz, turning at up to
+    /// 0.5 rad/s), so that a clock offset shows: a shifted fix disagrees with the samples by the
+    /// jerk times the shift (3 m/s³ · 20 ms), which the slow case's 0.25 m/s³ hides among the biases.
+    fn case_moving(true_state: NominalState, true_calibration: Calibration, brisk: bool) -> Case {
         let n = 1001;
         let t: Vec<f64> = (0..n).map(|k| k as f64 * 0.01).collect();
-        let gyro: Vec<[f64; 3]> =
-            t.iter().map(|&s| [0.05 * (0.7 * s).sin(), 0.03 * (1.3 * s).cos(), 0.3 * (0.4 * s).sin()]).collect();
-        let accel: Vec<[f64; 3]> = t
-            .iter()
-            .map(|&s| [0.5 * (0.5 * s).cos(), 0.2 * (0.9 * s).sin(), 9.80665 + 0.1 * (1.1 * s).sin()])
-            .collect();
+        let gyro: Vec<[f64; 3]> = if brisk {
+            t.iter().map(|&s| [0.05 * (0.7 * s).sin(), 0.03 * (1.3 * s).cos(), 0.5 * (1.7 * s).sin()]).collect()
+        } else {
+            t.iter().map(|&s| [0.05 * (0.7 * s).sin(), 0.03 * (1.3 * s).cos(), 0.3 * (0.4 * s).sin()]).collect()
+        };
+        let accel: Vec<[f64; 3]> = if brisk {
+            t.iter().map(|&s| [2.0 * (1.5 * s).cos(), 1.5 * (2.1 * s).sin(), 9.80665 + 0.3 * (1.1 * s).sin()]).collect()
+        } else {
+            t.iter().map(|&s| [0.5 * (0.5 * s).cos(), 0.2 * (0.9 * s).sin(), 9.80665 + 0.1 * (1.1 * s).sin()]).collect()
+        };
         let dtemp: Vec<f64> = t.iter().map(|&s| 0.3 * s).collect();
         let mut c = Case { t, gyro, accel, dtemp, truth: vec![true_state] };
-        let all = Extras { scale_factors: true, temperature: true, misalignment: true };
+        let all = Extras { scale_factors: true, temperature: true, misalignment: true, time_offset: false };
         let mech = Mechanization::default();
         let mut s = true_state;
         for k in 1..n {
@@ -906,6 +993,7 @@ mod tests {
             epoch_interval: 0.05,
             lever_arm: [0.0; 3],
             time_offset: 0.0,
+            time_offset_walk: 0.0,
             gate: [f64::INFINITY; 3],
             fix_gate: [f64::INFINITY; 3],
             gate_release: 0,
@@ -931,6 +1019,21 @@ mod tests {
     /// must give the batch maximum a posteriori estimate: Gauss–Newton on the S initial errors
     /// with the same prior and fixes. Returns the batch's initial error and the smoother's output.
     fn smoother_and_batch(extras: Extras, true_calibration: Calibration, sigma: &[f64]) -> (Vec<f64>, Output) {
+        smoother_and_batch_with(extras, true_calibration, sigma, 0.0, false, 1e-3)
+    }
+
+    /// The same with the fixes' clock `true_offset` s ahead of the IMU's (a fix of the position at
+    /// IMU time t is stamped t + offset, the last taken early enough that its stamp lies inside); the
+    /// batch predicts a fix at t_f − δτ (δτ its state, where `extras.time_offset`; 0 else),
+    /// interpolating its path between samples.
+    fn smoother_and_batch_with(
+        extras: Extras,
+        true_calibration: Calibration,
+        sigma: &[f64],
+        true_offset: f64,
+        brisk: bool,
+        batch_tol: f64,
+    ) -> (Vec<f64>, Output) {
         let truth0 = NominalState::new(
             Quaternion::from_rotation_vector([0.001, -0.002, 0.5]),
             [1.05, 0.45, 0.02],
@@ -938,23 +1041,37 @@ mod tests {
             [0.003, -0.002, 0.005],
             [0.0002, -0.0001, 0.0003],
         );
-        let c = case_with(truth0, true_calibration);
-        let guess = NominalState::new(
+        let c = case_moving(truth0, true_calibration, brisk);
+        let mut guess = NominalState::new(
             Quaternion::from_rotation_vector([0.0, 0.0, 0.5]),
             [1.0, 0.5, 0.0],
             [2.0, -1.0, 0.3],
             [0.0; 3],
             [0.0; 3],
         );
+        if brisk {
+            // a fifth of the errors: the brisk motion's larger specific force makes the filter's
+            // single linearisation of the attitude error differ from the batch's iterations more
+            let part = |g: [f64; 3], t: [f64; 3]| std::array::from_fn(|i| t[i] + 0.2 * (g[i] - t[i]));
+            guess = NominalState::new(
+                Quaternion::from_rotation_vector([0.0008, -0.0016, 0.5]),
+                part(guess.v, truth0.v),
+                part(guess.p, truth0.p),
+                part(guess.accel_bias, truth0.accel_bias),
+                part(guess.gyro_bias, truth0.gyro_bias),
+            );
+        }
         let ns = extras.states();
         assert_eq!(sigma.len(), ns);
         let mut rng = Lcg(7);
+        // the last fix's position a few samples before the end, so that its stamp lies inside
+        let last = c.t.len() - 1 - (true_offset / 0.01).ceil() as usize;
         let positions: Vec<PositionFix> = (0..=20)
             .map(|i| {
-                let k = i * 50;
+                let k = (i * 50).min(last);
                 let p = c.truth[k].p;
                 PositionFix {
-                    t: c.t[k],
+                    t: c.t[k] + true_offset,
                     position: [p[0] + 0.01 * rng.next(), p[1] + 0.01 * rng.next(), p[2] + 0.01 * rng.next()],
                     sigma: [0.02; 3],
                 }
@@ -968,7 +1085,7 @@ mod tests {
 
         // batch: positions at the fixes as a function of the initial error x
         let mech = Mechanization::default();
-        let all = Extras { scale_factors: true, temperature: true, misalignment: true };
+        let all = Extras { scale_factors: true, temperature: true, misalignment: true, time_offset: false };
         let path = |x: &[f64]| -> Vec<[f64; 3]> {
             let mut s = perturb(&guess, x);
             let mut cal = Calibration::default();
@@ -980,19 +1097,34 @@ mod tests {
             }
             ps
         };
+        // the positions at the fixes: at t_f − δτ, between two samples
+        let offset_col = extras.time_offset_column();
+        let predict = |x: &[f64]| -> Vec<[f64; 3]> {
+            let ps = path(x);
+            let shift = offset_col.map_or(0.0, |col| x[col]);
+            positions
+                .iter()
+                .map(|f| {
+                    let tau = f.t - shift;
+                    let j = c.t.partition_point(|&s| s <= tau).clamp(1, c.t.len() - 1) - 1;
+                    let w = (tau - c.t[j]) / (c.t[j + 1] - c.t[j]);
+                    std::array::from_fn(|ax| ps[j][ax] * (1.0 - w) + ps[j + 1][ax] * w)
+                })
+                .collect()
+        };
         let mut x = vec![0.0; ns];
         for _ in 0..4 {
-            let base = path(&x);
+            let base = predict(&x);
             let m = positions.len() * 3;
             let mut a = nalgebra::DMatrix::<f64>::zeros(m + ns, ns);
             let mut b = nalgebra::DVector::<f64>::zeros(m + ns);
             for j in 0..ns {
                 let mut xp = x.clone();
                 xp[j] += 1e-6;
-                let pp = path(&xp);
+                let pp = predict(&xp);
                 for (i, _) in positions.iter().enumerate() {
                     for ax in 0..3 {
-                        a[(3 * i + ax, j)] = (pp[i * 50][ax] - base[i * 50][ax]) / 1e-6 / 0.02;
+                        a[(3 * i + ax, j)] = (pp[i][ax] - base[i][ax]) / 1e-6 / 0.02;
                     }
                 }
                 a[(m + j, j)] = 1.0 / sigma[j];
@@ -1000,7 +1132,7 @@ mod tests {
             }
             for (i, f) in positions.iter().enumerate() {
                 for ax in 0..3 {
-                    b[3 * i + ax] = (f.position[ax] - base[i * 50][ax]) / 0.02;
+                    b[3 * i + ax] = (f.position[ax] - base[i][ax]) / 0.02;
                 }
             }
             let step = a.svd(true, true).solve(&b, 1e-12).unwrap();
@@ -1018,21 +1150,24 @@ mod tests {
             }
         }
         assert!(truth_err < 0.05, "batch is {truth_err} m from the truth");
-        assert!(worst < 1e-3, "smoother differs from the batch solution by up to {worst} m");
+        assert!(worst < batch_tol, "smoother differs from the batch solution by up to {worst} m");
         // the forward filter alone does not: at the start it has seen only the first fix
         let fwd_start = (0..3).map(|ax| (out.forward_position[3 * 25 + ax] - batch[25][ax]).abs()).fold(0.0, f64::max);
         assert!(fwd_start > 10.0 * worst, "forward {fwd_start} vs smoothed {worst}");
-        // biases: smoothed at the start equal the batch's, to a small part of their own σ
+        // biases: smoothed at the start equal the batch's, to a small part of their own σ (the
+        // brisk motion's: to a tenth, its gyro bias told to 2·10⁻⁴ rad/s, where the one
+        // linearisation and the iterations differ by some 10⁻⁶)
+        let part = if brisk { 0.1 } else { 0.02 };
         for ax in 0..3 {
             let (sa, sg) = (out.epoch_sigma[ACC_BIAS + ax], out.epoch_sigma[GYRO_BIAS + ax]);
             assert!(
-                (out.epoch_accel_bias[ax] - x[ACC_BIAS + ax]).abs() < 0.02 * sa,
+                (out.epoch_accel_bias[ax] - guess.accel_bias[ax] - x[ACC_BIAS + ax]).abs() < part * sa,
                 "{:?} vs {:?} (σ {sa})",
                 &out.epoch_accel_bias[..3],
                 &x[ACC_BIAS..ACC_BIAS + 3]
             );
             assert!(
-                (out.epoch_gyro_bias[ax] - x[GYRO_BIAS + ax]).abs() < 0.02 * sg,
+                (out.epoch_gyro_bias[ax] - guess.gyro_bias[ax] - x[GYRO_BIAS + ax]).abs() < part * sg,
                 "{:?} vs {:?} (σ {sg})",
                 &out.epoch_gyro_bias[..3],
                 &x[GYRO_BIAS..GYRO_BIAS + 3]
@@ -1203,7 +1338,7 @@ mod tests {
         sigma.extend([0.02; 3]); // gyro scale
         sigma.extend([0.01; 3]); // accelerometer m/s²/K
         sigma.extend([1e-4; 3]); // gyro rad/s/K
-        let extras = Extras { scale_factors: true, temperature: true, misalignment: false };
+        let extras = Extras { scale_factors: true, temperature: true, misalignment: false, time_offset: false };
         let (x, out) = smoother_and_batch(extras, truth, &sigma);
         assert_eq!(out.states, 27);
         let est = &out.epoch_calibration[..12];
@@ -1223,8 +1358,8 @@ mod tests {
         assert!(out.epoch_sigma[N + 8] < 0.5 * sigma[N + 8] && out.epoch_sigma[N + 2] < 0.8 * sigma[N + 2]);
         // and the smaller problems: scale factors alone, temperature coefficients alone
         for (extras, from) in [
-            (Extras { scale_factors: true, temperature: false, misalignment: false }, 0),
-            (Extras { scale_factors: false, temperature: true, misalignment: false }, 6),
+            (Extras { scale_factors: true, temperature: false, misalignment: false, time_offset: false }, 0),
+            (Extras { scale_factors: false, temperature: true, misalignment: false, time_offset: false }, 6),
         ] {
             let mut sig = SIGMA15.to_vec();
             sig.extend_from_slice(&sigma[N + from..N + from + 6]);
@@ -1250,7 +1385,7 @@ mod tests {
         let prior = 0.01;
         for extras in [
             Extras { misalignment: true, ..Extras::default() },
-            Extras { scale_factors: true, temperature: true, misalignment: true },
+            Extras { scale_factors: true, temperature: true, misalignment: true, time_offset: false },
         ] {
             let mut sigma = SIGMA15.to_vec();
             if extras.scale_factors {
@@ -1286,6 +1421,74 @@ mod tests {
         }
     }
 
+    /// The clock offset's state on the brisk board, its prior 0 ± 50 ms, fixes stamped 4 ms (within
+    /// half a sample: the fixes stay at their samples) and 23 ms (2.3 samples: they move as the
+    /// estimate does) after the positions they give. Alone (16 states) and after the
+    /// misalignment's blocks (22): the smoothed path equals the batch's (to 0.5 mm at 4 ms; to 2 mm
+    /// at 23 ms, where the filter's one linearisation about its forward estimate, still off by the
+    /// shift at the first fixes, meets the batch's iterations), the smoothed offset equals the
+    /// batch's (to 2 %, 10 % of its σ) and the truth (within 3σ), its σ (6 ms: 21 fixes of 2 cm
+    /// 0.5 s apart on a board at 2–4 m/s) below 0.15 of the prior's; the forward filter ends within σ
+    /// of it with the same σ.
+    #[test]
+    fn smoother_equals_batch_with_the_clock_offset() {
+        let prior = 0.05;
+        for (true_offset, batch_tol, part) in [(0.004, 5e-4, 0.02), (0.023, 2e-3, 0.1)] {
+            for extras in [
+                Extras { time_offset: true, ..Extras::default() },
+                Extras { misalignment: true, time_offset: true, ..Extras::default() },
+            ] {
+                let mut sigma = SIGMA15.to_vec();
+                if extras.misalignment {
+                    sigma.extend([0.01; 6]);
+                }
+                sigma.push(prior);
+                let (x, out) =
+                    smoother_and_batch_with(extras, Calibration::default(), &sigma, true_offset, true, batch_tol);
+                let col = extras.time_offset_column().unwrap();
+                assert_eq!(out.states, col + 1);
+                let ne = out.epoch_t.len();
+                assert_eq!(out.epoch_time_offset.len(), ne);
+                let (est, s) = (out.epoch_time_offset[0], out.epoch_sigma[col]);
+                assert!((est - x[col]).abs() < part * s, "offset {est} vs batch {} (σ {s})", x[col]);
+                assert!((est - true_offset).abs() < 3.0 * s, "offset {est} vs truth {true_offset} (σ {s})");
+                assert!(s < 0.15 * prior, "σ {s}");
+                // a random constant: the same smoothed value at every epoch; the forward one converges to it
+                assert!((out.epoch_time_offset[ne - 1] - est).abs() < 1e-9);
+                let (fwd, fs) = (out.forward_time_offset[ne - 1], out.forward_time_offset_sigma[ne - 1]);
+                assert!((fwd - est).abs() < s && (fs - s).abs() < 0.1 * s, "forward {fwd} ± {fs} vs {est} ± {s}");
+            }
+        }
+    }
+
+    /// The clock offset's random walk: the forward σ of the offset grows between the fixes (and
+    /// the smoothed estimate may vary), where a random constant's only shrinks.
+    #[test]
+    fn clock_offset_random_walk_adds_its_noise() {
+        let mut sigma = SIGMA15.to_vec();
+        sigma.push(0.05);
+        let c = case(NominalState::new(Quaternion::IDENTITY, [1.0, 0.0, 0.0], [0.0; 3], [0.0; 3], [0.0; 3]));
+        let positions: Vec<PositionFix> =
+            (0..=4).map(|i| PositionFix { t: c.t[i * 250], position: c.truth[i * 250].p, sigma: [0.02; 3] }).collect();
+        let inputs = case_inputs(&c, &positions);
+        let init = Initial { state: c.truth[0], calibration: Calibration::default(), sigma };
+        let mut set = settings(true);
+        set.extras = Extras { time_offset: true, ..Extras::default() };
+        let constant = run(&inputs, &init, &set).unwrap();
+        set.time_offset_walk = 0.01;
+        let walk = run(&inputs, &init, &set).unwrap();
+        let f = |o: &Output| o.forward_time_offset_sigma.clone();
+        let (fc, fw) = (f(&constant), f(&walk));
+        assert!(fc.windows(2).all(|w| w[1] <= w[0] + 1e-15), "a constant's σ never grows");
+        // between two fixes 2.5 s apart the walk adds 0.01²·2.5 s² of variance: σ grows
+        let grows = fw.windows(2).filter(|w| w[1] > w[0]).count();
+        assert!(grows > 10, "{grows} epochs with a growing σ");
+        let last = fw.len() - 1;
+        assert!(fw[last] > fc[last], "{} vs {}", fw[last], fc[last]);
+        set.time_offset_walk = -1.0;
+        assert!(run(&inputs, &init, &set).is_err());
+    }
+
     /// The transition's columns of the biases and of the optional states against finite
     /// differences of the mechanization itself (the samples corrected by a perturbed
     /// calibration, or with perturbed biases, integrated over 0.2 s, 20 samples): what is
@@ -1307,7 +1510,7 @@ mod tests {
         let inputs = case_inputs(&c, &[]);
         // every block at a calibration without misalignment (the scale factors' and temperature
         // coefficients' columns leave out what passes through it), and the misalignment alone at one
-        let all = Extras { scale_factors: true, temperature: true, misalignment: true };
+        let all = Extras { scale_factors: true, temperature: true, misalignment: true, time_offset: false };
         let scaled = Calibration {
             accel_scale: [0.01, -0.02, 0.005],
             gyro_scale: [0.02, 0.01, -0.01],
@@ -1380,7 +1583,7 @@ mod tests {
     /// factors' columns leave out what passes through it), and the misalignment alone at one.
     #[test]
     fn zero_rate_jacobian_of_optional_states_matches_finite_differences() {
-        let all = Extras { scale_factors: true, temperature: true, misalignment: true };
+        let all = Extras { scale_factors: true, temperature: true, misalignment: true, time_offset: false };
         let scaled = Calibration {
             gyro_scale: [0.02, 0.01, -0.01],
             gyro_temperature: [1e-4, -2e-4, 5e-5],
