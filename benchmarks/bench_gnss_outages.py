@@ -6,6 +6,9 @@ median, p90 and worst over the windows, for the smoothed and the forward (real-t
 
     python benchmarks/bench_gnss_outages.py [--recording drive_0708|walk_0827] [--lengths 15,30,60]
         [--first 60 --spacing 60] [--option NAME=VALUE]
+
+(`--option time_offset_state=true`: the clock offset as an error state; the offset column then
+gives the median over the windows of its smoothed estimate ± its σ.)
 """
 
 from __future__ import annotations
@@ -45,7 +48,7 @@ def run(name: str, lengths: list[float], options: dict, first: float = 60.0, spa
     full = full.select((full.t >= rec.t[0]) & (full.t <= rec.t[-1]))
     rows = []
     for length in lengths:
-        errs_s, errs_f, offsets, secs, z = [], [], [], [], []
+        errs_s, errs_f, offsets, offset_sigmas, secs, z = [], [], [], [], [], []
         for a, b in windows(full.t, length, rec.t[-1], first, spacing):
             gone = (full.t > a) & (full.t < b)
             t0 = time.perf_counter()
@@ -57,6 +60,7 @@ def run(name: str, lengths: list[float], options: dict, first: float = 60.0, spa
                 est = np.column_stack([np.interp(at, sol.t, p[:, i]) for i in range(2)])
                 errs.append(float(np.max(np.linalg.norm(est - full.position[gone, :2], axis=1))))
             offsets.append(sol.metadata["time_offset_s"])
+            offset_sigmas.append(sol.metadata.get("time_offset_sigma_s", np.nan))
             # the smoothed σ against the error at the removed epochs, per horizontal axis
             sig = np.column_stack([np.interp(at, sol.t, sol.position_sigma[:, i]) for i in range(2)])
             est = np.column_stack([np.interp(at, sol.t, sol.position[:, i]) for i in range(2)])
@@ -65,7 +69,8 @@ def run(name: str, lengths: list[float], options: dict, first: float = 60.0, spa
         rows.append({"recording": name, "L": length, "windows": len(s),
                      "smoothed": (np.median(s), np.percentile(s, 90), s.max()),
                      "forward": (np.median(f), np.percentile(f, 90), f.max()),
-                     "offset_ms": 1000 * np.median(offsets), "fit_s": np.median(secs),
+                     "offset_ms": 1000 * np.median(offsets), "offset_sigma_ms": 1000 * np.median(offset_sigmas),
+                     "offset_range_ms": (1000 * np.min(offsets), 1000 * np.max(offsets)), "fit_s": np.median(secs),
                      "within3": float(np.mean(np.abs(np.concatenate(z)) < 3.0)),
                      "nees": float(np.mean(np.concatenate(z) ** 2)),
                      "rate": len(rec) / np.median(secs)})
@@ -84,6 +89,9 @@ def main() -> None:
     options = {}
     for kv in a.option:
         k, v = kv.split("=", 1)
+        if v.lower() in ("true", "false"):
+            options[k] = v.lower() == "true"
+            continue
         try:
             options[k] = float(v)
         except ValueError:
@@ -94,8 +102,11 @@ def main() -> None:
     print("|---|---|---|---|---|---|---|---|")
     for r in run(a.recording, lengths, options, a.first, a.spacing):
         s, f = r["smoothed"], r["forward"]
+        lo, hi = r["offset_range_ms"]
+        offset = f"{r['offset_ms']:+.0f}" if not np.isfinite(r["offset_sigma_ms"]) else (
+            f"{r['offset_ms']:+.1f} ± {r['offset_sigma_ms']:.1f} ({lo:+.0f}…{hi:+.0f})")
         print(f"| {r['L']:.0f} | {r['windows']} | {s[0]:.2f} / {s[1]:.2f} / {s[2]:.2f} | {f[0]:.2f} / {f[1]:.2f} / "
-              f"{f[2]:.2f} | {r['offset_ms']:+.0f} | {r['fit_s']:.2f} | {r['rate'] / 1e6:.2f} M | "
+              f"{f[2]:.2f} | {offset} | {r['fit_s']:.2f} | {r['rate'] / 1e6:.2f} M | "
               f"{100 * r['within3']:.0f} %, {r['nees']:.1f} |")
 
 
