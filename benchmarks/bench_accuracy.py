@@ -121,22 +121,29 @@ def ms_indoor() -> None:
 def gaitmap() -> None:
     """The gaitmap foot-mounted walk (2 × 20 m, out and back, 204.8 Hz, no magnetometer): the heel
     marker (mocap) as fixes at the start and end only, or at the start, the turn (the farthest
-    point) and the end; scored against the marker over the whole walk."""
+    point) and the end; scored against the marker over the whole walk. With the start and end at
+    one spot nothing tells the heading, so a third row gives the smoother the foot's heading at the
+    start from the mocap's heel → toe markers (the sensor's mounting yaw on the foot is unknown)."""
     print("\n| gaitmap foot | fixes | method | max error (m) | RMS (m) | % of distance |")
     print("|---|---|---|---|---|---|")
-    for side, marker in (("left_sensor", "L_FCC"), ("right_sensor", "R_FCC")):
+    for side, marker, toe in (("left_sensor", "L_FCC", "L_TOE"), ("right_sensor", "R_FCC", "R_TOE")):
         ds = navinterp.read(DATASETS / "gaitmap-example" / "imu_sample.csv", sensor=side)
         ref = ds.reference
         p = ref.metadata["markers"][marker]
         ok = np.flatnonzero(np.isfinite(p).all(axis=1))
         far = ok[np.argmax(np.linalg.norm(p[ok, :2] - p[ok[0], :2], axis=1))]
         distance = float(np.sum(np.linalg.norm(np.diff(p[ok, :2], axis=0), axis=1)))
-        for label, idx in (("start, end", [ok[0], ok[-1]]), ("start, turn, end", [ok[0], far, ok[-1]])):
+        foot = np.nanmean(ref.metadata["markers"][toe][ok[:50], :2] - p[ok[:50], :2], axis=0)  # first 0.5 s, standing
+        heading = float(np.degrees(np.arctan2(foot[1], foot[0])))
+        for label, idx, told in (("start, end", [ok[0], ok[-1]], {}),
+                                 (f"start, end; heading {heading:.0f}° (heel → toe)", [ok[0], ok[-1]],
+                                  {"heading_deg": heading}),
+                                 ("start, turn, end", [ok[0], far, ok[-1]], {})):
             fixes = ref.as_fixes(np.array(idx), sigma=0.02)
             fixes.position[:] = p[idx]
-            for m in ("smoother", "parallel-double", "free-double", "straight-line"):
+            for m in ("smoother",) if told else ("smoother", "parallel-double", "free-double", "straight-line"):
                 try:
-                    sol = interpolate(ds.recording, fixes, m)
+                    sol = interpolate(ds.recording, fixes, m, **told)
                 except navinterp.NavinterpError as e:
                     print(f"| {side} | {label} | {m} | refused: {str(e)[:70]} | | |")
                     continue
