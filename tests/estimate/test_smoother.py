@@ -171,6 +171,32 @@ def test_gaitmap_foot_walk_with_start_turn_and_end_fixes(datasets, side, marker)
     assert any("SHOE" in n for n in sol.notes) and any("most likely of 12" in n for n in sol.notes)
 
 
+def test_gaitmap_start_and_end_only_sigma_holds_the_unknown_heading(datasets):
+    """The gaitmap walk with its start and end fixes only (one spot, no magnetometer): nothing
+    tells the heading, and the path may be turned by any angle about the first fix. Its σ must say
+    so: the filter's own linearised yaw σ shrank to a few degrees (σ 2.2 m at the turn, 19 m out,
+    where the path ran 38 m off), so σ (x, y) carries each sample's distance from the first fix
+    (measured: the truth within 3σ on 100 % and 97 % of the samples, left and right)."""
+    ds = navinterp.read(datasets / "gaitmap-example" / "imu_sample.csv", sensor="right_sensor")
+    ref = ds.reference
+    p = ref.metadata["markers"]["R_FCC"]
+    ok = np.flatnonzero(np.isfinite(p).all(axis=1))
+    idx = np.array([ok[0], ok[-1]])
+    fixes = ref.as_fixes(idx, sigma=0.02)
+    fixes.position[:] = p[idx]
+    sol = interpolate(ds.recording, fixes, "smoother")
+    assert any("heading is unobservable" in n for n in sol.notes)
+    est = np.column_stack([np.interp(ref.t[ok], sol.t, sol.position[:, k]) for k in range(2)])
+    sig = np.column_stack([np.interp(ref.t[ok], sol.t, sol.position_sigma[:, k]) for k in range(2)])
+    z = np.abs(est - p[ok, :2]) / sig
+    assert np.mean((z < 3.0).all(axis=1)) > 0.95
+    r = np.linalg.norm(sol.position[:, :2] - p[ok[0], :2], axis=1)
+    assert np.all(sol.position_sigma[:, :2] >= r[:, None] - 1e-9)
+    fwd = sol.metadata["forward_position_sigma"]
+    r_fwd = np.linalg.norm(sol.metadata["forward_position"][:, :2] - p[ok[0], :2], axis=1)
+    assert np.all(fwd[:, :2] >= r_fwd[:, None] - 1e-9)
+
+
 def test_auto_by_rule_falls_back_when_dead_reckoning_failed():
     """The 2006 board on a trolley, two fixes at the same spot: the smoother (what the rule picks)
     dead-reckons hundreds of metres off and its σ says so; auto then takes straight lines, with a

@@ -1016,7 +1016,8 @@ class NavigationSmoother:
             c = out["magnetic_heading"]
             notes.append(f"magnetometer heading: {c['rejected']} of {c['applied'] + c['rejected']} updates rejected "
                          "by the gate")
-        return self._solution(recording, fixes, prep, out, offset, vehicle_axes, notes)
+        return self._solution(recording, fixes, prep, out, offset, vehicle_axes, notes,
+                              heading_unobservable=yaw_sigma >= np.pi)
 
     def _pedestrian(self, prep, recording, fixes, yaw, yaw_sigma, offset, first, notes):
         """The pedestrian motion constraint (`pedestrian_constraint`): (mask, walker axes in the
@@ -1115,10 +1116,17 @@ class NavigationSmoother:
         m = np.ascontiguousarray(ch.data[:, :3], dtype=np.float64)
         return np.where(np.isfinite(m), m, 0.0)
 
-    def _solution(self, recording, fixes, prep, out, offset, vehicle_axes, notes) -> Solution:
+    def _solution(self, recording, fixes, prep, out, offset, vehicle_axes, notes, *,
+                  heading_unobservable: bool = False) -> Solution:
         t = recording.t
         pos = out["position"]
         sig = out["position_sigma"]
+        forward_sig = out["forward_position_sigma"]
+        if heading_unobservable:
+            sig, forward_sig = (_heading_free_sigma(s, p, fixes) for s, p in
+                                ((sig, pos), (forward_sig, out["forward_position"])))
+            notes.append("σ (x, y) includes the unknown heading: each sample's distance from the first fix, "
+                         "the error's RMS per axis when the path may be turned by any angle about it")
         has_z = np.isfinite(fixes.position[:, 2]).any()
         if not has_z:
             pos = pos.copy()
@@ -1203,7 +1211,7 @@ class NavigationSmoother:
                     f"gyro misalignment: body {name[0]} reads this part of the rate about {name[1]} (smoothed; "
                     "a random constant)")
         meta = {
-            "forward_position": out["forward_position"], "forward_position_sigma": out["forward_position_sigma"],
+            "forward_position": out["forward_position"], "forward_position_sigma": forward_sig,
             "epoch_t": out["epoch_t"], "epoch_sigma": es, "accel_bias": out["epoch_accel_bias"],
             "gyro_bias": out["epoch_gyro_bias"], "fix_nis": rep["nis"], "fix_accepted": rep["accepted"],
             "fix_innovation": rep["innovation"], "time_offset_s": offset, "imu_grade": prep.grade.name,
@@ -1221,6 +1229,20 @@ class NavigationSmoother:
         return Solution(method="smoother", t=t, position=pos, position_sigma=sig, fixes=fixes, residuals=residuals,
                         parameters=params, velocity=out["velocity"], attitude=out["quaternion"],
                         frame_name=fixes.frame_name, notes=notes, metadata=meta)
+
+
+def _heading_free_sigma(sigma: np.ndarray, position: np.ndarray, fixes: Fixes) -> np.ndarray:
+    """σ (m) with the heading unknown: the path turned by an angle ψ about the first fix moves a
+    sample at distance r from it by 2r·sin(ψ/2), whose mean square over ψ uniform in 360° is 2r², r²
+    per horizontal axis. The filter's own yaw σ cannot carry it: linearised, the steps' horizontal
+    accelerations make the yaw look observable between zero-velocity updates (a few degrees after
+    a walk, where it is not observable at all)."""
+    known = np.flatnonzero(np.isfinite(fixes.position[:, :2]).all(axis=1))
+    pivot = fixes.position[known[0], :2]
+    r2 = np.sum((position[:, :2] - pivot) ** 2, axis=1)
+    out = np.array(sigma, dtype=float, copy=True)
+    out[:, :2] = np.sqrt(out[:, :2] ** 2 + r2[:, None])
+    return out
 
 
 def options_from(**options) -> SmootherOptions:
