@@ -7,12 +7,15 @@ import numpy as np
 import navinterp
 
 
-def split(datasets, name, parity):
+def split(datasets, name, parity, until_end: bool = False):
     """(recording, fixes given, fixes withheld) of the walk `name`: the waypoints from the recording's
-    start on, those of `parity` (0 or 1) given and the others withheld."""
+    start on (`until_end`: and up to its end), those of `parity` (0 or 1) given and the others withheld."""
     ds = navinterp.read(datasets / "ms-indoor-2.0" / name)
     r = ds.recording
-    fx = ds.fixes.select(ds.fixes.t >= r.t[0])
+    inside = ds.fixes.t >= r.t[0]
+    if until_end:
+        inside &= ds.fixes.t <= r.t[-1]
+    fx = ds.fixes.select(inside)
     return r, fx.select(slice(parity, None, 2)), fx.select(slice(1 - parity, None, 2))
 
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from ms_indoor import median_withheld, split
 
 import navinterp
 from navinterp.estimate.baselines import (
@@ -170,19 +171,16 @@ def test_errors(circle):
         StraightLine().fit(rec, late)
 
 
-MS = "ms-indoor-2.0/site1_F1_5dd9ef979191710006b57086.txt"
+WALK = "site1_F1_5dd9ef979191710006b57086.txt"
 
 
 @pytest.mark.parametrize(("parity", "measured"), [(0, 1.91), (1, 2.87)])
 def test_ms_indoor_straight_line(datasets, parity, measured):
     """Every other waypoint (of those inside the recording) as fixes, the rest withheld: the
     straight line's median error at the withheld waypoints (the issue quotes about 2.3 m)."""
-    d = navinterp.read(str(datasets / MS))
-    r, f = d.recording, d.fixes
-    inside = np.flatnonzero((f.t >= r.t[0]) & (f.t <= r.t[-1]))
-    use, held = f.select(inside[parity::2]), f.select(inside[1 - parity::2])
+    r, use, held = split(datasets, WALK, parity, until_end=True)
     sol = StraightLine().fit(r, use)
-    med = float(np.median(np.hypot(*(sol.position_at(held.t)[:, :2] - held.position[:, :2]).T)))
+    med = median_withheld(sol, held)
     assert med == pytest.approx(measured, abs=0.02)
     # the dead-reckoning baselines (compass heading, 1 m/s) beat it on both splits (measured 1.13-1.45)
     o = BaselineOptions(forward_axis=1, speed_m_s=1.0)

@@ -5,32 +5,21 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from simulated import read_back
 
 import navinterp
 from navinterp import Channel, Fixes, Recording
 from navinterp.estimate import DoubleIntegration, Options, TooFewFixesError
-from navinterp.sim import presets
-
-
-def simulated(name, seed, tmp_path_factory):
-    """A preset simulated with the thesis board, read back from its board log and fixes file."""
-    sc = presets.scenario(name)
-    res = presets.run(sc, seed=seed)
-    d = tmp_path_factory.mktemp(name)
-    presets.write(res, d)
-    rec = navinterp.read(d / "board.log", rate=sc.rate_hz).recording
-    fixes = navinterp.read_fixes(d / "fixes.csv")
-    return res, rec, fixes
 
 
 @pytest.fixture(scope="module")
-def thesis_walk(tmp_path_factory):
-    return simulated("thesis-walk", 3, tmp_path_factory)
+def thesis_walk():
+    return read_back("thesis-walk", 3)
 
 
 @pytest.fixture(scope="module")
-def trolley_line(tmp_path_factory):
-    return simulated("trolley-line", 2, tmp_path_factory)
+def trolley_line():
+    return read_back("trolley-line", 2)
 
 
 def test_free_double_with_true_attitude_meets_the_thesis_target(thesis_walk):
@@ -131,10 +120,10 @@ def test_raw_count_sized_offsets_over_37_hours_lose_no_precision():
     assert np.isnan(sol.position[:, 1]).all()  # no fix gives y: not estimated
 
 
-def test_still_periods_and_zero_velocity(tmp_path_factory):
+def test_still_periods_and_zero_velocity():
     from navinterp.estimate.stillness import still_intervals
 
-    res, rec, fixes = simulated("thesis-walk", 1, tmp_path_factory)
+    res, rec, fixes = read_back("thesis-walk", 1)
     intervals = still_intervals(rec)
     # the walker stands 0-3 s and 35-38 s; turning round at 15-17 s is rotation, not stillness
     assert len(intervals) == 2

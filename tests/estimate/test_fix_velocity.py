@@ -8,19 +8,10 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from simulated import read_back
 
 import navinterp
 from navinterp.estimate.methods import interpolate
-from navinterp.sim import presets
-
-
-def _trolley(tmp_path, seed):
-    sc = presets.scenario("trolley-line")
-    res = presets.run(sc, seed=seed)
-    presets.write(res, tmp_path)
-    rec = navinterp.read(tmp_path / "board.log", rate=sc.rate_hz).recording
-    fixes = navinterp.read_fixes(tmp_path / "fixes.csv")
-    return res, rec, fixes
 
 
 @pytest.mark.parametrize("seed", [0, 5])
@@ -30,7 +21,7 @@ def test_stops_stated_at_the_marks_bring_the_trolley_within_20_cm(tmp_path, seed
     becomes observable: 20 seeds, median 0.224 → 0.089 m, worst 0.50 → 0.20 (bench_accuracy.py,
     the end's rest not assumed). The rest at the end alone, detected from its still last second,
     does nearly as well (0.092, worst 0.21)."""
-    res, rec, fixes = _trolley(tmp_path, seed)
+    res, rec, fixes = read_back("trolley-line", seed)
     velocity = np.full((len(fixes), 3), np.nan)
     velocity[1:] = 0.0
     navinterp.export.write_fixes(replace(fixes, velocity=velocity), tmp_path / "stops.csv")
@@ -57,16 +48,14 @@ def test_stops_stated_at_the_marks_bring_the_trolley_within_20_cm(tmp_path, seed
     assert np.abs(detected.velocity[-1, :2]).max() < 0.03  # the end's rest: 0 ± 0.01 m/s
 
 
-def test_rest_detected_at_either_end_only_where_the_board_is_still(tmp_path):
+def test_rest_detected_at_either_end_only_where_the_board_is_still():
     """detect_rest looks at the first or the last second: the trolley stands at both ends; the
     thesis walker, cut out of the middle of the walk, is stepping at both ends of the cut."""
     from navinterp.estimate.fix_checks import detect_rest
 
-    _, rec, _ = _trolley(tmp_path, 0)
+    _, rec, _ = read_back("trolley-line", 0)
     assert detect_rest(rec, at="start") and detect_rest(rec, at="end")
-    walk = presets.run(presets.scenario("thesis-walk"), seed=0)
-    presets.write(walk, tmp_path / "walk")
-    walk_rec = navinterp.read(tmp_path / "walk" / "board.log", rate=walk.scenario.rate_hz).recording
+    _, walk_rec, _ = read_back("thesis-walk", 0)
     assert detect_rest(walk_rec, at="start") and detect_rest(walk_rec, at="end")  # stands at start and end
     middle = walk_rec.between(6.0, 12.0)
     assert not detect_rest(middle, at="start") and not detect_rest(middle, at="end")
@@ -74,8 +63,8 @@ def test_rest_detected_at_either_end_only_where_the_board_is_still(tmp_path):
         detect_rest(rec, at="middle")
 
 
-def test_a_method_without_fix_velocities_says_so(tmp_path):
-    _, rec, fixes = _trolley(tmp_path, 0)
+def test_a_method_without_fix_velocities_says_so():
+    _, rec, fixes = read_back("trolley-line", 0)
     velocity = np.full((len(fixes), 3), np.nan)
     velocity[1] = 0.0
     sol = interpolate(rec, replace(fixes, velocity=velocity), "straight-line")

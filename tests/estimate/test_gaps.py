@@ -9,27 +9,25 @@ import warnings
 
 import numpy as np
 import pytest
+from simulated import max_horizontal_error, read_back
 
 import navinterp
 from navinterp.estimate import gaps
 from navinterp.model import Channel, Fixes, Recording
-from navinterp.sim import presets
 
 
-def _walk(seed: int, tmp_path):
-    res = presets.run(presets.scenario("thesis-walk-mems"), seed=seed)
-    d = tmp_path / f"walk{seed}"
-    presets.write(res, d)
-    return navinterp.read(d / "imu.csv").recording, navinterp.read_fixes(d / "fixes.csv"), res.truth.p
+def _walk(seed: int):
+    res, rec, fixes = read_back("thesis-walk-mems", seed)
+    return rec, fixes, res.truth.p
 
 
-def _logged_together(tmp_path, gap_s=10800.0, walks=2, fixes_in=None):
+def _logged_together(gap_s=10800.0, walks=2, fixes_in=None):
     """`walks` simulated walks in one recording, `gap_s` apart, each 30 m east of the one before;
     `fixes_in`: the walks whose fixes are given (default all)."""
     recs, fts, fps, fss, truths = [], [], [], [], []
     offset = 0.0
     for k in range(walks):
-        rec, fx, truth = _walk(k + 1, tmp_path)
+        rec, fx, truth = _walk(k + 1)
         shift = np.array([30.0 * k, 0.0, 0.0])
         recs.append((rec.t + offset, rec))
         if fixes_in is None or k in fixes_in:
@@ -45,38 +43,33 @@ def _logged_together(tmp_path, gap_s=10800.0, walks=2, fixes_in=None):
     return rec, Fixes(np.concatenate(fts), np.concatenate(fps), np.concatenate(fss)), np.concatenate(truths)
 
 
-def _max_error(sol, truth, mask=None):
-    err = np.linalg.norm(sol.position[:, :2] - truth[:, :2], axis=1)
-    return float(np.max(err if mask is None else err[mask]))
-
-
 @pytest.mark.parametrize("method", ["free-strapdown", "smoother", "auto"])
-def test_a_three_hour_gap_splits_the_recording(tmp_path, method):
-    rec, fixes, truth = _logged_together(tmp_path)
+def test_a_three_hour_gap_splits_the_recording(method):
+    rec, fixes, truth = _logged_together()
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         sol = navinterp.interpolate(rec, fixes, method)
     assert [p["samples"] for p in sol.metadata["pieces"]] == [3800, 3800]
     assert any("solved in 2 pieces" in n for n in sol.notes), sol.notes
     assert not any(n.startswith("warning: 1 gap") for n in sol.notes)  # not integrated across
-    assert _max_error(sol, truth) < 0.3, sol.summary()
+    assert max_horizontal_error(sol, truth, skip_nan=False) < 0.3, sol.summary()
     assert np.isfinite(sol.residuals).all()
 
 
-def test_integrated_across_the_gap_the_smoother_is_lost(tmp_path, monkeypatch):
+def test_integrated_across_the_gap_the_smoother_is_lost(monkeypatch):
     """What the split prevents (the check above would fail without it)."""
-    rec, fixes, truth = _logged_together(tmp_path)
+    rec, fixes, truth = _logged_together()
     monkeypatch.setattr(gaps, "SPLIT_GAP_S", np.inf)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         sol = navinterp.interpolate(rec, fixes, "smoother")
     assert "pieces" not in sol.metadata
     assert any(n.startswith("warning: 1 gap") for n in sol.notes)
-    assert _max_error(sol, truth) > 100.0
+    assert max_horizontal_error(sol, truth, skip_nan=False) > 100.0
 
 
 def test_a_piece_without_a_fix_is_unknown_not_invented(tmp_path):
-    rec, fixes, truth = _logged_together(tmp_path, gap_s=600.0, walks=3, fixes_in=(0, 2))
+    rec, fixes, truth = _logged_together(gap_s=600.0, walks=3, fixes_in=(0, 2))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         sol = navinterp.interpolate(rec, fixes, "free-strapdown")
@@ -85,7 +78,7 @@ def test_a_piece_without_a_fix_is_unknown_not_invented(tmp_path):
     assert any("piece 2" in n and "no fix" in n for n in sol.notes), sol.notes
     assert [p["method"] for p in sol.metadata["pieces"]] == ["free-strapdown", None, "free-strapdown"]
     known = np.isfinite(sol.position[:, 0])
-    assert known.sum() == 7600 and _max_error(sol, truth, known) < 0.3
+    assert known.sum() == 7600 and max_horizontal_error(sol, truth, known, skip_nan=False) < 0.3
     # the parameters of both solved pieces are kept, told apart by their piece
     assert {"@piece1", "@piece3"} <= {name[name.index("@"):] for name in sol.parameters}
     out = tmp_path / "out"
@@ -95,8 +88,8 @@ def test_a_piece_without_a_fix_is_unknown_not_invented(tmp_path):
     assert len(rows) == 1 + len(rec.t)  # the header and every sample
 
 
-def test_a_named_method_that_cannot_run_on_a_piece_gives_it_to_auto(tmp_path):
-    rec, fixes, truth = _logged_together(tmp_path)
+def test_a_named_method_that_cannot_run_on_a_piece_gives_it_to_auto():
+    rec, fixes, truth = _logged_together()
     keep = np.ones(len(fixes), dtype=bool)
     keep[4:] = False  # the second walk keeps its first fix only: free-strapdown needs 3 times
     with warnings.catch_warnings():
@@ -106,11 +99,11 @@ def test_a_named_method_that_cannot_run_on_a_piece_gives_it_to_auto(tmp_path):
     assert sol.metadata["pieces"][1]["method"] != "free-strapdown"
     assert any("piece 2" in n and "free-strapdown cannot run" in n and "auto solved this piece" in n
                for n in sol.notes), sol.notes
-    assert _max_error(sol, truth, slice(0, 3800)) < 0.3
+    assert max_horizontal_error(sol, truth, slice(0, 3800), skip_nan=False) < 0.3
 
 
-def test_a_short_gap_stays_inside_its_piece(tmp_path):
-    rec, fixes, _ = _walk(1, tmp_path)
+def test_a_short_gap_stays_inside_its_piece():
+    rec, fixes, _ = _walk(1)
     keep = np.ones(len(rec.t), dtype=bool)
     keep[1000:1050] = False  # 0.5 s of samples lost: integrated across, with the warning
     short = rec.select(np.flatnonzero(keep))

@@ -5,7 +5,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from ms_indoor import median_withheld, split
 from scipy.spatial.transform import Rotation
+from simulated import max_horizontal_error
 
 import navinterp
 from navinterp.estimate.baselines import BaselineOptions, DeadReckoningLinear, RotateScale, StraightLine
@@ -44,10 +46,6 @@ def simulated(name: str, seed: int = 0):
     return r, rec, fixes, psi
 
 
-def max_error(sol, truth_p):
-    return float(np.max(np.hypot(*(sol.position[:, :2] - truth_p[:, :2]).T)))
-
-
 # max horizontal error bounds (m) for the speed-channel model, measured 0.31 / 0.14 / 1.06
 CHANNEL_BOUND = {"trolley": 0.5, "circle": 0.3, "rectangle": 1.6}
 
@@ -61,11 +59,11 @@ def test_channel_speed_recovers_offset_and_scale(name):
     assert abs(sc.value - 1 / SCALE) < 3 * sc.sigma, sol.summary()
     assert off.sigma < 0.02 and sc.sigma < 0.02
     assert off.source == "fixes" and sc.source == "fixes"
-    err = max_error(sol, r.truth.p)
+    err = max_horizontal_error(sol, r, skip_nan=False)
     assert err < CHANNEL_BOUND[name]
     # it beats every baseline on the same data (worst error), given the same heading and speed
     for base in (StraightLine(), DeadReckoningLinear(), RotateScale()):
-        assert err < max_error(base.fit(rec, fixes, heading=psi), r.truth.p), base.name
+        assert err < max_horizontal_error(base.fit(rec, fixes, heading=psi), r, skip_nan=False), base.name
     # residuals are fix − path; chi²/dof near 1 (the fixes' noise explains the misfit)
     assert sol.metadata["chi2"] / sol.metadata["dof"] < 2.0
     assert np.nanmax(np.abs(sol.residuals[:, :2])) < 5 * np.max(fixes.sigma)
@@ -86,7 +84,7 @@ def test_constant_speed(name):
     assert abs(sol.parameters["heading_offset"].value - OFFSET) < 0.05
     mean_speed = np.mean(np.hypot(r.truth.v[:, 0], r.truth.v[:, 1]))
     assert abs(sol.parameters["speed"].value - mean_speed) < 0.15 * mean_speed
-    assert max_error(sol, r.truth.p) < CONSTANT_BOUND[name]
+    assert max_horizontal_error(sol, r, skip_nan=False) < CONSTANT_BOUND[name]
 
 
 def test_accelerometer_speed_trolley():
@@ -97,7 +95,7 @@ def test_accelerometer_speed_trolley():
     off = sol.parameters["heading_offset"]
     assert abs(off.value - OFFSET) < 3 * off.sigma
     assert {"speed_scale", "offset", "u0", "b"} <= set(sol.parameters)
-    assert max_error(sol, r.truth.p) < 0.9
+    assert max_horizontal_error(sol, r, skip_nan=False) < 0.9
 
 
 def test_current_is_recovered():
@@ -122,7 +120,7 @@ def test_free_moving_from_attitude():
     sol = FreeHeadingIntegration(HeadingOptions(speed="channel")).fit(rec, fixes, attitude=q)
     off = sol.parameters["heading_offset"]
     assert abs(off.value - OFFSET) < 3 * off.sigma
-    assert max_error(sol, r.truth.p) < 0.3
+    assert max_horizontal_error(sol, r, skip_nan=False) < 0.3
     with pytest.raises(navinterp.errors.NavinterpError, match="parallel-board"):
         HeadingIntegration().fit(rec, fixes, attitude=q)
 
@@ -140,25 +138,14 @@ def test_too_few_fixes_and_rank():
         HeadingIntegration().fit(rec, still, heading=psi)
 
 
-MS = "ms-indoor-2.0/site1_F1_5dd9ef979191710006b57086.txt"
-
-
-def withheld_split(datasets, name, parity):
-    d = navinterp.read(str(datasets / name))
-    r, f = d.recording, d.fixes
-    inside = np.flatnonzero((f.t >= r.t[0]) & (f.t <= r.t[-1]))
-    return r, f.select(inside[parity::2]), f.select(inside[1 - parity::2])
-
-
-def median_withheld(sol, held):
-    return float(np.median(np.hypot(*(sol.position_at(held.t)[:, :2] - held.position[:, :2]).T)))
+WALK = "site1_F1_5dd9ef979191710006b57086.txt"
 
 
 # measured median errors at the withheld waypoints (m), heading from the tilt-compensated compass,
 # speed = step activity × unknown scale, with a current (walk-long drift): 1.44 and 0.86
 @pytest.mark.parametrize(("parity", "bound"), [(0, 1.6), (1, 1.0)])
 def test_ms_indoor_withheld_waypoints(datasets, parity, bound):
-    r, use, held = withheld_split(datasets, MS, parity)
+    r, use, held = split(datasets, WALK, parity, until_end=True)
     opt = HeadingOptions(speed="channel", current=True, forward_axis=1)
     sol = HeadingIntegration(opt).fit(r, use, speed=step_activity(r))
     assert median_withheld(sol, held) < bound
@@ -169,7 +156,7 @@ def test_ms_indoor_withheld_waypoints(datasets, parity, bound):
 
 def test_ms_indoor_free_rotation_vector(datasets):
     """Free-moving variant with the phone's own rotation vector as attitude (measured 1.47 m)."""
-    r, use, held = withheld_split(datasets, MS, 1)
+    r, use, held = split(datasets, WALK, 1, until_end=True)
     rv = r["rotation_vector"].data
     q = np.column_stack([np.sqrt(np.clip(1 - np.sum(rv**2, axis=1), 0, None)), rv])
     sol = FreeHeadingIntegration(HeadingOptions(current=True, forward_axis=1)).fit(r, use, attitude=q)
@@ -177,7 +164,7 @@ def test_ms_indoor_free_rotation_vector(datasets):
 
 
 def test_baseline_options_pass_through(datasets):
-    r, use, held = withheld_split(datasets, MS, 0)
+    r, use, held = split(datasets, WALK, 0, until_end=True)
     sol = DeadReckoningLinear(BaselineOptions(forward_axis=1, speed_m_s=1.0)).fit(r, use)
     assert median_withheld(sol, held) < 1.5  # measured 1.24
 

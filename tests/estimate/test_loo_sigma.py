@@ -3,32 +3,25 @@ out more than its σ holds, and not where the model holds."""
 
 from __future__ import annotations
 
-import tempfile
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 import pytest
+from simulated import fixes_every, read_back
 
-import navinterp
 from navinterp.estimate.loo_sigma import Fold, check
 from navinterp.estimate.methods import interpolate
 from navinterp.estimate.uncertainty import coverage
 from navinterp.model import Fixes, Recording
 from navinterp.sim import presets
-from navinterp.sim.fixes import reference_fixes
 
 
 def _walk(preset: str, seed: int, every_s: float, **errors) -> tuple:
     """The preset (with `errors` added to its scenario) read back from its log, and fixes every
     `every_s` s off the truth by 5 cm (std), stating 5 cm."""
     sc = replace(presets.scenario(preset), **errors)
-    res = presets.run(sc, seed=seed)
-    with tempfile.TemporaryDirectory() as d:
-        presets.write(res, d)
-        rec = navinterp.read(Path(d) / "board.log", rate=sc.rate_hz).recording
-    fixes, truth = reference_fixes(sc.trajectory, np.append(np.arange(0.0, rec.t[-1], every_s), rec.t[-1]),
-                                   sigma=0.05)
+    res, rec, _ = read_back(sc, seed)
+    fixes, truth = fixes_every(sc, rec.t[-1], every_s, sigma=0.05)
     fixes = replace(fixes, position=truth + 0.05 * np.random.default_rng(seed).standard_normal(truth.shape))
     return res, rec, fixes
 
@@ -113,7 +106,7 @@ def test_run_cross_validate_prints_the_warning_and_writes_the_scaled_sigma(tmp_p
     sc = replace(presets.scenario("thesis-walk"), tilt_drift_deg=3.0, tilt_drift_azimuth_deg=60.0)
     res = presets.run(sc, seed=0)
     presets.write(res, tmp_path)
-    fixes, truth = reference_fixes(sc.trajectory, np.append(np.arange(0.0, res.t[-1], 4.0), res.t[-1]), sigma=0.05)
+    fixes, truth = fixes_every(sc, res.t[-1], 4.0, sigma=0.05)
     write_fixes(replace(fixes, position=truth + 0.05 * np.random.default_rng(0).standard_normal(truth.shape)),
                 tmp_path / "fixes4.csv")
     args = ["run", str(tmp_path / "board.log"), "--rate", str(sc.rate_hz), "--fixes", str(tmp_path / "fixes4.csv"),

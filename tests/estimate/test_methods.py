@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from simulated import read_back
 
 import navinterp
 from navinterp.cli import run
@@ -102,17 +103,11 @@ def test_run_on_a_simulated_board_log_with_origin_and_sensor_errors_over_time(tm
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])
-def test_thesis_walk_with_the_thesis_board_within_a_metre(tmp_path, seed):
+def test_thesis_walk_with_the_thesis_board_within_a_metre(seed):
     """The thesis's own test (DIGEST ch. 6): 10 m along x and back in 38 s, fixes at the start,
     at 16 s and at the end, the 2006 board's sensors simulated with their errors, the attitude
     estimated (not the truth). The thesis's path peaked at 30 m; the target is 1 m."""
-    from navinterp.sim import presets
-
-    sc = presets.scenario("thesis-walk")
-    res = presets.run(sc, seed=seed)
-    presets.write(res, tmp_path)
-    rec = navinterp.read(tmp_path / "board.log", rate=sc.rate_hz).recording
-    fixes = navinterp.read_fixes(tmp_path / "fixes.csv")
+    res, rec, fixes = read_back("thesis-walk", seed)
     sol = interpolate(rec, fixes, "auto")
     assert sol.method == "free-strapdown"
     err = np.linalg.norm((sol.position - res.truth.p)[:, :2], axis=1)
@@ -121,15 +116,9 @@ def test_thesis_walk_with_the_thesis_board_within_a_metre(tmp_path, seed):
 
 
 @pytest.mark.parametrize("seed", [0, 1])
-def test_thesis_walk_with_a_modern_mems_imu_within_30_cm(tmp_path, seed):
+def test_thesis_walk_with_a_modern_mems_imu_within_30_cm(seed):
     """The same walk with a modern MEMS IMU at 100 Hz (read back from its generic CSV): 0.3 m."""
-    from navinterp.sim import presets
-
-    sc = presets.scenario("thesis-walk-mems")
-    res = presets.run(sc, seed=seed)
-    presets.write(res, tmp_path)
-    rec = navinterp.read(tmp_path / "imu.csv").recording
-    fixes = navinterp.read_fixes(tmp_path / "fixes.csv")
+    res, rec, fixes = read_back("thesis-walk-mems", seed)
     sol = interpolate(rec, fixes, "auto")
     err = np.linalg.norm((sol.position - res.truth.p)[:, :2], axis=1)
     assert err.max() < 0.15  # free-strapdown: 0.06 m median (benchmarks/bench_accuracy.py); free-double 0.27
@@ -171,7 +160,7 @@ def test_auto_by_rule_never_picks_a_method_that_cannot_run():
     assert np.isfinite(sol.position[:, :2]).all()
 
 
-def test_typed_options_reach_the_method_as_keywords_do(tmp_path):
+def test_typed_options_reach_the_method_as_keywords_do():
     """`options=` takes a method's options dataclass (issue 13): the same solution as the keywords;
     a dataclass of another method is an error naming the method and its options; two values for one
     field are an error."""
@@ -179,11 +168,8 @@ def test_typed_options_reach_the_method_as_keywords_do(tmp_path):
     from navinterp.estimate.double_integration import Options
     from navinterp.estimate.methods import METHODS
     from navinterp.estimate.navigation_filter import SmootherOptions
-    from navinterp.sim import presets
 
-    presets.write(presets.run(presets.scenario("thesis-walk-mems"), seed=2), tmp_path)
-    rec = navinterp.read(tmp_path / "imu.csv").recording
-    fixes = navinterp.read_fixes(tmp_path / "fixes.csv")
+    _, rec, fixes = read_back("thesis-walk-mems", 2)
     typed = interpolate(rec, fixes, "smoother", options=SmootherOptions(imu_grade="industrial"))
     keywords = interpolate(rec, fixes, "smoother", imu_grade="industrial")
     default = METHODS["smoother"].solve(rec, fixes)

@@ -6,20 +6,20 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from simulated import read_back
 
 import navinterp
 from navinterp.estimate.methods import candidates, cv_score, interpolate
-from navinterp.sim import presets
 
 
-def _walker(name, tmp_path):
-    res = presets.run(presets.scenario(name), seed=0)
-    presets.write(res, tmp_path)
-    return res, navinterp.read(tmp_path / "imu.csv").recording, res.fixes[0][1]
+def _walker(name):
+    """The walker preset `name` at seed 0, read back from its imu.csv, with its fixes as simulated."""
+    res, rec, _ = read_back(name, 0)
+    return res, rec, res.fixes[0][1]
 
 
-def test_pdr_on_a_simulated_walker(tmp_path):
-    res, rec, fixes = _walker("walker-a-hand", tmp_path)  # 1.8 steps/s of 0.70 m, a fix every 30 s
+def test_pdr_on_a_simulated_walker():
+    res, rec, fixes = _walker("walker-a-hand")  # 1.8 steps/s of 0.70 m, a fix every 30 s
     sol = interpolate(rec, fixes, "pdr", pdr_heading="gyro")
     err = np.hypot(*(sol.position[:, :2] - res.truth.p[:, :2]).T)
     # measured: median 0.07 m, p90 0.18 m, worst 0.30 m (straight lines: 5.6 / 11.2 / 15.5 m)
@@ -34,7 +34,7 @@ def test_pdr_on_a_simulated_walker(tmp_path):
                for s in sol.metadata["segments"])
 
 
-def test_steps_of_a_swinging_phone_and_the_fused_heading(tmp_path):
+def test_steps_of_a_swinging_phone_and_the_fused_heading():
     """Swinging in the hand, the arm's swing (half the cadence) dominates the accelerometer norm: its
     peaks are strides. The vertical specific force has the steps. The fused heading (gyro, its drift
     taken out by the magnetometer in the levelled gyro frame) follows the truth to a few degrees."""
@@ -42,7 +42,7 @@ def test_steps_of_a_swinging_phone_and_the_fused_heading(tmp_path):
     from navinterp.estimate.baselines import heading_from_attitude
     from navinterp.estimate.pedestrian import detect_steps, fused_heading
 
-    res, rec, _ = _walker("walker-b-swinging", tmp_path)  # 2.0 steps/s
+    res, rec, _ = _walker("walker-b-swinging")  # 2.0 steps/s
     q = orient(rec, use_magnetometer=False).q
     expected = 2.0 * (300.0 - 4.0 - 1.5)
     assert len(detect_steps(rec).t_peak) < 0.6 * expected  # the norm: strides, and some missed
@@ -55,8 +55,8 @@ def test_steps_of_a_swinging_phone_and_the_fused_heading(tmp_path):
     assert "drift taken out by the magnetometer" in note
 
 
-def test_pdr_requirements_and_candidates(tmp_path):
-    _, rec, fixes = _walker("walker-c-pocket", tmp_path)
+def test_pdr_requirements_and_candidates():
+    _, rec, fixes = _walker("walker-c-pocket")
     c = candidates(rec)
     assert "pdr" in c and "pdr (gyro heading)" in c and "fit-tracks (1 m/s)" in c
     with pytest.raises(navinterp.NavinterpError, match="pdr needs fixes with both x and y at 2"):

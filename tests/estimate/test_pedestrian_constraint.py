@@ -7,21 +7,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from simulated import max_horizontal_error, read_back
+from simulated import max_horizontal_error, max_horizontal_error_at, read_back
 
 import navinterp
 from navinterp.errors import NavinterpError
 from navinterp.estimate.methods import interpolate
 from navinterp.model import Fixes, Recording
 from navinterp.sim import presets
-
-
-def _forward_and_smoothed(sol, at, truth_xy):
-    out = []
-    for p in (sol.metadata["forward_position"], sol.position):
-        est = np.column_stack([np.interp(at, sol.t, p[:, i]) for i in range(2)])
-        out.append(float(np.max(np.linalg.norm(est - truth_xy, axis=1))))
-    return out
 
 
 @pytest.fixture(scope="module")
@@ -49,7 +41,8 @@ def test_simulated_hand_held_walk_outage_forward(hand_walk):
         fixes = Fixes(ft[~gone], pos[~gone], np.full(((~gone).sum(), 3), 0.02))
         for mode in worst:
             sol = interpolate(rec, fixes, "smoother", pedestrian=mode)
-            forward, smoothed = _forward_and_smoothed(sol, ft[gone], truth[gone, :2])
+            forward = max_horizontal_error_at(sol, ft[gone], truth[gone, :2], "forward_position")
+            smoothed = max_horizontal_error_at(sol, ft[gone], truth[gone, :2])
             worst[mode] = max(worst[mode], forward)
             assert smoothed < 0.5, (a, mode, smoothed)  # measured 0.04–0.16 m either way
             if mode == "auto":
@@ -72,7 +65,8 @@ def test_real_hand_held_walk_outage(datasets):
     gone = (full.t > full.t[0] + 60.0) & (full.t < full.t[0] + 90.0)
     sol = interpolate(rec, full.select(~gone), "smoother")
     at = full.t[gone] - sol.metadata["time_offset_s"]
-    forward, smoothed = _forward_and_smoothed(sol, at, full.position[gone, :2])
+    forward = max_horizontal_error_at(sol, at, full.position[gone, :2], "forward_position")
+    smoothed = max_horizontal_error_at(sol, at, full.position[gone, :2])
     assert any("pedestrian motion constraint" in n for n in sol.notes), sol.notes
     assert forward < 6.0, forward  # measured 3.33 m (12.2 m with pedestrian="off")
     assert smoothed < 0.8, smoothed  # measured 0.62 m (0.55 m off)

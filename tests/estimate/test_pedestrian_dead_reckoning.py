@@ -7,6 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from ms_indoor import median_withheld, split
+from simulated import fixes_every, max_horizontal_error
 
 import navinterp
 from navinterp.estimate.baselines import BaselineOptions, DeadReckoningLinear, RotateScale
@@ -14,7 +15,6 @@ from navinterp.estimate.heading_integration import step_activity
 from navinterp.estimate.methods import interpolate
 from navinterp.model import Channel, Recording
 from navinterp.sim import presets
-from navinterp.sim.fixes import reference_fixes
 
 WALKS = ["site1_F1_5dd9ef979191710006b57086.txt", "site1_F1_5dd9efa7c5b77e0006b17367.txt"]
 
@@ -28,12 +28,8 @@ def free_path():
     rec = Recording(res.t, {"accelerometer": Channel("accelerometer", res.accel, "m/s^2", ("x", "y", "z")),
                             "gyroscope": Channel("gyroscope", res.gyro, "rad/s", ("x", "y", "z")),
                             "magnetometer": Channel("magnetometer", res.mag, "uT", ("x", "y", "z"))})
-    fixes, _ = reference_fixes(sc.trajectory, np.append(np.arange(0.0, rec.t[-1], 8.0), rec.t[-1]))
+    fixes, _ = fixes_every(sc, rec.t[-1], 8.0)
     return res, rec, fixes
-
-
-def max_error(sol, res) -> float:
-    return float(np.max(np.hypot(*(sol.position - res.truth.p)[:, :2].T)))
 
 
 def test_gyro_heading_and_step_speed_on_a_simulated_walk(free_path):
@@ -43,12 +39,12 @@ def test_gyro_heading_and_step_speed_on_a_simulated_walk(free_path):
     res, rec, fixes = free_path
     steps = step_activity(rec)
     pdr = RotateScale(BaselineOptions(heading_source="gyro")).fit(rec, fixes, speed=steps)
-    assert max_error(pdr, res) < 0.3
+    assert max_horizontal_error(pdr, res, skip_nan=False) < 0.3
     assert "heading from the gyro" in pdr.notes[0]
     compass = RotateScale().fit(rec, fixes, speed=steps)
-    assert max_error(compass, res) > 0.8
+    assert max_horizontal_error(compass, res, skip_nan=False) > 0.8
     constant = RotateScale(BaselineOptions(heading_source="gyro", speed_m_s=1.0)).fit(rec, fixes)
-    assert max_error(constant, res) > 1.5
+    assert max_horizontal_error(constant, res, skip_nan=False) > 1.5
     # the path passes through the fixes
     assert np.nanmax(np.abs(pdr.residuals[:, :2])) < 1e-9
 

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from simulated import max_horizontal_error_at
 
 import navinterp
 from navinterp.errors import NavinterpError
@@ -26,12 +27,6 @@ def drive(datasets):
     return rec, fixes.select((fixes.t >= rec.t[0]) & (fixes.t <= rec.t[-1]))
 
 
-def _max_error(sol, t, truth_xy, key="position"):
-    p = sol.position if key == "position" else sol.metadata["forward_position"]
-    est = np.column_stack([np.interp(t, sol.t, p[:, i]) for i in range(2)])
-    return float(np.max(np.linalg.norm(est - truth_xy, axis=1)))
-
-
 def test_drive_outage_bridged_without_magnetometer(drive):
     """30 s of RTK epochs removed (180–210 s, with a stop): the smoothed path stays within a metre
     of the removed epochs (straight lines: tens of metres), the forward filter within 15 m; the
@@ -41,10 +36,10 @@ def test_drive_outage_bridged_without_magnetometer(drive):
     gone = (fixes.t > 180.0) & (fixes.t < 210.0)
     sol = interpolate(rec, fixes.select(~gone), "smoother")
     at = fixes.t[gone] - sol.metadata["time_offset_s"]
-    smoothed = _max_error(sol, at, fixes.position[gone, :2])
-    forward = _max_error(sol, at, fixes.position[gone, :2], "forward_position")
+    smoothed = max_horizontal_error_at(sol, at, fixes.position[gone, :2])
+    forward = max_horizontal_error_at(sol, at, fixes.position[gone, :2], "forward_position")
     line = interpolate(rec, fixes.select(~gone), "straight-line")
-    straight = _max_error(line, fixes.t[gone], fixes.position[gone, :2])
+    straight = max_horizontal_error_at(line, fixes.t[gone], fixes.position[gone, :2])
     assert smoothed < 1.0, smoothed  # measured 0.25 m
     assert forward < 15.0, forward  # measured 10 m
     assert straight > 10 * smoothed
@@ -66,7 +61,7 @@ def test_drive_outlier_fix_rejected_and_named(drive):
     # the path ignores it: the true position (the fix without its 30 m) is close by
     at = keep.t[k] - sol.metadata["time_offset_s"]
     true = keep.position[k, :2] - [30.0, 0.0]
-    assert _max_error(sol, np.array([at]), true[None]) < 0.5
+    assert max_horizontal_error_at(sol, np.array([at]), true[None]) < 0.5
 
 
 def test_thesis_walk_mems_three_fixes():

@@ -8,6 +8,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from simulated import read_back
 
 from navinterp.errors import NavinterpError
 from navinterp.estimate.methods import interpolate
@@ -26,9 +27,7 @@ def _car(seed: int):
     acc = TriadModel(noise_density=70e-6 * G, bias_instability=SIGMA, bias_correlation_time=TAU)
     gyr = replace(mems_gyroscope(), bias_tc=(0.0,) * 3, scale_error=(0.0,) * 3, misalignment=(0.0,) * 6)
     sc = replace(presets.scenario("car", board="mems"), accelerometer=acc, gyroscope=gyr)
-    res = presets.run(sc, seed=seed)
-    rec, fixes = presets.read_back(res, "gnss.csv")
-    return res, rec, fixes
+    return read_back(sc, seed, "gnss.csv")
 
 
 def _bias_error(sol, res) -> np.ndarray:

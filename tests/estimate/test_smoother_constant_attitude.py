@@ -6,17 +6,13 @@ gravity into the horizontal; held, the attitude leaves the path to the accelerom
 from __future__ import annotations
 
 import re
-import tempfile
-from pathlib import Path
 
 import numpy as np
 import pytest
-from simulated import max_horizontal_error, read_back
+from simulated import max_horizontal_error, read_back, read_back_fixed_every
 
-import navinterp
 from navinterp.errors import NavinterpError
 from navinterp.estimate.methods import interpolate
-from navinterp.sim import presets
 
 
 def _trolley_line(seed: int):
@@ -64,15 +60,9 @@ def test_the_thesis_boards_magnetometer_gives_the_heading():
     states (the hard iron): auto takes its heading. Two laps of a circle with a fix every 30 s:
     with it the max horizontal error is below 3 m (5 seeds: 2.1–2.4 m), without it (the gyro's
     1 °/s bias uncertainty turning the heading between fixes) about 9 m."""
-    from navinterp.sim.fixes import reference_fixes
-
-    sc = presets.scenario("circle")
-    res = presets.run(sc, seed=0)
-    with tempfile.TemporaryDirectory() as d:
-        presets.write(res, d)
-        rec = navinterp.read(Path(d) / "board.log", rate=sc.rate_hz).recording
+    res, rec, fixes = read_back_fixed_every("circle", 0, 30.0)
+    sc = res.scenario
     assert rec.metadata["magnetometer_hard_iron_corrected"]
-    fixes, _ = reference_fixes(sc.trajectory, np.append(np.arange(0.0, rec.t[-1], 30.0), rec.t[-1]))
     declination = sc.magnetometer.earth.declination_deg
     on = interpolate(rec, fixes, "smoother", declination_deg=declination)
     off = interpolate(rec, fixes, "smoother", declination_deg=declination, magnetometer="off")
@@ -89,14 +79,8 @@ def test_a_walker_turning_round_on_the_spot_is_standing():
     are rests (about 35 % of the samples, where the gyro test found 11 %) and, with a fix every
     30 s, the max horizontal error is below 0.2 m (5 seeds: 0.04–0.08 m; 0.39 m with the rests
     the gyro test allowed, 2.9 m before the magnetometer was taken)."""
-    from navinterp.sim.fixes import reference_fixes
-
-    sc = presets.scenario("stairs")
-    res = presets.run(sc, seed=0)
-    with tempfile.TemporaryDirectory() as d:
-        presets.write(res, d)
-        rec = navinterp.read(Path(d) / "board.log", rate=sc.rate_hz).recording
-    fixes, _ = reference_fixes(sc.trajectory, np.append(np.arange(0.0, rec.t[-1], 30.0), rec.t[-1]))
+    res, rec, fixes = read_back_fixed_every("stairs", 0, 30.0)
+    sc = res.scenario
     sol = interpolate(rec, fixes, "smoother", declination_deg=sc.magnetometer.earth.declination_deg)
     note = next(n for n in sol.notes if n.startswith("zero velocity at rests"))
     share = float(re.search(r"(\d+)% of the samples", note).group(1))

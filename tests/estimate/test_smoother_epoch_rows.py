@@ -6,36 +6,19 @@ their weight (MEMS figure-eight, seed 3: 0.217 m at 0.1 s epochs, 0.145 m at 0.0
 
 from __future__ import annotations
 
-import tempfile
-from pathlib import Path
-
 import numpy as np
 import pytest
+from simulated import max_horizontal_error, mems
 
-import navinterp
 from navinterp.errors import NavinterpError
 from navinterp.estimate.methods import interpolate
 from navinterp.estimate.navigation_filter import epoch_row_scale
-from navinterp.sim import presets
-from navinterp.sim.fixes import reference_fixes
-
-
-def _figure_eight_mems(seed: int):
-    """The bench's `figure-eight (MEMS, fix every 30 s)`: the walker with the MEMS board and its
-    magnetometer, read back from imu.csv, fixes from the truth every 30 s and at the end."""
-    sc = presets.scenario("figure-eight", board="mems")
-    res = presets.run(sc, seed=seed)
-    with tempfile.TemporaryDirectory() as d:
-        presets.write(res, d)
-        rec = navinterp.read(Path(d) / "imu.csv").recording
-    fixes, _ = reference_fixes(sc.trajectory, np.append(np.arange(0.0, rec.t[-1], 30.0), rec.t[-1]))
-    return res, rec, fixes
 
 
 def _run(res, rec, fixes, **options):
     sol = interpolate(rec, fixes, "smoother", declination_deg=res.scenario.magnetometer.earth.declination_deg,
                       **options)
-    error = float(np.nanmax(np.linalg.norm((sol.position - res.truth.p)[:, :2], axis=1)))
+    error = max_horizontal_error(sol, res)
     sigma = float(np.nanmax(np.linalg.norm(sol.position_sigma[:, :2], axis=1)))
     return error, sigma
 
@@ -54,7 +37,7 @@ def test_the_epoch_rate_no_longer_weighs_the_magnetometer_and_the_rests():
     (`zero_velocity_time_s`): the largest horizontal σ of the walk within 2 % (with one σ per row,
     main before this change: 0.664 against 0.616 m, 8 %) and the errors within 3 cm (before 0.217
     against 0.145 m)."""
-    res, rec, fixes = _figure_eight_mems(3)
+    res, rec, fixes = mems("figure-eight", 3, 30.0)
     e10, s10 = _run(res, rec, fixes, zero_velocity_time_s=0.05)
     e05, s05 = _run(res, rec, fixes, zero_velocity_time_s=0.05, epoch_interval_s=0.05)
     assert abs(s10 / s05 - 1.0) < 0.02, (s10, s05)
@@ -65,7 +48,7 @@ def test_the_magnetometer_stated_over_a_second_helps_at_the_default_epochs():
     """The defaults (heading σ 1.3° over 1 s: rows of 4.1° every 0.1 s, where they were 5°):
     0.184 m on this seed where main had 0.217 m; the σ of the walk closer to that of 0.05 s
     epochs (0.657 against 0.622 m; before 0.664)."""
-    res, rec, fixes = _figure_eight_mems(3)
+    res, rec, fixes = mems("figure-eight", 3, 30.0)
     # the gyro misalignment's states (consumer auto since) add their own σ: 0.660 m with them
     e10, s10 = _run(res, rec, fixes, misalignment=False)
     assert e10 < 0.20, e10
@@ -73,7 +56,7 @@ def test_the_magnetometer_stated_over_a_second_helps_at_the_default_epochs():
 
 
 def test_the_stated_times_are_checked():
-    _, rec, fixes = _figure_eight_mems(3)
+    _, rec, fixes = mems("figure-eight", 3, 30.0)
     with pytest.raises(NavinterpError, match="magnetic_correlation_s"):
         interpolate(rec, fixes, "smoother", magnetic_correlation_s=0.0)
     with pytest.raises(NavinterpError, match="zero_velocity_time_s"):

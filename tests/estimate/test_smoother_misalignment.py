@@ -5,30 +5,15 @@ the MEMS and thesis-board rectangles (bench_accuracy's rows) are better with aut
 
 from __future__ import annotations
 
-import tempfile
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 import pytest
-from simulated import max_horizontal_error, read_back
+from simulated import max_horizontal_error, mems, read_back
 
-import navinterp
 from navinterp.errors import NavinterpError
 from navinterp.estimate.methods import interpolate
 from navinterp.sim import presets
-from navinterp.sim.fixes import reference_fixes
-
-
-def _mems(name: str, seed: int, fix_every: float, gyroscope):
-    """A MEMS preset with this gyro, read back from its imu.csv, exact fixes every `fix_every` s."""
-    sc = replace(presets.scenario(name, board="mems"), gyroscope=gyroscope)
-    res = presets.run(sc, seed=seed)
-    with tempfile.TemporaryDirectory() as d:
-        presets.write(res, d)
-        rec = navinterp.read(Path(d) / "imu.csv").recording
-    fixes, _ = reference_fixes(sc.trajectory, np.append(np.arange(0.0, rec.t[-1], fix_every), rec.t[-1]))
-    return res, rec, fixes
 
 
 @pytest.mark.parametrize("seed", [0, 1])
@@ -40,7 +25,7 @@ def test_gyro_misalignment_recovered_on_a_circle(seed):
     base = presets.scenario("circle", board="mems").gyroscope
     m = list(base.misalignment)  # xy xz yx yz zx zy
     m[1], m[3] = 0.01, -0.008
-    res, rec, fixes = _mems("circle", seed, 20.0, replace(base, misalignment=tuple(m)))
+    res, rec, fixes = mems("circle", seed, 20.0, gyroscope=replace(base, misalignment=tuple(m)))
     on = interpolate(rec, fixes, "smoother", misalignment=True)
     off = interpolate(rec, fixes, "smoother", misalignment=False)
     assert any("gyro misalignment estimated" in n for n in on.notes)
@@ -77,10 +62,9 @@ def test_mems_rectangle_better_with_the_misalignment():
     """The MEMS rectangle (bench_accuracy's row: a runner, exact fixes every 30 s), seeds 0–4: the
     MEMS triad's 0.1° cross-axis terms, estimated by default, bring the median of the per-seed max
     horizontal error below 0.45 m (0.345 m with them, 0.562 m without, free-strapdown 0.559 m)."""
-    base = presets.scenario("rectangle", board="mems").gyroscope
     errors = []
     for seed in range(5):
-        res, rec, fixes = _mems("rectangle", seed, 30.0, base)
+        res, rec, fixes = mems("rectangle", seed, 30.0)
         sol = interpolate(rec, fixes, "smoother", declination_deg=3.0)
         assert any("gyro misalignment estimated" in n for n in sol.notes)
         errors.append(max_horizontal_error(sol, res))

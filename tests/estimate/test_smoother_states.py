@@ -4,36 +4,15 @@ state than without it."""
 
 from __future__ import annotations
 
-import tempfile
 from dataclasses import replace
-from pathlib import Path
 
-import numpy as np
 import pytest
+from simulated import max_horizontal_error, mems
 
-import navinterp
 from navinterp.errors import NavinterpError
 from navinterp.estimate.methods import interpolate
 from navinterp.sim import presets
-from navinterp.sim.fixes import reference_fixes
 from navinterp.sim.temperature import Ramp
-
-
-def _simulate(name: str, seed: int, fix_every: float, **scenario):
-    """A MEMS preset with the given scenario fields replaced, read back from its imu.csv, with
-    exact fixes every `fix_every` s (σ 5 cm)."""
-    sc = replace(presets.scenario(name, board="mems"), **scenario)
-    res = presets.run(sc, seed=seed)
-    with tempfile.TemporaryDirectory() as d:
-        presets.write(res, d)
-        rec = navinterp.read(Path(d) / "imu.csv").recording
-    times = np.append(np.arange(0.0, rec.t[-1], fix_every), rec.t[-1])
-    fixes, _ = reference_fixes(sc.trajectory, times)
-    return res, rec, fixes
-
-
-def _max_error(sol, res) -> float:
-    return float(np.nanmax(np.linalg.norm((sol.position - res.truth.p)[:, :2], axis=1)))
 
 
 @pytest.mark.parametrize("seed", [0, 1])
@@ -43,15 +22,15 @@ def test_gyro_scale_factor_recovered_on_a_figure_eight(seed):
     0.2 %), fixes every 10 s: the z scale factor is found within 3σ (σ well below the 1 % prior)
     and the path is better than with the scale factors off."""
     base = presets.scenario("figure-eight", board="mems").gyroscope
-    res, rec, fixes = _simulate("figure-eight", seed, 10.0,
-                                gyroscope=replace(base, scale_error=(0.002, -0.002, 0.015)))
+    res, rec, fixes = mems("figure-eight", seed, 10.0,
+                           gyroscope=replace(base, scale_error=(0.002, -0.002, 0.015)))
     on = interpolate(rec, fixes, "smoother", scale_factors=True, temperature_coefficients=False)
     off = interpolate(rec, fixes, "smoother", scale_factors=False, temperature_coefficients=False)
     p = on.parameters["gyro_scale_z"]
     assert abs(p.value - 0.015) < 3 * p.sigma, (p.value, p.sigma)
     assert p.sigma < 0.3 * 0.01, p.sigma  # the consumer grade's prior: 1 %
     assert "gyro_scale_z" not in off.parameters
-    e_on, e_off = _max_error(on, res), _max_error(off, res)
+    e_on, e_off = max_horizontal_error(on, res), max_horizontal_error(off, res)
     print(f"gyro z scale {p.value:.4f} ± {p.sigma:.4f}; path {e_on:.3f} m on, {e_off:.3f} m off")
     assert e_on < 0.7 * e_off, (e_on, e_off)
     assert any("scale factors estimated" in n for n in on.notes)
@@ -67,8 +46,8 @@ def test_temperature_coefficients_recovered_under_a_ramp():
     duration = float(sc.trajectory.duration)
     gyro = replace(sc.gyroscope, bias_tc=(0.0, 0.0, 6e-4))
     accel = replace(sc.accelerometer, bias_tc=(0.0, 0.0, 3e-3))
-    res, rec, fixes = _simulate("circle", 0, 20.0, gyroscope=gyro, accelerometer=accel,
-                                temperature=Ramp(35.0, 20.0, 0.0, duration))
+    res, rec, fixes = mems("circle", 0, 20.0, gyroscope=gyro, accelerometer=accel,
+                           temperature=Ramp(35.0, 20.0, 0.0, duration))
     assert "temperature" in rec
     on = interpolate(rec, fixes, "smoother", scale_factors=False)
     off = interpolate(rec, fixes, "smoother", scale_factors=False, temperature_coefficients=False)
@@ -77,8 +56,8 @@ def test_temperature_coefficients_recovered_under_a_ramp():
     assert abs(g.value - 6e-4) < 3 * g.sigma and g.sigma < 0.3 * 5e-4, (g.value, g.sigma)
     assert abs(a.value - 3e-3) < 3 * a.sigma and a.sigma < 0.3 * 5e-3, (a.value, a.sigma)
     print(f"gyro z {g.value:.3g} ± {g.sigma:.2g} rad/s/K, accel z {a.value:.3g} ± {a.sigma:.2g} m/s²/K; "
-          f"path {_max_error(on, res):.3f} m on, {_max_error(off, res):.3f} m off")
-    e_on, e_off = _max_error(on, res), _max_error(off, res)
+          f"path {max_horizontal_error(on, res):.3f} m on, {max_horizontal_error(off, res):.3f} m off")
+    e_on, e_off = max_horizontal_error(on, res), max_horizontal_error(off, res)
     assert e_on < 0.3 * e_off, (e_on, e_off)
 
 
@@ -86,7 +65,7 @@ def test_auto_rules_and_bad_options():
     """auto: scale factors for the thesis board, not for a MEMS IMU; the gyro misalignment for both
     but the industrial grade; the temperature coefficients not for a constant temperature. Bad values
     and a missing channel are named."""
-    _, rec, fixes = _simulate("thesis-walk-mems", 0, 16.0)
+    _, rec, fixes = mems("thesis-walk-mems", 0, 16.0)
     sol = interpolate(rec, fixes, "smoother")
     assert not any(k.startswith(("gyro_scale", "accel_temperature")) for k in sol.parameters)
     assert sol.metadata["epoch_sigma"].shape[1] == 21  # the consumer grade's gyro misalignment

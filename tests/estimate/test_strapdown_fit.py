@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
+from simulated import read_back, read_back_fixed_every
 
 import navinterp
 from navinterp import _core
@@ -13,18 +14,13 @@ from navinterp.estimate.attitude_errors import AttitudeErrors, Compass
 from navinterp.estimate.attitude_errors import rotate as rotate_all
 from navinterp.estimate.methods import interpolate
 from navinterp.sim import presets
-from navinterp.sim.fixes import reference_fixes
 
 
-def _sim(name, tmp_path, seed=0, fix_every=None):
+def _sim(name, seed=0, fix_every=None):
+    """(scenario, simulation result, recording, fixes) of preset `name` with the MEMS board, the
+    fixes its fixes.csv or, with `fix_every`, exact ones every `fix_every` s."""
     sc = presets.scenario(name, board="mems")
-    res = presets.run(sc, seed=seed)
-    presets.write(res, tmp_path)
-    rec = navinterp.read(tmp_path / "imu.csv").recording
-    fixes = navinterp.read_fixes(tmp_path / "fixes.csv")
-    if fix_every:
-        times = np.append(np.arange(0.0, rec.t[-1], fix_every), rec.t[-1])
-        fixes, _ = reference_fixes(sc.trajectory, times)
+    res, rec, fixes = read_back(sc, seed) if fix_every is None else read_back_fixed_every(sc, seed, fix_every)
     return sc, res, rec, fixes
 
 
@@ -34,10 +30,10 @@ def _integrate(t, w, a, r0, b, M):
     return _core.strapdown(t, corrected, a, r0.as_quat()[[3, 0, 1, 2]].tolist(), [0, 0, 0], [0, 0, 0])
 
 
-def test_position_columns_match_reintegration(tmp_path):
+def test_position_columns_match_reintegration():
     """Each column (per unit of initial attitude error, gyro offset, scale, cross-axis term) equals
     the change of the strapdown position when that error is applied and the IMU re-integrated."""
-    _, res, rec, _ = _sim("circle", tmp_path)
+    _, res, rec, _ = _sim("circle")
     t, w = rec.t, rec["gyroscope"].data
     a = np.ascontiguousarray(rec["accelerometer"].data)
     r0 = Rotation.from_quat(res.truth.q[0, [1, 2, 3, 0]])
@@ -65,11 +61,11 @@ def test_position_columns_match_reintegration(tmp_path):
         assert np.abs(cols[:, :, k] - numeric).max() < 2e-3 * scale, name
 
 
-def test_the_path_correction_equals_the_design_columns(tmp_path):
+def test_the_path_correction_equals_the_design_columns():
     """add_to (ψ(t) for all unknowns in one integral, the wandering offset as a piecewise-linear
     rate through its knots) moves the path at each time by what the kernel's columns say: the two
     are the same trapezoid integrals, computed apart."""
-    _, res, rec, _ = _sim("circle", tmp_path)
+    _, res, rec, _ = _sim("circle")
     t, w = rec.t, rec["gyroscope"].data
     C = Rotation.from_quat(res.truth.q[:, [1, 2, 3, 0]]).as_matrix()
     knots = np.array([t[0], 15.0, 31.0, t[-1]])
@@ -85,11 +81,11 @@ def test_the_path_correction_equals_the_design_columns(tmp_path):
             assert np.abs(got[k, ax] - want).max() < 1e-9 * np.abs(want).max()
 
 
-def test_compass_equations_recover_a_heading_error_and_a_hard_iron(tmp_path):
+def test_compass_equations_recover_a_heading_error_and_a_hard_iron():
     """With the true attitude turned by 4° about up and a hard iron added to the field, the compass
     equations alone (initial heading error and hard iron as unknowns) give both back. (The tilt
     needs the fixes: on a level circle the compass alone cannot tell it from the heading.)"""
-    sc, res, rec, _ = _sim("circle", tmp_path)
+    sc, res, rec, _ = _sim("circle")
     t = rec.t
     hard = np.array([6.0, -4.0, 3.0])
     turned = Rotation.from_rotvec([0, 0, np.radians(4.0)]) * Rotation.from_quat(res.truth.q[:, [1, 2, 3, 0]])
@@ -105,7 +101,7 @@ def test_compass_equations_recover_a_heading_error_and_a_hard_iron(tmp_path):
     assert np.abs(x[1:] - hard).max() < 0.5  # µT
 
 
-def test_many_compass_equations_folded_into_their_triangle_solve_alike(tmp_path):
+def test_many_compass_equations_folded_into_their_triangle_solve_alike():
     """A compass at 2 Hz gives thousands of equations on a few unknowns: the system keeps their
     weighted QR triangle instead (factored once, not in every solve). The estimate, its covariance,
     χ² and the degrees of freedom equal those from the equations themselves."""
@@ -113,7 +109,7 @@ def test_many_compass_equations_folded_into_their_triangle_solve_alike(tmp_path)
     from navinterp.estimate.least_squares import Prior, solve
     from navinterp.estimate.linear_model import Block
 
-    sc, res, rec, fixes = _sim("circle", tmp_path, fix_every=30.0)
+    sc, res, rec, fixes = _sim("circle", fix_every=30.0)
     t = rec.t
     C = Rotation.from_quat(res.truth.q[:, [1, 2, 3, 0]]).as_matrix()
     compass = Compass(res.mag, np.arange(0, len(t), 50), np.zeros(3), np.radians(5.0),
@@ -140,10 +136,10 @@ def test_many_compass_equations_folded_into_their_triangle_solve_alike(tmp_path)
     assert est.fit.chi2 == pytest.approx(ref.chi2, rel=1e-9) and est.fit.dof == ref.dof
 
 
-def test_circle_with_fixes_every_30_s_within_a_metre(tmp_path):
+def test_circle_with_fixes_every_30_s_within_a_metre():
     """MEMS IMU, two laps of a 5 m circle, fixes every 30 s (3 fixes), declination given: the
     filter's attitude gives free-double 4–5 m; the strapdown fit gets under 1 m."""
-    sc, res, rec, fixes = _sim("circle", tmp_path, seed=0, fix_every=30.0)
+    sc, res, rec, fixes = _sim("circle", seed=0, fix_every=30.0)
     decl = sc.magnetometer.earth.declination_deg
     sol = interpolate(rec, fixes, "free-strapdown", declination_deg=decl)
     err = np.linalg.norm((sol.position - res.truth.p)[:, :2], axis=1)
@@ -157,24 +153,21 @@ def test_circle_with_fixes_every_30_s_within_a_metre(tmp_path):
     assert np.all(np.isfinite(sol.position_sigma[:, :2]))
 
 
-def test_needs_a_gyroscope(tmp_path):
-    _, _, rec, fixes = _sim("thesis-walk-mems", tmp_path)
+def test_needs_a_gyroscope():
+    _, _, rec, fixes = _sim("thesis-walk-mems")
     del rec.channels["gyroscope"]
     with pytest.raises(navinterp.NavinterpError, match="gyroscope"):
         interpolate(rec, fixes, "free-strapdown")
 
 
-def test_a_wandering_gyro_offset_on_a_five_minute_walk(tmp_path):
+def test_a_wandering_gyro_offset_on_a_five_minute_walk():
     """300 s of circling without rests, fixes every 30 s: the gyro offset's rate random walk
     (0.001 °/s/√s simulated) bends a constant-offset fit (10.1 m measured); piecewise linear
     between knots at the fixes it halves (4.5 m), and a navigation-frame acceleration error
     between the knots — what the model leaves out, the tilt's random walk leaking gravity — takes
     it to 1.5 m: without it the fixes are met by bending the calibration."""
     sc = presets.scenario("circle", board="mems", duration=300.0)
-    res = presets.run(sc, seed=0)
-    presets.write(res, tmp_path)
-    rec = navinterp.read(tmp_path / "imu.csv").recording
-    fixes, _ = reference_fixes(sc.trajectory, np.append(np.arange(0.0, rec.t[-1], 30.0), rec.t[-1]))
+    res, rec, fixes = read_back_fixed_every(sc, 0, 30.0)
     variants = {"constant offset": dict(gyro_offset_walk_rad_s_sqrt_s=0.0, acceleration_error_sigma_m_s2=0.0),
                 "wandering offset": dict(acceleration_error_sigma_m_s2=0.0), "default": {}}
     errs, sols = {}, {}
@@ -195,14 +188,14 @@ def test_a_wandering_gyro_offset_on_a_five_minute_walk(tmp_path):
     assert np.all(np.abs(sol.position - res.truth.p)[:, :2] < 3 * sigma)
 
 
-def test_fixes_in_a_local_frame_turned_70_degrees(tmp_path):
+def test_fixes_in_a_local_frame_turned_70_degrees():
     """A floor plan's y axis is not north: the circle with its fixes (and truth) turned 70° about
     up into a local frame, a fix every 10 s. The start heading is searched (8 starts), the compass
     tells only heading changes (its declination is free), and the path fits (0.02 m measured; with
     a fix only every 30 s the circle's heading is barely determined in a local frame)."""
     from dataclasses import replace as dc_replace
 
-    sc, res, rec, fixes = _sim("circle", tmp_path, seed=0, fix_every=10.0)
+    sc, res, rec, fixes = _sim("circle", seed=0, fix_every=10.0)
     turn = Rotation.from_rotvec([0.0, 0.0, np.radians(70.0)])
     local = dc_replace(fixes, position=turn.apply(fixes.position), frame_name="floor plan")
     sol = interpolate(rec, local, "free-strapdown", declination_deg=sc.magnetometer.earth.declination_deg)
@@ -214,16 +207,13 @@ def test_fixes_in_a_local_frame_turned_70_degrees(tmp_path):
     assert abs(np.degrees(sol.parameters["declination_correction"].value) + 70.0) < 5.0  # north turned with it
 
 
-def test_a_fit_that_leaves_its_priors_far_behind_says_so(tmp_path):
+def test_a_fit_that_leaves_its_priors_far_behind_says_so():
     """A 300 s circle with the gyro offset held constant (no wandering offset) cannot be fitted:
     the accelerometer scales run to 0.2–0.8 (prior 1 ± 0.05) and the path is metres off. The
     solution names those parameters in a warning; the default fit (offset wandering) stays
     within its priors."""
     sc = presets.scenario("circle", board="mems", duration=300.0)
-    res = presets.run(sc, seed=0)
-    presets.write(res, tmp_path)
-    rec = navinterp.read(tmp_path / "imu.csv").recording
-    fixes, _ = reference_fixes(sc.trajectory, np.append(np.arange(0.0, rec.t[-1], 30.0), rec.t[-1]))
+    _, rec, fixes = read_back_fixed_every(sc, 0, 30.0)
     decl = sc.magnetometer.earth.declination_deg
     bent = interpolate(rec, fixes, "free-strapdown", declination_deg=decl, gyro_offset_walk_rad_s_sqrt_s=0.0)
     far = bent.metadata["far_from_prior"]

@@ -2,29 +2,17 @@
 
 from __future__ import annotations
 
-import tempfile
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 import pytest
+from simulated import fixes_every, read_back
 
-import navinterp
 from navinterp.estimate.methods import METHODS, interpolate
 from navinterp.estimate.uncertainty import Unmodelled, coverage, unmodelled_variance
 from navinterp.model import Fixes
 from navinterp.sim import presets
-from navinterp.sim.fixes import reference_fixes
 from navinterp.sim.temperature import Ramp
-
-
-def _simulated(sc: presets.Scenario, seed: int):
-    res = presets.run(sc, seed=seed)
-    with tempfile.TemporaryDirectory() as d:
-        presets.write(res, d)
-        rec = navinterp.read(Path(d) / "board.log", rate=sc.rate_hz).recording
-        fixes = navinterp.read_fixes(Path(d) / "fixes.csv")
-    return res, rec, fixes
 
 
 def test_random_walk_pinned_at_fixes_is_the_brownian_bridge():
@@ -57,7 +45,7 @@ def test_sigma_covers_the_truth_on_an_error_model_the_defaults_were_not_set_on()
                  temperature=Ramp(26.5, 32.5, 0.0, 38.0))
     old, new = [], []
     for seed in range(3):
-        res, rec, fixes = _simulated(sc, seed)
+        res, rec, fixes = read_back(sc, seed)
         sol = interpolate(rec, fixes, "free-double", history=False)
         fit_only = METHODS["free-double"].fit(rec, fixes)
         e = sol.position - res.truth.p
@@ -72,9 +60,8 @@ def _trolley(sigma_stated: float, noise: float, seed: int = 3) -> tuple:
     """The trolley-line preset with a fix every 4 s, each off the truth by `noise` m (std) and
     stating `sigma_stated`."""
     sc = presets.scenario("trolley-line")
-    _, rec, _ = _simulated(sc, seed)
-    fixes, truth = reference_fixes(sc.trajectory, np.append(np.arange(0.0, rec.t[-1], 4.0), rec.t[-1]),
-                                   sigma=sigma_stated)
+    _, rec, _ = read_back(sc, seed)
+    fixes, truth = fixes_every(sc, rec.t[-1], 4.0, sigma=sigma_stated)
     rng = np.random.default_rng(seed)
     fixes = replace(fixes, position=truth + noise * rng.standard_normal(truth.shape))
     return rec, fixes
@@ -113,7 +100,7 @@ def test_run_prints_the_chi2_warning_naming_the_worst_fix(tmp_path, capsys):
     sc = presets.scenario("trolley-line")
     res = presets.run(sc, seed=3)
     presets.write(res, tmp_path)
-    fixes, truth = reference_fixes(sc.trajectory, np.append(np.arange(0.0, res.t[-1], 4.0), res.t[-1]))
+    fixes, truth = fixes_every(sc, res.t[-1], 4.0)
     pos = truth + 0.02 * np.random.default_rng(3).standard_normal(truth.shape)
     pos[7, 1] -= 0.8  # fix 7 (28 s) 0.8 m off in y, stating 5 cm
     write_fixes(replace(fixes, position=pos), tmp_path / "bad.csv")
