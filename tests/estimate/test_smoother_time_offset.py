@@ -74,7 +74,7 @@ def test_search_then_state_beats_the_search_alone(car):
 
 
 def test_auto_runs_the_state_where_the_fixes_are_dense(car):
-    res, rec, fixes = car
+    _, rec, fixes = car
     dense = interpolate(rec, fixes, "smoother", time_offset_state="auto")
     assert "time_offset_sigma_s" in dense.metadata
     # no offset in the simulation: the estimate is near 0 within its σ
