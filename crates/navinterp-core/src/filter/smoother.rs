@@ -187,7 +187,7 @@ pub struct Output {
     pub position_sigma: Vec<f64>,
     pub forward_position: Vec<f64>,
     pub forward_position_sigma: Vec<f64>,
-    /// Error states per epoch (15, 21, 27 or 33).
+    /// Error states per epoch (15, 21, 27 or 33; one more with the clock offset's state).
     pub states: usize,
     /// Per epoch: time, and the (smoothed) state σ (`states`) and bias estimates (accelerometer,
     /// gyro), and with optional states their estimates (18 per epoch: accelerometer scale, gyro
