@@ -17,6 +17,11 @@ instability where the preset has none — its spectrum —, a mounting misalignm
 time jitter of 0–2 ms, a temperature ramp of ±8 °C over the recording and a tilt drift of 0–3°
 unseen by the gyro). The σ defaults (`navinterp.estimate.uncertainty.UNMODELLED`) were set with
 `--calibrate`, whose draws come from seeds 1000 and up and never from the benchmark's 0–19.
+The presets' reference fixes (start, end, a point passed at a known time) are the exact truth in
+the simulator, declared with σ = 5 cm; here each is perturbed by N(0, σ) per axis of its declared
+σ (`noisy_fixes`, seeded per seed), so that a σ that claims the fixes better than stated shows.
+The GNSS presets' fixes (car, rectangle) already carry their noise and are left as they are.
+`--exact-fixes` scores with the exact reference fixes (the benchmark before 2026-12-24).
 Real recordings: the ms-indoor walks with every other waypoint withheld (both splits), and the
 rtklib drive_0708 with 30 s GNSS outages every 60 s; scored at the withheld positions.
 """
@@ -35,6 +40,7 @@ import navinterp
 from bench_accuracy import BASELINE_SPEED, DATASETS, ms_indoor_splits, read_back
 from navinterp.estimate.methods import METHODS, interpolate
 from navinterp.estimate.uncertainty import coverage
+from navinterp.model import Fixes
 from navinterp.sim import imu as imu_models
 from navinterp.sim import presets
 from navinterp.sim.temperature import Ramp
@@ -43,6 +49,8 @@ NEAR_TARGET = 0.94  # --calibrate counts a row covered from 94 % within 3σ (the
 # --cross-validate: each method's σ tested at withheld fixes (`interpolate(cross_validate=True)`)
 CROSS_VALIDATE = False
 SIZE = 3.0  # each error parameter's size is multiplied by a log-uniform factor in [1/SIZE, SIZE]
+# --exact-fixes: the reference fixes as the simulator writes them (the truth), not perturbed by their σ
+EXACT_FIXES = False
 
 
 def cross_validates(method: str, recording, fixes) -> bool:
@@ -83,12 +91,28 @@ def randomise(sc: presets.Scenario, rng: np.random.Generator) -> presets.Scenari
                    tilt_drift_deg=float(rng.uniform(0.0, 3.0)), tilt_drift_azimuth_deg=float(rng.uniform(0, 360)))
 
 
-def simulate(name: str, seed: int, randomised: bool):
+def noisy_fixes(fixes: Fixes, rng: np.random.Generator) -> Fixes:
+    """`fixes` with every known axis moved by a draw of N(0, σ²), σ the axis's declared σ: fixes
+    that carry the noise they state (the simulator's reference fixes are the exact truth)."""
+    known = np.isfinite(fixes.position)
+    if np.any(known & ~np.isfinite(fixes.sigma)):
+        raise ValueError("noisy_fixes: a known fix axis has no declared σ to draw its noise from")
+    noise = np.where(known, rng.standard_normal(fixes.position.shape) * np.where(known, fixes.sigma, 0.0), 0.0)
+    return replace(fixes, position=fixes.position + noise)
+
+
+def simulate(name: str, seed: int, randomised: bool, exact_fixes: bool | None = None):
+    """The preset `name` at `seed` (its error model drawn when `randomised`), read back: (result,
+    recording, fixes). The reference fixes carry their declared noise (seeded by `seed` alone, so
+    nominal and randomised draws share it) unless `exact_fixes` (default: `--exact-fixes`); GNSS
+    fixes are noisy from the simulator already."""
     sc = presets.scenario(name)
     if randomised:
         sc = randomise(sc, np.random.default_rng([seed, 18]))
     res = presets.run(sc, seed=seed)
     rec, fixes = read_back(res, bool(sc.gnss))
+    if not sc.gnss and not (EXACT_FIXES if exact_fixes is None else exact_fixes):
+        fixes = noisy_fixes(fixes, np.random.default_rng([seed, 18, 1]))
     return res, rec, fixes
 
 
@@ -336,6 +360,7 @@ def drive(rows: Rows, methods, length: float = 30.0, spacing: float = 60.0):
 
 
 def main() -> None:
+    global CROSS_VALIDATE, EXACT_FIXES
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--seeds", type=int, default=None, help="seeds per simulated case (20; --quick 3)")
     ap.add_argument("--quick", action="store_true", help="3 seeds, randomised error models only, no drive")
@@ -350,6 +375,9 @@ def main() -> None:
     ap.add_argument("--no-real", action="store_true", help="simulations only")
     ap.add_argument("--partial", metavar="FILE", default=None, help="rewrite the table so far here after each seed")
     ap.add_argument("--real-only", action="store_true", help="the real recordings only")
+    ap.add_argument("--exact-fixes", action="store_true",
+                    help="the simulated reference fixes exact (the truth, declared σ 5 cm) instead of perturbed "
+                         "by their declared σ (the benchmark before 2026-12-24)")
     ap.add_argument("--fit-sigma-only", action="store_true",
                     help="σ as the fits give it, without what the models leave out (the σ before issue 18)")
     ap.add_argument("--cross-validate", action="store_true",
@@ -362,6 +390,7 @@ def main() -> None:
                     help="the smoother's σ scaled by its pooled NIS alone, without the fit to its forward innovations "
                          "(the σ before it; navinterp.estimate.uncertainty.INNOVATION_FIT)")
     a = ap.parse_args()
+    EXACT_FIXES = a.exact_fixes
     if a.no_innovation_fit:
         from navinterp.estimate import uncertainty
 
@@ -378,7 +407,6 @@ def main() -> None:
         n = a.seeds or 3
         print("\n".join(calibrate_smoother(a.presets or list(presets.PRESETS), range(1000, 1000 + n))))
         return
-    global CROSS_VALIDATE
     CROSS_VALIDATE = a.cross_validate
     if a.fit_sigma_only or a.calibrate:
         from navinterp.estimate import uncertainty
