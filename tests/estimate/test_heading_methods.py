@@ -204,9 +204,41 @@ def test_blockwise_outputs_match_the_per_sample_jacobian(monkeypatch, speed, cur
     J = model.jacobian(x)
     var = np.einsum("nap,pq,naq->na", J, sol.covariance, J)
     bridge = hi.bridge_variance(t, fixes.t, sol.metadata["path_noise_m2_s"])
-    np.testing.assert_allclose(sol.position_sigma[:, :2], np.sqrt(var + bridge[:, None]), rtol=1e-9)
+    misfit = hi.misfit_variance(t, fixes.t, np.maximum(sol.residuals[:, :2] ** 2 - fixes.sigma[:, :2] ** 2, 0.0))
+    np.testing.assert_allclose(sol.position_sigma[:, :2], np.sqrt(var + bridge[:, None] + misfit), rtol=1e-9)
     _, d, th, c = model.split(x)
     u = B @ th
     np.testing.assert_allclose(sol.velocity[:, 0], u * np.cos(psi + d) + c[0], rtol=0, atol=1e-9)
     np.testing.assert_allclose(sol.velocity[:, 1], u * np.sin(psi + d) + c[1], rtol=0, atol=1e-9)
     assert np.isnan(sol.velocity[:, 2]).all()
+
+
+def test_misfit_variance_carried_between_the_fixes():
+    """The excess at each fix, (1−u)²·e_a + u²·e_b between two, the nearest fix's outside them."""
+    from navinterp.estimate.baselines import misfit_variance
+
+    ft = np.array([0.0, 10.0, 30.0])
+    ex = np.array([[4.0, 0.0], [1.0, 9.0], [0.0, 1.0]])
+    t = np.array([-5.0, 0.0, 5.0, 10.0, 20.0, 30.0, 40.0])
+    v = misfit_variance(t, ft, ex)
+    np.testing.assert_allclose(v[:, 0], [4.0, 4.0, 1.25, 1.0, 0.25, 0.0, 0.0])
+    np.testing.assert_allclose(v[:, 1], [0.0, 0.0, 2.25, 9.0, 2.5, 1.0, 1.0])
+
+
+def test_sigma_at_the_fixes_holds_the_misfit():
+    """A walk whose speed × heading model misses its 30 s fixes by metres (walker-b-pocket, the
+    parallel heading from the simulated gyro, reference fixes perturbed by their 5 cm): within 1 s
+    of a fix the truth lies within 3σ (was 19 %: σ there stayed at the fixes' 5 cm, NEES ≈ 450)."""
+    from navinterp.estimate.methods import interpolate
+
+    res = presets.run(presets.scenario("walker-b-pocket"), 0)
+    rec, fixes = presets.read_back(res)
+    rng = np.random.default_rng(0)
+    fixes = Fixes(t=fixes.t, position=fixes.position + 0.05 * rng.standard_normal(fixes.position.shape),
+                  sigma=fixes.sigma)
+    sol = interpolate(rec, fixes, "parallel-heading", history=False)
+    assert np.nanmax(np.abs(sol.residuals[:, :2])) > 1.0  # the model does miss its fixes
+    near = np.min(np.abs(sol.t[:, None] - fixes.t[None, :]), axis=1) < 1.0
+    z = (sol.position - res.truth.p)[near, :2] / sol.position_sigma[near, :2]
+    assert np.mean(np.all(np.abs(z) <= 3.0, axis=1)) > 0.95
+    assert np.all(np.mean(z**2, axis=0) < 3.0)

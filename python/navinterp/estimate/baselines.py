@@ -271,6 +271,19 @@ def bridge_variance(t: np.ndarray, ft: np.ndarray, q: float) -> np.ndarray:
     return np.maximum(out, 0.0, out=out)
 
 
+def misfit_variance(t: np.ndarray, ft: np.ndarray, excess: np.ndarray) -> np.ndarray:
+    """Variance (len(t), k) of a path error known only at the fix times `ft` (sorted), where its
+    variance is `excess` (len(ft), k: a fit's misfit beyond the fixes' own σ), carried linearly
+    between them: (1−u)²·e_a + u²·e_b between fixes a and b (independent errors at the two, u the
+    fraction of the gap), the nearest fix's before the first and after the last."""
+    ex = np.asarray(excess, dtype=float).reshape(len(ft), -1)
+    if len(ft) == 1:
+        return np.repeat(ex, len(t), axis=0)
+    j = np.clip(np.searchsorted(ft, t, side="right") - 1, 0, len(ft) - 2)
+    u = np.clip((t - ft[j]) / (ft[j + 1] - ft[j]), 0.0, 1.0)[:, None]
+    return (1.0 - u) ** 2 * ex[j] + u**2 * ex[j + 1]
+
+
 def _residuals(fixes: Fixes, t: np.ndarray, pos: np.ndarray) -> np.ndarray:
     r = np.full((len(fixes), 3), np.nan)
     for a in range(3):

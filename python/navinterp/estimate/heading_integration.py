@@ -37,6 +37,7 @@ from .baselines import (
     fix_sigma,
     heading_from_attitude,
     horizontal_fixes,
+    misfit_variance,
     resolve_heading,
 )
 from .fix_checks import TooFewFixesError
@@ -427,6 +428,10 @@ class HeadingIntegration:
             q = excess / max(float(np.mean(np.diff(ft))), 1e-9) * 4.0
         # the path, velocity and σ (parameters + a random walk pinned at the fixes) at every sample
         pos, vel, sig = _path_outputs(t, S, cols, trig, x, cov, o.current, bridge_variance(t, ft, q))
+        # speed × heading does not meet the fixes: its misfit there is the path's error at the fix (less
+        # the fix's noise), which the bridge (pinned at the fixes) and the parameters' σ (from the fixes'
+        # σ) leave out — σ at a fix stayed at the fix's while the path missed it by metres (issue 18)
+        sig[:, :2] = np.sqrt(sig[:, :2] ** 2 + misfit_variance(t, ft, np.maximum(fit_res**2 - s_f**2, 0.0)))
         from .depth import height
 
         pos[:, 2], sig[:, 2], znote = height(recording, fixes, o.fix_sigma_m)
