@@ -179,8 +179,11 @@ class Calibration:
                                         default_fix_sigma)
             finally:
                 u.UNMODELLED = saved
-        self.runs.append((u.grade(rec), sol.method, f"{case} | {sol.method}", err[every],
-                          scale * base[every] ** 2, scale * unit))
+        fit_var = scale * base[every] ** 2
+        if sol.method in u.MISFIT_AT_FIXES:  # the misfit at the fixes, which model_sigma adds unscaled
+            for a in range(3):
+                fit_var[:, a] += u.fix_misfit_variance(sol.t[every], sol.fixes, sol.residuals, s, a)
+        self.runs.append((u.grade(rec), sol.method, f"{case} | {sol.method}", err[every], fit_var, scale * unit))
 
     def scan(self, axes: tuple[int, ...] = (0, 1), label: str = "horizontal (x, y)") -> list[str]:
         """The densities per grade and method that cover best on `axes` alone (x and y, or z: the

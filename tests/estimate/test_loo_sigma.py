@@ -52,10 +52,15 @@ def test_scale_is_the_factor_the_errors_exceed_sigma_by():
     assert r2 is not None and r2.p < 1e-6 and r2.scale == 1.0
 
 
-def test_withheld_errors_inflate_sigma_where_the_model_leaves_out_a_tilt_drift():
+def test_withheld_errors_inflate_sigma_where_the_model_leaves_out_a_tilt_drift(monkeypatch):
     # the thesis walk with a 3° tilt drift unseen by the gyro and a fix every 4 s: free-double's
     # model σ (with the unmodelled terms and χ²/dof) holds the truth within 3σ on 87–89 % of the
-    # samples at these seeds; scaled by the leave-one-out errors, on all of them
+    # samples at these seeds; scaled by the leave-one-out errors, on all of them. (Its misfit at the
+    # fixes, `uncertainty.MISFIT_AT_FIXES`, covers this walk by itself: left out here, so that the
+    # test is of the leave-one-out scaling.)
+    from navinterp.estimate import uncertainty
+
+    monkeypatch.setattr(uncertainty, "MISFIT_AT_FIXES", ())
     for seed in (0, 2):
         res, rec, fixes = _walk("thesis-walk", seed, 4.0, tilt_drift_deg=3.0, tilt_drift_azimuth_deg=60.0)
         plain = interpolate(rec, fixes, "free-double", history=False)
@@ -130,4 +135,5 @@ def test_run_cross_validate_prints_the_warning_and_writes_the_scaled_sigma(tmp_p
             rows = csv.DictReader(line for line in f if not line.startswith("#"))
             return np.array([float(r["sigma_x[m]"]) for r in rows])
 
-    np.testing.assert_allclose(sigma_x("tested"), factor * sigma_x("plain"), rtol=2e-3)
+    # the printed factor has 3 significant digits: up to 0.5 % off the one applied
+    np.testing.assert_allclose(sigma_x("tested"), factor * sigma_x("plain"), rtol=5e-3)

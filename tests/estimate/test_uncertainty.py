@@ -216,3 +216,31 @@ def test_z_takes_the_vertical_densities_and_x_y_the_horizontal():
     assert info["vertical"] == [0.0, 0.0, 0.0]
     line, _ = model_sigma("fit-tracks", "thesis", t, fit, fixes, {}, 0.05)
     np.testing.assert_allclose(line[:, 2], line[:, 0])
+
+
+def test_double_integration_sigma_holds_its_misfit_at_the_fixes():
+    """free-double's σ with its residuals at the fixes: the excess r² − σ_fix² added at each fix and
+    carried linearly between fixes (midway: a quarter of each end's), nothing where r ≤ σ_fix; and
+    on a simulated walk the samples within 1 s of a fix are covered (the walk and fixes of
+    test_loo_sigma: a 3° tilt drift, a fix every 4 s, 5 cm noise)."""
+    from navinterp.estimate import uncertainty as u
+
+    t = np.linspace(0.0, 20.0, 201)
+    fixes = Fixes(t=[0.0, 10.0, 20.0], position=np.zeros((3, 3)), sigma=np.full((3, 3), 0.05))
+    res = np.array([[2.0, 0.01, np.nan], [0.0, 0.01, np.nan], [1.0, 0.01, np.nan]])
+    sig = np.full((len(t), 3), 0.1)
+    meta = {"chi2": 1.0, "dof": 5}
+    plain, _ = u.model_sigma("free-double", "consumer", t, sig, fixes, meta, 0.05)
+    held, _ = u.model_sigma("free-double", "consumer", t, sig, fixes, {**meta, "fix_residuals": res}, 0.05)
+    added = held**2 - plain**2
+    np.testing.assert_allclose(added[[0, 100, 200], 0], [4.0 - 0.0025, 0.0, 1.0 - 0.0025], atol=1e-12)
+    np.testing.assert_allclose(added[50, 0], (4.0 - 0.0025) / 4, atol=1e-12)
+    np.testing.assert_allclose(added[:, 1:], 0.0, atol=1e-12)  # y within the fixes' σ; z no residual
+
+    from test_loo_sigma import _walk
+
+    res_, rec, fx = _walk("thesis-walk", 0, 4.0, tilt_drift_deg=3.0, tilt_drift_azimuth_deg=60.0)
+    sol = interpolate(rec, fx, "free-double", history=False)
+    near = np.min(np.abs(sol.t[:, None] - fx.t[None, :]), axis=1) < 1.0
+    c = coverage((sol.position - res_.truth.p)[near, :2], sol.position_sigma[near, :2])
+    assert c["within_3"] >= 0.99, c

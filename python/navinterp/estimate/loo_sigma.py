@@ -62,6 +62,7 @@ def fold(sol: Solution, fixes: Fixes, gone: np.ndarray, default_fix_sigma_m: flo
     sig = np.column_stack([np.interp(at, sol.t, sol.position_sigma[:, a]) for a in range(3)])
     err = sol.position_at(t)[:, list(AXES)] - fixes.position[gone][:, list(AXES)]
     keep: dict[str, object] = {k: sol.metadata[k] for k in ("chi2", "dof", "nis_per_row") if k in sol.metadata}
+    keep["fix_residuals"] = sol.residuals  # the refit's at its kept fixes (uncertainty.MISFIT_AT_FIXES)
     if sol.method == "smoother":  # its forward innovations, read before the per-sample arrays are let go
         from .uncertainty import innovation_fit
 

@@ -13,7 +13,11 @@ least-squares method's σ
    grows with the time from the nearest one, fastest after the last;
 2. the fit's own misfit (the double integrations, `SCALED_BY_MISFIT`: the others' σ carries their
    misfit already): σ² is scaled by χ²/dof when that exceeds 1 (the Birge ratio: the fixes
-   scatter more about the model than their σ allows, so every standard error is too small by √).
+   scatter more about the model than their σ allows, so every standard error is too small by √);
+3. the misfit at the fixes (`MISFIT_AT_FIXES`: parallel- and free-double, whose path need not meet
+   its fixes): the excess of each fix's residual² over its σ², a variance at the fix carried linearly
+   between fixes — the terms above vanish or stay at the fit's σ there while the path misses the
+   fix (the heading methods add the same in their own σ).
 
 The smoother's filter carries process noise of its own; what it leaves out is fitted to the forward
 filter's innovations at the fixes (`innovation_fit`): per axis group a factor on its σ² (at least
@@ -68,13 +72,17 @@ TERMS = {"smoother": (1, 2), "parallel-double": (1, 2), "free-double": (1, 2), "
 # where it holds. The consumer heading methods and baselines keep the densities of the first
 # calibration: the second (with the walker presets) gained no row on the simulations and lost
 # ms-indoor's parallel-heading (NEES y 0.68 → 0.42) and, for gundog, the rtklib drive (86 % → 71 %
-# within 3σ).
+# within 3σ). parallel-double's (both grades, and its z below) were set again on 2026-12-24 with the
+# simulated reference fixes carrying their σ and the misfit at the fixes in the fit's σ
+# (`MISFIT_AT_FIXES`); free-double keeps the earlier ones, with which ms-indoor (92.9 % within 3σ
+# against 89.3 %) and the thesis walk (96.9 % against 91.1 %) did better (benchmarks/README.md).
 UNMODELLED: dict[str, dict[str, Unmodelled]] = {
-    "thesis": {"parallel-double": Unmodelled(0.0, 0.0123, 0.00134), "free-double": Unmodelled(0.0, 0.0, 0.00193),
+    "thesis": {"parallel-double": Unmodelled(0.0, 0.0123, 0.000637),
+               "free-double": Unmodelled(0.0, 0.0, 0.00193),
                "free-strapdown": Unmodelled(0.0, 0.00406, 0.0001), "parallel-heading": Unmodelled(0.5, 0.238, 0.0),
                "free-heading": Unmodelled(0.345, 0.238, 0.0), "fit-tracks": Unmodelled(0.5, 0.0, 0.0),
                "gundog": Unmodelled(0.5, 0.0, 0.0), "smoother": Unmodelled()},
-    "consumer": {"parallel-double": Unmodelled(0.0, 0.00588, 0.00193),
+    "consumer": {"parallel-double": Unmodelled(0.0, 0.0028, 0.0001),
                  "free-double": Unmodelled(0.0, 0.00588, 0.00134),
                  "free-strapdown": Unmodelled(0.0, 0.0542, 0.00406), "parallel-heading": Unmodelled(0.0, 0.345, 0.0),
                  "free-heading": Unmodelled(0.0, 0.5, 0.0), "fit-tracks": Unmodelled(0.0, 0.0, 0.0),
@@ -83,14 +91,15 @@ UNMODELLED: dict[str, dict[str, Unmodelled]] = {
 
 # The double integrations' vertical (z) densities apart (`UNMODELLED_VERTICAL`, the same calibration
 # on z alone): a drifting tilt leaks g·δθ of gravity into the horizontal acceleration but only
-# g·δθ²/2 into the vertical. A method missing here takes its horizontal densities on z too: consumer
-# parallel-double (kept as it was: its σ_z rides on the misfit factor of x and y) and the
+# g·δθ²/2 into the vertical (parallel-double's and consumer free-double's z: none, since the misfit at
+# the fixes is in σ; 2026-12-24). A method missing here takes its horizontal densities on z too: the
 # dead-reckoning methods, whose z is a line between the fixes' heights (with the calibration's
 # 0–0.11 m/√s the rtklib drive's hills in its 30 s outages fell outside σ: 100 % → 87 % within 3σ).
 UNMODELLED_VERTICAL: dict[str, dict[str, Unmodelled]] = {
-    "thesis": {"parallel-double": Unmodelled(0.0, 0.0258, 0.0), "free-double": Unmodelled(0.0, 0.00851, 0.00193),
+    "thesis": {"parallel-double": Unmodelled(0.0, 0.0, 0.0), "free-double": Unmodelled(0.0, 0.00851, 0.00193),
                "free-strapdown": Unmodelled(0.0, 0.0123, 0.00588)},
-    "consumer": {"free-double": Unmodelled(0.0, 0.00588, 0.0), "free-strapdown": Unmodelled(0.0, 0.0, 0.0)},
+    "consumer": {"parallel-double": Unmodelled(0.0, 0.0, 0.0), "free-double": Unmodelled(0.0, 0.0, 0.0),
+                 "free-strapdown": Unmodelled(0.0, 0.0, 0.0)},
 }
 
 
@@ -109,6 +118,10 @@ PIN = 0.1
 # the excess misfit per second): scaling them too would count it twice (on the rtklib drive's 2000
 # RTK epochs, with σ of centimetres, by a factor of 10⁵)
 SCALED_BY_MISFIT = ("parallel-double", "free-double", "free-strapdown")
+# the methods whose path need not meet its fixes and whose σ there is the fit's: the excess of each
+# fix's residual over its σ is added as a variance at the fix, carried linearly between fixes
+# (`baselines.misfit_variance`; the heading methods add it in their own σ)
+MISFIT_AT_FIXES = ("parallel-double", "free-double")
 GRID_POINTS = 1500  # the process is smoothed on this many points (plus the fix times) and interpolated
 CONSISTENCY_P = 1e-3  # the χ² test's level: a warning when the residuals are this unlikely under their σ
 
@@ -206,6 +219,20 @@ def fix_sigmas(fixes: Fixes, default_m: float) -> np.ndarray:
     return s
 
 
+def fix_misfit_variance(t: np.ndarray, fixes: Fixes, residuals: np.ndarray, fix_sigma: np.ndarray,
+                        axis: int) -> np.ndarray | float:
+    """The variance (len(t),) on `axis` of a path that misses its fixes by `residuals` (n, 3) m: the
+    excess of each residual² over the fix's σ² at the fix, carried linearly between fixes
+    (`baselines.misfit_variance`); 0 without a residual on that axis."""
+    from .baselines import misfit_variance
+
+    ok = np.isfinite(fixes.position[:, axis]) & np.isfinite(residuals[:, axis])
+    if not ok.any():
+        return 0.0
+    excess = np.maximum(residuals[ok, axis] ** 2 - fix_sigma[ok, axis] ** 2, 0.0)
+    return misfit_variance(t, fixes.t[ok], excess)[:, 0]
+
+
 def misfit_scale(sol: Solution) -> float:
     """χ²/dof of the fit when above 1 (the variance factor its σ is too small by), else 1."""
     return _misfit_scale(sol.metadata)
@@ -239,6 +266,7 @@ def model_sigma(method: str, imu_grade: str, t: np.ndarray, sigma: np.ndarray, f
     qz = densities(imu_grade, method, 2)
     scale = _misfit_scale(metadata) if method in SCALED_BY_MISFIT else 1.0
     s = fix_sigmas(fixes, default_fix_sigma_m)
+    res = metadata.get("fix_residuals") if method in MISFIT_AT_FIXES else None
     grown_cache: dict[tuple, np.ndarray] = {}
     for a in range(3):
         if not np.isfinite(sig[:, a]).any():
@@ -255,7 +283,8 @@ def model_sigma(method: str, imu_grade: str, t: np.ndarray, sigma: np.ndarray, f
                     grown = Unmodelled(*[np.sqrt(f["c"]) if j == f["term"] else 0.0 for j in range(3)])
                     grown_cache[key] = unmodelled_variance(t, fixes.t[known], s[known, a], grown)
                 var = var + grown_cache[key]
-        sig[:, a] = np.sqrt(scale * (k * sig[:, a] ** 2 + var))
+        misfit = fix_misfit_variance(t, fixes, res, s, a) if res is not None else 0.0
+        sig[:, a] = np.sqrt(scale * (k * sig[:, a] ** 2 + var) + misfit)
     info = {"imu_grade": imu_grade, "chi2_per_dof_scale": scale, "position_m_sqrt_s": q.position_m_sqrt_s,
             "velocity_m_s_sqrt_s": q.velocity_m_s_sqrt_s, "acceleration_m_s2_sqrt_s": q.acceleration_m_s2_sqrt_s,
             "vertical": [qz.position_m_sqrt_s, qz.velocity_m_s_sqrt_s, qz.acceleration_m_s2_sqrt_s]}
@@ -405,7 +434,8 @@ def account(sol: Solution, recording: Recording, default_fix_sigma_m: float, imu
     text); `metadata["uncertainty"]` records the grade, the densities and the misfit factor (the
     smoother's: the NIS factor)."""
     g = imu_grade or grade(recording)
-    sig, info = model_sigma(sol.method, g, sol.t, sol.position_sigma, sol.fixes, sol.metadata, default_fix_sigma_m)
+    sig, info = model_sigma(sol.method, g, sol.t, sol.position_sigma, sol.fixes,
+                            {**sol.metadata, "fix_residuals": sol.residuals}, default_fix_sigma_m)
     if not info:
         return
     sol.position_sigma[:] = sig
