@@ -72,17 +72,18 @@ TERMS = {"smoother": (1, 2), "parallel-double": (1, 2), "free-double": (1, 2), "
 # where it holds. The consumer heading methods and baselines keep the densities of the first
 # calibration: the second (with the walker presets) gained no row on the simulations and lost
 # ms-indoor's parallel-heading (NEES y 0.68 → 0.42) and, for gundog, the rtklib drive (86 % → 71 %
-# within 3σ). parallel-double's (both grades, and its z below) were set again on 2026-12-24 with the
+# within 3σ). Thesis parallel-double's (and the z below) were set again on 2026-12-24 with the
 # simulated reference fixes carrying their σ and the misfit at the fixes in the fit's σ
-# (`MISFIT_AT_FIXES`); free-double keeps the earlier ones, with which ms-indoor (92.9 % within 3σ
-# against 89.3 %) and the thesis walk (96.9 % against 91.1 %) did better (benchmarks/README.md).
+# (`MISFIT_AT_FIXES`). The other double integrations keep the earlier ones: with the new scan's,
+# ms-indoor free-double fell to 89.3 % within 3σ (from 92.9 %), the thesis walk's to 91.1 % (from
+# 96.9 %), and consumer parallel-double's thesis-walk-mems to 94.8 % (from 99.3 %; benchmarks/README.md).
 UNMODELLED: dict[str, dict[str, Unmodelled]] = {
     "thesis": {"parallel-double": Unmodelled(0.0, 0.0123, 0.000637),
                "free-double": Unmodelled(0.0, 0.0, 0.00193),
                "free-strapdown": Unmodelled(0.0, 0.00406, 0.0001), "parallel-heading": Unmodelled(0.5, 0.238, 0.0),
                "free-heading": Unmodelled(0.345, 0.238, 0.0), "fit-tracks": Unmodelled(0.5, 0.0, 0.0),
                "gundog": Unmodelled(0.5, 0.0, 0.0), "smoother": Unmodelled()},
-    "consumer": {"parallel-double": Unmodelled(0.0, 0.0028, 0.0001),
+    "consumer": {"parallel-double": Unmodelled(0.0, 0.00588, 0.00193),
                  "free-double": Unmodelled(0.0, 0.00588, 0.00134),
                  "free-strapdown": Unmodelled(0.0, 0.0542, 0.00406), "parallel-heading": Unmodelled(0.0, 0.345, 0.0),
                  "free-heading": Unmodelled(0.0, 0.5, 0.0), "fit-tracks": Unmodelled(0.0, 0.0, 0.0),
