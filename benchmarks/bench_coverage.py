@@ -18,7 +18,7 @@ time jitter of 0–2 ms, a temperature ramp of ±8 °C over the recording and a 
 unseen by the gyro). The σ defaults (`navinterp.estimate.uncertainty.UNMODELLED`) were set with
 `--calibrate`, whose draws come from seeds 1000 and up and never from the benchmark's 0–19.
 Real recordings: the ms-indoor walks with every other waypoint withheld (both splits), and the
-rtklib drive_0708 with 30 s GNSS outages every 60 s; scored at the withheld positions.
+rtklib drive_0708 and walk_0827 with 30 s GNSS outages every 60 s; scored at the withheld positions.
 """
 
 from __future__ import annotations
@@ -309,16 +309,19 @@ def ms_indoor(rows: Rows, methods):
         print(f"  ms-indoor {walk} split {split} done", file=sys.stderr, flush=True)
 
 
-def drive(rows: Rows, methods, length: float = 30.0, spacing: float = 60.0):
-    folder = DATASETS / "rtklib-gnss-imu" / "drive_0708"
-    rec = navinterp.read(folder / "imu_1934.csv").recording
-    full = navinterp.read_fixes(folder / "gnss_1934_sf.pos", recording=rec)
+RTKLIB = {"drive_0708": ("imu_1934.csv", "gnss_1934_sf.pos"), "walk_0827": ("imu_1730.csv", "gnss_1730_sf.pos")}
+
+
+def drive(rows: Rows, methods, length: float = 30.0, spacing: float = 60.0, name: str = "drive_0708"):
+    folder = DATASETS / "rtklib-gnss-imu" / name
+    rec = navinterp.read(folder / RTKLIB[name][0]).recording
+    full = navinterp.read_fixes(folder / RTKLIB[name][1], recording=rec)
     full = full.select((full.t >= rec.t[0]) & (full.t <= rec.t[-1]))
     start = full.t[0] + 60.0
     while start + length <= min(full.t[-1] - 5.0, rec.t[-1]):
         gone = (full.t > start) & (full.t < start + length)
         for m in methods:
-            key = (f"rtklib drive_0708 ({length:g} s outages)", m)
+            key = (f"rtklib {name} ({length:g} s outages)", m)
             started = time.perf_counter()
             try:
                 kept = full.select(~gone)
@@ -332,7 +335,7 @@ def drive(rows: Rows, methods, length: float = 30.0, spacing: float = 60.0):
             sig = np.column_stack([np.interp(at, sol.t, sol.position_sigma[:, a]) for a in range(3)])
             rows.add(key, est - full.position[gone], sig, time.perf_counter() - started)
         start += spacing
-        print(f"  drive window at {start - spacing:.0f} s done", file=sys.stderr, flush=True)
+        print(f"  {name} window at {start - spacing:.0f} s done", file=sys.stderr, flush=True)
 
 
 def main() -> None:
@@ -398,7 +401,8 @@ def main() -> None:
         # (on ms-indoor seconds; on the drive its smoother refits would take an hour)
         ms_indoor(rows, methods + (["auto"] if a.methods is None else []))
         if not a.quick:  # free-strapdown's fits on 2000 RTK epochs take a minute or more each
-            drive(rows, [m for m in methods if m not in ("free-strapdown", "auto")])
+            for name in RTKLIB:
+                drive(rows, [m for m in methods if m not in ("free-strapdown", "auto")], name=name)
     print(f"coverage of σ, {n} seeds{' (calibration draws)' if a.calibrate else ''}; target: ≥ 95 % within 3σ "
           f"and NEES per axis 0.5–2 ({time.perf_counter() - started:.0f} s)")
     print("\n".join(rows.table()))

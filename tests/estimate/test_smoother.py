@@ -187,10 +187,10 @@ def test_auto_by_rule_falls_back_when_dead_reckoning_failed():
 
 
 def test_drive_outage_sigma_grows_to_cover_the_removed_epochs(drive, monkeypatch):
-    """The same 30 s removed: the forward innovation after the outage shows an error the filter's
+    """The same 30 s removed: the forward innovations at the 4 Hz fixes show an error the filter's
     process noise leaves out, and σ grows inside the outage to hold the removed RTK epochs within
-    3σ (the pooled NIS factor alone held 70 % of them: the filter was consistent at the 4 Hz fixes),
-    while σ along the fixes elsewhere stays the filter's own."""
+    3σ (the pooled NIS factor alone held 70 % of them: the filter was consistent at the 4 Hz fixes)
+    with a NEES near 1, while σ along the fixes elsewhere stays the filter's own."""
     from navinterp.estimate import uncertainty
 
     rec, fixes = drive
@@ -202,11 +202,45 @@ def test_drive_outage_sigma_grows_to_cover_the_removed_epochs(drive, monkeypatch
     err = np.column_stack([np.interp(at, sol.t, sol.position[:, a]) for a in range(3)]) - fixes.position[gone]
     sig = np.column_stack([np.interp(at, sol.t, sol.position_sigma[:, a]) for a in range(3)])
     within = float(np.mean(np.abs(err) <= 3 * sig))
-    assert within >= 0.95, within  # measured 100 %
+    assert within >= 0.95, within  # measured 98.9 %
+    # and not far beyond: the growth is a velocity random walk (an acceleration walk fitted on the
+    # 4 Hz fixes' sub-second gaps set σ here 2–3× the error, NEES 0.19 over the three axes)
+    nees = float(np.mean((err / sig) ** 2))
+    assert 0.5 <= nees <= 2.0, nees  # measured 1.23
     fit = sol.metadata["uncertainty"]["innovation_fit"]
     assert fit["x"]["c"] > 0 and fit["z"]["c"] > 0
+    assert fit["x"]["term"] == 1 and fit["z"]["term"] == 1
     assert any("forward filter's innovations" in n for n in sol.notes)
     away = sol.t < 170.0  # dense fixes: the grown term vanishes there
     ratio = sol.position_sigma[away, :2] / plain.position_sigma[away, :2]
     assert np.median(ratio) < 1.2, np.median(ratio)
     np.testing.assert_array_equal(sol.position, plain.position)  # σ only: the path is the filter's
+
+
+def test_sparse_fixes_sigma_scaled_by_the_errors_at_withheld_fixes(monkeypatch):
+    """Nine fixes on a stair walk whose error model the defaults were not set on (bench_coverage's
+    randomised draw, seed 1): the forward innovations at so few fixes cannot tell the drift between
+    them from a factor, and x's σ was too small (NEES 2.87 over the walk, 96.4 % within 3σ). With
+    sparse fixes the smoother's σ is tested at withheld fixes by default (leave-one-out, as
+    `cross_validate` does), and scaled: NEES 1.05, 100 %. The path is the same."""
+    from bench_coverage import simulate as simulate_randomised
+    from navinterp.estimate import methods
+    from navinterp.estimate.uncertainty import coverage
+    from navinterp.model import Fixes
+
+    res, rec, _ = simulate_randomised("stairs", 1, True)
+    truth = res.truth
+    idx = np.linspace(0, len(truth.t) - 1, 9).astype(int)
+    noisy = truth.p[idx] + np.random.default_rng(1).normal(0.0, 0.05, (9, 3))
+    fixes = Fixes(t=truth.t[idx], position=noisy, sigma=np.full((9, 3), 0.05))
+    opts = {"declination_deg": res.scenario.magnetometer.earth.declination_deg}
+    sol = interpolate(rec, fixes, "smoother", history=False, **opts)
+    assert sol.metadata["loo_sigma"]["folds"] == 7 and sol.metadata["loo_sigma"]["scale"] > 1.0
+    c = coverage((sol.position - truth.p)[:, :2], sol.position_sigma[:, :2])
+    assert c["within_3"] >= 0.99 and c["nees"][0] <= 2.0, c  # measured 100 %, NEES x 1.05
+    monkeypatch.setattr(methods, "SMOOTHER_SPARSE_LOO", False)
+    plain = interpolate(rec, fixes, "smoother", history=False, **opts)
+    assert "loo_sigma" not in plain.metadata
+    np.testing.assert_array_equal(sol.position, plain.position)
+    c0 = coverage((plain.position - truth.p)[:, :2], plain.position_sigma[:, :2])
+    assert c0["nees"][0] > 2.0, c0  # the premise: without the test σ was too small (2.87)

@@ -390,11 +390,36 @@ def _unfit(recording: Recording, fixes: Fixes, cands: dict[str, dict]) -> dict[s
     return out
 
 
+def _dense(fixes: Fixes) -> bool:
+    """Fixes dense enough that a fold withholds a span of them (≥ 20, median spacing ≤ 1 s)."""
+    return len(fixes) >= 20 and float(np.median(np.diff(fixes.t))) <= 1.0
+
+
+# The smoother's σ is tested at withheld fixes by default (`_cross_validate`, as `cross_validate`
+# does) where its fixes are sparse (not `_dense`) and it has at least loo_sigma.MIN_FOLDS interior
+# fixes to withhold, within this many samples × folds (its refits at ~1 µs per sample: seconds).
+# The forward innovations at a few fixes cannot tell a drift that grows between them from a factor
+# (`uncertainty.innovation_fit`): on the ms-indoor phone walks (6–8 waypoints 9–14 s apart) the
+# fitted σ held the withheld waypoints within 3σ on 68 % (NEES 12, 11.5), the leave-one-out scale on
+# 100 % (benchmarks/README.md). Dense fixes keep the fit alone: a fold withholds a 10 s span there,
+# shorter than the outages σ is read in, and the refits cost a smoother run each.
+SMOOTHER_LOO_SAMPLE_FOLDS = 5e6
+SMOOTHER_SPARSE_LOO = True  # off: the smoother's σ as before this default (the benchmarks' "before")
+
+
+def _smoother_loo_by_default(recording: Recording, fixes: Fixes) -> bool:
+    from .loo_sigma import MIN_FOLDS
+
+    if not SMOOTHER_SPARSE_LOO or _dense(fixes):
+        return False
+    folds = len(_fold_plan(fixes))
+    return folds >= MIN_FOLDS and len(recording) * folds <= SMOOTHER_LOO_SAMPLE_FOLDS
+
+
 def _withheld_sets(fixes: Fixes, folds: np.ndarray) -> list[np.ndarray]:
     """The fixes each fold withholds: the fold's fix alone, or — where the fixes are dense (≥ 20,
     median spacing ≤ 1 s) — every fix within GAP_S / 2 of it (never the first or last)."""
-    dt = np.diff(fixes.t)
-    if len(fixes) < 20 or np.median(dt) > 1.0:
+    if not _dense(fixes):
         return [np.array([k]) for k in folds]
     inner = np.arange(1, len(fixes) - 1)
     return [inner[np.abs(fixes.t[inner] - fixes.t[k]) <= GAP_S / 2] for k in folds]
@@ -802,7 +827,7 @@ def _interpolate(recording: Recording, fixes: Fixes, method: str, cross_validate
             raise
         raise NavinterpError(f"{method}: {e}") from None
     sol.method = method
-    if cross_validate:
+    if cross_validate or (method == "smoother" and _smoother_loo_by_default(recording, fixes)):
         _cross_validate(sol, recording, fixes, method, options)
     _say_unused_velocities(sol, fixes)
     _say_far_from_priors(sol)

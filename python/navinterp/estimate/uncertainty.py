@@ -18,8 +18,8 @@ least-squares method's σ
 The smoother's filter carries process noise of its own; what it leaves out is fitted to the forward
 filter's innovations at the fixes (`innovation_fit`): per axis group a factor on its σ² (at least
 the NIS per row when that exceeds 1: innovations larger than predicted) and, where the innovations
-grow with the gap faster than the filter predicts, an unmodelled random walk conditioned on the
-fixes as in 1. The straight line's σ is a bound on a mover's excursion already and stays as it is.
+grow with the gap faster than the filter predicts, an unmodelled random walk (position or velocity)
+conditioned on the fixes as in 1. The straight line's σ is a bound on a mover's excursion already and stays as it is.
 
 `fix_consistency` is the χ² test of the residuals at the fixes against their σ, naming the worst
 fix; `coverage` is the fraction of samples with the truth within 1σ, 2σ, 3σ and the NEES per axis.
@@ -266,10 +266,16 @@ def model_sigma(method: str, imu_grade: str, t: np.ndarray, sigma: np.ndarray, f
     return sig, info
 
 
-# The smoother's innovation fit: the process terms tried (position, velocity, acceleration random
-# walk), the axis groups fitted apart (horizontal pooled, vertical), and the fewest innovations that
-# also fit the variance factor k (fewer: k = 1, the growth c alone)
-INNOVATION_TERMS = (0, 1, 2)
+# The smoother's innovation fit: the process terms tried (position and velocity random walk), the
+# axis groups fitted apart (horizontal pooled, vertical), and the fewest innovations that also fit
+# the variance factor k (fewer: k = 1, the growth c alone). Not the acceleration random walk (term 2,
+# still in `unmodelled_variance`): its variance grows as t⁵, and fitted where most innovations are
+# (the rtklib drive's 4 Hz fixes, gaps of 0.25–1.25 s) it took c ≈ 0.013 (m/s²)²/s and set σ in a
+# 30 s outage 7× the error (NEES 0.21, 0.08, 0.17), while the one innovation after the outage was
+# within the filter's own σ (5.6 m against 9.5 m). The filter's bias and attitude states carry the
+# acceleration error that lasts; what it leaves out on the fixes' time scale is white acceleration,
+# a velocity random walk (drive: NEES 1.73, 0.47, 0.89, 98.8 % within 3σ; benchmarks/README.md).
+INNOVATION_TERMS = (0, 1)
 INNOVATION_GROUPS = ((0, 1), (2,))
 # more fixes than this (hours of 10 Hz GNSS): the pooled NIS factor alone; the fit and the conditioned
 # walk loop over the fixes in Python (the rtklib drive's 2183: about a second)
