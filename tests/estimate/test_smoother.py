@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from simulated import max_horizontal_error_at
 
 import navinterp
 from navinterp.errors import NavinterpError
@@ -26,12 +27,6 @@ def drive(datasets):
     return rec, fixes.select((fixes.t >= rec.t[0]) & (fixes.t <= rec.t[-1]))
 
 
-def _max_error(sol, t, truth_xy, key="position"):
-    p = sol.position if key == "position" else sol.metadata["forward_position"]
-    est = np.column_stack([np.interp(t, sol.t, p[:, i]) for i in range(2)])
-    return float(np.max(np.linalg.norm(est - truth_xy, axis=1)))
-
-
 def test_drive_outage_bridged_without_magnetometer(drive):
     """30 s of RTK epochs removed (180–210 s, with a stop): the smoothed path stays within a metre
     of the removed epochs (straight lines: tens of metres), the forward filter within 15 m; the
@@ -41,10 +36,10 @@ def test_drive_outage_bridged_without_magnetometer(drive):
     gone = (fixes.t > 180.0) & (fixes.t < 210.0)
     sol = interpolate(rec, fixes.select(~gone), "smoother")
     at = fixes.t[gone] - sol.metadata["time_offset_s"]
-    smoothed = _max_error(sol, at, fixes.position[gone, :2])
-    forward = _max_error(sol, at, fixes.position[gone, :2], "forward_position")
+    smoothed = max_horizontal_error_at(sol, at, fixes.position[gone, :2])
+    forward = max_horizontal_error_at(sol, at, fixes.position[gone, :2], "forward_position")
     line = interpolate(rec, fixes.select(~gone), "straight-line")
-    straight = _max_error(line, fixes.t[gone], fixes.position[gone, :2])
+    straight = max_horizontal_error_at(line, fixes.t[gone], fixes.position[gone, :2])
     assert smoothed < 1.0, smoothed  # measured 0.25 m
     assert forward < 15.0, forward  # measured 10 m
     assert straight > 10 * smoothed
@@ -66,7 +61,7 @@ def test_drive_outlier_fix_rejected_and_named(drive):
     # the path ignores it: the true position (the fix without its 30 m) is close by
     at = keep.t[k] - sol.metadata["time_offset_s"]
     true = keep.position[k, :2] - [30.0, 0.0]
-    assert _max_error(sol, np.array([at]), true[None]) < 0.5
+    assert max_horizontal_error_at(sol, np.array([at]), true[None]) < 0.5
 
 
 def test_thesis_walk_mems_three_fixes():
@@ -169,6 +164,32 @@ def test_gaitmap_foot_walk_with_start_turn_and_end_fixes(datasets, side, marker)
     err = np.linalg.norm(est - p[:, :2], axis=1)
     assert np.nanmax(err) < 0.6, np.nanmax(err)
     assert any("SHOE" in n for n in sol.notes) and any("most likely of 12" in n for n in sol.notes)
+
+
+def test_gaitmap_start_and_end_only_sigma_holds_the_unknown_heading(datasets):
+    """The gaitmap walk with its start and end fixes only (one spot, no magnetometer): nothing
+    tells the heading, and the path may be turned by any angle about the first fix. Its σ must say
+    so: the filter's own linearised yaw σ shrank to a few degrees (σ 2.2 m at the turn, 19 m out,
+    where the path ran 38 m off), so σ (x, y) carries each sample's distance from the first fix
+    (measured: the truth within 3σ on 100 % and 97 % of the samples, left and right)."""
+    ds = navinterp.read(datasets / "gaitmap-example" / "imu_sample.csv", sensor="right_sensor")
+    ref = ds.reference
+    p = ref.metadata["markers"]["R_FCC"]
+    ok = np.flatnonzero(np.isfinite(p).all(axis=1))
+    idx = np.array([ok[0], ok[-1]])
+    fixes = ref.as_fixes(idx, sigma=0.02)
+    fixes.position[:] = p[idx]
+    sol = interpolate(ds.recording, fixes, "smoother")
+    assert any("heading is unobservable" in n for n in sol.notes)
+    est = np.column_stack([np.interp(ref.t[ok], sol.t, sol.position[:, k]) for k in range(2)])
+    sig = np.column_stack([np.interp(ref.t[ok], sol.t, sol.position_sigma[:, k]) for k in range(2)])
+    z = np.abs(est - p[ok, :2]) / sig
+    assert np.mean((z < 3.0).all(axis=1)) > 0.95
+    r = np.linalg.norm(sol.position[:, :2] - p[ok[0], :2], axis=1)
+    assert np.all(sol.position_sigma[:, :2] >= r[:, None] - 1e-9)
+    fwd = sol.metadata["forward_position_sigma"]
+    r_fwd = np.linalg.norm(sol.metadata["forward_position"][:, :2] - p[ok[0], :2], axis=1)
+    assert np.all(fwd[:, :2] >= r_fwd[:, None] - 1e-9)
 
 
 def test_auto_by_rule_falls_back_when_dead_reckoning_failed():
