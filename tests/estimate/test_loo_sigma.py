@@ -130,3 +130,28 @@ def test_run_cross_validate_prints_the_warning_and_writes_the_scaled_sigma(tmp_p
 
     # the printed factor has 3 significant digits: up to 0.5 % off the one applied
     np.testing.assert_allclose(sigma_x("tested"), factor * sigma_x("plain"), rtol=5e-3)
+
+
+def test_free_strapdown_sigma_is_tested_at_withheld_fixes_where_they_are_sparse(monkeypatch):
+    """free-strapdown meets its fixes, so the misfit at them cannot show a drift between them: on the
+    randomised swinging walker of seed 1 (11 fixes 30 s apart) its σ held the truth within 3σ on
+    61 % of the samples (NEES x, y 13.4, 10.6). Tested at withheld fixes by default (9 folds), σ is
+    scaled by √10.1 and holds 100 % (NEES 1.33, 1.05); the path is the same."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
+    from bench_coverage import simulate as simulate_randomised
+    from navinterp.estimate import methods
+
+    res, rec, fixes = simulate_randomised("walker-a-swinging", 1, True)
+    sol = interpolate(rec, fixes, "free-strapdown", history=False)
+    assert sol.metadata["loo_sigma"]["folds"] == 9 and sol.metadata["loo_sigma"]["scale"] > 4.0
+    c = coverage((sol.position - res.truth.p)[:, :2], sol.position_sigma[:, :2])
+    assert c["within_3"] >= 0.99 and np.all(np.asarray(c["nees"]) <= 2.0), c
+    monkeypatch.setattr(methods, "SPARSE_LOO_METHODS", frozenset())
+    plain = interpolate(rec, fixes, "free-strapdown", history=False)
+    assert "loo_sigma" not in plain.metadata
+    np.testing.assert_array_equal(sol.position, plain.position)
+    c0 = coverage((plain.position - res.truth.p)[:, :2], plain.position_sigma[:, :2])
+    assert c0["within_3"] < 0.8 and np.all(np.asarray(c0["nees"]) > 5.0), c0  # the premise: σ was too small

@@ -259,7 +259,7 @@ def test_sparse_fixes_sigma_scaled_by_the_errors_at_withheld_fixes(monkeypatch):
     assert sol.metadata["loo_sigma"]["folds"] == 7 and sol.metadata["loo_sigma"]["scale"] > 1.0
     c = coverage((sol.position - truth.p)[:, :2], sol.position_sigma[:, :2])
     assert c["within_3"] >= 0.99 and c["nees"][0] <= 2.0, c  # measured 100 %, NEES x 1.05
-    monkeypatch.setattr(methods, "SMOOTHER_SPARSE_LOO", False)
+    monkeypatch.setattr(methods, "SPARSE_LOO_METHODS", frozenset())
     plain = interpolate(rec, fixes, "smoother", history=False, **opts)
     assert "loo_sigma" not in plain.metadata
     np.testing.assert_array_equal(sol.position, plain.position)

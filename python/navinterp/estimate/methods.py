@@ -395,25 +395,28 @@ def _dense(fixes: Fixes) -> bool:
     return len(fixes) >= 20 and float(np.median(np.diff(fixes.t))) <= 1.0
 
 
-# The smoother's σ is tested at withheld fixes by default (`_cross_validate`, as `cross_validate`
-# does) where its fixes are sparse (not `_dense`) and it has at least loo_sigma.MIN_FOLDS interior
-# fixes to withhold, within this many samples × folds (its refits at ~1 µs per sample: seconds).
-# The forward innovations at a few fixes cannot tell a drift that grows between them from a factor
-# (`uncertainty.innovation_fit`): on the ms-indoor phone walks (6–8 waypoints 9–14 s apart) the
-# fitted σ held the withheld waypoints within 3σ on 68 % (NEES 12, 11.5), the leave-one-out scale on
-# 100 % (benchmarks/README.md). Dense fixes keep the fit alone: a fold withholds a 10 s span there,
-# shorter than the outages σ is read in, and the refits cost a smoother run each.
-SMOOTHER_LOO_SAMPLE_FOLDS = 5e6
-SMOOTHER_SPARSE_LOO = True  # off: the smoother's σ as before this default (the benchmarks' "before")
+# The σ of the smoother and of free-strapdown is tested at withheld fixes by default
+# (`_cross_validate`, as `cross_validate` does) where their fixes are sparse (not `_dense`) and there
+# are at least loo_sigma.MIN_FOLDS interior fixes to withhold, within this many samples × folds
+# (their refits at ~1 µs per sample: seconds). Their fits meet the fixes, so the misfit at a few
+# fixes cannot tell a drift that grows between them from a factor: on the ms-indoor phone walks
+# (6–8 waypoints 9–14 s apart) the smoother's fitted σ held the withheld waypoints within 3σ on 68 %
+# (NEES 12, 11.5) and free-strapdown's on 55 % (NEES 29, 25), the leave-one-out scale on 100 % for
+# both (benchmarks/README.md). Dense fixes keep the fit alone: a fold withholds a 10 s span there,
+# shorter than the outages σ is read in, and the refits cost a run each. The other methods' σ
+# already holds their withheld fixes (free-double: the scale changed no row of bench_coverage
+# --quick) or is left to `cross_validate`.
+SPARSE_LOO_SAMPLE_FOLDS = 5e6
+SPARSE_LOO_METHODS = frozenset({"smoother", "free-strapdown"})  # empty: σ as before (the benchmarks' "before")
 
 
-def _smoother_loo_by_default(recording: Recording, fixes: Fixes) -> bool:
+def _loo_by_default(method: str, recording: Recording, fixes: Fixes) -> bool:
     from .loo_sigma import MIN_FOLDS
 
-    if not SMOOTHER_SPARSE_LOO or _dense(fixes):
+    if method not in SPARSE_LOO_METHODS or _dense(fixes):
         return False
     folds = len(_fold_plan(fixes))
-    return folds >= MIN_FOLDS and len(recording) * folds <= SMOOTHER_LOO_SAMPLE_FOLDS
+    return folds >= MIN_FOLDS and len(recording) * folds <= SPARSE_LOO_SAMPLE_FOLDS
 
 
 def _withheld_sets(fixes: Fixes, folds: np.ndarray) -> list[np.ndarray]:
@@ -827,7 +830,7 @@ def _interpolate(recording: Recording, fixes: Fixes, method: str, cross_validate
             raise
         raise NavinterpError(f"{method}: {e}") from None
     sol.method = method
-    if cross_validate or (method == "smoother" and _smoother_loo_by_default(recording, fixes)):
+    if cross_validate or _loo_by_default(method, recording, fixes):
         _cross_validate(sol, recording, fixes, method, options)
     _say_unused_velocities(sol, fixes)
     _say_far_from_priors(sol)
