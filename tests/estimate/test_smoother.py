@@ -238,6 +238,33 @@ def test_drive_outage_sigma_grows_to_cover_the_removed_epochs(drive, monkeypatch
     np.testing.assert_array_equal(sol.position, plain.position)  # σ only: the path is the filter's
 
 
+def test_start_and_end_fix_sigma_gets_the_grades_default_walk(monkeypatch):
+    """A figure-eight with a start and an end fix only, under an error model the defaults were not
+    set on (bench_coverage's randomised draw, seed 4; the defaults were calibrated on 1000–1002): no
+    innovation to fit, so the consumer grade's default vertical velocity walk
+    (`uncertainty.SMOOTHER_DEFAULT`) bridges the height's σ between the fixes. Without it the height
+    was within 3σ on 58 % of the samples (NEES 8.0); with it 100 % (NEES 1.42). The path is the same."""
+    from bench_coverage import simulate as simulate_randomised
+    from navinterp.estimate import uncertainty
+    from navinterp.estimate.uncertainty import coverage
+
+    res, rec, fixes = simulate_randomised("figure-eight", 4, True)
+    assert len(fixes) == 2
+    opts = {"declination_deg": res.scenario.magnetometer.earth.declination_deg}
+    sol = interpolate(rec, fixes, "smoother", history=False, **opts)
+    assert sol.metadata["uncertainty"]["default_walk"] == {"z": [0.0, 0.0123, 0.0]}
+    err = sol.position - res.truth.p
+    c = coverage(err[:, 2:], sol.position_sigma[:, 2:])
+    assert c["within_3"] >= 0.99 and 0.5 <= c["nees"][0] <= 2.0, c  # measured 100 %, NEES 1.42
+    monkeypatch.setattr(uncertainty, "SMOOTHER_DEFAULT",
+                        {g: (uncertainty.Unmodelled(), uncertainty.Unmodelled()) for g in uncertainty.SMOOTHER_DEFAULT})
+    plain = interpolate(rec, fixes, "smoother", history=False, **opts)
+    np.testing.assert_array_equal(sol.position, plain.position)
+    np.testing.assert_array_equal(sol.position_sigma[:, :2], plain.position_sigma[:, :2])  # x, y: no default
+    c0 = coverage(err[:, 2:], plain.position_sigma[:, 2:])
+    assert c0["within_3"] < 0.7 and c0["nees"][0] > 4.0, c0  # the premise: 58 %, NEES 8.0 without
+
+
 def test_sparse_fixes_sigma_scaled_by_the_errors_at_withheld_fixes(monkeypatch):
     """Nine fixes on a stair walk whose error model the defaults were not set on (bench_coverage's
     randomised draw, seed 1): the forward innovations at so few fixes cannot tell the drift between

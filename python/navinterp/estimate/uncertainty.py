@@ -275,15 +275,20 @@ def model_sigma(method: str, imu_grade: str, t: np.ndarray, sigma: np.ndarray, f
         known = np.isfinite(fixes.position[:, a])
         var = unmodelled_variance(t, fixes.t[known], s[known, a], qz if a == 2 else q)
         k = nis
+        grown = None
         if fit is not None and a in fit:
             f = fit[a]
             k = f["k"]
             if f["c"] > 0:
                 key = (f["term"], f["c"], known.tobytes(), s[known, a].tobytes())  # x and y share theirs
                 if key not in grown_cache:
-                    grown = Unmodelled(*[np.sqrt(f["c"]) if j == f["term"] else 0.0 for j in range(3)])
-                    grown_cache[key] = unmodelled_variance(t, fixes.t[known], s[known, a], grown)
-                var = var + grown_cache[key]
+                    walk = Unmodelled(*[np.sqrt(f["c"]) if j == f["term"] else 0.0 for j in range(3)])
+                    grown_cache[key] = unmodelled_variance(t, fixes.t[known], s[known, a], walk)
+                grown = grown_cache[key]
+        if method == "smoother":
+            var = var + _smoother_default(imu_grade, a, fit, grown, t, fixes.t[known], s[known, a], grown_cache)
+        elif grown is not None:
+            var = var + grown
         misfit = fix_misfit_variance(t, fixes, res, s, a) if res is not None else 0.0
         sig[:, a] = np.sqrt(scale * (k * sig[:, a] ** 2 + var) + misfit)
     info = {"imu_grade": imu_grade, "chi2_per_dof_scale": scale, "position_m_sqrt_s": q.position_m_sqrt_s,
@@ -291,6 +296,11 @@ def model_sigma(method: str, imu_grade: str, t: np.ndarray, sigma: np.ndarray, f
             "vertical": [qz.position_m_sqrt_s, qz.velocity_m_s_sqrt_s, qz.acceleration_m_s2_sqrt_s]}
     if method == "smoother":
         info["nis_scale"] = nis
+        # the grade's default walk on the axes the innovations could not fit: (position, velocity,
+        # acceleration) densities per axis
+        info["default_walk"] = {"xyz"[a]: [q_.position_m_sqrt_s, q_.velocity_m_s_sqrt_s, q_.acceleration_m_s2_sqrt_s]
+                                for a in range(3) if _default_applies(a, fit) and np.isfinite(sig[:, a]).any()
+                                for q_ in [smoother_default(imu_grade, a)] if any(q_.__dict__.values())}
         if fit is not None:
             info["innovation_fit"] = {"xyz"[a]: v for a, v in fit.items()}
     return sig, info
@@ -317,6 +327,53 @@ MIN_INNOVATIONS = 3  # per axis: fewer, and the group keeps the pooled NIS facto
 GROWTH_LR = 3.84
 # off: the pooled NIS factor alone, as before the fit (benchmarks/README.md compares the two)
 INNOVATION_FIT = True
+
+
+# The smoother's unmodelled error where its innovations cannot measure it (an axis group with fewer
+# than `MIN_INNOVATIONS` innovations per axis: a start and an end fix, or three): a random walk per
+# IMU grade, horizontal (x, y) and vertical (z) apart, conditioned on the fixes as the fits' terms
+# (it vanishes at a fix and grows with the time from the nearest one, bridged between fixes). It
+# stands for what the filter's process noise leaves out of error models it was not tuned with — a
+# tilt drift unseen by the gyro, bias instability, a temperature ramp, mounting misalignment.
+# Calibrated on the benchmark's randomised draws of seeds 1000–1002 (never its 0–19; velocity walks
+# on 0 and 10⁻⁴…0.5 m/s/√s, the rows those axes decide — figure-eight, free-path, foot,
+# thesis-walk-mems; thesis-walk, circle, trolley-line — the most ≥ 95 % within 3σ, then the median
+# |ln NEES| nearest 0; benchmarks/README.md, "The smoother's σ: a default walk where the fit cannot
+# measure"): consumer z 0.0123 m/s/√s (figure-eight's height NEES 4.1 → 0.74, free-path's 5.9 → 1.0).
+# Horizontally none for either grade: those rows' NEES is 0.36–0.95 without (foot's x, y fell to
+# 0.48, 0.45 with 0.0028), and the thesis board's σ covers already (NEES 0.16–0.74). Not applied
+# as a floor where the fit has innovations: on z (0.0059 m/s/√s) it left the car's height NEES at
+# 2.5 (its error stays near the 1 Hz GNSS fixes, where a bridged walk vanishes) and took the
+# walkers' from 0.75–1.2 to 0.52–0.99.
+SMOOTHER_DEFAULT: dict[str, tuple[Unmodelled, Unmodelled]] = {
+    "thesis": (Unmodelled(), Unmodelled()),
+    "consumer": (Unmodelled(), Unmodelled(0.0, 0.0123, 0.0)),
+}
+
+
+def smoother_default(imu_grade: str, axis: int) -> Unmodelled:
+    """The smoother's default unmodelled walk on `axis` (0 x, 1 y, 2 z) for the IMU grade, used where
+    its innovation fit has too few innovations on the axis."""
+    horizontal, vertical = SMOOTHER_DEFAULT[imu_grade]
+    return vertical if axis == 2 else horizontal
+
+
+def _default_applies(axis: int, fit: dict | None) -> bool:
+    return fit is None or axis not in fit
+
+
+def _smoother_default(imu_grade: str, axis: int, fit: dict | None, grown: np.ndarray | None, t: np.ndarray,
+                      fix_t: np.ndarray, fix_sigma: np.ndarray, cache: dict) -> np.ndarray | float:
+    """The unmodelled variance the smoother's σ² gets on `axis`: the fitted walk's (`grown`), or the
+    grade's default walk where the fit has none for the axis."""
+    q = smoother_default(imu_grade, axis)
+    if not _default_applies(axis, fit) or not (q.position_m_sqrt_s or q.velocity_m_s_sqrt_s
+                                               or q.acceleration_m_s2_sqrt_s):
+        return 0.0 if grown is None else grown
+    key = ("default", q, fix_t.tobytes(), fix_sigma.tobytes())
+    if key not in cache:
+        cache[key] = unmodelled_variance(t, fix_t, fix_sigma, q)
+    return cache[key]
 
 
 def _unit_predicted(fix_t: np.ndarray, term: int) -> np.ndarray:
@@ -453,6 +510,11 @@ def account(sol: Solution, recording: Recording, default_fix_sigma_m: float, imu
     elif info.get("nis_scale", 1.0) > 1.0:
         sol.notes.append(f"σ scaled by √(NIS per row) = {np.sqrt(info['nis_scale']):.3g}: the forward filter's "
                          "innovations at the fixes were larger than their predicted σ")
+    if info.get("default_walk"):
+        sol.notes.append(f"σ includes the {g} IMU's default unmodelled walk where the fixes' innovations are too few "
+                         "to measure it: " + ", ".join(
+                             f"{a} " + ", ".join(f"{v:g} {unit}" for v, (_, unit) in zip(d, TERM_NAMES, strict=True) if v)
+                             for a, d in info["default_walk"].items()) + " (conditioned on the fixes)")
     dens = (info["position_m_sqrt_s"], info["velocity_m_s_sqrt_s"], info["acceleration_m_s2_sqrt_s"])
     if not any(dens) and not any(info["vertical"]):
         return
