@@ -511,10 +511,10 @@ def account(sol: Solution, recording: Recording, default_fix_sigma_m: float, imu
         sol.notes.append(f"σ scaled by √(NIS per row) = {np.sqrt(info['nis_scale']):.3g}: the forward filter's "
                          "innovations at the fixes were larger than their predicted σ")
     if info.get("default_walk"):
+        walks = ", ".join(f"{a} " + ", ".join(f"{v:g} {unit}" for v, (_, unit) in zip(d, TERM_NAMES, strict=True) if v)
+                          for a, d in info["default_walk"].items())
         sol.notes.append(f"σ includes the {g} IMU's default unmodelled walk where the fixes' innovations are too few "
-                         "to measure it: " + ", ".join(
-                             f"{a} " + ", ".join(f"{v:g} {unit}" for v, (_, unit) in zip(d, TERM_NAMES, strict=True) if v)
-                             for a, d in info["default_walk"].items()) + " (conditioned on the fixes)")
+                         f"to measure it: {walks} (conditioned on the fixes)")
     dens = (info["position_m_sqrt_s"], info["velocity_m_s_sqrt_s"], info["acceleration_m_s2_sqrt_s"])
     if not any(dens) and not any(info["vertical"]):
         return
