@@ -174,11 +174,19 @@ class Calibration:
         if sol.method == "smoother":  # its σ with what its innovations add (the factor, the fitted walk)
             zero = {g: dict(m, smoother=u.Unmodelled()) for g, m in u.UNMODELLED.items()}
             saved, u.UNMODELLED = u.UNMODELLED, zero
+            saved_default = u.SMOOTHER_DEFAULT
+            u.SMOOTHER_DEFAULT = {g: (u.Unmodelled(), u.Unmodelled()) for g in saved_default}
             try:
-                base, _ = u.model_sigma(sol.method, u.grade(rec), sol.t, sol.position_sigma, sol.fixes, sol.metadata,
-                                        default_fix_sigma)
+                base, info = u.model_sigma(sol.method, u.grade(rec), sol.t, sol.position_sigma, sol.fixes,
+                                           sol.metadata, default_fix_sigma)
             finally:
-                u.UNMODELLED = saved
+                u.UNMODELLED, u.SMOOTHER_DEFAULT = saved, saved_default
+            # the scan's densities are the smoother's default walk (`uncertainty.SMOOTHER_DEFAULT`): only
+            # on the axes its innovation fit could not fit
+            fitted = info.get("innovation_fit") or {}
+            for a in range(3):
+                if "xyz"[a] in fitted:
+                    unit[:, :, a] = 0.0
         fit_var = scale * base[every] ** 2
         if sol.method in u.MISFIT_AT_FIXES:  # the misfit at the fixes, which model_sigma adds unscaled
             for a in range(3):
@@ -189,7 +197,7 @@ class Calibration:
         """The densities per grade and method that cover best on `axes` alone (x and y, or z: the
         unmodelled error differs between them — a drifting tilt leaks g·δθ of gravity into the
         horizontal acceleration and only g·δθ²/2 into the vertical)."""
-        from navinterp.estimate.uncertainty import TERMS
+        from navinterp.estimate.uncertainty import INNOVATION_TERMS, TERMS
 
         # up to what a model that plainly fails would need: 0.5 m/√s, 0.5 m/s/√s, 0.05 m/s²/√s (g·0.3°/√s)
         grid = np.concatenate([[0.0], np.geomspace(1e-4, 0.5, 24)])
@@ -203,7 +211,8 @@ class Calibration:
                           np.vstack([r[4][:, ax] for r in runs if r[2] == k]),
                           np.concatenate([r[5][:, :, ax] for r in runs if r[2] == k], axis=1)) for k in keys}
             best = None
-            terms = TERMS[fam]  # the terms the method's model leaves out
+            # the terms the method's model leaves out; the smoother's default: the walks its innovation fit tries
+            terms = INNOVATION_TERMS if fam == "smoother" else TERMS[fam]
             for q1 in grid[grid <= top[terms[0]]]:
                 for q2 in grid[grid <= top[terms[1]]]:
                     dens = np.zeros(3)

@@ -122,7 +122,13 @@ def test_smoother_sigma_scaled_by_root_nis_only_when_overconfident():
         sol = Solution("smoother", t, np.zeros((11, 3)), np.full((11, 3), 0.1), fixes, np.zeros((2, 3)),
                        metadata={"nis_per_row": nis})
         account(sol, rec, 0.05)
-        np.testing.assert_allclose(sol.position_sigma, 0.1 * factor)
+        np.testing.assert_allclose(sol.position_sigma[:, :2], 0.1 * factor)
+        # z (a consumer recording, a start and an end fix: no innovation to fit) gets the grade's
+        # default vertical velocity walk (0.0123 m/s/√s) too, added unscaled and bridged: next to
+        # none at the fixes (the end: PIN·σ), the most near half-way (after it: the first fix holds the velocity too)
+        added = sol.position_sigma[:, 2] ** 2 - (0.1 * factor) ** 2
+        assert added[0] < 1e-9 and added[-1] <= (0.1 * 0.05) ** 2 + 1e-12 and np.argmax(added) in (5, 6), added
+        assert 1e-3 < added[5] < 2e-3, added  # measured 1.38e-3 m² at 5 s, whatever the NIS
         assert any("NIS" in n for n in sol.notes) == (factor > 1)
 
 
