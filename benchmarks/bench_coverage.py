@@ -197,7 +197,9 @@ class Calibration:
         """The densities per grade and method that cover best on `axes` alone (x and y, or z: the
         unmodelled error differs between them — a drifting tilt leaks g·δθ of gravity into the
         horizontal acceleration and only g·δθ²/2 into the vertical)."""
-        from navinterp.estimate.uncertainty import INNOVATION_TERMS, TERMS
+        from itertools import product
+
+        from navinterp.estimate.uncertainty import TERMS
 
         # up to what a model that plainly fails would need: 0.5 m/√s, 0.5 m/s/√s, 0.05 m/s²/√s (g·0.3°/√s)
         grid = np.concatenate([[0.0], np.geomspace(1e-4, 0.5, 24)])
@@ -211,25 +213,25 @@ class Calibration:
                           np.vstack([r[4][:, ax] for r in runs if r[2] == k]),
                           np.concatenate([r[5][:, :, ax] for r in runs if r[2] == k], axis=1)) for k in keys}
             best = None
-            # the terms the method's model leaves out; the smoother's default: the walks its innovation fit tries
-            terms = INNOVATION_TERMS if fam == "smoother" else TERMS[fam]
-            for q1 in grid[grid <= top[terms[0]]]:
-                for q2 in grid[grid <= top[terms[1]]]:
-                    dens = np.zeros(3)
-                    dens[list(terms)] = (q1, q2)
-                    met = covered = 0
-                    logs = []
-                    for err, fit_var, unit in pooled.values():
-                        c = coverage(err, np.sqrt(fit_var + np.tensordot(dens**2, unit, 1)))
-                        nees = [v for v in c["nees"] if np.isfinite(v)]  # type: ignore[union-attr]
-                        covered += c["within_3"] >= NEAR_TARGET
-                        met += c["within_3"] >= 0.95 and all(0.5 <= v <= 2 for v in nees)
-                        logs += [abs(np.log(v)) for v in nees if v > 0]
-                    # the most rows covered, then the NEES nearest 1: one row at 94.6 % is not worth
-                    # a σ ten times too large on the others
-                    score = (covered, -float(np.median(logs)) if logs else 0.0, met)
-                    if best is None or score > best[0]:
-                        best = (score, dens.copy())
+            # the terms the method's model leaves out; the smoother's default (`SMOOTHER_DEFAULT`): the
+            # velocity walk, the one its innovation fit keeps where it has innovations (the rtklib drive)
+            terms = (1,) if fam == "smoother" else TERMS[fam]
+            for qs in product(*[grid[grid <= top[tm]] for tm in terms]):
+                dens = np.zeros(3)
+                dens[list(terms)] = qs
+                met = covered = 0
+                logs = []
+                for err, fit_var, unit in pooled.values():
+                    c = coverage(err, np.sqrt(fit_var + np.tensordot(dens**2, unit, 1)))
+                    nees = [v for v in c["nees"] if np.isfinite(v)]  # type: ignore[union-attr]
+                    covered += c["within_3"] >= NEAR_TARGET
+                    met += c["within_3"] >= 0.95 and all(0.5 <= v <= 2 for v in nees)
+                    logs += [abs(np.log(v)) for v in nees if v > 0]
+                # the most rows covered, then the NEES nearest 1: one row at 94.6 % is not worth
+                # a σ ten times too large on the others
+                score = (covered, -float(np.median(logs)) if logs else 0.0, met)
+                if best is None or score > best[0]:
+                    best = (score, dens.copy())
             assert best is not None
             (covered, neg, met), dens = best
             lines.append(f"{g} {fam} {label}: Unmodelled({', '.join(f'{v:.3g}' for v in dens)}) (position m/√s, "

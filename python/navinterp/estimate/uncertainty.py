@@ -335,11 +335,11 @@ INNOVATION_FIT = True
 # (it vanishes at a fix and grows with the time from the nearest one, bridged between fixes). It
 # stands for what the filter's process noise leaves out of error models it was not tuned with — a
 # tilt drift unseen by the gyro, bias instability, a temperature ramp, mounting misalignment.
-# Calibrated on the benchmark's randomised draws of seeds 1000–1002 (never its 0–19; velocity walks
-# on 0 and 10⁻⁴…0.5 m/s/√s, the rows those axes decide — figure-eight, free-path, foot,
-# thesis-walk-mems; thesis-walk, circle, trolley-line — the most ≥ 95 % within 3σ, then the median
-# |ln NEES| nearest 0; benchmarks/README.md, "The smoother's σ: a default walk where the fit cannot
-# measure"): consumer z 0.0123 m/s/√s (figure-eight's height NEES 4.1 → 0.74, free-path's 5.9 → 1.0).
+# Calibrated with `benchmarks/bench_coverage.py --calibrate runs.pickle --seeds 3 --methods smoother`
+# (the randomised draws of seeds 1000–1002, never the benchmark's 0–19; a velocity walk of 0 and
+# 10⁻⁴…0.5 m/s/√s on the axes without a fit, x and y scanned apart from z, the rule of `UNMODELLED`;
+# benchmarks/README.md, "The smoother's σ: a default walk where its innovations are too few"):
+# consumer z 0.0123 m/s/√s (figure-eight's height NEES 4.1 → 0.74, free-path's 5.9 → 1.0).
 # Horizontally none for either grade: those rows' NEES is 0.36–0.95 without (foot's x, y fell to
 # 0.48, 0.45 with 0.0028), and the thesis board's σ covers already (NEES 0.16–0.74). Not applied
 # as a floor where the fit has innovations: on z (0.0059 m/s/√s) it left the car's height NEES at
