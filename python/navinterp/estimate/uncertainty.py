@@ -23,7 +23,9 @@ The smoother's filter carries process noise of its own; what it leaves out is fi
 filter's innovations at the fixes (`innovation_fit`): per axis group a factor on its σ² (at least
 the NIS per row when that exceeds 1: innovations larger than predicted) and, where the innovations
 grow with the gap faster than the filter predicts, an unmodelled random walk (position or velocity)
-conditioned on the fixes as in 1. The straight line's σ is a bound on a mover's excursion already and stays as it is.
+conditioned on the fixes as in 1; on an axis group with too few innovations to fit (a start and an
+end fix), the IMU grade's default walk instead (`SMOOTHER_DEFAULT`). The straight line's σ is a
+bound on a mover's excursion already and stays as it is.
 
 `fix_consistency` is the χ² test of the residuals at the fixes against their σ, naming the worst
 fix; `coverage` is the fraction of samples with the truth within 1σ, 2σ, 3σ and the NEES per axis.
@@ -343,8 +345,8 @@ INNOVATION_FIT = True
 # Horizontally none for either grade: those rows' NEES is 0.36–0.95 without (foot's x, y fell to
 # 0.48, 0.45 with 0.0028), and the thesis board's σ covers already (NEES 0.16–0.74). Not applied
 # as a floor where the fit has innovations: on z (0.0059 m/s/√s) it left the car's height NEES at
-# 2.5 (its error stays near the 1 Hz GNSS fixes, where a bridged walk vanishes) and took the
-# walkers' from 0.75–1.2 to 0.52–0.99.
+# 2.5 (its error stays near the 1 Hz GNSS fixes, where a bridged walk vanishes) and lowered every
+# walker's (walker-c-pocket 0.75 → 0.52).
 SMOOTHER_DEFAULT: dict[str, tuple[Unmodelled, Unmodelled]] = {
     "thesis": (Unmodelled(), Unmodelled()),
     "consumer": (Unmodelled(), Unmodelled(0.0, 0.0123, 0.0)),
