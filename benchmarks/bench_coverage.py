@@ -51,6 +51,15 @@ CROSS_VALIDATE = False
 SIZE = 3.0  # each error parameter's size is multiplied by a log-uniform factor in [1/SIZE, SIZE]
 # --exact-fixes: the reference fixes as the simulator writes them (the truth), not perturbed by their σ
 EXACT_FIXES = False
+# rows of a method run with options, as auto's candidates of that name are (`--methods "pdr (gyro heading)"`)
+VARIANTS = {"pdr (gyro heading)": ("pdr", {"pdr_heading": "gyro"})}
+
+
+def method_and_options(m: str) -> tuple[str, dict]:
+    """The `interpolate` method and options of the benchmark's method name `m` (a METHODS name, or a
+    `VARIANTS` one), the baselines' speed included."""
+    name, opts = VARIANTS.get(m, (m, {}))
+    return name, {**BASELINE_SPEED.get(name, {}), **opts}
 
 
 def cross_validates(method: str, recording, fixes) -> bool:
@@ -297,14 +306,14 @@ def run_sims(rows: Rows, names, methods, seeds, variants, calibration: Calibrati
             for variant in variants:
                 res, rec, fixes = simulate(name, seed, variant == "randomised")
                 for m in methods:
-                    opts = dict(BASELINE_SPEED.get(m, {}))
+                    mm, opts = method_and_options(m)
                     if m in ("free-strapdown", "smoother"):  # the simulated field's declination, as a user gives it
                         opts["declination_deg"] = res.scenario.magnetometer.earth.declination_deg
                     key = (f"{name} {variant}", m)
                     started = time.perf_counter()
                     try:
-                        sol = interpolate(rec, fixes, m, history=False, cross_validate=cross_validates(m, rec, fixes),
-                                          **opts)
+                        sol = interpolate(rec, fixes, mm, history=False,
+                                          cross_validate=cross_validates(mm, rec, fixes), **opts)
                     except navinterp.NavinterpError as e:
                         rows.refused.setdefault(key, " ".join(str(e).split()))
                         continue
@@ -312,7 +321,7 @@ def run_sims(rows: Rows, names, methods, seeds, variants, calibration: Calibrati
                     if calibration is not None:
                         from navinterp.estimate.methods import _default_fix_sigma
 
-                        calibration.add(key[0], sol, rec, sol.position - res.truth.p, _default_fix_sigma(m, opts))
+                        calibration.add(key[0], sol, rec, sol.position - res.truth.p, _default_fix_sigma(mm, opts))
                 print(f"  {name} {variant} seed {seed} done", file=sys.stderr, flush=True)
         if partial:
             Path(partial).write_text(f"after {i + 1} seeds\n" + "\n".join(rows.table()) + "\n", encoding="utf-8")
@@ -322,10 +331,11 @@ def ms_indoor(rows: Rows, methods):
     for walk, split, recording, use, withheld in ms_indoor_splits():
         for m in methods:
             key = ("ms-indoor (withheld waypoints)", m)
+            mm, opts = method_and_options(m)
             started = time.perf_counter()
             try:
-                sol = interpolate(recording, use, m, history=False, cross_validate=cross_validates(m, recording, use),
-                                  **BASELINE_SPEED.get(m, {}))
+                sol = interpolate(recording, use, mm, history=False,
+                                  cross_validate=cross_validates(mm, recording, use), **opts)
             except navinterp.NavinterpError as e:
                 rows.refused.setdefault(key, " ".join(str(e).split()))
                 continue
@@ -346,11 +356,12 @@ def drive(rows: Rows, methods, length: float = 30.0, spacing: float = 60.0):
         gone = (full.t > start) & (full.t < start + length)
         for m in methods:
             key = (f"rtklib drive_0708 ({length:g} s outages)", m)
+            mm, opts = method_and_options(m)
             started = time.perf_counter()
             try:
                 kept = full.select(~gone)
-                sol = interpolate(rec, kept, m, history=False, cross_validate=cross_validates(m, rec, kept),
-                                  **BASELINE_SPEED.get(m, {}))
+                sol = interpolate(rec, kept, mm, history=False, cross_validate=cross_validates(mm, rec, kept),
+                                  **opts)
             except navinterp.NavinterpError as e:
                 rows.refused.setdefault(key, " ".join(str(e).split()))
                 continue
@@ -374,7 +385,8 @@ def main() -> None:
                          "the densities per grade and method that cover best, and keeps the runs in the file")
     ap.add_argument("--presets", nargs="*", default=None, help=f"of {', '.join(presets.PRESETS)}")
     ap.add_argument("--methods", nargs="*", default=None,
-                    help=f"of auto, {', '.join(METHODS)} (default: all but auto, and auto on ms-indoor)")
+                    help=f"of auto, {', '.join(METHODS)}, {', '.join(repr(v) for v in VARIANTS)} (default: all but "
+                         "auto and the variants, and auto on ms-indoor)")
     ap.add_argument("--no-real", action="store_true", help="simulations only")
     ap.add_argument("--partial", metavar="FILE", default=None, help="rewrite the table so far here after each seed")
     ap.add_argument("--real-only", action="store_true", help="the real recordings only")

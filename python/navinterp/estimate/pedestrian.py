@@ -26,7 +26,11 @@ a unit vector) over `heading_window_s` of the samples that `detect_magnetic_dist
 undisturbed, so that the tilt's wobble with every step and the local disturbances indoors do not
 reach the heading, only the gyro's drift is taken out — or "gyro": the gyro alone, relative to
 the start. Either way a rotation per segment absorbs what offset is left
-(a phone carried turned in the pocket)."""
+(a phone carried turned in the pocket).
+
+σ: the fixes' and the segment misfits' random walk (`RotateScale`), the error of each segment's
+similarity carried along the path (`similarity_sigma`), and what the step model leaves out
+(`uncertainty.UNMODELLED`, added by `interpolate`; docs/walkers.md, "pdr's σ")."""
 
 from __future__ import annotations
 
@@ -51,6 +55,10 @@ EXPONENT_MARGIN = 0.1
 MIN_EXPONENT_SEGMENTS = 4  # segments that determine a scale (closure ≥ min_closure), at least
 TILT_WINDOW_S = 2.0  # "fused": the gyro frame's tilt corrected by the specific force averaged over this
 PDR_HEADINGS = ("fused", "gyro")
+# the relative σ (scale fraction, rotation rad) of a segment's similarity when no segment of the walk
+# determines one (a loop from a fix back to it): the step coefficient and the heading offset are then
+# the fallback's (K = 1 m, no rotation), not the fixes'
+UNDETERMINED_SIGMA = 0.5
 
 
 @dataclass
@@ -211,6 +219,33 @@ def fused_heading(recording: Recording, gyro_q: np.ndarray, forward_axis: int, d
     return psi - delta, dist.mask, note
 
 
+def similarity_sigma(t: np.ndarray, pos: np.ndarray, walked: np.ndarray, ft: np.ndarray, F: np.ndarray,
+                     chord_sigma: np.ndarray, determined: np.ndarray, any_determined: bool,
+                     options: SimilarityOptions) -> np.ndarray:
+    """σ (len(t),) m per horizontal axis of the path `pos` (N, 2) from the error of its segments'
+    similarity (rotation and scale). A relative error δz/z = ε + iθ (ε of the step coefficient,
+    θ of the heading offset) moves the path by (ε + iθ)·c, c its deviation from the straight chord
+    between its two fixes at the fraction walked (the remaining misfit is spread along the distance
+    `walked`, so the path ends on the fixes whatever z is); before the first fix and after the last,
+    c is the path's displacement from that fix. Per segment σ(δz/z): the ridge posterior of a
+    determined one, 1/√(1/σ_d² + 1/τ²) with σ_d = σ_chord / |chord| (the two fixes' noise; the
+    dead reckoning's own error along the path is the unmodelled densities', `uncertainty.UNMODELLED`)
+    and τ = `prior_sigma`; τ for a segment that takes the prior of the others; `UNDETERMINED_SIGMA`
+    when none determines one."""
+    at = np.interp(ft, t, walked)
+    length = np.diff(at)
+    chord = np.hypot(*np.diff(F, axis=0).T)
+    data = chord_sigma / np.maximum(chord, 1e-9)
+    tau = options.prior_sigma if any_determined else UNDETERMINED_SIGMA
+    rel = np.where(determined, 1.0 / np.sqrt(1.0 / np.maximum(data, 1e-12) ** 2 + 1.0 / tau**2), tau)
+    seg = np.clip(np.searchsorted(ft, t, side="right") - 1, 0, len(ft) - 2)
+    w = np.clip((walked - at[seg]) / np.maximum(length[seg], 1e-12), 0.0, 1.0)
+    line = F[seg] + w[:, None] * (F[seg + 1] - F[seg])
+    before, after = t < ft[0], t > ft[-1]
+    line[before], line[after] = F[0], F[-1]
+    return rel[seg] * np.hypot(*(pos - line).T)
+
+
 class PedestrianDeadReckoning(RotateScale):
     """Steps × heading, dead-reckoned and carried onto the fixes by the bounded per-segment
     rotate-and-scale. Unknowns: the step coefficient K (per walker, the median segment scale) and
@@ -291,4 +326,21 @@ class PedestrianDeadReckoning(RotateScale):
                                      "exponent": steps.exponent}
         if mask is not None:
             sol.metadata["magnetic_disturbance"] = mask
+        # σ of the similarity per segment, carried along the path (the segment misfits' random walk,
+        # in σ already, is about 0 where the similarity absorbs them: one or two segments); the
+        # fraction of a segment walked along the path's horizontal length, as its misfit is spread
+        step = np.hypot(*np.diff(sol.position[:, :2], axis=0).T)
+        walked = np.concatenate([[0.0], np.cumsum(np.nan_to_num(step))])
+        from .baselines import horizontal_fixes
+        from .segment_similarity import DETERMINED
+
+        idx = horizontal_fixes(fixes, recording, 2, self.name, "a segment between two fixes")
+        determined = np.array([seg["choice"] == DETERMINED for seg in sol.metadata["segments"]])
+        extra = similarity_sigma(sol.t, sol.position[:, :2], walked, fixes.t[idx], fixes.position[idx, :2],
+                                 self._chord_sigma, determined, bool(determined.any()),
+                                 self.similarity or SimilarityOptions())
+        sol.position_sigma[:, :2] = np.sqrt(sol.position_sigma[:, :2] ** 2 + extra[:, None] ** 2)
+        sol.metadata["similarity_sigma_m"] = float(np.median(extra))
+        sol.notes.append(f"σ holds the segments' rotation and scale errors carried along the path (median "
+                         f"{np.median(extra):.2g} m per axis)")
         return sol

@@ -59,7 +59,8 @@ class Unmodelled:
 # wander — position and velocity random walks. The straight line's σ is already a bound on a mover's
 # excursion, the smoother's filter has process noise of its own: neither gets any.
 TERMS = {"smoother": (1, 2), "parallel-double": (1, 2), "free-double": (1, 2), "free-strapdown": (1, 2),
-         "parallel-heading": (0, 1), "free-heading": (0, 1), "fit-tracks": (0, 1), "gundog": (0, 1)}
+         "parallel-heading": (0, 1), "free-heading": (0, 1), "fit-tracks": (0, 1), "gundog": (0, 1),
+         "pdr": (0, 1)}
 
 # Defaults per IMU grade (`grade`: the thesis board or consumer MEMS) and method, in the order
 # (position m/√s, velocity m/s/√s, acceleration m/s²/√s). Calibrated with
@@ -102,6 +103,21 @@ UNMODELLED_VERTICAL: dict[str, dict[str, Unmodelled]] = {
     "consumer": {"parallel-double": Unmodelled(0.0, 0.0, 0.0), "free-double": Unmodelled(0.0, 0.0, 0.0),
                  "free-strapdown": Unmodelled(0.0, 0.0, 0.0)},
 }
+
+
+# pdr's (both headings'), horizontal and vertical, apart from the table above so that its own σ
+# stays in one place: the similarity of its segments is in its fit σ already
+# (`pedestrian.similarity_sigma`), these add the step lengths' and heading's wander between the fixes.
+# `bench_coverage.py --calibrate` on seeds 1000–1002 with that fit σ (2026-12-24; benchmarks/README.md):
+# consumer 13/13 rows ≥ 94 % within 3σ, thesis 4/4. The vertical: the height is a line between the
+# fixes' heights, off it by the flights of stairs climbed between them (thesis: the stairs preset's).
+# Along the distance walked instead of the time the same scan covered as many rows with σ further
+# from the errors (median |ln NEES| 1.34 against 1.06, consumer): the thesis walk turns in place.
+PDR_UNMODELLED = {"thesis": (Unmodelled(0.0374, 0.0374, 0.0), Unmodelled(0.0, 0.114, 0.0)),
+                  "consumer": (Unmodelled(0.0178, 0.0178, 0.0), Unmodelled(0.0123, 0.00044, 0.0))}
+for _grade, (_horizontal, _vertical) in PDR_UNMODELLED.items():
+    UNMODELLED[_grade]["pdr"] = _horizontal
+    UNMODELLED_VERTICAL[_grade]["pdr"] = _vertical
 
 
 def densities(imu_grade: str, method: str, axis: int) -> Unmodelled:
