@@ -28,6 +28,20 @@ def test_pdr_on_a_simulated_walker():
     walking_s = 300.0 - 4.0 - 1.5
     assert len(steps["t_peak_s"]) == pytest.approx(1.8 * walking_s, rel=0.05)
     assert np.median(steps["length_m"]) == pytest.approx(0.70, rel=0.05)
+    assert not any("not a walker's" in n for n in sol.notes)
+
+
+def test_pdr_warns_where_the_steps_are_not_a_walkers(datasets):
+    """The rtklib drive (a car): its vibration passes for 10 steps of 4.3 m at 0.21 steps/s, and
+    pdr's path runs 310 m off in a 30 s outage with σ 7–9 m. pdr says its model does not hold."""
+    folder = datasets / "rtklib-gnss-imu" / "drive_0708"
+    rec = navinterp.read(folder / "imu_1934.csv").recording
+    fixes = navinterp.read_fixes(folder / "gnss_1934_sf.pos", recording=rec)
+    fixes = fixes.select((fixes.t >= rec.t[0]) & (fixes.t <= rec.t[-1]))
+    sol = interpolate(rec, fixes, "pdr", history=False)
+    warned = [n for n in sol.notes if "not a walker's" in n]
+    assert len(warned) == 1 and warned[0].startswith("warning:")
+    assert np.median(sol.metadata["steps"]["length_m"]) > 1.5
     assert any("steps detected" in n for n in sol.notes)
     # the U-turns make out-and-back segments: those are stated, not rotated
     assert all(s["choice"] in ("rotated and scaled", "prior rotation and scale, misfit spread linearly")

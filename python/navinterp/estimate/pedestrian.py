@@ -61,6 +61,13 @@ PDR_HEADINGS = ("fused", "gyro")
 UNDETERMINED_SIGMA = 0.5
 
 
+# a walker's gait, beyond which pdr warns that its step model does not hold: the median step (m; a
+# brisk walk's is 0.7–0.9 m, a run's up to about 1.5) and the cadence (steps/s; a slow walk's is
+# about 1.4). The rtklib drive_0708 car: 4.31 m at 0.21 steps/s
+GAIT_STEP_MAX_M = 1.5
+GAIT_CADENCE_MIN_HZ = 0.5
+
+
 @dataclass
 class StepOptions:
     """The step detector and step length model (units in the names)."""
@@ -319,9 +326,14 @@ class PedestrianDeadReckoning(RotateScale):
             model = (f"K·(a_max − a_min)^{steps.exponent:g} (Weinberg's model)" if self.steps.step_length == "weinberg"
                      else "K")
             lengths = scale * steps.length
+            cadence = 1 / np.median(np.diff(steps.t_peak)) if len(steps.t_peak) > 1 else np.nan
             sol.notes.append(f"{len(steps.length)} steps detected, length {model} with K = {scale:.3g} calibrated "
-                             f"from the fixes: median step {np.median(lengths):.2f} m, cadence "
-                             f"{1 / np.median(np.diff(steps.t_peak)):.2f} steps/s")
+                             f"from the fixes: median step {np.median(lengths):.2f} m, cadence {cadence:.2f} steps/s")
+            if np.median(lengths) > GAIT_STEP_MAX_M or cadence < GAIT_CADENCE_MIN_HZ:
+                sol.notes.append(f"warning: these steps are not a walker's (median step {np.median(lengths):.2f} m, "
+                                 f"cadence {cadence:.2f} steps/s; a walk is ≤ {GAIT_STEP_MAX_M:g} m at ≥ "
+                                 f"{GAIT_CADENCE_MIN_HZ:g} steps/s): steps are missed, or the recording is not "
+                                 "of a walker (a vehicle's vibration); pdr's path and σ do not hold")
             sol.metadata["steps"] = {"t_peak_s": steps.t_peak.tolist(), "k": scale, "length_m": lengths.tolist(),
                                      "exponent": steps.exponent}
         if mask is not None:
