@@ -303,10 +303,10 @@ def model_sigma(method: str, imu_grade: str, t: np.ndarray, sigma: np.ndarray, f
                     walk = Unmodelled(*[np.sqrt(f["c"]) if j == f["term"] else 0.0 for j in range(3)])
                     grown_cache[key] = unmodelled_variance(t, fixes.t[known], s[known, a], walk)
                 grown = grown_cache[key]
-        if method == "smoother":
-            var = var + _smoother_default(imu_grade, a, fit, grown, t, fixes.t[known], s[known, a], grown_cache)
-        elif grown is not None:
+        if grown is not None:
             var = var + grown
+        if method == "smoother" and _default_applies(a, fit):  # never beside a fitted walk: an axis has one or none
+            var = var + _smoother_default(imu_grade, a, t, fixes.t[known], s[known, a], grown_cache)
         misfit = fix_misfit_variance(t, fixes, res, s, a) if res is not None else 0.0
         sig[:, a] = np.sqrt(scale * (k * sig[:, a] ** 2 + var) + misfit)
     info = {"imu_grade": imu_grade, "chi2_per_dof_scale": scale, "position_m_sqrt_s": q.position_m_sqrt_s,
@@ -380,14 +380,13 @@ def _default_applies(axis: int, fit: dict | None) -> bool:
     return fit is None or axis not in fit
 
 
-def _smoother_default(imu_grade: str, axis: int, fit: dict | None, grown: np.ndarray | None, t: np.ndarray,
-                      fix_t: np.ndarray, fix_sigma: np.ndarray, cache: dict) -> np.ndarray | float:
-    """The unmodelled variance the smoother's σ² gets on `axis`: the fitted walk's (`grown`), or the
-    grade's default walk where the fit has none for the axis."""
+def _smoother_default(imu_grade: str, axis: int, t: np.ndarray, fix_t: np.ndarray, fix_sigma: np.ndarray,
+                      cache: dict) -> np.ndarray | float:
+    """The variance of the grade's default walk on `axis`, conditioned on the fixes (0 where the
+    grade has none), for an axis the smoother's innovation fit could not fit."""
     q = smoother_default(imu_grade, axis)
-    if not _default_applies(axis, fit) or not (q.position_m_sqrt_s or q.velocity_m_s_sqrt_s
-                                               or q.acceleration_m_s2_sqrt_s):
-        return 0.0 if grown is None else grown
+    if not (q.position_m_sqrt_s or q.velocity_m_s_sqrt_s or q.acceleration_m_s2_sqrt_s):
+        return 0.0
     key = ("default", q, fix_t.tobytes(), fix_sigma.tobytes())
     if key not in cache:
         cache[key] = unmodelled_variance(t, fix_t, fix_sigma, q)
