@@ -192,6 +192,25 @@ def test_gaitmap_start_and_end_only_sigma_holds_the_unknown_heading(datasets):
     assert np.all(fwd[:, :2] >= r_fwd[:, None] - 1e-9)
 
 
+def test_heights_only_without_magnetometer_runs_with_the_heading_unobservable():
+    """Fixes with heights only (no x, y) and no magnetometer: the heading is unobservable, the path
+    turns about its start, and σ (x, y) says so (it took the first horizontal fix as the pivot and
+    failed where there is none)."""
+    from simulated import read_back
+
+    from navinterp.model import Fixes
+
+    _, rec, fixes = read_back("foot", 0)
+    rec.channels.pop("magnetometer")
+    position = np.full((2, 3), np.nan)
+    position[:, 2] = 0.0
+    heights = Fixes(t=fixes.t[[0, -1]], position=position, sigma=np.full((2, 3), 0.05))
+    sol = interpolate(rec, heights, "smoother", history=False)
+    assert any("heading is unobservable" in n for n in sol.notes)
+    r = np.linalg.norm(sol.position[:, :2] - sol.position[0, :2], axis=1)
+    assert np.all(sol.position_sigma[:, :2] >= r[:, None] - 1e-9)
+
+
 def test_auto_by_rule_falls_back_when_dead_reckoning_failed():
     """The 2006 board on a trolley, two fixes at the same spot: the smoother (what the rule picks)
     dead-reckons hundreds of metres off and its σ says so; auto then takes straight lines, with a

@@ -1288,7 +1288,8 @@ def _heading_free_sigma(sigma: np.ndarray, position: np.ndarray, fixes: Fixes) -
     accelerations make the yaw look observable between zero-velocity updates (a few degrees after
     a walk, where it is not observable at all)."""
     known = np.flatnonzero(np.isfinite(fixes.position[:, :2]).all(axis=1))
-    pivot = fixes.position[known[0], :2]
+    # no horizontal fix (heights or depths only): the path turns about its start
+    pivot = fixes.position[known[0], :2] if known.size else position[0, :2]
     r2 = np.sum((position[:, :2] - pivot) ** 2, axis=1)
     out = np.array(sigma, dtype=float, copy=True)
     out[:, :2] = np.sqrt(out[:, :2] ** 2 + r2[:, None])
