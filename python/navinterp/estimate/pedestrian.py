@@ -327,10 +327,11 @@ class PedestrianDeadReckoning(RotateScale):
                      else "K")
             lengths = scale * steps.length
             cadence = 1 / np.median(np.diff(steps.t_peak)) if len(steps.t_peak) > 1 else np.nan
+            median_step = float(np.median(lengths))
             sol.notes.append(f"{len(steps.length)} steps detected, length {model} with K = {scale:.3g} calibrated "
-                             f"from the fixes: median step {np.median(lengths):.2f} m, cadence {cadence:.2f} steps/s")
-            if np.median(lengths) > GAIT_STEP_MAX_M or cadence < GAIT_CADENCE_MIN_HZ:
-                sol.notes.append(f"warning: these steps are not a walker's (median step {np.median(lengths):.2f} m, "
+                             f"from the fixes: median step {median_step:.2f} m, cadence {cadence:.2f} steps/s")
+            if median_step > GAIT_STEP_MAX_M or cadence < GAIT_CADENCE_MIN_HZ:
+                sol.notes.append(f"warning: these steps are not a walker's (median step {median_step:.2f} m, "
                                  f"cadence {cadence:.2f} steps/s; a walk is ≤ {GAIT_STEP_MAX_M:g} m at ≥ "
                                  f"{GAIT_CADENCE_MIN_HZ:g} steps/s): steps are missed, or the recording is not "
                                  "of a walker (a vehicle's vibration); pdr's path and σ do not hold")
