@@ -721,3 +721,28 @@ def test_generated_bad_inputs_end_to_end(tmp_path, capsys, board_log):
     print(f"generated bad inputs: {len(cases)}, failures: {len(failures)}")
     assert len(cases) >= 300
     assert not failures, f"{len(failures)} of {len(cases)}:\n" + "\n".join(failures[:40])
+
+
+def test_a_ctrl_c_python_cannot_raise_is_raised_again(capsys, monkeypatch):
+    """A KeyboardInterrupt in a callback Python cannot raise from (an import lock's weakref callback:
+    "Exception ignored in … Traceback" on stderr in one of 50 SIGINTs of the test above, the command
+    then carrying on) is raised again in the main thread, where `run` says "aborted"; any other
+    unraisable exception still goes to Python's own hook."""
+    from navinterp.errors import interrupt_again_when_unraisable
+
+    class Raises:  # a finaliser's exception is unraisable: Python hands it to sys.unraisablehook
+        def __init__(self, error: BaseException):
+            self.error = error
+
+        def __del__(self):
+            raise self.error
+
+    monkeypatch.setattr(sys, "unraisablehook", interrupt_again_when_unraisable)
+    with pytest.raises(KeyboardInterrupt):
+        Raises(KeyboardInterrupt())
+        for _ in range(1000):  # the main thread's next bytecodes raise it
+            time.sleep(0.001)
+    assert capsys.readouterr().err == ""
+    Raises(ValueError("boom"))
+    err = capsys.readouterr().err
+    assert "Exception ignored" in err and "ValueError: boom" in err

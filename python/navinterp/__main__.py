@@ -2,6 +2,9 @@
 
 import sys
 
+from .errors import interrupt_again_when_unraisable
+
+sys.unraisablehook = interrupt_again_when_unraisable  # before the command line's modules load
 try:
     from .cli import run
 except KeyboardInterrupt:  # Ctrl-C while the command line's modules load: nothing was written yet

@@ -13,7 +13,7 @@ import click
 
 from . import __version__
 from .cli_options import load, reader_options
-from .errors import NavinterpError
+from .errors import NavinterpError, interrupt_again_when_unraisable
 
 __all__ = ["load", "main", "reader_options", "run"]
 
@@ -283,7 +283,16 @@ def error_line(e: BaseException) -> str:
 
 def run(argv: list[str] | None = None) -> int:
     """Entry point: navinterp's input errors, the OS errors a user can cause (a missing folder, no
-    permission, a full disk) and usage errors end in one line naming the file or option, exit code 2."""
+    permission, a full disk) and usage errors end in one line naming the file or option, exit code 2.
+    A Ctrl-C is "aborted", exit code 1, also where it lands in a callback while a module loads."""
+    previous, sys.unraisablehook = sys.unraisablehook, interrupt_again_when_unraisable
+    try:
+        return _run(argv)
+    finally:
+        sys.unraisablehook = previous
+
+
+def _run(argv: list[str] | None) -> int:
     try:
         rc = main(args=argv, standalone_mode=False)
     except (NavinterpError, OSError, click.UsageError, click.BadParameter, click.FileError) as e:

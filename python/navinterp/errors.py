@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -55,3 +56,24 @@ class MalformedLinesError(NavinterpError):
 
 class MissingTimeBaseError(NavinterpError):
     """A recording without time stamps needs a sample rate or a duration."""
+
+
+REINTERRUPT_DELAY_S = 0.01  # after the hook has returned (Python switches threads every 5 ms)
+
+
+def interrupt_again_when_unraisable(unraisable: sys.UnraisableHookArgs) -> None:
+    """`sys.unraisablehook` for the command line: a Ctrl-C that lands in a callback Python cannot
+    raise from (an import lock's weakref callback while a module loads) is printed as "Exception
+    ignored in …" with a traceback, and the command then carries on as if it had not been
+    interrupted. Raise it again in the main thread instead, where the command line turns it into
+    "aborted"; everything else goes to Python's own hook. Raised from here it would land in this
+    hook and be ignored again, so a timer thread raises it once the hook has returned."""
+    if isinstance(unraisable.exc_value, KeyboardInterrupt):
+        import _thread
+        import threading
+
+        timer = threading.Timer(REINTERRUPT_DELAY_S, _thread.interrupt_main)
+        timer.daemon = True
+        timer.start()
+        return
+    sys.__unraisablehook__(unraisable)
