@@ -738,11 +738,18 @@ def test_a_ctrl_c_python_cannot_raise_is_raised_again(capsys, monkeypatch):
             raise self.error
 
     monkeypatch.setattr(sys, "unraisablehook", interrupt_again_when_unraisable)
-    with pytest.raises(KeyboardInterrupt):
-        Raises(KeyboardInterrupt())
-        for _ in range(1000):  # the main thread's next bytecodes raise it
-            time.sleep(0.001)
+    # Python's own SIGINT handler, as a command started from a terminal has: a suite started in the
+    # background of a non-interactive shell inherits SIGINT ignored, and an ignored SIGINT cannot interrupt
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            Raises(KeyboardInterrupt())
+            for _ in range(1000):  # the main thread's next bytecodes raise it
+                time.sleep(0.001)
+    finally:
+        signal.signal(signal.SIGINT, previous)
     assert capsys.readouterr().err == ""
     Raises(ValueError("boom"))
     err = capsys.readouterr().err
     assert "Exception ignored" in err and "ValueError: boom" in err
+
